@@ -1,0 +1,30 @@
+//! The 13-DoF vertical railway vehicle of the thesis: parameters, model
+//! assembly, modal analysis, side-view bogie transfer functions, damper laws,
+//! fault schedules and a fast, stable simulator.
+//!
+//! Sign conventions are in [`geometry`].
+//!
+//! ```
+//! use railfdi_vehicle::{VehicleModel, VehicleParams};
+//! let model = VehicleModel::new(VehicleParams::default())?;
+//! for mode in &model.modes()?.modes {
+//!     println!("{:24} {:6.2} Hz  ζ = {:.2}",
+//!         mode.label.map_or("?", |l| l.name()), mode.frequency_hz, mode.damping_ratio);
+//! }
+//! # Ok::<(), railfdi_vehicle::VehicleError>(())
+//! ```
+
+pub mod damper;
+pub mod error;
+pub mod geometry;
+pub mod modal;
+pub mod model;
+pub mod params;
+pub mod side_view;
+
+pub use damper::{DamperLaw, Fault, FaultSchedule};
+pub use error::VehicleError;
+pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
+pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
+pub use model::{Output, StateSpace, VehicleModel};
+pub use params::VehicleParams;
