@@ -15,16 +15,25 @@
 //! ```
 
 pub mod damper;
+pub mod discretise;
 pub mod error;
+pub mod excitation;
 pub mod geometry;
 pub mod modal;
 pub mod model;
+pub mod noise;
 pub mod params;
+pub mod reference;
 pub mod side_view;
+pub mod simulate;
 
 pub use damper::{DamperLaw, Fault, FaultSchedule};
 pub use error::VehicleError;
 pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
 pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
 pub use model::{Output, StateSpace, VehicleModel};
+pub use noise::{NoiseScale, SensorNoise};
 pub use params::VehicleParams;
+pub use simulate::{
+    Accelerations, BodyAcceleration, BodySeries, Response, SimConfig, Simulator, WheelInput,
+};

@@ -1,0 +1,721 @@
+//! The simulator: exact discretisation of the linear part, an exponential
+//! integrator for the nonlinear damper forces, and exact handling of fault
+//! onsets between samples.
+//!
+//! # Scheme
+//!
+//! Between fault onsets the damper coefficients are constant. For each such
+//! segment the model is split into a linear part, with every damper at the
+//! mean of its extension and compression coefficients, and a deviation
+//! force on each bogie corner, `f = −½(c_ext − c_comp)·|v|` for extension
+//! velocity `v` (zero for linear dampers). The linear part with the track
+//! input and the deviation force held first-order over the step is
+//! integrated exactly (matrix exponential, [`crate::discretise`]), so the
+//! stiff air-spring pole costs nothing. The deviation force at the end of
+//! the step is found by predictor-corrector iteration: predict with the
+//! force held constant, re-evaluate the force from the predicted velocity,
+//! correct (each correction is a 26 × 8 update). A fault onset between two
+//! samples splits that step at the onset; each part uses its own exact
+//! discretisation, computed once at construction.
+//!
+//! The track input between samples is taken as linear (first-order hold),
+//! the same convention as `scipy.signal.lsim`.
+//!
+//! The per-step path allocates nothing and uses small fixed-size kernels
+//! over column-major arrays, not a matrix library.
+
+use nalgebra::DMatrix;
+
+use crate::damper::{DamperLaw, FaultSchedule};
+use crate::discretise::FirstOrderHold;
+use crate::error::VehicleError;
+use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
+use crate::model::{Output, VehicleModel};
+use crate::noise::SensorNoise;
+
+/// Padded state length: a multiple of four so the kernels vectorise.
+const P: usize = 28;
+/// Inputs to the discretised model: 16 track inputs then 8 corner forces.
+const N_W: usize = N_INPUT + N_DAMPER;
+/// Accelerations computed each step: carbody, leading and trailing bogie
+/// bounce, pitch, roll.
+const N_OUT: usize = 9;
+/// Padded output length.
+const PO: usize = 12;
+
+/// Track input at one instant: vertical displacement and velocity at the
+/// eight wheel-rail contacts, in [`crate::DamperId::ALL`] order.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WheelInput {
+    /// Track displacement under each wheel, m (up positive).
+    pub displacement_m: [f64; N_DAMPER],
+    /// Track vertical velocity under each wheel, m/s.
+    pub velocity_mps: [f64; N_DAMPER],
+}
+
+impl WheelInput {
+    fn to_array(self) -> [f64; N_INPUT] {
+        let mut u = [0.0; N_INPUT];
+        u[..N_DAMPER].copy_from_slice(&self.displacement_m);
+        u[N_DAMPER..].copy_from_slice(&self.velocity_mps);
+        u
+    }
+
+    fn check(&self, sample: u64) -> Result<(), VehicleError> {
+        for (quantity, values) in [
+            ("displacement", &self.displacement_m),
+            ("velocity", &self.velocity_mps),
+        ] {
+            if let Some((contact, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite())
+            {
+                return Err(VehicleError::NonFiniteInput {
+                    sample,
+                    quantity,
+                    contact,
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Bounce (m/s²), pitch and roll (rad/s²) accelerations of one body.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BodyAcceleration {
+    /// Vertical acceleration, m/s².
+    pub bounce_mps2: f64,
+    /// Pitch angular acceleration, rad/s².
+    pub pitch_radps2: f64,
+    /// Roll angular acceleration, rad/s².
+    pub roll_radps2: f64,
+}
+
+impl BodyAcceleration {
+    /// Vertical acceleration of a bogie corner (thesis eq 5.1-5.4), m/s².
+    pub fn corner(&self, corner: Corner, semi_wheelbase_m: f64, semi_gauge_m: f64) -> f64 {
+        corner.from_body(
+            self.bounce_mps2,
+            self.pitch_radps2,
+            self.roll_radps2,
+            semi_wheelbase_m,
+            semi_gauge_m,
+        )
+    }
+}
+
+/// All accelerations at one sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Accelerations {
+    /// Carbody bounce, pitch and roll.
+    pub carbody: BodyAcceleration,
+    /// Sensor-box accelerations of the leading (`[0]`) and trailing (`[1]`) bogie.
+    pub bogies: [BodyAcceleration; 2],
+}
+
+impl Accelerations {
+    /// The sensor box of one bogie.
+    pub fn bogie(&self, bogie: Bogie) -> &BodyAcceleration {
+        &self.bogies[bogie.index()]
+    }
+}
+
+/// Simulator options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Sample rate of inputs and outputs, Hz (default 1000).
+    pub sample_rate_hz: f64,
+    /// Damper law of all eight primary dampers (default linear).
+    pub damper_law: DamperLaw,
+    /// Faults to apply (default none).
+    pub faults: FaultSchedule,
+    /// Corrector iterations for nonlinear damper forces (default 2; unused
+    /// for linear dampers).
+    pub corrector_iterations: usize,
+    /// Integration steps per sample (default 1). More substeps only help
+    /// nonlinear dampers; the linear part is exact at any step.
+    pub substeps: usize,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            sample_rate_hz: 1000.0,
+            damper_law: DamperLaw::Linear,
+            faults: FaultSchedule::healthy(),
+            corrector_iterations: 2,
+            substeps: 1,
+        }
+    }
+}
+
+/// Grid of kink positions per step for the crossing correction.
+const KINK_GRID: usize = 16;
+
+/// Discretised step: `x1 = X x0 + W0 w0 + U1 u1 + F1 f1`, column-major,
+/// plus the kink table for nonlinear dampers.
+#[derive(Debug, Clone)]
+struct StepMatrices {
+    x: Vec<[f64; P]>,
+    w0: Vec<[f64; P]>,
+    u1: Vec<[f64; P]>,
+    f1: Vec<[f64; P]>,
+    /// `kink[i][j]`: end-of-step state response to a unit triangular force
+    /// pulse on corner `j` that rises from 0 at the step start to 1 at
+    /// `i / KINK_GRID` of the step and falls back to 0 at its end. Empty for
+    /// linear dampers.
+    kink: Vec<[[f64; P]; N_DAMPER]>,
+}
+
+fn columns(m: &DMatrix<f64>, range: std::ops::Range<usize>) -> Vec<[f64; P]> {
+    range
+        .map(|j| {
+            let mut c = [0.0; P];
+            for (i, ci) in c.iter_mut().enumerate().take(N_STATE) {
+                *ci = m[(i, j)];
+            }
+            c
+        })
+        .collect()
+}
+
+impl StepMatrices {
+    /// Discretises `ẋ = A x + [B E] w` over `h_s`; with `kinks`, also
+    /// tabulates the triangular-pulse responses.
+    fn new(a: &DMatrix<f64>, bw: &DMatrix<f64>, h_s: f64, kinks: bool) -> Self {
+        let d = FirstOrderHold::new(a, bw, h_s);
+        let mut kink = Vec::new();
+        if kinks {
+            // A pulse peaking at τ: a ramp 0 → 1 over [0, τ] carried to the
+            // end of the step by Φ(h − τ), plus a ramp 1 → 0 over [τ, h].
+            let e = bw.columns(N_INPUT, N_DAMPER).into_owned();
+            let holds: Vec<FirstOrderHold> = (0..=KINK_GRID)
+                .map(|i| FirstOrderHold::new(a, &e, h_s * i as f64 / KINK_GRID as f64))
+                .collect();
+            for i in 0..=KINK_GRID {
+                let (rise, fall) = (&holds[i], &holds[KINK_GRID - i]);
+                let r = &fall.phi * &rise.gamma1 + &fall.gamma0;
+                let cols = columns(&r, 0..N_DAMPER);
+                let mut table = [[0.0; P]; N_DAMPER];
+                table.copy_from_slice(&cols);
+                kink.push(table);
+            }
+        }
+        Self {
+            x: columns(&d.phi, 0..N_STATE),
+            w0: columns(&d.gamma0, 0..N_W),
+            u1: columns(&d.gamma1, 0..N_INPUT),
+            f1: columns(&d.gamma1, N_INPUT..N_W),
+            kink,
+        }
+    }
+}
+
+/// One stretch of time with constant damper coefficients.
+#[derive(Debug, Clone)]
+struct Segment {
+    /// First sample index at which the segment is in force.
+    first_sample: u64,
+    /// `f_j = -asym_j |v_j|`, N·s/m.
+    asym: [f64; N_DAMPER],
+    /// Output map: columns for x (26), u (16), f (8).
+    out: Vec<[f64; PO]>,
+}
+
+/// Part of a step: integrate with `mats` (of `segment`) up to `end_frac` of the step.
+#[derive(Debug, Clone, Copy)]
+struct Part {
+    segment: usize,
+    mats: usize,
+    end_frac: f64,
+}
+
+/// The streaming simulator.
+///
+/// Feed one [`WheelInput`] per sample with [`Simulator::push`]; each call
+/// writes the accelerations at that sample. The first push is the sample at
+/// `t = 0` with the vehicle at rest (zero state).
+///
+/// ```
+/// use railfdi_vehicle::{simulate::{Accelerations, SimConfig, Simulator, WheelInput}, VehicleModel, VehicleParams};
+/// let model = VehicleModel::new(VehicleParams::default())?;
+/// let mut sim = Simulator::new(&model, SimConfig::default())?;
+/// let mut out = Accelerations::default();
+/// let mut input = WheelInput::default();
+/// let w = 2.0 * std::f64::consts::PI * 3.0; // a 3 Hz, 1 mm track wave
+/// for k in 0..1000 {
+///     let t = k as f64 / 1000.0;
+///     input.displacement_m = [1e-3 * (w * t).sin(); 8];
+///     input.velocity_mps = [1e-3 * w * (w * t).cos(); 8];
+///     sim.push(&input, &mut out)?;
+/// }
+/// assert_eq!(sim.samples(), 1000);
+/// # Ok::<(), railfdi_vehicle::VehicleError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    dt_s: f64,
+    iterations: usize,
+    nonlinear: bool,
+    /// Per damper: index of its bogie's bounce velocity in x, pitch lever, roll lever.
+    levers: [(usize, f64, f64); N_DAMPER],
+    segments: Vec<Segment>,
+    mats: Vec<StepMatrices>,
+    /// Parts of an ordinary step, per segment.
+    normal_parts: Vec<Vec<Part>>,
+    /// Steps that contain an onset strictly inside them, ascending.
+    event_steps: Vec<(u64, Vec<Part>)>,
+    // --- state ---
+    x: [f64; P],
+    u: [f64; N_INPUT],
+    samples: u64,
+    segment: usize,
+    next_event: usize,
+}
+
+impl Simulator {
+    /// Builds the simulator: validates the options and precomputes every
+    /// discretisation the run will need.
+    pub fn new(model: &VehicleModel, config: SimConfig) -> Result<Self, VehicleError> {
+        let fs = config.sample_rate_hz;
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(VehicleError::SampleRate(fs));
+        }
+        config.damper_law.validate()?;
+        if config.corrector_iterations == 0 {
+            return Err(VehicleError::ZeroCount {
+                field: "corrector_iterations",
+                value: 0,
+            });
+        }
+        if config.substeps == 0 {
+            return Err(VehicleError::ZeroCount {
+                field: "substeps",
+                value: 0,
+            });
+        }
+        let dt = 1.0 / fs;
+        let law = config.damper_law;
+        let healthy = model.healthy_damping();
+        let p = model.params();
+        let mut levers = [(0, 0.0, 0.0); N_DAMPER];
+        for id in crate::geometry::DamperId::ALL {
+            levers[id.index()] = (
+                N_DOF + Dof::BogieBounce(id.bogie).index(),
+                id.corner.x_sign() * p.semi_wheelbase_m,
+                id.corner.y_sign() * p.semi_gauge_m,
+            );
+        }
+
+        // Segment start times: 0 and every distinct onset.
+        let mut starts = vec![0.0];
+        for t in config.faults.onsets() {
+            if t > 0.0 {
+                starts.push(t);
+            }
+        }
+        let tol = 1e-9;
+        let mut segments = Vec::with_capacity(starts.len());
+        let mut linear = Vec::with_capacity(starts.len());
+        for &t0 in &starts {
+            let remaining = config.faults.remaining_at(t0);
+            let mut base = [0.0; N_DAMPER];
+            let mut asym = [0.0; N_DAMPER];
+            for j in 0..N_DAMPER {
+                base[j] = healthy[j] * remaining[j] * law.mean_ratio();
+                asym[j] = healthy[j] * remaining[j] * law.half_asymmetry();
+            }
+            let ss = model.state_space(&base);
+            let outputs = [
+                Output::Dof(Dof::CarbodyBounce),
+                Output::Dof(Dof::CarbodyPitch),
+                Output::Dof(Dof::CarbodyRoll),
+                Output::SENSOR_BOXES[0],
+                Output::SENSOR_BOXES[1],
+                Output::SENSOR_BOXES[2],
+                Output::SENSOR_BOXES[3],
+                Output::SENSOR_BOXES[4],
+                Output::SENSOR_BOXES[5],
+            ];
+            let (c, d, f) = model.output_matrices(&ss, &outputs);
+            let mut out = Vec::with_capacity(N_STATE + N_W);
+            for (m, ncols) in [(&c, N_STATE), (&d, N_INPUT), (&f, N_DAMPER)] {
+                for j in 0..ncols {
+                    let mut col = [0.0; PO];
+                    for (i, ci) in col.iter_mut().enumerate().take(N_OUT) {
+                        *ci = m[(i, j)];
+                    }
+                    out.push(col);
+                }
+            }
+            let first_sample = (t0 * fs - tol).ceil().max(0.0) as u64;
+            segments.push(Segment {
+                first_sample,
+                asym,
+                out,
+            });
+            let mut bw = DMatrix::zeros(N_STATE, N_W);
+            bw.view_mut((0, 0), (N_STATE, N_INPUT)).copy_from(&ss.b);
+            bw.view_mut((0, N_INPUT), (N_STATE, N_DAMPER))
+                .copy_from(&ss.e);
+            linear.push((ss.a, bw));
+        }
+
+        let sub = config.substeps;
+        let nonlinear = law.half_asymmetry() != 0.0;
+        let mut mats = Vec::new();
+        let mut normal_parts = Vec::with_capacity(segments.len());
+        for (g, (a, bw)) in linear.iter().enumerate() {
+            mats.push(StepMatrices::new(a, bw, dt / sub as f64, nonlinear));
+            let idx = mats.len() - 1;
+            normal_parts.push(
+                (1..=sub)
+                    .map(|i| Part {
+                        segment: g,
+                        mats: idx,
+                        end_frac: i as f64 / sub as f64,
+                    })
+                    .collect(),
+            );
+        }
+
+        // Steps with an onset strictly inside.
+        let mut event_steps: Vec<(u64, Vec<Part>)> = Vec::new();
+        for &t0 in starts.iter().skip(1) {
+            let pos = t0 * fs;
+            if (pos - pos.round()).abs() <= tol {
+                continue;
+            }
+            let step = pos.floor() as u64;
+            if event_steps.last().is_some_and(|(s, _)| *s == step) {
+                continue;
+            }
+            let mut bounds: Vec<f64> = (1..=sub).map(|i| i as f64 / sub as f64).collect();
+            for &t in &starts {
+                let frac = t * fs - step as f64;
+                if frac > tol && frac < 1.0 - tol {
+                    bounds.push(frac);
+                }
+            }
+            bounds.sort_by(f64::total_cmp);
+            bounds.dedup_by(|a, b| (*a - *b).abs() <= tol);
+            let mut parts = Vec::with_capacity(bounds.len());
+            let mut from = 0.0;
+            for &to in &bounds {
+                let t_from = (step as f64 + from) / fs;
+                let g = starts
+                    .iter()
+                    .rposition(|&s| s <= t_from + tol * dt)
+                    .unwrap_or(0);
+                let (a, bw) = &linear[g];
+                mats.push(StepMatrices::new(a, bw, (to - from) * dt, nonlinear));
+                parts.push(Part {
+                    segment: g,
+                    mats: mats.len() - 1,
+                    end_frac: to,
+                });
+                from = to;
+            }
+            event_steps.push((step, parts));
+        }
+
+        Ok(Self {
+            dt_s: dt,
+            iterations: config.corrector_iterations,
+            nonlinear,
+            levers,
+            segments,
+            mats,
+            normal_parts,
+            event_steps,
+            x: [0.0; P],
+            u: [0.0; N_INPUT],
+            samples: 0,
+            segment: 0,
+            next_event: 0,
+        })
+    }
+
+    /// Back to rest at `t = 0`, keeping the configuration.
+    pub fn reset(&mut self) {
+        self.x = [0.0; P];
+        self.u = [0.0; N_INPUT];
+        self.samples = 0;
+        self.segment = 0;
+        self.next_event = 0;
+    }
+
+    /// Number of samples pushed since construction or [`Simulator::reset`].
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Sample period, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The current state `[q; q̇]` (26 values, [`Dof`] order).
+    pub fn state(&self) -> &[f64] {
+        &self.x[..N_STATE]
+    }
+
+    /// Takes the track input at the next sample and writes the
+    /// accelerations there. The first call is the sample at `t = 0`.
+    ///
+    /// A non-finite input is rejected with its sample index and contact,
+    /// and leaves the simulator unchanged.
+    pub fn push(&mut self, input: &WheelInput, out: &mut Accelerations) -> Result<(), VehicleError> {
+        input.check(self.samples)?;
+        let u1 = input.to_array();
+        if self.samples > 0 {
+            let step = self.samples - 1;
+            let event = self
+                .event_steps
+                .get(self.next_event)
+                .filter(|(s, _)| *s == step)
+                .map(|(_, parts)| parts.as_slice());
+            let parts = match event {
+                Some(parts) => {
+                    self.next_event += 1;
+                    parts
+                }
+                None => self.normal_parts[self.segment].as_slice(),
+            };
+            let u0 = self.u;
+            let mut x = self.x;
+            let mut from = 0.0;
+            let mut ua = u0;
+            for part in parts {
+                let mut ub = [0.0; N_INPUT];
+                for i in 0..N_INPUT {
+                    ub[i] = u0[i] + part.end_frac * (u1[i] - u0[i]);
+                }
+                x = self.advance(part, &x, &ua, &ub);
+                ua = ub;
+                from = part.end_frac;
+            }
+            debug_assert!((from - 1.0).abs() < 1e-12);
+            self.x = x;
+        }
+        self.u = u1;
+        while self
+            .segments
+            .get(self.segment + 1)
+            .is_some_and(|s| s.first_sample <= self.samples)
+        {
+            self.segment += 1;
+        }
+        self.samples += 1;
+        self.write_outputs(out);
+        Ok(())
+    }
+
+    /// Simulates from rest over `inputs` (sample 0 at `t = 0`) and returns
+    /// every acceleration channel; the simulator is reset first.
+    pub fn run(&mut self, inputs: &[WheelInput]) -> Result<Response, VehicleError> {
+        self.reset();
+        let mut r = Response::with_capacity(1.0 / self.dt_s, inputs.len());
+        let mut a = Accelerations::default();
+        for input in inputs {
+            self.push(input, &mut a)?;
+            r.push(&a);
+        }
+        Ok(r)
+    }
+
+    /// Extension velocity of each damper (corner minus track velocity).
+    #[inline]
+    fn velocities(&self, x: &[f64; P], u: &[f64; N_INPUT]) -> [f64; N_DAMPER] {
+        let mut v = [0.0; N_DAMPER];
+        for (j, vj) in v.iter_mut().enumerate() {
+            let (iz, lx, ly) = self.levers[j];
+            *vj = x[iz] + lx * x[iz + 1] + ly * x[iz + 2] - u[N_DAMPER + j];
+        }
+        v
+    }
+
+    /// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
+    #[inline]
+    fn deviation(asym: &[f64; N_DAMPER], v: &[f64; N_DAMPER]) -> [f64; N_DAMPER] {
+        let mut f = [0.0; N_DAMPER];
+        for j in 0..N_DAMPER {
+            f[j] = -asym[j] * v[j].abs();
+        }
+        f
+    }
+
+    #[inline]
+    fn advance(&self, part: &Part, x0: &[f64; P], u0: &[f64; N_INPUT], u1: &[f64; N_INPUT]) -> [f64; P] {
+        let m = &self.mats[part.mats];
+        let mut base = [0.0; P];
+        mul_acc(&m.x, &x0[..N_STATE], &mut base);
+        mul_acc(&m.w0[..N_INPUT], u0, &mut base);
+        mul_acc(&m.u1, u1, &mut base);
+        if !self.nonlinear {
+            return base;
+        }
+        let asym = &self.segments[part.segment].asym;
+        let v0 = self.velocities(x0, u0);
+        let f0 = Self::deviation(asym, &v0);
+        mul_acc(&m.w0[N_INPUT..], &f0, &mut base);
+        // Predictor: force held at its start value.
+        let mut x1 = base;
+        mul_acc(&m.f1, &f0, &mut x1);
+        for _ in 0..self.iterations {
+            let v1 = self.velocities(&x1, u1);
+            let f1 = Self::deviation(asym, &v1);
+            x1 = base;
+            mul_acc(&m.f1, &f1, &mut x1);
+            // Where a damper's velocity changes sign within the step, |v| is
+            // V-shaped, not the straight line the hold assumes: add the
+            // response to the difference, a triangular pulse with its peak
+            // at the zero crossing τ (velocity taken linear over the step).
+            for j in 0..N_DAMPER {
+                if v0[j] * v1[j] < 0.0 {
+                    let tau = v0[j] / (v0[j] - v1[j]);
+                    let chord = v0[j].abs() + (v1[j].abs() - v0[j].abs()) * tau;
+                    let amp = asym[j] * chord;
+                    let pos = tau * KINK_GRID as f64;
+                    let i = (pos as usize).min(KINK_GRID - 1);
+                    let w = pos - i as f64;
+                    let (lo, hi) = (&m.kink[i][j], &m.kink[i + 1][j]);
+                    for r in 0..P {
+                        x1[r] += amp * (lo[r] + w * (hi[r] - lo[r]));
+                    }
+                }
+            }
+        }
+        x1
+    }
+
+    fn write_outputs(&self, out: &mut Accelerations) {
+        let seg = &self.segments[self.segment];
+        let mut y = [0.0; PO];
+        mul_acc(&seg.out[..N_STATE], &self.x[..N_STATE], &mut y);
+        mul_acc(&seg.out[N_STATE..N_STATE + N_INPUT], &self.u, &mut y);
+        if self.nonlinear {
+            let f = Self::deviation(&seg.asym, &self.velocities(&self.x, &self.u));
+            mul_acc(&seg.out[N_STATE + N_INPUT..], &f, &mut y);
+        }
+        let body = |i: usize| BodyAcceleration {
+            bounce_mps2: y[i],
+            pitch_radps2: y[i + 1],
+            roll_radps2: y[i + 2],
+        };
+        out.carbody = body(0);
+        out.bogies = [body(3), body(6)];
+    }
+}
+
+/// `y += Σ_j cols[j] · x[j]` over fixed-length columns.
+#[inline(always)]
+fn mul_acc<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
+    for (c, &xj) in cols.iter().zip(x) {
+        for r in 0..R {
+            y[r] += c[r] * xj;
+        }
+    }
+}
+
+/// Bounce, pitch and roll acceleration histories of one body.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BodySeries {
+    /// Bounce acceleration, m/s².
+    pub bounce: Vec<f64>,
+    /// Pitch acceleration, rad/s².
+    pub pitch: Vec<f64>,
+    /// Roll acceleration, rad/s².
+    pub roll: Vec<f64>,
+}
+
+impl BodySeries {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            bounce: Vec::with_capacity(n),
+            pitch: Vec::with_capacity(n),
+            roll: Vec::with_capacity(n),
+        }
+    }
+
+    fn push(&mut self, a: &BodyAcceleration) {
+        self.bounce.push(a.bounce_mps2);
+        self.pitch.push(a.pitch_radps2);
+        self.roll.push(a.roll_radps2);
+    }
+
+    /// Corner acceleration history (thesis eq 5.1-5.4), m/s².
+    pub fn corner(&self, corner: Corner, semi_wheelbase_m: f64, semi_gauge_m: f64) -> Vec<f64> {
+        self.bounce
+            .iter()
+            .zip(&self.pitch)
+            .zip(&self.roll)
+            .map(|((&b, &p), &r)| corner.from_body(b, p, r, semi_wheelbase_m, semi_gauge_m))
+            .collect()
+    }
+
+    fn channels_mut(&mut self) -> [&mut Vec<f64>; 3] {
+        [&mut self.bounce, &mut self.pitch, &mut self.roll]
+    }
+}
+
+/// A simulated run: every acceleration channel at every sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Response {
+    /// Sample rate, Hz; sample `i` is at `t = i / sample_rate_hz`.
+    pub sample_rate_hz: f64,
+    /// Carbody accelerations.
+    pub carbody: BodySeries,
+    /// Sensor-box accelerations of the leading (`[0]`) and trailing (`[1]`) bogie.
+    pub bogies: [BodySeries; 2],
+}
+
+impl Response {
+    pub(crate) fn with_capacity(sample_rate_hz: f64, n: usize) -> Self {
+        Self {
+            sample_rate_hz,
+            carbody: BodySeries::with_capacity(n),
+            bogies: [BodySeries::with_capacity(n), BodySeries::with_capacity(n)],
+        }
+    }
+
+    pub(crate) fn push(&mut self, a: &Accelerations) {
+        self.carbody.push(&a.carbody);
+        self.bogies[0].push(&a.bogies[0]);
+        self.bogies[1].push(&a.bogies[1]);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.carbody.bounce.len()
+    }
+
+    /// True when no sample was simulated.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Time of sample `i`, s.
+    pub fn time_s(&self, i: usize) -> f64 {
+        i as f64 / self.sample_rate_hz
+    }
+
+    /// The sensor box of one bogie.
+    pub fn bogie(&self, bogie: Bogie) -> &BodySeries {
+        &self.bogies[bogie.index()]
+    }
+
+    /// Adds independent Gaussian noise to each of the nine channels
+    /// (channel `c` draws from stream `c` of the noise's seed: carbody
+    /// bounce, pitch, roll = 0, 1, 2, then leading and trailing bogie).
+    pub fn add_noise(&mut self, noise: &SensorNoise) -> Result<(), VehicleError> {
+        let [a, b, c] = self.carbody.channels_mut();
+        let [lead, trail] = &mut self.bogies;
+        let [d, e, f] = lead.channels_mut();
+        let [g, h, i] = trail.channels_mut();
+        for (stream, ch) in [a, b, c, d, e, f, g, h, i].into_iter().enumerate() {
+            noise.apply(ch, stream as u64)?;
+        }
+        Ok(())
+    }
+}
