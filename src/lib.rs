@@ -1,1 +1,18 @@
-//! x
+//! railfdi: model-less fault detection and isolation for railway vehicle
+//! primary suspensions from bogie-frame accelerations.
+//!
+//! This facade re-exports the member crates by module, so one dependency
+//! gives the whole toolkit:
+//!
+//! * [`vehicle`]: the 13-DoF vertical vehicle of the thesis, dampers,
+//!   faults, modal analysis, side-view bogie and simulator.
+//!
+//! ```
+//! use railfdi::vehicle::{VehicleModel, VehicleParams};
+//! let model = VehicleModel::new(VehicleParams::default())?;
+//! let modes = model.modes()?;
+//! assert_eq!(modes.modes.len(), 9);
+//! # Ok::<(), railfdi::vehicle::VehicleError>(())
+//! ```
+
+pub use railfdi_vehicle as vehicle;

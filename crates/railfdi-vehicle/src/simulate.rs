@@ -719,3 +719,154 @@ impl Response {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::damper::Fault;
+    use crate::excitation::WhiteVelocityTrack;
+    use crate::geometry::DamperId;
+    use crate::params::VehicleParams;
+
+    fn model() -> VehicleModel {
+        VehicleModel::new(VehicleParams::default()).expect("valid parameters")
+    }
+
+    fn inputs(n: usize) -> Vec<WheelInput> {
+        WhiteVelocityTrack::default()
+            .generate(&VehicleParams::default(), n)
+            .expect("valid track")
+    }
+
+    #[test]
+    fn streaming_equals_batch_and_reset_repeats() {
+        let m = model();
+        let config = SimConfig {
+            damper_law: DamperLaw::bilinear_thesis(),
+            faults: FaultSchedule::new(vec![Fault::new(
+                DamperId::new(Bogie::Leading, Corner::RearLeft),
+                0.5,
+                0.1234,
+            )])
+            .expect("valid"),
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&m, config).expect("valid");
+        let u = inputs(300);
+        let batch = sim.run(&u).expect("finite");
+        assert_eq!(batch.len(), 300);
+        sim.reset();
+        let mut a = Accelerations::default();
+        for (i, w) in u.iter().enumerate() {
+            sim.push(w, &mut a).expect("finite");
+            assert_eq!(a.bogies[0].bounce_mps2, batch.bogies[0].bounce[i]);
+            assert_eq!(a.bogies[1].roll_radps2, batch.bogies[1].roll[i]);
+            assert_eq!(a.carbody.pitch_radps2, batch.carbody.pitch[i]);
+        }
+        assert_eq!(sim.run(&u).expect("finite"), batch);
+    }
+
+    #[test]
+    fn non_finite_input_is_rejected_and_not_counted() {
+        let m = model();
+        let mut sim = Simulator::new(&m, SimConfig::default()).expect("valid");
+        let mut a = Accelerations::default();
+        let good = WheelInput::default();
+        sim.push(&good, &mut a).expect("finite");
+        let mut bad = good;
+        bad.velocity_mps[5] = f64::NAN;
+        match sim.push(&bad, &mut a) {
+            Err(VehicleError::NonFiniteInput {
+                sample,
+                quantity,
+                contact,
+                ..
+            }) => {
+                assert_eq!((sample, quantity, contact), (1, "velocity", 5));
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert_eq!(sim.samples(), 1);
+        assert!(sim.state().iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn bad_options_are_rejected() {
+        let m = model();
+        for fs in [0.0, -1.0, f64::NAN] {
+            let r = Simulator::new(
+                &m,
+                SimConfig {
+                    sample_rate_hz: fs,
+                    ..SimConfig::default()
+                },
+            );
+            assert!(matches!(r, Err(VehicleError::SampleRate(_))));
+        }
+        let r = Simulator::new(
+            &m,
+            SimConfig {
+                substeps: 0,
+                ..SimConfig::default()
+            },
+        );
+        assert!(matches!(
+            r,
+            Err(VehicleError::ZeroCount {
+                field: "substeps",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn at_rest_on_flat_track_stays_at_rest() {
+        let m = model();
+        let mut sim = Simulator::new(
+            &m,
+            SimConfig {
+                damper_law: DamperLaw::bilinear_thesis(),
+                ..SimConfig::default()
+            },
+        )
+        .expect("valid");
+        let r = sim.run(&vec![WheelInput::default(); 100]).expect("finite");
+        assert!(r.bogies[0].bounce.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn complete_damper_loss_reduces_damping_of_its_bogie_only() {
+        // Rough check on the end result: with FL gone, leading-bogie
+        // acceleration variance grows near the bogie modes; the trailing
+        // bogie (not faulty) is unaffected before the fault reaches it.
+        let m = model();
+        let u = inputs(4000);
+        let run = |faults: FaultSchedule| {
+            Simulator::new(
+                &m,
+                SimConfig {
+                    faults,
+                    ..SimConfig::default()
+                },
+            )
+            .and_then(|mut s| s.run(&u))
+            .expect("valid")
+        };
+        let healthy = run(FaultSchedule::healthy());
+        let faulty = run(FaultSchedule::new(vec![Fault::new(
+            DamperId::new(Bogie::Leading, Corner::FrontLeft),
+            0.0,
+            0.0,
+        )])
+        .expect("valid"));
+        assert_ne!(healthy.bogies[0].pitch, faulty.bogies[0].pitch);
+        let rel = |a: &[f64], b: &[f64]| {
+            let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum();
+            (d / b.iter().map(|y| y * y).sum::<f64>()).sqrt()
+        };
+        let lead = rel(&faulty.bogies[0].bounce, &healthy.bogies[0].bounce);
+        let trail = rel(&faulty.bogies[1].bounce, &healthy.bogies[1].bounce);
+        assert!(lead > 0.1, "leading change {lead}");
+        assert!(trail < 0.05 * lead, "trailing change {trail} vs {lead}");
+    }
+}
