@@ -95,6 +95,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         )?;
     }
     std::fs::write(out.join("output.csv"), s)?;
-    println!("wrote model, {n} input samples and our output to {}", out.display());
+    println!(
+        "wrote model, {n} input samples and our output to {}",
+        out.display()
+    );
     Ok(())
 }

@@ -16,3 +16,8 @@
 //! ```
 
 pub use railfdi_vehicle as vehicle;
+
+/// The README's code, compiled and run as a doctest so it stays true.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -33,7 +33,9 @@ fn linear_simulator_matches_scipy_lsim() {
         .and_then(|mut s| s.run(&inputs))
         .expect("valid");
     let [b1, b2] = &r.bogies;
-    let ours = [&b1.bounce, &b1.pitch, &b1.roll, &b2.bounce, &b2.pitch, &b2.roll];
+    let ours = [
+        &b1.bounce, &b1.pitch, &b1.roll, &b2.bounce, &b2.pitch, &b2.roll,
+    ];
     for (ch, series) in ours.iter().enumerate() {
         let peak = rows.iter().fold(0.0_f64, |m, row| m.max(row[ch].abs()));
         let err = rows

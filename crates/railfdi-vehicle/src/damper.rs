@@ -9,9 +9,10 @@ use crate::geometry::{DamperId, N_DAMPER};
 /// The force resists the extension velocity `v` (see
 /// [`crate::geometry`] for the sign): `F = c(v)·v` acts to pull the bogie
 /// corner back toward the wheel.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum DamperLaw {
     /// `F = C·v`.
+    #[default]
     Linear,
     /// `F = extension·C·v` for `v > 0`, `compression·C·v` otherwise
     /// (thesis eq 4.1).
@@ -21,12 +22,6 @@ pub enum DamperLaw {
         /// Multiplier of `C` in compression (thesis 0.48).
         compression: f64,
     },
-}
-
-impl Default for DamperLaw {
-    fn default() -> Self {
-        Self::Linear
-    }
 }
 
 impl DamperLaw {

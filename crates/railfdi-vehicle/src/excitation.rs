@@ -107,7 +107,11 @@ impl WhiteVelocityTrack {
         let right = Rail {
             white: zip_add(&left.white, &extra.white, self.right_rail_fraction),
             velocity: zip_add(&left.velocity, &extra.velocity, self.right_rail_fraction),
-            displacement: zip_add(&left.displacement, &extra.displacement, self.right_rail_fraction),
+            displacement: zip_add(
+                &left.displacement,
+                &extra.displacement,
+                self.right_rail_fraction,
+            ),
         };
         let mut out = vec![WheelInput::default(); n];
         for (i, w) in out.iter_mut().enumerate() {
@@ -118,7 +122,11 @@ impl WhiteVelocityTrack {
                     (Bogie::Trailing, Corner::FrontLeft | Corner::FrontRight) => 2,
                     (Bogie::Trailing, _) => 3,
                 };
-                let rail = if id.corner.y_sign() > 0.0 { &left } else { &right };
+                let rail = if id.corner.y_sign() > 0.0 {
+                    &left
+                } else {
+                    &right
+                };
                 let k = i + delays[3] - delays[wheelset];
                 w.displacement_m[id.index()] = rail.displacement[k];
                 w.velocity_mps[id.index()] = match self.variant {
@@ -194,7 +202,8 @@ mod tests {
             ..WhiteVelocityTrack::default()
         };
         let w = t.generate(&p, 200_000).expect("valid");
-        let rms = (w.iter().map(|x| x.velocity_mps[0].powi(2)).sum::<f64>() / w.len() as f64).sqrt();
+        let rms =
+            (w.iter().map(|x| x.velocity_mps[0].powi(2)).sum::<f64>() / w.len() as f64).sqrt();
         assert!((rms / 0.01 - 1.0).abs() < 0.02, "rms {rms}");
         // no right-rail difference: both rails identical
         assert!(w.iter().all(|x| x.displacement_m[0] == x.displacement_m[1]));
@@ -208,7 +217,10 @@ mod tests {
         };
         assert!(matches!(
             t.generate(&VehicleParams::default(), 10),
-            Err(VehicleError::NotPositive { field: "speed_mps", .. })
+            Err(VehicleError::NotPositive {
+                field: "speed_mps",
+                ..
+            })
         ));
     }
 }

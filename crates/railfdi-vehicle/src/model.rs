@@ -376,7 +376,10 @@ mod tests {
             4.0 * kp * p.semi_wheelbase_m * p.semi_wheelbase_m
         ));
         let lby2 = p.semi_gauge_m * p.semi_gauge_m;
-        assert!(close(k[(ps1, ps1)], 4.0 * kp * lby2 + 2.0 * lby2 * (ka + kr)));
+        assert!(close(
+            k[(ps1, ps1)],
+            4.0 * kp * lby2 + 2.0 * lby2 * (ka + kr)
+        ));
         assert!(close(
             c[(z1, z1)],
             4.0 * p.primary_damping_ns_per_m + 2.0 * p.air_spring_damping_ns_per_m

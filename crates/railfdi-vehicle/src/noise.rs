@@ -1,7 +1,7 @@
 //! Sensor noise: independent Gaussian noise per channel, seeded.
 
-use rand::SeedableRng;
 use rand::RngExt;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 

@@ -119,7 +119,10 @@ impl VehicleParams {
     /// ```
     pub fn validate(&self) -> Result<(), VehicleError> {
         positive("carbody_mass_kg", self.carbody_mass_kg)?;
-        positive("carbody_pitch_inertia_kgm2", self.carbody_pitch_inertia_kgm2)?;
+        positive(
+            "carbody_pitch_inertia_kgm2",
+            self.carbody_pitch_inertia_kgm2,
+        )?;
         positive("carbody_roll_inertia_kgm2", self.carbody_roll_inertia_kgm2)?;
         positive("bogie_mass_kg", self.bogie_mass_kg)?;
         positive("bogie_pitch_inertia_kgm2", self.bogie_pitch_inertia_kgm2)?;
@@ -180,8 +183,10 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_named() {
-        let mut p = VehicleParams::default();
-        p.air_spring_damping_ns_per_m = f64::NAN;
+        let p = VehicleParams {
+            air_spring_damping_ns_per_m: f64::NAN,
+            ..VehicleParams::default()
+        };
         match p.validate() {
             Err(VehicleError::Negative { field, value }) => {
                 assert_eq!(field, "air_spring_damping_ns_per_m");
@@ -198,8 +203,10 @@ mod tests {
                 value: 0.0
             })
         );
-        let mut p = VehicleParams::default();
-        p.carbody_mass_kg = f64::INFINITY;
+        let p = VehicleParams {
+            carbody_mass_kg: f64::INFINITY,
+            ..VehicleParams::default()
+        };
         assert!(matches!(
             p.validate(),
             Err(VehicleError::NotPositive {

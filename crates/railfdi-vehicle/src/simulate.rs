@@ -465,7 +465,11 @@ impl Simulator {
     ///
     /// A non-finite input is rejected with its sample index and contact,
     /// and leaves the simulator unchanged.
-    pub fn push(&mut self, input: &WheelInput, out: &mut Accelerations) -> Result<(), VehicleError> {
+    pub fn push(
+        &mut self,
+        input: &WheelInput,
+        out: &mut Accelerations,
+    ) -> Result<(), VehicleError> {
         input.check(self.samples)?;
         let u1 = input.to_array();
         if self.samples > 0 {
@@ -546,7 +550,13 @@ impl Simulator {
     }
 
     #[inline]
-    fn advance(&self, part: &Part, x0: &[f64; P], u0: &[f64; N_INPUT], u1: &[f64; N_INPUT]) -> [f64; P] {
+    fn advance(
+        &self,
+        part: &Part,
+        x0: &[f64; P],
+        u0: &[f64; N_INPUT],
+        u1: &[f64; N_INPUT],
+    ) -> [f64; P] {
         let m = &self.mats[part.mats];
         let mut base = [0.0; P];
         mul_acc(&m.x, &x0[..N_STATE], &mut base);

@@ -54,7 +54,11 @@ fn case(law: DamperLaw, faults: FaultSchedule, variant: InputVariant) -> Vec<(St
 fn faults() -> FaultSchedule {
     FaultSchedule::new(vec![
         // off the sample grid: the step is split at the onset
-        Fault::new(DamperId::new(Bogie::Leading, Corner::FrontLeft), 0.25, 0.2503),
+        Fault::new(
+            DamperId::new(Bogie::Leading, Corner::FrontLeft),
+            0.25,
+            0.2503,
+        ),
         // on the grid
         Fault::new(DamperId::new(Bogie::Trailing, Corner::RearRight), 0.0, 0.4),
     ])
@@ -63,7 +67,11 @@ fn faults() -> FaultSchedule {
 
 #[test]
 fn linear_healthy_matches_rk4() {
-    for (name, e) in case(DamperLaw::Linear, FaultSchedule::healthy(), InputVariant::Consistent) {
+    for (name, e) in case(
+        DamperLaw::Linear,
+        FaultSchedule::healthy(),
+        InputVariant::Consistent,
+    ) {
         assert!(e < 1e-6, "{name}: {e:e}");
     }
 }

@@ -1,0 +1,140 @@
+//! Simulator throughput: 20 s of running at 1 kHz on the thesis vehicle.
+//!
+//! `cargo bench --bench vehicle`. Throughput is in samples per second; the
+//! real-time factor is that divided by 1000. The baseline in the same group
+//! steps the same exact discretisation with nalgebra's general `gemv`
+//! instead of the fixed-size kernels.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use nalgebra::{DMatrix, DVector};
+use railfdi::vehicle::discretise::FirstOrderHold;
+use railfdi::vehicle::excitation::WhiteVelocityTrack;
+use railfdi::vehicle::{
+    Accelerations, Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SimConfig, Simulator,
+    VehicleModel, VehicleParams, WheelInput,
+};
+
+const SAMPLES: usize = 20_000;
+
+fn case_4_12() -> FaultSchedule {
+    let lead = |c| DamperId::new(Bogie::Leading, c);
+    FaultSchedule::new(vec![
+        Fault::new(lead(Corner::FrontLeft), 0.5, 5.0),
+        Fault::new(lead(Corner::FrontRight), 0.5, 10.0),
+        Fault::new(lead(Corner::RearLeft), 0.5, 15.0),
+    ])
+    .expect("valid faults")
+}
+
+fn simulate(c: &mut Criterion) {
+    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+    let inputs = WhiteVelocityTrack::default()
+        .generate(model.params(), SAMPLES)
+        .expect("valid");
+    let mut group = c.benchmark_group("simulate_20s_1khz");
+    group.throughput(Throughput::Elements(SAMPLES as u64));
+    group.sample_size(30);
+
+    let cases = [
+        ("linear", DamperLaw::Linear, FaultSchedule::healthy()),
+        (
+            "bilinear",
+            DamperLaw::bilinear_thesis(),
+            FaultSchedule::healthy(),
+        ),
+        (
+            "bilinear_case_4_12",
+            DamperLaw::bilinear_thesis(),
+            case_4_12(),
+        ),
+    ];
+    for (name, law, faults) in cases {
+        let mut sim = Simulator::new(
+            &model,
+            SimConfig {
+                damper_law: law,
+                faults,
+                ..SimConfig::default()
+            },
+        )
+        .expect("valid");
+        group.bench_function(BenchmarkId::new("railfdi", name), |b| {
+            let mut out = Accelerations::default();
+            b.iter(|| {
+                sim.reset();
+                let mut acc = 0.0;
+                for w in &inputs {
+                    sim.push(black_box(w), &mut out).expect("finite");
+                    acc += out.bogies[0].bounce_mps2;
+                }
+                black_box(acc)
+            })
+        });
+    }
+
+    // Baseline: the same linear FOH step through nalgebra's gemv.
+    let ss = model.state_space(&model.healthy_damping());
+    let d = FirstOrderHold::new(&ss.a, &ss.b, 1e-3);
+    let rows = [16usize, 17, 18, 19, 20, 21];
+    let c_out = DMatrix::from_fn(6, 26, |i, j| ss.a[(rows[i], j)]);
+    let d_out = DMatrix::from_fn(6, 16, |i, j| ss.b[(rows[i], j)]);
+    let us: Vec<DVector<f64>> = inputs.iter().map(to_vector).collect();
+    group.bench_function(BenchmarkId::new("nalgebra_gemv_baseline", "linear"), |b| {
+        let mut x = DVector::zeros(26);
+        let mut x1 = DVector::zeros(26);
+        let mut y = DVector::zeros(6);
+        b.iter(|| {
+            x.fill(0.0);
+            let mut acc = 0.0;
+            for k in 1..us.len() {
+                x1.gemv(1.0, &d.phi, &x, 0.0);
+                x1.gemv(1.0, &d.gamma0, &us[k - 1], 1.0);
+                x1.gemv(1.0, &d.gamma1, &us[k], 1.0);
+                std::mem::swap(&mut x, &mut x1);
+                y.gemv(1.0, &c_out, &x, 0.0);
+                y.gemv(1.0, &d_out, &us[k], 1.0);
+                acc += y[0];
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
+fn to_vector(w: &WheelInput) -> DVector<f64> {
+    DVector::from_iterator(16, w.displacement_m.iter().chain(&w.velocity_mps).copied())
+}
+
+fn construct(c: &mut Criterion) {
+    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+    let mut group = c.benchmark_group("simulator_new");
+    group.sample_size(20);
+    for (name, law, faults) in [
+        ("linear", DamperLaw::Linear, FaultSchedule::healthy()),
+        (
+            "bilinear",
+            DamperLaw::bilinear_thesis(),
+            FaultSchedule::healthy(),
+        ),
+        (
+            "bilinear_case_4_12",
+            DamperLaw::bilinear_thesis(),
+            case_4_12(),
+        ),
+    ] {
+        let config = SimConfig {
+            damper_law: law,
+            faults,
+            ..SimConfig::default()
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| Simulator::new(&model, black_box(config.clone())).expect("valid"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, simulate, construct);
+criterion_main!(benches);
