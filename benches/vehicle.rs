@@ -28,16 +28,8 @@ fn case_4_12() -> FaultSchedule {
     .expect("valid faults")
 }
 
-fn simulate(c: &mut Criterion) {
-    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
-    let inputs = WhiteVelocityTrack::default()
-        .generate(model.params(), SAMPLES)
-        .expect("valid");
-    let mut group = c.benchmark_group("simulate_20s_1khz");
-    group.throughput(Throughput::Elements(SAMPLES as u64));
-    group.sample_size(30);
-
-    let cases = [
+fn cases() -> [(&'static str, DamperLaw, FaultSchedule); 3] {
+    [
         ("linear", DamperLaw::Linear, FaultSchedule::healthy()),
         (
             "bilinear",
@@ -49,8 +41,19 @@ fn simulate(c: &mut Criterion) {
             DamperLaw::bilinear_thesis(),
             case_4_12(),
         ),
-    ];
-    for (name, law, faults) in cases {
+    ]
+}
+
+fn simulate(c: &mut Criterion) {
+    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+    let inputs = WhiteVelocityTrack::default()
+        .generate(model.params(), SAMPLES)
+        .expect("valid");
+    let mut group = c.benchmark_group("simulate_20s_1khz");
+    group.throughput(Throughput::Elements(SAMPLES as u64));
+    group.sample_size(30);
+
+    for (name, law, faults) in cases() {
         let mut sim = Simulator::new(
             &model,
             SimConfig {
@@ -111,19 +114,7 @@ fn construct(c: &mut Criterion) {
     let model = VehicleModel::new(VehicleParams::default()).expect("valid");
     let mut group = c.benchmark_group("simulator_new");
     group.sample_size(20);
-    for (name, law, faults) in [
-        ("linear", DamperLaw::Linear, FaultSchedule::healthy()),
-        (
-            "bilinear",
-            DamperLaw::bilinear_thesis(),
-            FaultSchedule::healthy(),
-        ),
-        (
-            "bilinear_case_4_12",
-            DamperLaw::bilinear_thesis(),
-            case_4_12(),
-        ),
-    ] {
+    for (name, law, faults) in cases() {
         let config = SimConfig {
             damper_law: law,
             faults,

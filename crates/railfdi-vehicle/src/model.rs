@@ -57,6 +57,20 @@ pub enum Output {
 }
 
 impl Output {
+    /// The nine body accelerations the simulator reports: carbody bounce,
+    /// pitch, roll, then [`Output::SENSOR_BOXES`].
+    pub const BODIES: [Output; 9] = [
+        Output::Dof(Dof::CarbodyBounce),
+        Output::Dof(Dof::CarbodyPitch),
+        Output::Dof(Dof::CarbodyRoll),
+        Output::SENSOR_BOXES[0],
+        Output::SENSOR_BOXES[1],
+        Output::SENSOR_BOXES[2],
+        Output::SENSOR_BOXES[3],
+        Output::SENSOR_BOXES[4],
+        Output::SENSOR_BOXES[5],
+    ];
+
     /// The sensor-box channels of both bogies: leading bounce, pitch, roll,
     /// then trailing bounce, pitch, roll.
     pub const SENSOR_BOXES: [Output; 6] = [

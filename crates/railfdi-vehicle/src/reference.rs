@@ -13,7 +13,7 @@
 
 use crate::damper::{DamperLaw, FaultSchedule};
 use crate::error::VehicleError;
-use crate::geometry::{Dof, N_DAMPER, N_INPUT, N_STATE};
+use crate::geometry::{N_DAMPER, N_INPUT, N_STATE};
 use crate::model::{Output, VehicleModel};
 use crate::simulate::{Accelerations, BodyAcceleration, Response, WheelInput};
 
@@ -40,18 +40,7 @@ pub fn simulate_rk4(
     law.validate()?;
     let healthy = model.healthy_damping();
     let ss = model.state_space(&healthy);
-    let outputs = [
-        Output::Dof(Dof::CarbodyBounce),
-        Output::Dof(Dof::CarbodyPitch),
-        Output::Dof(Dof::CarbodyRoll),
-        Output::SENSOR_BOXES[0],
-        Output::SENSOR_BOXES[1],
-        Output::SENSOR_BOXES[2],
-        Output::SENSOR_BOXES[3],
-        Output::SENSOR_BOXES[4],
-        Output::SENSOR_BOXES[5],
-    ];
-    let (c, d, fo) = model.output_matrices(&ss, &outputs);
+    let (c, d, fo) = model.output_matrices(&ss, &Output::BODIES);
     let dense = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())
             .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
@@ -60,15 +49,7 @@ pub fn simulate_rk4(
     let (a, b, e) = (dense(&ss.a), dense(&ss.b), dense(&ss.e));
     let (c, d, fo) = (dense(&c), dense(&d), dense(&fo));
 
-    let us: Vec<[f64; N_INPUT]> = inputs
-        .iter()
-        .map(|w| {
-            let mut u = [0.0; N_INPUT];
-            u[..N_DAMPER].copy_from_slice(&w.displacement_m);
-            u[N_DAMPER..].copy_from_slice(&w.velocity_mps);
-            u
-        })
-        .collect();
+    let us: Vec<[f64; N_INPUT]> = inputs.iter().map(|w| w.to_array()).collect();
 
     // Corner force beyond the healthy linear damping at time t.
     let force = |x: &[f64], u: &[f64], t: f64| -> [f64; N_DAMPER] {
@@ -82,18 +63,8 @@ pub fn simulate_rk4(
     };
     let deriv = |x: &[f64], u: &[f64], t: f64, out: &mut [f64]| {
         let f = force(x, u, t);
-        for i in 0..N_STATE {
-            let mut s = 0.0;
-            for j in 0..N_STATE {
-                s += a[i][j] * x[j];
-            }
-            for j in 0..N_INPUT {
-                s += b[i][j] * u[j];
-            }
-            for j in 0..N_DAMPER {
-                s += e[i][j] * f[j];
-            }
-            out[i] = s;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = affine(&a[i], &b[i], &e[i], x, u, &f);
         }
     };
     let dt = 1.0 / sample_rate_hz;
@@ -107,17 +78,7 @@ pub fn simulate_rk4(
         let f = force(x, u, t);
         let mut y = [0.0; 9];
         for (i, yi) in y.iter_mut().enumerate() {
-            let mut s = 0.0;
-            for j in 0..N_STATE {
-                s += c[i][j] * x[j];
-            }
-            for j in 0..N_INPUT {
-                s += d[i][j] * u[j];
-            }
-            for j in 0..N_DAMPER {
-                s += fo[i][j] * f[j];
-            }
-            *yi = s;
+            *yi = affine(&c[i], &d[i], &fo[i], x, u, &f);
         }
         let body = |k: usize| BodyAcceleration {
             bounce_mps2: y[k],
@@ -179,4 +140,10 @@ pub fn simulate_rk4(
         emit(&x, u1, n as f64 * dt, &mut r);
     }
     Ok(r)
+}
+
+/// `a·x + b·u + e·f` for one row of each matrix.
+fn affine(a: &[f64], b: &[f64], e: &[f64], x: &[f64], u: &[f64], f: &[f64]) -> f64 {
+    let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).map(|(p, q)| p * q).sum::<f64>();
+    dot(a, x) + dot(b, u) + dot(e, f)
 }

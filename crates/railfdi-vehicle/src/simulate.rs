@@ -54,7 +54,8 @@ pub struct WheelInput {
 }
 
 impl WheelInput {
-    fn to_array(self) -> [f64; N_INPUT] {
+    /// `[displacement; velocity]`, the model's input vector `u`.
+    pub(crate) fn to_array(self) -> [f64; N_INPUT] {
         let mut u = [0.0; N_INPUT];
         u[..N_DAMPER].copy_from_slice(&self.displacement_m);
         u[N_DAMPER..].copy_from_slice(&self.velocity_mps);
@@ -326,18 +327,7 @@ impl Simulator {
                 asym[j] = healthy[j] * remaining[j] * law.half_asymmetry();
             }
             let ss = model.state_space(&base);
-            let outputs = [
-                Output::Dof(Dof::CarbodyBounce),
-                Output::Dof(Dof::CarbodyPitch),
-                Output::Dof(Dof::CarbodyRoll),
-                Output::SENSOR_BOXES[0],
-                Output::SENSOR_BOXES[1],
-                Output::SENSOR_BOXES[2],
-                Output::SENSOR_BOXES[3],
-                Output::SENSOR_BOXES[4],
-                Output::SENSOR_BOXES[5],
-            ];
-            let (c, d, f) = model.output_matrices(&ss, &outputs);
+            let (c, d, f) = model.output_matrices(&ss, &Output::BODIES);
             let mut out = Vec::with_capacity(N_STATE + N_W);
             for (m, ncols) in [(&c, N_STATE), (&d, N_INPUT), (&f, N_DAMPER)] {
                 for j in 0..ncols {
