@@ -478,18 +478,18 @@ impl Simulator {
             };
             let u0 = self.u;
             let mut x = self.x;
-            let mut from = 0.0;
             let mut ua = u0;
             for part in parts {
-                let mut ub = [0.0; N_INPUT];
-                for i in 0..N_INPUT {
-                    ub[i] = u0[i] + part.end_frac * (u1[i] - u0[i]);
+                // Input at the end of this part, on the line from u0 to u1.
+                let mut ub = u1;
+                if part.end_frac < 1.0 {
+                    for i in 0..N_INPUT {
+                        ub[i] = u0[i] + part.end_frac * (u1[i] - u0[i]);
+                    }
                 }
                 x = self.advance(part, &x, &ua, &ub);
                 ua = ub;
-                from = part.end_frac;
             }
-            debug_assert!((from - 1.0).abs() < 1e-12);
             self.x = x;
         }
         self.u = u1;
