@@ -6,6 +6,7 @@
 //!
 //! * [`vehicle`]: the 13-DoF vertical vehicle of the thesis, dampers,
 //!   faults, modal analysis, side-view bogie and simulator.
+//! * [`track`]: vertical track irregularity spectra (thesis, FRA, ERRI).
 //!
 //! ```
 //! use railfdi::vehicle::{VehicleModel, VehicleParams};
@@ -15,6 +16,7 @@
 //! # Ok::<(), railfdi::vehicle::VehicleError>(())
 //! ```
 
+pub use railfdi_track as track;
 pub use railfdi_vehicle as vehicle;
 
 /// The README's code, compiled and run as a doctest so it stays true.

@@ -1,0 +1,320 @@
+//! Track irregularity spectra with their constants, units and sources.
+
+use std::f64::consts::PI;
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrackError {
+    /// A value that must be finite and positive is not.
+    #[error("`{field}` must be finite and > 0, got {value}")]
+    NotPositive {
+        /// Name of the value.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A band whose lower edge is not below its upper edge.
+    #[error("band must have 0 < low < high, got low = {low}, high = {high} rad/m")]
+    Band {
+        /// Lower edge, rad/m.
+        low: f64,
+        /// Upper edge, rad/m.
+        high: f64,
+    },
+}
+
+fn positive(field: &'static str, value: f64) -> Result<f64, TrackError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(TrackError::NotPositive { field, value })
+    }
+}
+
+/// US Federal Railroad Administration track classes 1 (worst) to 6 (best).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FraClass {
+    /// Class 1.
+    Class1,
+    /// Class 2.
+    Class2,
+    /// Class 3.
+    Class3,
+    /// Class 4.
+    Class4,
+    /// Class 5.
+    Class5,
+    /// Class 6.
+    Class6,
+}
+
+impl FraClass {
+    /// All six classes, 1 to 6.
+    pub const ALL: [FraClass; 6] = [
+        FraClass::Class1,
+        FraClass::Class2,
+        FraClass::Class3,
+        FraClass::Class4,
+        FraClass::Class5,
+        FraClass::Class6,
+    ];
+
+    /// Vertical roughness `A_v` in cm²·rad/m (SPEC §3).
+    pub const fn roughness_cm2_rad_per_m(self) -> f64 {
+        match self {
+            FraClass::Class1 => 1.2107,
+            FraClass::Class2 => 1.0181,
+            FraClass::Class3 => 0.6816,
+            FraClass::Class4 => 0.5376,
+            FraClass::Class5 => 0.2095,
+            FraClass::Class6 => 0.0339,
+        }
+    }
+}
+
+/// ERRI B176 vertical levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErriLevel {
+    /// Low irregularity, `A_v = 4.032e-7` m²·rad/m.
+    Low,
+    /// High irregularity, `A_v = 1.080e-6` m²·rad/m.
+    High,
+}
+
+/// FRA shape constant `k`.
+pub const FRA_K: f64 = 0.25;
+/// FRA critical wavenumber `Ω_c`, rad/m.
+pub const FRA_CRITICAL_RAD_PER_M: f64 = 0.8245;
+/// ERRI B176 critical wavenumber `Ω_c`, rad/m.
+pub const ERRI_CRITICAL_RAD_PER_M: f64 = 0.8246;
+/// ERRI B176 low-wavenumber corner `Ω_r`, rad/m.
+pub const ERRI_CORNER_RAD_PER_M: f64 = 0.0206;
+
+/// A one-sided vertical irregularity density `S(Ω)` in m²/(rad/m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackSpectrum {
+    /// Thesis eq 2.38: `S = A_v / Ω²`, `A_v` in m²·rad/m. The track
+    /// velocity at speed `V` is then white with one-sided density `A_v V`
+    /// in (m/s)²/(rad/s).
+    Thesis {
+        /// Roughness `A_v`, m²·rad/m.
+        roughness_m2_rad_per_m: f64,
+    },
+    /// Thesis eq 2.37: `S = 2π A_v Ω_c² / (Ω² (Ω² + Ω_c²))`.
+    ThesisCritical {
+        /// Roughness `A_v`, m²·rad/m.
+        roughness_m2_rad_per_m: f64,
+        /// Critical wavenumber `Ω_c`, rad/m.
+        critical_rad_per_m: f64,
+    },
+    /// FRA class: `S = k A_v Ω_c² / (Ω² (Ω² + Ω_c²))` with `k = 0.25`,
+    /// `Ω_c = 0.8245` rad/m and `A_v` of the class converted from cm² to m²
+    /// (constants as in SPEC §3, after the FRA track-class spectra used
+    /// throughout the vehicle-dynamics literature).
+    Fra(FraClass),
+    /// ERRI B176: `S = A_v Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))`, `Ω_c = 0.8246`,
+    /// `Ω_r = 0.0206` rad/m (ERRI B176 report, constants as in SPEC §3).
+    Erri(ErriLevel),
+}
+
+impl TrackSpectrum {
+    /// Checks the spectrum's own parameters.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        match *self {
+            TrackSpectrum::Thesis {
+                roughness_m2_rad_per_m,
+            } => positive("roughness_m2_rad_per_m", roughness_m2_rad_per_m).map(|_| ()),
+            TrackSpectrum::ThesisCritical {
+                roughness_m2_rad_per_m,
+                critical_rad_per_m,
+            } => {
+                positive("roughness_m2_rad_per_m", roughness_m2_rad_per_m)?;
+                positive("critical_rad_per_m", critical_rad_per_m).map(|_| ())
+            }
+            TrackSpectrum::Fra(_) | TrackSpectrum::Erri(_) => Ok(()),
+        }
+    }
+
+    /// Shape of the density as `a / ((Ω² + r²)(Ω² + c²))` (with `c = ∞`
+    /// meaning the second factor is absent): `(a, r, c)`.
+    fn shape(&self) -> (f64, f64, f64) {
+        match *self {
+            TrackSpectrum::Thesis {
+                roughness_m2_rad_per_m,
+            } => (roughness_m2_rad_per_m, 0.0, f64::INFINITY),
+            TrackSpectrum::ThesisCritical {
+                roughness_m2_rad_per_m,
+                critical_rad_per_m: c,
+            } => (2.0 * PI * roughness_m2_rad_per_m * c * c, 0.0, c),
+            TrackSpectrum::Fra(class) => {
+                let c = FRA_CRITICAL_RAD_PER_M;
+                (
+                    FRA_K * class.roughness_cm2_rad_per_m() * 1e-4 * c * c,
+                    0.0,
+                    c,
+                )
+            }
+            TrackSpectrum::Erri(level) => {
+                let a = match level {
+                    ErriLevel::Low => 4.032e-7,
+                    ErriLevel::High => 1.080e-6,
+                };
+                let c = ERRI_CRITICAL_RAD_PER_M;
+                (a * c * c, ERRI_CORNER_RAD_PER_M, c)
+            }
+        }
+    }
+
+    /// `S(Ω)` in m²/(rad/m) at wavenumber `Ω` (rad/m, > 0).
+    pub fn density_distance(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
+        self.validate()?;
+        let w = positive("omega_rad_per_m", omega_rad_per_m)?;
+        let (a, r, c) = self.shape();
+        let second = if c.is_infinite() { 1.0 } else { w * w + c * c };
+        Ok(a / ((w * w + r * r) * second))
+    }
+
+    /// `S(ω) = S(ω / V) / V` in m²/(rad/s) at angular frequency `ω` (rad/s)
+    /// and speed `V` (m/s), thesis eq 2.35-2.36.
+    pub fn density_time(&self, omega_rad_per_s: f64, speed_mps: f64) -> Result<f64, TrackError> {
+        let v = positive("speed_mps", speed_mps)?;
+        let w = positive("omega_rad_per_s", omega_rad_per_s)?;
+        Ok(self.density_distance(w / v)? / v)
+    }
+
+    /// Profile variance over the wavenumber band `[low, high]` rad/m,
+    /// `∫ S(Ω) dΩ`, in closed form.
+    pub fn variance_m2(&self, low_rad_per_m: f64, high_rad_per_m: f64) -> Result<f64, TrackError> {
+        self.validate()?;
+        let (lo, hi) = (low_rad_per_m, high_rad_per_m);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+            return Err(TrackError::Band { low: lo, high: hi });
+        }
+        let (a, r, c) = self.shape();
+        // ∫ dΩ/(Ω² + q²) = atan(Ω/q)/q, or -1/Ω for q = 0.
+        let prim = |q: f64| -> f64 {
+            if q == 0.0 {
+                1.0 / lo - 1.0 / hi
+            } else {
+                ((hi / q).atan() - (lo / q).atan()) / q
+            }
+        };
+        Ok(if c.is_infinite() {
+            a * prim(r)
+        } else {
+            // partial fractions: 1/((Ω²+r²)(Ω²+c²)) = (1/(c²-r²)) (1/(Ω²+r²) - 1/(Ω²+c²))
+            a / (c * c - r * r) * (prim(r) - prim(c))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all() -> Vec<TrackSpectrum> {
+        let mut v = vec![
+            TrackSpectrum::Thesis {
+                roughness_m2_rad_per_m: 1e-7,
+            },
+            TrackSpectrum::ThesisCritical {
+                roughness_m2_rad_per_m: 1e-7,
+                critical_rad_per_m: 0.8,
+            },
+            TrackSpectrum::Erri(ErriLevel::Low),
+            TrackSpectrum::Erri(ErriLevel::High),
+        ];
+        v.extend(FraClass::ALL.map(TrackSpectrum::Fra));
+        v
+    }
+
+    /// Composite Simpson on a logarithmic grid: ∫ f(Ω) dΩ = ∫ f(e^u) e^u du.
+    fn integrate(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+        let n = 20_000;
+        let (a, b) = (lo.ln(), hi.ln());
+        let h = (b - a) / n as f64;
+        let g = |u: f64| f(u.exp()) * u.exp();
+        let mut s = g(a) + g(b);
+        for i in 1..n {
+            s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(a + i as f64 * h);
+        }
+        s * h / 3.0
+    }
+
+    #[test]
+    fn closed_form_variance_matches_numeric_integral() {
+        let (lo, hi) = (2.0 * PI / 100.0, 2.0 * PI / 0.5);
+        for s in all() {
+            let exact = s.variance_m2(lo, hi).expect("valid");
+            let num = integrate(|w| s.density_distance(w).expect("valid"), lo, hi);
+            assert!((exact / num - 1.0).abs() < 1e-9, "{s:?}: {exact} vs {num}");
+        }
+    }
+
+    #[test]
+    fn time_density_carries_the_same_variance() {
+        let (lo, hi) = (2.0 * PI / 100.0, 2.0 * PI / 0.5);
+        for s in all() {
+            for v in [20.0, 50.0, 80.0] {
+                let num = integrate(|w| s.density_time(w, v).expect("valid"), v * lo, v * hi);
+                let exact = s.variance_m2(lo, hi).expect("valid");
+                assert!((num / exact - 1.0).abs() < 1e-9, "{s:?} at {v} m/s");
+            }
+        }
+    }
+
+    #[test]
+    fn fra_classes_get_smoother_with_class_number() {
+        let w = 1.0;
+        let d: Vec<f64> = FraClass::ALL
+            .iter()
+            .map(|c| TrackSpectrum::Fra(*c).density_distance(w).expect("valid"))
+            .collect();
+        assert!(d.windows(2).all(|p| p[0] > p[1]));
+        // FRA class 4 at 1 rad/m by hand: 0.25 * 0.5376e-4 * 0.8245² / (1 * (1 + 0.8245²))
+        let by_hand = 0.25 * 0.5376e-4 * 0.8245f64.powi(2) / (1.0 + 0.8245f64.powi(2));
+        assert!((d[3] - by_hand).abs() < 1e-18);
+    }
+
+    #[test]
+    fn thesis_velocity_is_white() {
+        // S_z(ω) = A_v V / ω², so S_ż(ω) = ω² S_z(ω) = A_v V at every ω.
+        let s = TrackSpectrum::Thesis {
+            roughness_m2_rad_per_m: 2e-7,
+        };
+        for w in [1.0, 10.0, 300.0] {
+            let sv = w * w * s.density_time(w, 50.0).expect("valid");
+            assert!((sv - 2e-7 * 50.0).abs() < 1e-18);
+        }
+    }
+
+    #[test]
+    fn bad_input_is_named() {
+        let s = TrackSpectrum::Fra(FraClass::Class1);
+        assert_eq!(
+            s.density_time(1.0, 0.0),
+            Err(TrackError::NotPositive {
+                field: "speed_mps",
+                value: 0.0
+            })
+        );
+        assert_eq!(
+            s.variance_m2(2.0, 1.0),
+            Err(TrackError::Band {
+                low: 2.0,
+                high: 1.0
+            })
+        );
+        let bad = TrackSpectrum::Thesis {
+            roughness_m2_rad_per_m: f64::NAN,
+        };
+        assert!(matches!(
+            bad.density_distance(1.0),
+            Err(TrackError::NotPositive {
+                field: "roughness_m2_rad_per_m",
+                ..
+            })
+        ));
+    }
+}
