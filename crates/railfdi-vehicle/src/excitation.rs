@@ -14,7 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::error::VehicleError;
+use crate::error::{non_negative, positive, VehicleError};
 use crate::geometry::{Bogie, Corner, DamperId};
 use crate::params::VehicleParams;
 use crate::simulate::WheelInput;
@@ -82,23 +82,11 @@ impl WhiteVelocityTrack {
 
     /// `n` samples of wheel inputs for a vehicle with parameters `p`.
     pub fn generate(&self, p: &VehicleParams, n: usize) -> Result<Vec<WheelInput>, VehicleError> {
-        for (field, v) in [
-            ("speed_mps", self.speed_mps),
-            ("sample_rate_hz", self.sample_rate_hz),
-            ("lowpass_hz", self.lowpass_hz),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(VehicleError::NotPositive { field, value: v });
-            }
-        }
-        for (field, v) in [
-            ("velocity_rms_mps", self.velocity_rms_mps),
-            ("right_rail_fraction", self.right_rail_fraction),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(VehicleError::Negative { field, value: v });
-            }
-        }
+        positive("speed_mps", self.speed_mps)?;
+        positive("sample_rate_hz", self.sample_rate_hz)?;
+        positive("lowpass_hz", self.lowpass_hz)?;
+        non_negative("velocity_rms_mps", self.velocity_rms_mps)?;
+        non_negative("right_rail_fraction", self.right_rail_fraction)?;
         let delays = self.wheelset_delays(p);
         let len = n + delays[3];
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
