@@ -22,9 +22,10 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use railfdi::detect::{
-    calibrate_signatures, Calibration, DetectError, DetectorConfig, DetectorKind, Frame,
-    IndicatorSeries, Monitor, Rule, Scenario, Signatures,
+    Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries, Monitor, Rule,
+    Signatures,
 };
+use railfdi::sim::{calibrate_signatures, Scenario, SimError};
 use railfdi::track::InputVariant;
 use railfdi::vehicle::{Bogie, Corner};
 
@@ -65,7 +66,7 @@ fn delay_after_onset(
     cal: &Calibration,
     series: &IndicatorSeries,
 ) -> Result<(Option<f64>, usize), DetectError> {
-    let alarms = Monitor::new(cal.clone())?.scan(series);
+    let alarms = Monitor::new(cal.clone())?.scan(series)?;
     let delay = alarms
         .iter()
         .find(|a| a.time_s >= ONSET_S)
@@ -80,7 +81,7 @@ fn evaluate(
     series: &IndicatorSeries,
 ) -> Result<Result50, DetectError> {
     let (delay, early) = delay_after_onset(cal, series)?;
-    let (observed, _) = series.mean_between(ONSET_S + 2.2, f64::INFINITY);
+    let (observed, _) = series.mean_between(ONSET_S + series.timing.settle_s(), f64::INFINITY);
     let iso = sig.isolate(&observed)?;
     let z = cal.baseline.z_scores(&observed);
     let j = (0..z.len())
@@ -139,7 +140,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     }
     println!(
         "\nisolation and remaining damping: fault signatures simulated at 50 m/s (75/50/25/0 %), matched to the mean indicators from {:.1} s on",
-        ONSET_S + 2.2
+        ONSET_S + DetectorConfig::default().timing().settle_s()
     );
     Ok(())
 }
@@ -151,7 +152,7 @@ fn table(
 ) -> Result<(), Box<dyn std::error::Error>> {
     let healthy_s = 60.0 * args.minutes;
     let base = |speed: f64| Scenario::thesis(speed, variant);
-    let long = |speed: f64, seed: u64| -> Result<Vec<Frame>, DetectError> {
+    let long = |speed: f64, seed: u64| -> Result<Vec<Frame>, SimError> {
         let [lead, _] = Scenario {
             duration_s: healthy_s,
             seed,
@@ -160,7 +161,7 @@ fn table(
         .simulate()?;
         Ok(lead)
     };
-    let fault = |speed: f64| -> Result<Vec<Frame>, DetectError> {
+    let fault = |speed: f64| -> Result<Vec<Frame>, SimError> {
         let [lead, _] = Scenario {
             seed: 77,
             ..base(speed)?.with_fault(Bogie::Leading, Corner::FrontLeft, 0.5, ONSET_S)?
@@ -183,16 +184,15 @@ fn table(
             },
             Bogie::Leading,
             &LEVELS,
-            2.2,
         )?;
         let f50 = make()?.run(&fault50);
         let f25 = make()?.run(&fault25);
         let healthy25 = make()?.run(&check25);
         for (label, series) in [("50 m/s", &h50), ("50 + 25 m/s", &pooled)] {
-            let cal = Calibration::fit(series, Rule::Immediate, RATE_PER_HOUR, 4.0)?;
+            let cal = Calibration::fit(series, Rule::Immediate, RATE_PER_HOUR)?;
             let a = evaluate(kind, &cal, &sig, &f50)?;
             let b = evaluate(kind, &cal, &sig, &f25)?;
-            let false25 = Monitor::new(cal.clone())?.scan(&healthy25).len();
+            let false25 = Monitor::new(cal.clone())?.scan(&healthy25)?.len();
             let held = false25 == 0
                 && b.early == 0
                 && b.delay.is_some_and(|d| d <= 2.5)

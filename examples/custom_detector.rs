@@ -5,16 +5,19 @@
 //! `cargo run --release --example custom_detector`: the custom detector
 //! measures the share of each corner's vibration energy that lies in the
 //! band of the bogie modes (8-16 Hz, thesis Table 2.2), a normalised
-//! indicator: a weaker damper lets its corner resonate more.
+//! indicator: a weaker damper lets its corner resonate more. It takes its
+//! frames through the built-ins' input stage (`InputStage`: finite values,
+//! a usable speed, the prefilter, the wheelbase lag), so a bad frame is a
+//! gap exactly as for them.
 
 use std::process::ExitCode;
 
 use railfdi::detect::{
-    calibrate_signatures, Calibration, DetectError, Detector, DetectorConfig, DetectorKind, Frame,
-    Monitor, Rule, Scenario,
+    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, Frame, InputStage, Monitor,
+    Prefilter, Rule, Timing,
 };
-use railfdi::signal::corners::BogieGeometry;
 use railfdi::signal::iir::{AnalogSection, Biquad};
+use railfdi::sim::{calibrate_signatures, Scenario};
 use railfdi::signal::sliding::SlidingMoments;
 use railfdi::track::InputVariant;
 use railfdi::vehicle::{Bogie, Corner};
@@ -22,24 +25,26 @@ use railfdi::vehicle::{Bogie, Corner};
 /// Share of each corner's mean-square acceleration in the 8-16 Hz band.
 #[derive(Debug, Clone)]
 struct ModeBandShare {
-    geometry: BogieGeometry,
-    sample_rate_hz: f64,
+    stage: InputStage,
     band: [Biquad; 4],
     band_ms: [SlidingMoments; 4],
     total_ms: [SlidingMoments; 4],
     out: [f64; 4],
     names: Vec<String>,
-    offered: u64,
 }
 
 impl ModeBandShare {
     fn new(config: &DetectorConfig) -> Result<Self, DetectError> {
+        // the band filter is the detector's own; the stage only checks
+        let stage = InputStage::new(DetectorConfig {
+            prefilter: Prefilter::None,
+            ..*config
+        })?;
         let section = AnalogSection::bandpass(8.0, 16.0)?;
         let filter = Biquad::from_analog(&section, config.sample_rate_hz)?;
         let window = SlidingMoments::new(config.window_samples())?;
         Ok(Self {
-            geometry: config.geometry,
-            sample_rate_hz: config.sample_rate_hz,
+            stage,
             band: [filter; 4],
             band_ms: std::array::from_fn(|_| window.clone()),
             total_ms: std::array::from_fn(|_| window.clone()),
@@ -48,7 +53,6 @@ impl ModeBandShare {
                 .iter()
                 .map(|c| format!("mode_share_{c}"))
                 .collect(),
-            offered: 0,
         })
     }
 }
@@ -62,22 +66,20 @@ impl Detector for ModeBandShare {
         &self.names
     }
 
-    fn sample_rate_hz(&self) -> f64 {
-        self.sample_rate_hz
+    fn timing(&self) -> Timing {
+        self.stage.timing()
     }
 
     fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
-        self.offered += 1;
-        if let Some(value) = frame.bpr().into_iter().find(|v| !v.is_finite()) {
-            // the built-ins' policy: a bad frame is a gap
-            self.reset();
-            return Err(DetectError::NonFinite {
-                index: self.offered - 1,
-                channel: "bounce/pitch/roll",
-                value,
-            });
-        }
-        let corners = self.geometry.to_corners(frame.bpr());
+        let prepared = match self.stage.prepare(frame) {
+            Ok(p) => p,
+            Err(e) => {
+                // the built-ins' policy: a bad frame is a gap
+                self.reset();
+                return Err(e);
+            }
+        };
+        let corners = self.stage.config().geometry.to_corners(prepared.bpr);
         for (i, c) in corners.into_iter().enumerate() {
             let b = self.band[i].process(c);
             self.band_ms[i].push(b)?;
@@ -99,6 +101,7 @@ impl Detector for ModeBandShare {
     }
 
     fn reset(&mut self) {
+        self.stage.reset();
         self.band.iter_mut().for_each(Biquad::reset);
         self.band_ms.iter_mut().for_each(SlidingMoments::reset);
         self.total_ms.iter_mut().for_each(SlidingMoments::reset);
@@ -149,7 +152,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     println!("| detector | healthy level | alarm after onset | isolated | remaining |");
     println!("| --- | --- | --- | --- | --- |");
     for (label, make) in &detectors {
-        let cal = Calibration::fit(&make()?.run(&healthy), Rule::Immediate, 0.01, 4.0)?;
+        let cal = Calibration::fit(&make()?.run(&healthy), Rule::Immediate, 0.01)?;
         let sig = calibrate_signatures(
             make.as_ref(),
             &Scenario {
@@ -158,16 +161,17 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             },
             Bogie::Leading,
             &[0.75, 0.5, 0.25, 0.0],
-            2.2,
         )?;
         let series = make()?.run(&faulty);
         let alarm = Monitor::new(cal.clone())?
-            .scan(&series)
+            .scan(&series)?
             .into_iter()
             .find(|a| a.time_s >= 5.0)
             .map_or("none".to_string(), |a| format!("{:.2} s", a.time_s - 5.0));
-        let (observed, _) = series.mean_between(7.2, f64::INFINITY);
-        let iso = sig.isolate(&observed)?;
+        let iso = sig
+            .isolate_after(&series, 5.0)?
+            .ok_or("the run ends within a window of the onset")?
+            .isolation;
         let level: Vec<String> = cal
             .baseline
             .mean

@@ -8,9 +8,12 @@
 //!   faults, modal analysis, side-view bogie and simulator.
 //! * [`track`]: vertical track irregularity spectra (thesis, FRA, ERRI),
 //!   random profiles in distance, speed profiles, wheel inputs.
+//! * [`sim`]: scenarios (vehicle, faults, track, speed, noise) simulated to
+//!   sensor-box frames, and the runs behind fault signatures.
 //! * [`detect`]: the `Detector` trait, five detectors, calibrated
-//!   decisions and isolation.
-//! * [`eval`]: reproduction of the thesis's tables and figures.
+//!   decisions, isolation and stored calibrations.
+//! * [`eval`] (default feature `eval`): reproduction of the thesis's tables
+//!   and figures, the Monte Carlo scenario suite, charts.
 //! * [`signal`]: the thesis notch and other biquads, drift-free sliding
 //!   variance and cross-correlation, FFT correlation, corner accelerations,
 //!   relative variance, time-to-distance resampling, Welch PSD.
@@ -24,8 +27,10 @@
 //! ```
 
 pub use railfdi_detect as detect;
+#[cfg(feature = "eval")]
 pub use railfdi_eval as eval;
 pub use railfdi_signal as signal;
+pub use railfdi_sim as sim;
 pub use railfdi_track as track;
 pub use railfdi_vehicle as vehicle;
 

@@ -2,9 +2,13 @@
 
 use std::path::PathBuf;
 
-use railfdi_detect::{calibrate_signatures, Calibration, DetectorConfig, DetectorKind, Scenario};
+use railfdi_detect::{
+    CalibratedSignatures, Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
+    DetectorSpec, Rule,
+};
+use railfdi_sim::{calibrate_signatures, Scenario};
+use railfdi_vehicle::Bogie;
 
-use crate::calibration_file::{parse_rule, CalibrationFile, SignatureFile};
 use crate::recording;
 use crate::scenario::parse_input;
 
@@ -19,17 +23,21 @@ pub(crate) struct Args {
     out: PathBuf,
     /// Detector: rms, variance, ccf_value, ccf_coefficient, relative_variance.
     #[arg(long, default_value = "ccf_coefficient")]
-    detector: String,
-    /// Bogie whose columns to read: 1 (bounce,pitch,roll) or 2 (bounce2,...).
-    #[arg(long, default_value_t = 1)]
-    bogie: u8,
+    detector: DetectorKind,
+    /// Bogie whose columns to read: 1 or leading (bounce,pitch,roll), 2 or
+    /// trailing (bounce2,...).
+    #[arg(long, default_value = "1")]
+    bogie: Bogie,
+    /// Running window of the detector, s (the thesis's 2 s by default).
+    #[arg(long, default_value_t = 2.0)]
+    window_s: f64,
     /// Target false alarms per hour of running.
     #[arg(long, default_value_t = 0.01)]
     false_alarms_per_hour: f64,
     /// Alarm rule: immediate, persistence:N (N consecutive samples above the
     /// threshold) or cusum:D (CUSUM with drift D σ).
     #[arg(long, default_value = "immediate")]
-    rule: String,
+    rule: Rule,
     /// Fault signatures for isolation, simulated on the thesis vehicle at the
     /// recording's mean speed with this track input (consistent, thesis), or
     /// `none`.
@@ -38,15 +46,6 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    if args.bogie != 1 && args.bogie != 2 {
-        return Err(format!("--bogie must be 1 or 2, got {}", args.bogie).into());
-    }
-    let kind = DetectorKind::from_name(&args.detector).ok_or_else(|| {
-        format!(
-            "unknown detector `{}`; one of rms, variance, ccf_value, ccf_coefficient, relative_variance",
-            args.detector
-        )
-    })?;
     let rec = recording::read(&args.input, args.bogie)?;
     println!(
         "read {} rows from {} ({:.0} Hz)",
@@ -54,11 +53,15 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         args.input.display(),
         rec.sample_rate_hz
     );
-    let config = DetectorConfig {
-        sample_rate_hz: rec.sample_rate_hz,
-        ..DetectorConfig::default()
-    };
-    let make = || kind.build_default(config);
+    let spec = DetectorSpec::with_default_prefilter(
+        args.detector,
+        DetectorConfig {
+            sample_rate_hz: rec.sample_rate_hz,
+            window_s: args.window_s,
+            ..DetectorConfig::default()
+        },
+    );
+    let make = || spec.build();
     let series = make()?.run(&rec.frames);
     if !series.gaps.is_empty() {
         println!(
@@ -67,12 +70,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             series.gaps[0].1
         );
     }
-    let block_s = 2.0 * config.window_s;
-    let rule = parse_rule(&args.rule)?;
-    let cal = Calibration::fit(&series, rule, args.false_alarms_per_hour, block_s)?;
+    let cal = Calibration::fit(&series, args.rule, args.false_alarms_per_hour)?;
     println!(
-        "{}: threshold {:.2} for {} false alarms/h (largest statistic in the healthy data {:.2}, {:.2} h)",
-        kind.name(),
+        "{}: {} s window, threshold {:.2} for {} false alarms/h (largest statistic in the healthy data {:.2}, {:.2} h)",
+        args.detector,
+        args.window_s,
         cal.threshold,
         args.false_alarms_per_hour,
         cal.calibration_max,
@@ -88,42 +90,17 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             sample_rate_hz: rec.sample_rate_hz,
             ..Scenario::thesis(speed, variant)?
         };
-        let bogie = if args.bogie == 2 {
-            railfdi_vehicle::Bogie::Trailing
-        } else {
-            railfdi_vehicle::Bogie::Leading
-        };
         let levels = [0.75, 0.5, 0.25, 0.0];
-        let sig = calibrate_signatures(&make, &base, bogie, &levels, config.window_s + 0.2)?;
-        println!(
-            "fault signatures simulated at {speed:.1} m/s ({} input, 75/50/25/0 %)",
+        let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
+        let source = format!(
+            "simulated on the thesis vehicle at {speed:.1} m/s, thesis track, {} input, 75/50/25/0 %",
             args.signatures
         );
-        Some(SignatureFile {
-            speed_mps: speed,
-            input: args.signatures.clone(),
-            levels: levels.to_vec(),
-            scale: sig.scale.clone(),
-            healthy: sig.healthy.clone(),
-            points: sig.points.to_vec(),
-        })
+        println!("fault signatures {source}");
+        Some(CalibratedSignatures { signatures, source })
     };
-    let file = CalibrationFile {
-        detector: kind.name().to_string(),
-        bogie: args.bogie,
-        sample_rate_hz: rec.sample_rate_hz,
-        window_s: config.window_s,
-        false_alarms_per_hour: args.false_alarms_per_hour,
-        rule: args.rule.clone(),
-        threshold: cal.threshold,
-        calibration_max: cal.calibration_max,
-        hours: cal.hours,
-        names: cal.baseline.names.clone(),
-        mean: cal.baseline.mean.clone(),
-        std: cal.baseline.std.clone(),
-        signatures,
-    };
-    let text = toml::to_string(&file)?;
+    let file = DetectorCalibration::new(spec, args.bogie, cal, signatures)?;
+    let text = toml::to_string(&file.to_stored())?;
     std::fs::write(&args.out, text).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("calibration written to {}", args.out.display());
     Ok(())

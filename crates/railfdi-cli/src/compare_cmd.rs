@@ -3,10 +3,13 @@
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use railfdi_detect::Rule;
 use railfdi_eval::compare::write_report;
 use railfdi_eval::suite::{
     conditions, default_variants, run_suite, CalibrationMode, Progress, SuiteConfig,
 };
+use railfdi_track::TrackSpectrum;
+use railfdi_vehicle::DamperLaw;
 
 /// Options of `compare`.
 #[derive(Debug, clap::Args)]
@@ -29,10 +32,10 @@ pub(crate) struct Args {
         value_delimiter = ',',
         default_value = "thesis,fra1,fra2,fra3,fra4,fra5,fra6,erri-low,erri-high"
     )]
-    spectra: Vec<String>,
+    spectra: Vec<TrackSpectrum>,
     /// Damper laws of the grid.
     #[arg(long, value_delimiter = ',', default_value = "linear,bilinear")]
-    dampers: Vec<String>,
+    dampers: Vec<DamperLaw>,
     /// Healthy running per condition for the thresholds, s.
     #[arg(long, default_value_t = 300.0)]
     calibration_seconds: f64,
@@ -49,53 +52,23 @@ pub(crate) struct Args {
     vehicle_seconds: f64,
     /// Alarm rule of every detector: immediate, persistence:N or cusum:D.
     #[arg(long, default_value = "immediate")]
-    rule: String,
+    rule: Rule,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Print the whole report, not only the summary.
+    #[arg(long)]
+    verbose: bool,
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    for s in &args.spectra {
-        if railfdi_track::TrackSpectrum::from_name(s).is_none() {
-            return Err(format!(
-                "unknown spectrum `{s}`; one of {}",
-                railfdi_track::psd::SPECTRUM_NAMES.join(", ")
-            )
-            .into());
-        }
-    }
-    for d in &args.dampers {
-        if d != "linear" && d != "bilinear" {
-            return Err(format!("unknown damper law `{d}`: linear or bilinear").into());
-        }
-    }
-    if args.speeds.iter().any(|v| !(v.is_finite() && *v >= 10.0)) {
-        return Err(format!("speeds must be at least 10 m/s, got {:?}", args.speeds).into());
-    }
     let calibration = match args.calibration.as_str() {
         "fleet" => CalibrationMode::Fleet,
-        "vehicle" => {
-            if !(args.vehicle_seconds.is_finite() && args.vehicle_seconds > 2.5) {
-                return Err(format!(
-                    "--vehicle-seconds must exceed one window (2 s), got {}",
-                    args.vehicle_seconds
-                )
-                .into());
-            }
-            CalibrationMode::Vehicle {
-                healthy_s: args.vehicle_seconds,
-            }
-        }
+        "vehicle" => CalibrationMode::Vehicle {
+            healthy_s: args.vehicle_seconds,
+        },
         other => return Err(format!("unknown calibration `{other}`: vehicle or fleet").into()),
     };
-    if !(args.calibration_seconds.is_finite() && args.calibration_seconds >= 100.0) {
-        return Err(format!(
-            "--calibration-seconds must be at least 100, got {}",
-            args.calibration_seconds
-        )
-        .into());
-    }
     let reference = if args.speeds.contains(&50.0) {
         50.0
     } else {
@@ -110,9 +83,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         reference_speed_mps: reference,
         seed: args.seed,
         calibration,
-        rule: crate::calibration_file::parse_rule(&args.rule)?,
+        rule: args.rule,
         ..SuiteConfig::default()
     };
+    config.check()?;
     let variants = default_variants();
     let n_conditions = conditions(&config).len();
     let bar = if args.quiet {
@@ -140,12 +114,17 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let result = pool.install(|| run_suite(&config, &variants, &progress))?;
     bar.finish_and_clear();
     let report = write_report(&result, &args.out)?;
-    println!("{}", report.markdown);
+    if args.verbose {
+        println!("{}", report.markdown);
+    } else {
+        println!("{}", report.summary);
+    }
     println!(
-        "{} conditions, {} runs in {:.0} s; report and {} files in {}",
+        "{} conditions, {} runs in {:.0} s; the whole report ({}) and {} files are in {}",
         n_conditions,
         config.runs,
         started.elapsed().as_secs_f64(),
+        args.out.join("compare.md").display(),
         report.files.len(),
         args.out.display()
     );

@@ -11,7 +11,6 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod calibrate_cmd;
-mod calibration_file;
 mod compare_cmd;
 mod detect_cmd;
 mod recording;

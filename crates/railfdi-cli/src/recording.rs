@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use railfdi_detect::Frame;
+use railfdi_vehicle::Bogie;
 
 /// A recording of one bogie.
 #[derive(Debug, Clone)]
@@ -14,8 +15,9 @@ pub(crate) struct Recording {
     pub(crate) sample_rate_hz: f64,
 }
 
-/// Reads the recording of bogie 1 or 2.
-pub(crate) fn read(path: &Path, bogie: u8) -> Result<Recording, String> {
+/// Reads the recording of one bogie: the leading bogie's columns are
+/// `bounce,pitch,roll`, the trailing one's `bounce2,pitch2,roll2`.
+pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
     let name = path.display();
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -29,7 +31,10 @@ pub(crate) fn read(path: &Path, bogie: u8) -> Result<Recording, String> {
     if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
         return Err(format!("{name}: empty file (no header line)"));
     }
-    let suffix = if bogie == 2 { "2" } else { "" };
+    let suffix = match bogie {
+        Bogie::Leading => "",
+        Bogie::Trailing => "2",
+    };
     let wanted = [
         "time_s".to_string(),
         "speed_mps".to_string(),

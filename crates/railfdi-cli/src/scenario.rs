@@ -2,8 +2,7 @@
 
 use serde::Deserialize;
 
-use railfdi_detect::Scenario;
-use railfdi_track::psd::SPECTRUM_NAMES;
+use railfdi_sim::Scenario;
 use railfdi_track::{
     Generator, InputVariant, ProfileConfig, SpeedPoint, SpeedProfile, TrackSpectrum,
 };
@@ -87,24 +86,6 @@ fn default_damper() -> String {
     "bilinear".into()
 }
 
-pub(crate) fn parse_bogie(s: &str) -> Result<Bogie, String> {
-    match s {
-        "leading" | "1" => Ok(Bogie::Leading),
-        "trailing" | "2" => Ok(Bogie::Trailing),
-        other => Err(format!("bogie `{other}`: leading or trailing")),
-    }
-}
-
-pub(crate) fn parse_corner(s: &str) -> Result<Corner, String> {
-    match s {
-        "FL" => Ok(Corner::FrontLeft),
-        "FR" => Ok(Corner::FrontRight),
-        "RL" => Ok(Corner::RearLeft),
-        "RR" => Ok(Corner::RearRight),
-        other => Err(format!("corner `{other}`: FL, FR, RL or RR")),
-    }
-}
-
 pub(crate) fn parse_input(s: &str) -> Result<InputVariant, String> {
     match s {
         "consistent" => Ok(InputVariant::Consistent),
@@ -120,11 +101,7 @@ impl ScenarioFile {
 
     pub(crate) fn to_scenario(&self) -> Result<Scenario, String> {
         let variant = parse_input(&self.input)?;
-        let damper_law = match self.damper.as_str() {
-            "linear" => DamperLaw::Linear,
-            "bilinear" => DamperLaw::bilinear_thesis(),
-            other => return Err(format!("damper `{other}`: linear or bilinear")),
-        };
+        let damper_law: DamperLaw = self.damper.parse().map_err(|e| format!("damper: {e}"))?;
         let speed = match (&self.speed.constant_mps, &self.speed.table) {
             (Some(v), None) => SpeedProfile::Constant { speed_mps: *v },
             (None, Some(t)) => SpeedProfile::Table(
@@ -151,12 +128,7 @@ impl ScenarioFile {
             } => initial_mps.max(*final_mps),
         };
         let name = self.track.spectrum.as_deref().unwrap_or("thesis");
-        let spectrum = TrackSpectrum::from_name(name).ok_or_else(|| {
-            format!(
-                "[track] spectrum `{name}`: one of {}",
-                SPECTRUM_NAMES.join(", ")
-            )
-        })?;
+        let spectrum: TrackSpectrum = name.parse().map_err(|e| format!("[track]: {e}"))?;
         let generator = match self.track.generator.as_deref() {
             None if name == "thesis" => Generator::Thesis,
             None => Generator::Spectral,
@@ -177,7 +149,10 @@ impl ScenarioFile {
             .iter()
             .map(|f| {
                 Ok(Fault::new(
-                    DamperId::new(parse_bogie(&f.bogie)?, parse_corner(&f.corner)?),
+                    DamperId::new(
+                        f.bogie.parse::<Bogie>().map_err(|e| format!("[[faults]]: {e}"))?,
+                        f.corner.parse::<Corner>().map_err(|e| format!("[[faults]]: {e}"))?,
+                    ),
                     f.remaining,
                     f.onset_s,
                 ))

@@ -24,7 +24,10 @@ use railfdi_signal::ccf::SpeedAlignedCcf;
 use railfdi_signal::rv::RelativeVariance;
 use railfdi_signal::sliding::SlidingMoments;
 
-use crate::config::{DetectorConfig, Frame, FrontEnd, Prefilter};
+use std::fmt;
+use std::str::FromStr;
+
+use crate::config::{DetectorConfig, Frame, InputStage, Prefilter, Timing};
 use crate::detector::Detector;
 use crate::error::DetectError;
 
@@ -80,6 +83,9 @@ impl DetectorKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
+    /// The names of [`DetectorKind::ALL`], comma-separated (for messages).
+    pub const NAMES: &'static str = "rms, variance, ccf_value, ccf_coefficient, relative_variance";
+
     /// The thesis's prefilter for this detector: the notch for the CCF
     /// detectors (ch. 4), none for the corner detectors (ch. 5).
     pub const fn default_prefilter(self) -> Prefilter {
@@ -119,11 +125,60 @@ impl DetectorKind {
     }
 }
 
+impl fmt::Display for DetectorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for DetectorKind {
+    type Err = DetectError;
+
+    /// One of [`DetectorKind::NAMES`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::from_name(s.trim()).ok_or_else(|| DetectError::UnknownName {
+            what: "detector",
+            value: s.to_string(),
+            expected: Self::NAMES,
+        })
+    }
+}
+
+/// What builds a built-in detector: its kind and exact configuration. A
+/// built-in reports it ([`Detector::spec`]) and a stored calibration keeps
+/// it, so the detector that reads a recording is the one that was
+/// calibrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorSpec {
+    /// Which built-in.
+    pub kind: DetectorKind,
+    /// Its configuration, prefilter included.
+    pub config: DetectorConfig,
+}
+
+impl DetectorSpec {
+    /// `kind` with `config`, its prefilter replaced by the kind's default.
+    pub fn with_default_prefilter(kind: DetectorKind, config: DetectorConfig) -> Self {
+        Self {
+            kind,
+            config: DetectorConfig {
+                prefilter: kind.default_prefilter(),
+                ..config
+            },
+        }
+    }
+
+    /// Builds the detector.
+    pub fn build(&self) -> Result<Box<dyn Detector>, DetectError> {
+        self.kind.build(self.config)
+    }
+}
+
 /// Running moments of the four corner accelerations; `rms` picks RMS or
 /// variance.
 #[derive(Debug, Clone)]
 struct CornerMoments {
-    front: FrontEnd,
+    front: InputStage,
     corners: [SlidingMoments; 4],
     out: [f64; 4],
     names: Vec<String>,
@@ -131,8 +186,10 @@ struct CornerMoments {
 }
 
 impl CornerMoments {
+    const KIND: [DetectorKind; 2] = [DetectorKind::Variance, DetectorKind::Rms];
+
     fn new(config: DetectorConfig, rms: bool) -> Result<Self, DetectError> {
-        let front = FrontEnd::new(config)?;
+        let front = InputStage::new(config)?;
         let m = SlidingMoments::new(config.window_samples())?;
         Ok(Self {
             front,
@@ -151,7 +208,7 @@ impl CornerMoments {
                 return Err(e);
             }
         };
-        let c = self.front.config.geometry.to_corners(p.bpr);
+        let c = self.front.config().geometry.to_corners(p.bpr);
         for (m, x) in self.corners.iter_mut().zip(c) {
             m.push(x)?;
         }
@@ -170,7 +227,11 @@ impl CornerMoments {
 
     fn reset_all(&mut self) {
         self.reset_windows();
-        self.front.reset_filters();
+        self.front.reset();
+    }
+
+    fn kind(&self) -> DetectorKind {
+        Self::KIND[usize::from(self.rms)]
     }
 }
 
@@ -195,8 +256,14 @@ macro_rules! wrapped_detector {
             fn indicator_names(&self) -> &[String] {
                 &self.0.names
             }
-            fn sample_rate_hz(&self) -> f64 {
-                self.0.front.config.sample_rate_hz
+            fn timing(&self) -> Timing {
+                self.0.front.timing()
+            }
+            fn spec(&self) -> Option<DetectorSpec> {
+                Some(DetectorSpec {
+                    kind: self.0.kind(),
+                    config: *self.0.front.config(),
+                })
             }
             fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
                 self.0.push(frame)
@@ -228,7 +295,7 @@ wrapped_detector!(
 /// Nine running CCF quantities; `normalised` picks coefficient or value.
 #[derive(Debug, Clone)]
 struct Ccf {
-    front: FrontEnd,
+    front: InputStage,
     kernel: SpeedAlignedCcf,
     out: [f64; 9],
     names: Vec<String>,
@@ -236,8 +303,10 @@ struct Ccf {
 }
 
 impl Ccf {
+    const KIND: [DetectorKind; 2] = [DetectorKind::CcfValue, DetectorKind::CcfCoefficient];
+
     fn new(config: DetectorConfig, normalised: bool) -> Result<Self, DetectError> {
-        let front = FrontEnd::new(config)?;
+        let front = InputStage::new(config)?;
         let kernel = SpeedAlignedCcf::new(config.window_samples(), config.max_lag_samples())?;
         Ok(Self {
             front,
@@ -256,7 +325,7 @@ impl Ccf {
                 return Err(e);
             }
         };
-        self.kernel.push(p.bpr, p.lag)?;
+        self.kernel.push(p.bpr, p.lag_samples)?;
         let v = if self.normalised {
             self.kernel.coefficients()
         } else {
@@ -270,7 +339,11 @@ impl Ccf {
 
     fn reset_all(&mut self) {
         self.kernel.reset();
-        self.front.reset_filters();
+        self.front.reset();
+    }
+
+    fn kind(&self) -> DetectorKind {
+        Self::KIND[usize::from(self.normalised)]
     }
 }
 
@@ -296,7 +369,7 @@ wrapped_detector!(
 /// wheelbase delay at the current speed (eq 5.20-5.23).
 #[derive(Debug, Clone)]
 pub struct RelativeVarianceDetector {
-    front: FrontEnd,
+    front: InputStage,
     kernel: RelativeVariance,
     out: [f64; 4],
     names: Vec<String>,
@@ -305,7 +378,7 @@ pub struct RelativeVarianceDetector {
 impl RelativeVarianceDetector {
     /// Builds the detector; the configuration is checked.
     pub fn new(config: DetectorConfig) -> Result<Self, DetectError> {
-        let front = FrontEnd::new(config)?;
+        let front = InputStage::new(config)?;
         let kernel = RelativeVariance::with_max_alignment(
             config.window_samples(),
             config.max_lag_samples(),
@@ -326,8 +399,14 @@ impl Detector for RelativeVarianceDetector {
     fn indicator_names(&self) -> &[String] {
         &self.names
     }
-    fn sample_rate_hz(&self) -> f64 {
-        self.front.config.sample_rate_hz
+    fn timing(&self) -> Timing {
+        self.front.timing()
+    }
+    fn spec(&self) -> Option<DetectorSpec> {
+        Some(DetectorSpec {
+            kind: DetectorKind::RelativeVariance,
+            config: *self.front.config(),
+        })
     }
     fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
         let p = match self.front.prepare(frame) {
@@ -337,8 +416,8 @@ impl Detector for RelativeVarianceDetector {
                 return Err(e);
             }
         };
-        let c = self.front.config.geometry.to_corners(p.bpr);
-        let m = p.lag.round() as usize;
+        let c = self.front.config().geometry.to_corners(p.bpr);
+        let m = p.lag_samples.round() as usize;
         Ok(self.kernel.push_aligned(c, m)?.map(|v| {
             self.out = v;
             &self.out[..]
@@ -346,6 +425,6 @@ impl Detector for RelativeVarianceDetector {
     }
     fn reset(&mut self) {
         self.kernel.reset();
-        self.front.reset_filters();
+        self.front.reset();
     }
 }

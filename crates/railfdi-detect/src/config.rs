@@ -1,5 +1,14 @@
-//! Frames, the checked detector configuration, prefilters and the shared
-//! input stage of the built-in detectors.
+//! Frames, the detector configuration, prefilters, the timing a detector
+//! reports, and the input stage every detector can use.
+//!
+//! [`DetectorConfig`] is the plain, `Default`-able description; it is
+//! checked once, by [`InputStage::new`] (which every built-in detector
+//! builds on), and not again. [`Timing`] is what a running detector says of
+//! its own clock: sample rate, window, and from these the settle time and
+//! block length that calibration and isolation use.
+
+use std::fmt;
+use std::str::FromStr;
 
 use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::iir::{AnalogSection, Biquad};
@@ -46,7 +55,8 @@ pub enum Prefilter {
 }
 
 impl Prefilter {
-    /// Short name: `none`, `notch`, `bandpass`.
+    /// Short name: `none`, `notch`, `bandpass` (without the edges; the
+    /// [`Display`](fmt::Display) form has them).
     pub fn name(&self) -> &'static str {
         match self {
             Prefilter::None => "none",
@@ -64,6 +74,46 @@ impl Prefilter {
                 sample_rate_hz,
             )?),
         })
+    }
+}
+
+/// `none`, `notch` or `bandpass:LOW:HIGH` (edges in Hz), as
+/// [`FromStr`] reads it.
+impl fmt::Display for Prefilter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Prefilter::BandPass { low_hz, high_hz } => write!(f, "bandpass:{low_hz}:{high_hz}"),
+            other => f.write_str(other.name()),
+        }
+    }
+}
+
+impl FromStr for Prefilter {
+    type Err = DetectError;
+
+    /// `none`, `notch` or `bandpass:LOW:HIGH` (Hz, 0 < LOW < HIGH). Whether
+    /// the band fits below Nyquist is checked with the sample rate, when
+    /// the detector is built.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let unknown = || DetectError::UnknownName {
+            what: "prefilter",
+            value: s.to_string(),
+            expected: "none, notch or bandpass:LOW:HIGH (Hz)",
+        };
+        match s.trim() {
+            "none" => Ok(Prefilter::None),
+            "notch" => Ok(Prefilter::ThesisNotch),
+            other => {
+                let rest = other.strip_prefix("bandpass:").ok_or_else(unknown)?;
+                let (lo, hi) = rest.split_once(':').ok_or_else(unknown)?;
+                let low_hz = positive("low_hz", lo.trim().parse().map_err(|_| unknown())?)?;
+                let high_hz = positive("high_hz", hi.trim().parse().map_err(|_| unknown())?)?;
+                if low_hz >= high_hz {
+                    return Err(unknown());
+                }
+                Ok(Prefilter::BandPass { low_hz, high_hz })
+            }
+        }
     }
 }
 
@@ -104,16 +154,21 @@ fn thesis_geometry() -> BogieGeometry {
 }
 
 impl DetectorConfig {
-    /// Defaults with the bogie geometry of `params` (checked).
+    /// Defaults with the bogie geometry of `params` (the two lengths are
+    /// checked; the rest of the vehicle does not matter to a detector).
     pub fn for_vehicle(params: &VehicleParams) -> Result<Self, DetectError> {
-        params.validate()?;
         Ok(Self {
-            sample_rate_hz: 1000.0,
-            window_s: 2.0,
             geometry: BogieGeometry::new(params.semi_wheelbase_m, params.semi_gauge_m)?,
-            prefilter: Prefilter::ThesisNotch,
-            min_speed_mps: 10.0,
+            ..Self::default()
         })
+    }
+
+    /// The timing of a detector built with this configuration.
+    pub fn timing(&self) -> Timing {
+        Timing {
+            sample_rate_hz: self.sample_rate_hz,
+            window_s: self.window_s,
+        }
     }
 
     /// Window in samples (rounded).
@@ -151,25 +206,89 @@ impl DetectorConfig {
     }
 }
 
-/// The input stage shared by the built-ins: frame checks, gap handling,
-/// prefilter and the speed-dependent lag.
+/// Time a detector's indicators need after a change before they show only
+/// the new state, beyond one window: the notch's ring-down (its slowest
+/// pole decays by e⁻⁵ in about 0.1 s at 1 kHz) and the wheelbase lag at the
+/// slowest speed the defaults accept (0.25 s at 10 m/s; about 0.05 s at the
+/// usual 50 m/s), rounded to 0.2 s.
+pub const SETTLE_MARGIN_S: f64 = 0.2;
+
+/// A detector's clock, as it reports it ([`crate::Detector::timing`]):
+/// what calibration, isolation and the alarm monitor need to know of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Sample rate of the frames, Hz.
+    pub sample_rate_hz: f64,
+    /// Length of the running window, s: an indicator row describes the
+    /// last `window_s` seconds.
+    pub window_s: f64,
+}
+
+impl Timing {
+    /// Window in samples (rounded).
+    pub fn window_samples(&self) -> usize {
+        (self.window_s * self.sample_rate_hz).round() as usize
+    }
+
+    /// Time after a change (a fault onset, the start of a record) from
+    /// which the indicators describe only the new state: the window plus
+    /// [`SETTLE_MARGIN_S`].
+    pub fn settle_s(&self) -> f64 {
+        self.window_s + SETTLE_MARGIN_S
+    }
+
+    /// Block length of the extreme-value fit of a calibration: two windows,
+    /// so block maxima are nearly independent.
+    pub fn block_s(&self) -> f64 {
+        2.0 * self.window_s
+    }
+
+    /// Checks that rate and window are finite and positive.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        positive("sample_rate_hz", self.sample_rate_hz)?;
+        positive("window_s", self.window_s)?;
+        Ok(())
+    }
+}
+
+/// The input stage of the built-in detectors, public so that a detector
+/// defined elsewhere gets the same checks: each frame's accelerations must
+/// be finite and its speed finite and at least the configured minimum (a
+/// bad frame is an error and a gap, and resets the prefilter), then the
+/// prefilter runs on bounce, pitch and roll and the wheelbase delay at the
+/// frame's speed is computed. Building it checks the configuration, once.
+///
+/// ```
+/// use railfdi_detect::{DetectorConfig, Frame, InputStage};
+/// let mut stage = InputStage::new(DetectorConfig::default())?;
+/// let f = Frame { bounce_mps2: 0.1, pitch_radps2: 0.0, roll_radps2: 0.0, speed_mps: 50.0 };
+/// let p = stage.prepare(&f)?;
+/// assert!((p.lag_samples - 50.0).abs() < 1e-12); // 2 L_bx / V = 2.5 m / 50 m/s at 1 kHz
+/// assert!(stage.prepare(&Frame { speed_mps: 2.0, ..f }).is_err());
+/// assert_eq!((stage.offered(), stage.rejected()), (2, 1));
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
 #[derive(Debug, Clone)]
-pub(crate) struct FrontEnd {
-    pub(crate) config: DetectorConfig,
+pub struct InputStage {
+    config: DetectorConfig,
     filters: Option<[Biquad; 3]>,
-    pub(crate) offered: u64,
-    pub(crate) rejected: u64,
+    offered: u64,
+    rejected: u64,
 }
 
 /// A checked, filtered frame.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Prepared {
-    pub(crate) bpr: [f64; 3],
-    pub(crate) lag: f64,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prepared {
+    /// Bounce, pitch and roll after the prefilter.
+    pub bpr: [f64; 3],
+    /// Wheelbase delay `2 L_bx f_s / V` at this frame's speed, samples
+    /// (fractional).
+    pub lag_samples: f64,
 }
 
-impl FrontEnd {
-    pub(crate) fn new(config: DetectorConfig) -> Result<Self, DetectError> {
+impl InputStage {
+    /// Checks `config` and designs its prefilter.
+    pub fn new(config: DetectorConfig) -> Result<Self, DetectError> {
         config.validate()?;
         let filters = config
             .prefilter
@@ -183,16 +302,37 @@ impl FrontEnd {
         })
     }
 
-    /// Checks and filters one frame; on a bad frame returns the error and
-    /// the caller resets its windows (the frame is a gap).
+    /// The (checked) configuration.
+    pub fn config(&self) -> &DetectorConfig {
+        &self.config
+    }
+
+    /// The timing of a detector built on this stage.
+    pub fn timing(&self) -> Timing {
+        self.config.timing()
+    }
+
+    /// Frames offered so far.
+    pub fn offered(&self) -> u64 {
+        self.offered
+    }
+
+    /// Frames rejected so far.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Checks and filters one frame. On a bad frame returns the error
+    /// (naming the frame's index among all offered) and resets the
+    /// prefilter; the caller resets its windows, so the frame is a gap.
     #[inline]
-    pub(crate) fn prepare(&mut self, frame: &Frame) -> Result<Prepared, DetectError> {
+    pub fn prepare(&mut self, frame: &Frame) -> Result<Prepared, DetectError> {
         self.offered += 1;
         let index = self.offered - 1;
         for (channel, value) in ["bounce", "pitch", "roll"].into_iter().zip(frame.bpr()) {
             if !value.is_finite() {
                 self.rejected += 1;
-                self.reset_filters();
+                self.reset();
                 return Err(DetectError::NonFinite {
                     index,
                     channel,
@@ -203,7 +343,7 @@ impl FrontEnd {
         let v = frame.speed_mps;
         if !(v.is_finite() && v >= self.config.min_speed_mps) {
             self.rejected += 1;
-            self.reset_filters();
+            self.reset();
             return Err(DetectError::Speed {
                 index,
                 speed_mps: v,
@@ -218,11 +358,12 @@ impl FrontEnd {
         }
         Ok(Prepared {
             bpr,
-            lag: self.config.lag_samples(v),
+            lag_samples: self.config.lag_samples(v),
         })
     }
 
-    pub(crate) fn reset_filters(&mut self) {
+    /// Clears the prefilter's state (the counters are kept).
+    pub fn reset(&mut self) {
         if let Some(f) = &mut self.filters {
             f.iter_mut().for_each(Biquad::reset);
         }

@@ -19,14 +19,25 @@
 //! and the raw channel levels for it.
 //!
 //! Calibration on healthy data: the rule's series is cut into blocks of two
-//! windows, a Gumbel distribution is fitted to the block maxima by moments,
+//! windows (the detector's [`Timing::block_s`]), a Gumbel distribution is fitted to the block maxima by moments,
 //! and the threshold is its quantile at `1 − p` with `p` the target
 //! false-alarm rate times the block length (per hour). The fit extrapolates
 //! beyond the calibration record, so use at least 10 minutes of healthy
 //! running, and check the rate on independent healthy data.
 
+use std::fmt;
+use std::str::FromStr;
+
+use crate::config::Timing;
 use crate::detector::IndicatorSeries;
 use crate::error::{positive, DetectError};
+
+fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
+    DetectError::Field {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
 
 /// Healthy mean and standard deviation of each indicator.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,6 +92,45 @@ impl Baseline {
         })
     }
 
+    /// Checks the shape and values: at least one indicator, distinct
+    /// names, one finite mean and one finite positive deviation per name.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        let n = self.names.len();
+        if n == 0 {
+            return Err(field("baseline.names", "no indicators"));
+        }
+        for (i, name) in self.names.iter().enumerate() {
+            if name.is_empty() {
+                return Err(field(format!("baseline.names[{i}]"), "empty name"));
+            }
+            if self.names[..i].contains(name) {
+                return Err(field(format!("baseline.names[{i}]"), format!("`{name}` twice")));
+            }
+        }
+        for (what, v) in [("mean", &self.mean), ("std", &self.std)] {
+            if v.len() != n {
+                return Err(field(
+                    format!("baseline.{what}"),
+                    format!("{} values for {n} names", v.len()),
+                ));
+            }
+        }
+        for (i, m) in self.mean.iter().enumerate() {
+            if !m.is_finite() {
+                return Err(field(format!("baseline.mean[{i}]"), format!("not finite ({m})")));
+            }
+        }
+        for (i, s) in self.std.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0) {
+                return Err(field(
+                    format!("baseline.std[{i}]"),
+                    format!("must be finite and > 0, got {s}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Standardised deviation `(x − μ) / σ` of each indicator.
     pub fn z_scores(&self, values: &[f64]) -> Vec<f64> {
         values
@@ -130,6 +180,50 @@ pub enum Rule {
         /// the healthy level of `d`, e.g. 3).
         drift: f64,
     },
+}
+
+impl Rule {
+    /// Checks the rule's own parameter (persistence >= 1, drift > 0).
+    pub fn validate(&self) -> Result<(), DetectError> {
+        RuleState::new(*self).map(|_| ())
+    }
+}
+
+/// `immediate`, `persistence:N` or `cusum:D`, as [`FromStr`] reads it.
+impl fmt::Display for Rule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rule::Immediate => f.write_str("immediate"),
+            Rule::Persistence { samples } => write!(f, "persistence:{samples}"),
+            Rule::Cusum { drift } => write!(f, "cusum:{drift}"),
+        }
+    }
+}
+
+impl FromStr for Rule {
+    type Err = DetectError;
+
+    /// `immediate`, `persistence:N` (N consecutive rows above the
+    /// threshold, N >= 1) or `cusum:D` (CUSUM with drift D σ, D > 0).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || DetectError::UnknownName {
+            what: "rule",
+            value: s.to_string(),
+            expected: "immediate, persistence:N (N >= 1) or cusum:D (D > 0)",
+        };
+        let rule = match s.trim().split_once(':') {
+            None if s.trim() == "immediate" => Rule::Immediate,
+            Some(("persistence", n)) => Rule::Persistence {
+                samples: n.trim().parse().map_err(|_| bad())?,
+            },
+            Some(("cusum", d)) => Rule::Cusum {
+                drift: d.trim().parse().map_err(|_| bad())?,
+            },
+            _ => return Err(bad()),
+        };
+        rule.validate().map_err(|_| bad())?;
+        Ok(rule)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -189,7 +283,77 @@ impl RuleState {
     }
 }
 
-/// A calibrated decision: baseline, rule and threshold.
+/// What the alarm monitor and the isolation after an alarm need to know of
+/// the detector's clock; a [`Calibration`] carries it, taken from the
+/// detector's [`Timing`] when it is fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorTiming {
+    /// Sample rate of the frames, Hz.
+    pub sample_rate_hz: f64,
+    /// The detector's window, s.
+    pub window_s: f64,
+    /// Time after an alarm (or onset) from which indicator rows show only
+    /// the new state, s ([`Timing::settle_s`]).
+    pub settle_s: f64,
+    /// Block length of the extreme-value fit, s ([`Timing::block_s`]).
+    pub block_s: f64,
+    /// After an alarm, rows the statistic must stay below the threshold
+    /// before the next alarm can be raised (one window: a statistic
+    /// hovering at the threshold raises one alarm, not many).
+    pub rearm_rows: usize,
+}
+
+impl From<Timing> for MonitorTiming {
+    fn from(t: Timing) -> Self {
+        Self {
+            sample_rate_hz: t.sample_rate_hz,
+            window_s: t.window_s,
+            settle_s: t.settle_s(),
+            block_s: t.block_s(),
+            rearm_rows: t.window_samples(),
+        }
+    }
+}
+
+impl MonitorTiming {
+    /// Checks that rate, window, settle time and block are finite and
+    /// positive, the settle time at least the window.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        for (name, v) in [
+            ("sample_rate_hz", self.sample_rate_hz),
+            ("window_s", self.window_s),
+            ("settle_s", self.settle_s),
+            ("block_s", self.block_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(field(
+                    format!("timing.{name}"),
+                    format!("must be finite and > 0, got {v}"),
+                ));
+            }
+        }
+        if self.settle_s < self.window_s {
+            return Err(field(
+                "timing.settle_s",
+                format!(
+                    "{} s is shorter than the window {} s",
+                    self.settle_s, self.window_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether this is the timing of a detector with `timing` (rate and
+    /// window equal to 1e-9 relative).
+    pub fn matches(&self, timing: &Timing) -> bool {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+        close(self.sample_rate_hz, timing.sample_rate_hz) && close(self.window_s, timing.window_s)
+    }
+}
+
+/// A calibrated decision: baseline, rule, threshold, and the timing of the
+/// detector it was fitted on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibration {
     /// Healthy baseline.
@@ -204,21 +368,22 @@ pub struct Calibration {
     pub calibration_max: f64,
     /// Hours of healthy data used.
     pub hours: f64,
+    /// The detector's timing.
+    pub timing: MonitorTiming,
 }
 
 impl Calibration {
-    /// Calibrates on a healthy series. `block_s` is the block length of
-    /// the extreme-value fit (use two detector windows).
+    /// Calibrates on a healthy series; the block length of the
+    /// extreme-value fit and the monitor's timing come from the series'
+    /// detector ([`IndicatorSeries::timing`]).
     pub fn fit(
         healthy: &IndicatorSeries,
         rule: Rule,
         false_alarms_per_hour: f64,
-        block_s: f64,
     ) -> Result<Self, DetectError> {
         let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
-        let block_s = positive("block_s", block_s)?;
         let baseline = Baseline::from_series(healthy)?;
-        Self::fit_with_baseline(healthy, baseline, rule, rate, block_s)
+        Self::fit_with_baseline(healthy, baseline, rule, rate)
     }
 
     /// As [`Calibration::fit`] with a baseline estimated elsewhere.
@@ -227,7 +392,6 @@ impl Calibration {
         baseline: Baseline,
         rule: Rule,
         false_alarms_per_hour: f64,
-        block_s: f64,
     ) -> Result<Self, DetectError> {
         let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
         if healthy.names != baseline.names {
@@ -235,8 +399,11 @@ impl Calibration {
                 what: "calibration series and baseline name different indicators".into(),
             });
         }
-        let fs = positive("sample_rate_hz", healthy.sample_rate_hz)?;
-        let block = (positive("block_s", block_s)? * fs).round().max(1.0) as usize;
+        healthy.timing.validate()?;
+        let timing = MonitorTiming::from(healthy.timing);
+        let fs = timing.sample_rate_hz;
+        let block_s = timing.block_s;
+        let block = (block_s * fs).round().max(1.0) as usize;
         // the rule's statistic without a threshold (persistence: min of the
         // last n values of d, which exceeds h exactly when n in a row do)
         let mut stat = Vec::with_capacity(healthy.len());
@@ -286,7 +453,40 @@ impl Calibration {
             false_alarms_per_hour: rate,
             calibration_max,
             hours: healthy.len() as f64 / fs / 3600.0,
+            timing,
         })
+    }
+
+    /// Checks every field: the baseline ([`Baseline::validate`]), the rule,
+    /// a finite positive threshold and target rate, a finite calibration
+    /// maximum, non-negative hours, and the timing. A calibration read from
+    /// a file passes through here before it is used.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        self.baseline.validate()?;
+        self.rule
+            .validate()
+            .map_err(|e| field("rule", e.to_string()))?;
+        for (name, v) in [
+            ("threshold", self.threshold),
+            ("false_alarms_per_hour", self.false_alarms_per_hour),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(field(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if !self.calibration_max.is_finite() {
+            return Err(field(
+                "calibration_max",
+                format!("not finite ({})", self.calibration_max),
+            ));
+        }
+        if !(self.hours.is_finite() && self.hours >= 0.0) {
+            return Err(field(
+                "hours",
+                format!("must be finite and >= 0, got {}", self.hours),
+            ));
+        }
+        self.timing.validate()
     }
 }
 
@@ -306,31 +506,27 @@ pub struct AlarmEvent {
 }
 
 /// Streaming decision on an indicator stream.
+///
+/// After an alarm, the next one needs the statistic to stay below the
+/// threshold for [`MonitorTiming::rearm_rows`] consecutive rows (one
+/// window by default), so one excursion raises one alarm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Monitor {
     calibration: Calibration,
     state: RuleState,
     active: bool,
-    rearm: usize,
     below: usize,
 }
 
 impl Monitor {
-    /// A monitor with this calibration.
+    /// A monitor with this calibration, which is checked
+    /// ([`Calibration::validate`]).
     pub fn new(calibration: Calibration) -> Result<Self, DetectError> {
-        Self::with_rearm(calibration, 0)
-    }
-
-    /// As [`Monitor::new`], but after an alarm the next one needs the
-    /// statistic to stay below the threshold for `samples` consecutive
-    /// indicator rows first (e.g. one window), so a statistic hovering at
-    /// the threshold raises one alarm, not many.
-    pub fn with_rearm(calibration: Calibration, samples: usize) -> Result<Self, DetectError> {
+        calibration.validate()?;
         Ok(Self {
             state: RuleState::new(calibration.rule)?,
             calibration,
             active: false,
-            rearm: samples,
             below: 0,
         })
     }
@@ -341,13 +537,22 @@ impl Monitor {
     }
 
     /// Feeds one indicator vector (of frame `frame`); returns an alarm when
-    /// the statistic rises above the threshold (once per excursion).
+    /// the statistic rises above the threshold (once per excursion). A
+    /// vector of another length than the baseline's is an error.
     pub fn update(
         &mut self,
         frame: usize,
-        sample_rate_hz: f64,
         values: &[f64],
-    ) -> Option<AlarmEvent> {
+    ) -> Result<Option<AlarmEvent>, DetectError> {
+        let n = self.calibration.baseline.names.len();
+        if values.len() != n {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "{} indicator values, the calibration has {n}",
+                    values.len()
+                ),
+            });
+        }
         let (d, worst) = self.calibration.baseline.deviation(values);
         let h = self.calibration.threshold;
         let s = self.state.step(d, h);
@@ -358,24 +563,48 @@ impl Monitor {
             self.below = 0;
         } else if self.active {
             self.below += 1;
-            if self.below > self.rearm {
+            if self.below > self.calibration.timing.rearm_rows {
                 self.active = false;
             }
         }
-        rising.then(|| AlarmEvent {
+        Ok(rising.then(|| AlarmEvent {
             frame,
-            time_s: frame as f64 / sample_rate_hz,
+            time_s: frame as f64 / self.calibration.timing.sample_rate_hz,
             statistic: s,
             indicator: self.calibration.baseline.names[worst].clone(),
             values: values.to_vec(),
-        })
+        }))
     }
 
-    /// Every alarm over a series.
-    pub fn scan(&mut self, series: &IndicatorSeries) -> Vec<AlarmEvent> {
-        (0..series.len())
-            .filter_map(|r| self.update(series.index[r], series.sample_rate_hz, series.row(r)))
-            .collect()
+    /// Every alarm over a series, which must be of the calibrated
+    /// detector: the same indicator names and timing.
+    pub fn scan(&mut self, series: &IndicatorSeries) -> Result<Vec<AlarmEvent>, DetectError> {
+        if series.names != self.calibration.baseline.names {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "the series has indicators {:?}, the calibration {:?}",
+                    series.names, self.calibration.baseline.names
+                ),
+            });
+        }
+        if !self.calibration.timing.matches(&series.timing) {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "the series is of a detector at {} Hz with a {} s window, the calibration of one at {} Hz with {} s",
+                    series.timing.sample_rate_hz,
+                    series.timing.window_s,
+                    self.calibration.timing.sample_rate_hz,
+                    self.calibration.timing.window_s
+                ),
+            });
+        }
+        let mut alarms = Vec::new();
+        for r in 0..series.len() {
+            if let Some(a) = self.update(series.index[r], series.row(r))? {
+                alarms.push(a);
+            }
+        }
+        Ok(alarms)
     }
 
     /// Forgets the rule's memory.

@@ -1,7 +1,8 @@
 //! The `Detector` trait shared by every detector, built-in or not, and the
 //! indicator series its batch form returns.
 
-use crate::config::Frame;
+use crate::builtin::DetectorSpec;
+use crate::config::{Frame, Timing};
 use crate::error::DetectError;
 
 /// A fault detector: frames in, named indicators out.
@@ -12,7 +13,10 @@ use crate::error::DetectError;
 /// A frame it cannot use (non-finite value, unusable speed) returns an
 /// error and is treated as a gap: the detector restarts its windows, so no
 /// window ever mixes data across the gap, and counts the frame.
-/// [`Detector::run`] is the batch form.
+/// [`Detector::run`] is the batch form. [`Detector::timing`] says what one
+/// indicator row covers, so calibration, isolation and the alarm monitor
+/// never assume a window. A detector defined outside this crate can reuse
+/// the built-ins' input stage ([`crate::InputStage`]).
 pub trait Detector {
     /// Short name, e.g. `ccf_coefficient`.
     fn name(&self) -> &str;
@@ -20,8 +24,20 @@ pub trait Detector {
     /// Names of the indicators, e.g. `ccf_bp_lag0`, `rv_fl`.
     fn indicator_names(&self) -> &[String];
 
+    /// The detector's clock: sample rate and window.
+    fn timing(&self) -> Timing;
+
     /// Sample rate of the frames, Hz.
-    fn sample_rate_hz(&self) -> f64;
+    fn sample_rate_hz(&self) -> f64 {
+        self.timing().sample_rate_hz
+    }
+
+    /// What rebuilds this detector (kind and configuration), for the
+    /// built-ins; `None` for a detector defined elsewhere, which a stored
+    /// calibration then cannot rebuild by itself.
+    fn spec(&self) -> Option<DetectorSpec> {
+        None
+    }
 
     /// One frame in; the indicators once the window is full.
     fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError>;
@@ -33,7 +49,7 @@ pub trait Detector {
     /// in [`IndicatorSeries::gaps`] with their error; nothing is dropped
     /// silently.
     fn run(&mut self, frames: &[Frame]) -> IndicatorSeries {
-        let mut out = IndicatorSeries::new(self.indicator_names().to_vec(), self.sample_rate_hz());
+        let mut out = IndicatorSeries::new(self.indicator_names().to_vec(), self.timing());
         for (i, f) in frames.iter().enumerate() {
             match self.push(f) {
                 Ok(Some(v)) => {
@@ -54,8 +70,8 @@ pub trait Detector {
 pub struct IndicatorSeries {
     /// Indicator names.
     pub names: Vec<String>,
-    /// Sample rate of the frames, Hz.
-    pub sample_rate_hz: f64,
+    /// The timing of the detector that made it.
+    pub timing: Timing,
     /// Frame index of each row.
     pub index: Vec<usize>,
     /// Rows, row-major: `values[row * names.len() + i]`.
@@ -67,16 +83,21 @@ pub struct IndicatorSeries {
 }
 
 impl IndicatorSeries {
-    /// An empty series.
-    pub fn new(names: Vec<String>, sample_rate_hz: f64) -> Self {
+    /// An empty series of a detector with `timing`.
+    pub fn new(names: Vec<String>, timing: Timing) -> Self {
         Self {
             names,
-            sample_rate_hz,
+            timing,
             index: Vec::new(),
             values: Vec::new(),
             gaps: Vec::new(),
             frames: 0,
         }
+    }
+
+    /// Sample rate of the frames, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.timing.sample_rate_hz
     }
 
     /// Number of rows.
@@ -97,7 +118,7 @@ impl IndicatorSeries {
 
     /// Time of row `r`, s.
     pub fn time_s(&self, r: usize) -> f64 {
-        self.index[r] as f64 / self.sample_rate_hz
+        self.index[r] as f64 / self.timing.sample_rate_hz
     }
 
     /// One indicator over all rows, by name.
@@ -110,9 +131,9 @@ impl IndicatorSeries {
     /// indicators, e.g. to pool healthy runs for a calibration. Frame
     /// indices of `other` are shifted past this series' frames.
     pub fn append(&mut self, other: &IndicatorSeries) -> Result<(), DetectError> {
-        if other.names != self.names || other.sample_rate_hz != self.sample_rate_hz {
+        if other.names != self.names || other.timing != self.timing {
             return Err(DetectError::Indicators {
-                what: "appending a series of other indicators or sample rate".into(),
+                what: "appending a series of other indicators or timing".into(),
             });
         }
         let shift = self.frames;
@@ -144,4 +165,22 @@ impl IndicatorSeries {
         }
         (sum, rows)
     }
+}
+
+/// Mean and (population) variance of each indicator over the rows from
+/// `from_s` on, and the row count.
+pub(crate) fn moments_after(series: &IndicatorSeries, from_s: f64) -> (Vec<f64>, Vec<f64>, usize) {
+    let (mean, rows) = series.mean_between(from_s, f64::INFINITY);
+    let mut var = vec![0.0; series.names.len()];
+    for r in 0..series.len() {
+        if series.time_s(r) >= from_s {
+            for ((v, x), m) in var.iter_mut().zip(series.row(r)).zip(&mean) {
+                *v += (x - m) * (x - m);
+            }
+        }
+    }
+    if rows > 0 {
+        var.iter_mut().for_each(|v| *v /= rows as f64);
+    }
+    (mean, var, rows)
 }

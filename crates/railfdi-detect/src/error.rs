@@ -1,7 +1,6 @@
 //! Errors of the detectors crate.
 
 use railfdi_signal::SignalError;
-use railfdi_track::TrackError;
 use railfdi_vehicle::VehicleError;
 
 /// Errors of this crate. Each names what was wrong.
@@ -68,9 +67,26 @@ pub enum DetectError {
     /// From the vehicle crate.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
-    /// From the track crate.
-    #[error(transparent)]
-    Track(#[from] TrackError),
+    /// A name that is not one of a closed set (a detector, a rule, a
+    /// prefilter).
+    #[error("unknown {what} `{value}`; expected {expected}")]
+    UnknownName {
+        /// What was being named, e.g. `detector`.
+        what: &'static str,
+        /// The text given.
+        value: String,
+        /// The accepted names.
+        expected: &'static str,
+    },
+    /// A field of a calibration (as stored or as built) that cannot be
+    /// used; `field` is its path, e.g. `baseline.std[3]`.
+    #[error("calibration field `{field}`: {reason}")]
+    Field {
+        /// Path of the field.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, DetectError> {

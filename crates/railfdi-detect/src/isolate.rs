@@ -3,8 +3,9 @@
 //! baseline.
 //!
 //! [`Signatures`] hold, for each corner, the mean indicator vector at a few
-//! remaining-damping levels (by default 75, 50, 25 and 0 %), calibrated by
-//! simulation for the operating condition ([`crate::sim`]). With the healthy
+//! remaining-damping levels (by default 75, 50, 25 and 0 %), built from
+//! indicator runs with each fault in place ([`Signatures::from_runs`]; the
+//! `railfdi-sim` crate simulates such runs). With the healthy
 //! mean as the 100 % point, each corner's points form a severity curve.
 //! An observed mean vector is compared with every curve in units of the
 //! indicators' noise (the pooled within-run standard deviation): the
@@ -18,22 +19,18 @@
 
 use railfdi_vehicle::Corner;
 
+use crate::detector::{moments_after, IndicatorSeries};
 use crate::error::DetectError;
 
-/// Calibrated fault signatures of one detector at one operating condition.
+/// Calibrated fault signatures of one detector at one operating condition,
+/// checked when built ([`Signatures::new`]) and not again.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Signatures {
-    /// Indicator names.
-    pub names: Vec<String>,
-    /// Healthy mean vector (100 % remaining).
-    pub healthy: Vec<f64>,
-    /// Noise scale of each indicator (pooled within-run standard deviation).
-    pub scale: Vec<f64>,
-    /// Remaining-damping levels of the calibrated points, descending.
-    pub levels: Vec<f64>,
-    /// `points[corner][level]`: mean indicator vector with that corner's
-    /// damper at that level, corners in `Corner::ALL` order.
-    pub points: [Vec<Vec<f64>>; 4],
+    names: Vec<String>,
+    healthy: Vec<f64>,
+    scale: Vec<f64>,
+    levels: Vec<f64>,
+    points: [Vec<Vec<f64>>; 4],
 }
 
 /// Result of isolation.
@@ -53,38 +50,182 @@ pub struct Isolation {
 }
 
 impl Signatures {
-    /// Checks shapes: every point as long as the names, levels descending
-    /// within [0, 1), positive finite scales.
-    pub fn validate(&self) -> Result<(), DetectError> {
-        let n = self.names.len();
-        let bad = |what: String| Err(DetectError::Indicators { what });
-        if self.healthy.len() != n || self.scale.len() != n {
-            return bad(format!("healthy/scale lengths differ from {n} names"));
+    /// Signatures from their parts, checked: at least one indicator, the
+    /// healthy mean and every point as long as the names and finite,
+    /// levels descending within [0, 1), finite positive scales.
+    ///
+    /// * `healthy`: mean indicator vector of the healthy vehicle (100 %);
+    /// * `scale`: noise scale of each indicator (the pooled within-run
+    ///   standard deviation), the unit of the distances;
+    /// * `levels`: remaining-damping fractions of the points;
+    /// * `points[corner][level]`: mean indicator vector with that corner's
+    ///   damper at that level, corners in `Corner::ALL` order.
+    pub fn new(
+        names: Vec<String>,
+        healthy: Vec<f64>,
+        scale: Vec<f64>,
+        levels: Vec<f64>,
+        points: [Vec<Vec<f64>>; 4],
+    ) -> Result<Self, DetectError> {
+        let n = names.len();
+        let bad = |field: String, reason: String| Err(DetectError::Field { field, reason });
+        if n == 0 {
+            return bad("signatures.names".into(), "no indicators".into());
         }
-        if self.levels.is_empty()
-            || self.levels.windows(2).any(|w| w[0] <= w[1])
-            || self.levels.iter().any(|l| !(0.0..1.0).contains(l))
-        {
-            return bad(format!(
-                "levels {:?} must descend within [0, 1)",
-                self.levels
-            ));
-        }
-        if self.scale.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return bad("scales must be finite and > 0".into());
-        }
-        for (c, pts) in self.points.iter().enumerate() {
-            if pts.len() != self.levels.len() || pts.iter().any(|p| p.len() != n) {
-                return bad(format!("corner {c}: points do not match levels and names"));
+        for (what, v) in [("healthy", &healthy), ("scale", &scale)] {
+            if v.len() != n {
+                return bad(
+                    format!("signatures.{what}"),
+                    format!("{} values for {n} names", v.len()),
+                );
             }
         }
-        Ok(())
+        if levels.is_empty()
+            || levels.windows(2).any(|w| !(w[0] > w[1]))
+            || levels.iter().any(|l| !(0.0..1.0).contains(l))
+        {
+            return bad(
+                "signatures.levels".into(),
+                format!("{levels:?} must be non-empty and descend within [0, 1)"),
+            );
+        }
+        if let Some(i) = scale.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+            return bad(
+                format!("signatures.scale[{i}]"),
+                format!("must be finite and > 0, got {}", scale[i]),
+            );
+        }
+        if let Some(i) = healthy.iter().position(|h| !h.is_finite()) {
+            return bad(format!("signatures.healthy[{i}]"), "not finite".into());
+        }
+        for (c, pts) in points.iter().enumerate() {
+            let corner = Corner::ALL[c];
+            if pts.len() != levels.len() {
+                return bad(
+                    format!("signatures.points[{corner}]"),
+                    format!("{} points for {} levels", pts.len(), levels.len()),
+                );
+            }
+            for (l, p) in pts.iter().enumerate() {
+                if p.len() != n || p.iter().any(|x| !x.is_finite()) {
+                    return bad(
+                        format!("signatures.points[{corner}][{l}]"),
+                        format!("need {n} finite values, got {p:?}"),
+                    );
+                }
+            }
+        }
+        Ok(Self {
+            names,
+            healthy,
+            scale,
+            levels,
+            points,
+        })
+    }
+
+    /// Signatures from indicator runs of one detector: `healthy` with the
+    /// vehicle healthy, `faulty[corner][level]` with that corner's damper
+    /// at `levels[level]` throughout. Each run is averaged from its
+    /// detector's settle time on ([`crate::Timing::settle_s`]); the scale
+    /// is the within-run standard deviation pooled over all runs.
+    pub fn from_runs(
+        healthy: &IndicatorSeries,
+        faulty: &[Vec<IndicatorSeries>; 4],
+        levels: &[f64],
+    ) -> Result<Self, DetectError> {
+        let settle_s = healthy.timing.settle_s();
+        let summary = |series: &IndicatorSeries| -> Result<(Vec<f64>, Vec<f64>), DetectError> {
+            if series.names != healthy.names || series.timing != healthy.timing {
+                return Err(DetectError::Indicators {
+                    what: "signature runs of different detectors".into(),
+                });
+            }
+            let (mean, var, rows) = moments_after(series, settle_s);
+            if rows < 2 {
+                return Err(DetectError::Calibration {
+                    reason: format!(
+                        "{rows} indicator rows after {settle_s} s; the signature runs are too short"
+                    ),
+                });
+            }
+            Ok((mean, var))
+        };
+        let (healthy_mean, mut pooled) = summary(healthy)?;
+        let mut runs = 1.0;
+        let mut points: [Vec<Vec<f64>>; 4] = Default::default();
+        for (c, per_level) in faulty.iter().enumerate() {
+            for series in per_level {
+                let (mean, var) = summary(series)?;
+                for (p, v) in pooled.iter_mut().zip(&var) {
+                    *p += v;
+                }
+                runs += 1.0;
+                points[c].push(mean);
+            }
+        }
+        let scale = pooled
+            .iter()
+            .map(|v| (v / runs).sqrt().max(1e-300))
+            .collect();
+        Self::new(
+            healthy.names.clone(),
+            healthy_mean,
+            scale,
+            levels.to_vec(),
+            points,
+        )
+    }
+
+    /// Indicator names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Healthy mean vector (100 % remaining).
+    pub fn healthy(&self) -> &[f64] {
+        &self.healthy
+    }
+
+    /// Noise scale of each indicator.
+    pub fn scale(&self) -> &[f64] {
+        &self.scale
+    }
+
+    /// Remaining-damping levels of the points, descending.
+    pub fn levels(&self) -> &[f64] {
+        &self.levels
+    }
+
+    /// `points()[corner][level]`, corners in `Corner::ALL` order.
+    pub fn points(&self) -> &[Vec<Vec<f64>>; 4] {
+        &self.points
+    }
+
+    /// Isolates from a series after an event (an alarm, a known onset):
+    /// the mean of the rows from `event_s` plus the detector's settle time
+    /// on, so every window averaged lies after the event. `None` when the
+    /// series ends before that.
+    pub fn isolate_after(
+        &self,
+        series: &IndicatorSeries,
+        event_s: f64,
+    ) -> Result<Option<IsolationAfter>, DetectError> {
+        let from_s = event_s + series.timing.settle_s();
+        let (observed, rows) = series.mean_between(from_s, f64::INFINITY);
+        if rows == 0 {
+            return Ok(None);
+        }
+        Ok(Some(IsolationAfter {
+            isolation: self.isolate(&observed)?,
+            from_s,
+            rows,
+        }))
     }
 
     /// Isolates the corner and estimates its remaining damping from an
     /// observed mean indicator vector.
     pub fn isolate(&self, observed: &[f64]) -> Result<Isolation, DetectError> {
-        self.validate()?;
         if observed.len() != self.names.len() {
             return Err(DetectError::Indicators {
                 what: format!(
@@ -121,6 +262,17 @@ impl Signatures {
             distances,
         })
     }
+}
+
+/// An isolation from a series, with the rows it averaged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsolationAfter {
+    /// The isolation.
+    pub isolation: Isolation,
+    /// Start of the averaged rows, s.
+    pub from_s: f64,
+    /// Rows averaged.
+    pub rows: usize,
 }
 
 /// Parameter `t ∈ [0, 1]` of the point of segment `ab` closest to `p`, and

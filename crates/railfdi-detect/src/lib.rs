@@ -8,10 +8,14 @@
 //!   window, bogie geometry, prefilter, minimum speed).
 //! * [`decision`]: healthy baseline, threshold calibrated for a target
 //!   false-alarm rate per hour, persistence or CUSUM rules, alarm events.
-//! * [`isolate`]: which damper, and how much damping is left, from
-//!   signatures calibrated by simulation; the thesis's sign and lowest-RV
+//! * [`isolate`]: which damper, and how much damping is left, from fault
+//!   signatures built from indicator runs; the thesis's sign and lowest-RV
 //!   rules as special cases.
-//! * [`sim`]: simulated scenarios for calibration and tests.
+//! * [`stored`]: a calibration as a file holds it, checked on load against
+//!   the detector it names (serde with the `serde` feature).
+//!
+//! This crate does not simulate: `railfdi-sim` turns scenarios into frames
+//! and signature runs.
 //!
 //! Bad frames (a non-finite value, speed not finite or below the minimum)
 //! return an error naming the frame and are gaps: the detector restarts
@@ -34,15 +38,15 @@ pub mod decision;
 pub mod detector;
 mod error;
 pub mod isolate;
-pub mod sim;
+pub mod stored;
 
 pub use builtin::{
-    CcfCoefficientDetector, CcfValueDetector, DetectorKind, RelativeVarianceDetector, RmsDetector,
-    VarianceDetector,
+    CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec,
+    RelativeVarianceDetector, RmsDetector, VarianceDetector,
 };
-pub use config::{DetectorConfig, Frame, Prefilter};
-pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, Rule};
+pub use config::{DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing, SETTLE_MARGIN_S};
+pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
 pub use detector::{Detector, IndicatorSeries};
 pub use error::DetectError;
-pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, Signatures};
-pub use sim::{calibrate_signatures, Scenario, SignatureRuns};
+pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
+pub use stored::{CalibratedSignatures, DetectorCalibration, StoredCalibration};

@@ -5,11 +5,13 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use railfdi_vehicle::Corner;
+use railfdi_detect::Prefilter;
+use railfdi_track::TrackSpectrum;
+use railfdi_vehicle::{Bogie, Corner};
 
 use crate::plot::{figure_link, Chart, Line};
-use crate::report::ReportError;
-use crate::suite::{Outcome, SuiteResult};
+use crate::error::{create_dir, write_file, EvalError};
+use crate::suite::{CalibrationMode, Outcome, SuiteResult};
 
 /// Scores of one detector at one fault level.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,10 +47,6 @@ pub struct VariantScore {
     pub confusion: [[usize; 4]; 4],
 }
 
-fn corner_index(c: Corner) -> usize {
-    Corner::ALL.iter().position(|x| *x == c).unwrap_or(0)
-}
-
 /// Area under the ROC curve: P(positive score > negative score).
 pub fn auc(positives: &[f64], negatives: &[f64]) -> f64 {
     if positives.is_empty() || negatives.is_empty() {
@@ -82,8 +80,11 @@ pub fn roc(positives: &[f64], negatives: &[f64]) -> Vec<(f64, f64)> {
     pts
 }
 
+/// Hours of healthy running an outcome watched: before the onset on a
+/// faulty run, the whole run on a healthy one, less the detector's first
+/// window.
 fn monitored_hours(result: &SuiteResult, o: &Outcome) -> f64 {
-    let window = railfdi_detect::DetectorConfig::default().window_s;
+    let window = result.variants[o.variant].spec.config.window_s;
     let c = &result.config;
     if o.fault.is_some() {
         (c.onset_s - window).max(0.0) / 3600.0
@@ -105,7 +106,7 @@ fn half_faults<'a>(
     result: &'a SuiteResult,
     variant: usize,
     speed: f64,
-    spectrum: &str,
+    spectrum: &TrackSpectrum,
 ) -> Vec<&'a Outcome> {
     result
         .outcomes
@@ -114,15 +115,15 @@ fn half_faults<'a>(
             let cond = &result.conditions[o.condition];
             o.variant == variant
                 && cond.speed_mps == speed
-                && cond.spectrum == spectrum
-                && o.fault.is_some_and(|x| x.1 == 0.5)
+                && cond.spectrum == *spectrum
+                && o.fault.is_some_and(|x| x.remaining == 0.5)
         })
         .collect()
 }
 
 /// Whether the outcome isolated its fault's damper.
 fn isolated_right(o: &Outcome) -> bool {
-    o.isolated.map(|i| i.0) == o.fault.map(|x| x.0)
+    o.isolated.map(|i| i.corner) == o.fault.map(|x| x.corner)
 }
 
 /// Scores every detector.
@@ -148,18 +149,15 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                 .map(|&level| {
                     let f: Vec<&&Outcome> = mine
                         .iter()
-                        .filter(|o| o.fault.is_some_and(|x| x.1 == level))
+                        .filter(|o| o.fault.is_some_and(|x| x.remaining == level))
                         .collect();
                     let n = f.len().max(1) as f64;
                     let delays: Vec<f64> = f.iter().filter_map(|o| o.delay_s).collect();
-                    let right: Vec<&&&Outcome> = f
-                        .iter()
-                        .filter(|o| o.isolated.map(|i| i.0) == o.fault.map(|x| x.0))
-                        .collect();
+                    let right: Vec<&&&Outcome> = f.iter().filter(|o| isolated_right(o)).collect();
                     if level == 0.5 {
                         for o in &f {
-                            if let (Some((c, _)), Some((i, _))) = (o.fault, o.isolated) {
-                                confusion[corner_index(c)][corner_index(i)] += 1;
+                            if let (Some(t), Some(i)) = (o.fault, o.isolated) {
+                                confusion[t.corner.index()][i.corner.index()] += 1;
                             }
                         }
                     }
@@ -174,7 +172,7 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                         severity_mae: (!right.is_empty()).then(|| {
                             right
                                 .iter()
-                                .filter_map(|o| o.isolated.map(|i| (i.1 - level).abs()))
+                                .filter_map(|o| o.isolated.map(|i| (i.remaining - level).abs()))
                                 .sum::<f64>()
                                 / right.len() as f64
                         }),
@@ -205,36 +203,66 @@ fn pct(x: f64) -> String {
     }
 }
 
+fn joined<T: std::fmt::Display>(items: &[T]) -> String {
+    items
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// What `write_report` produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompareReport {
-    /// The Markdown report.
+    /// The whole Markdown report.
     pub markdown: String,
+    /// Its headline: the set-up paragraph and the summary table.
+    pub summary: String,
     /// The scores.
     pub scores: Vec<VariantScore>,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
-fn write(path: &Path, text: &str) -> Result<(), ReportError> {
-    std::fs::write(path, text).map_err(|source| ReportError::Io {
-        path: path.display().to_string(),
-        source,
+/// Scores the suite and writes `compare.md`, `summary.csv`, `runs.csv`,
+/// `roc_<level>.svg` and `delay.svg` to `out`.
+pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, EvalError> {
+    create_dir(out)?;
+    let scores = score(result);
+    let mut md = setup_section(result);
+    md.push_str(&summary_section(&scores));
+    let summary = md.clone();
+    md.push_str(&level_section(result, &scores));
+    md.push_str(&condition_section(result, &scores));
+    md.push_str(&confusion_section(&scores));
+    md.push_str(&robustness_section(result, &scores));
+    md.push_str(&failures(result, &scores));
+    let mut files = Vec::new();
+    for (name, text) in [
+        ("runs.csv", runs_csv(result)),
+        ("summary.csv", summary_csv(&scores)),
+    ] {
+        let p = out.join(name);
+        write_file(&p, &text)?;
+        files.push(p);
+    }
+    md.push_str(&figures(result, &scores, out, &mut files)?);
+    let p = out.join("compare.md");
+    write_file(&p, &md)?;
+    files.push(p);
+    Ok(CompareReport {
+        markdown: md,
+        summary,
+        scores,
+        files,
     })
 }
 
-/// Scores the suite and writes `compare.md`, `summary.csv`, `runs.csv`,
-/// `roc_<level>.svg` and `delay.svg` to `out`.
-pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, ReportError> {
-    std::fs::create_dir_all(out).map_err(|source| ReportError::Io {
-        path: out.display().to_string(),
-        source,
-    })?;
-    let scores = score(result);
+/// Title and the paragraph that says what was run.
+fn setup_section(result: &SuiteResult) -> String {
     let c = &result.config;
-    let mut files = Vec::new();
-    let mut md = String::new();
     let faulty = result.runs.iter().filter(|r| r.fault.is_some()).count();
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "# Detector comparison\n\n{} runs ({} faulty, {} healthy) of {} s over {} conditions: speeds {:?} m/s, spectra {}, dampers {}; \
@@ -247,8 +275,8 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
         c.run_s,
         result.conditions.len(),
         c.speeds_mps,
-        c.spectra.join(", "),
-        c.dampers.join(", "),
+        joined(&c.spectra),
+        joined(&c.dampers),
         c.levels,
         c.onset_s,
         100.0 * c.max_noise,
@@ -256,18 +284,23 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
         c.false_alarms_per_hour,
         c.calibration_s,
         match c.calibration {
-            crate::suite::CalibrationMode::Fleet => "fleet (one baseline and threshold from many healthy vehicles with their own spread)".to_string(),
-            crate::suite::CalibrationMode::Vehicle { healthy_s } => format!("vehicle (each vehicle's own healthy mean from {healthy_s} s of its running; noise scale and threshold of the nominal vehicle)"),
+            CalibrationMode::Fleet => "fleet (one baseline and threshold from many healthy vehicles with their own spread)".to_string(),
+            CalibrationMode::Vehicle { healthy_s } => format!("vehicle (each vehicle's own healthy mean from {healthy_s} s of its running; noise scale and threshold of the nominal vehicle)"),
         },
         c.rule
     );
-    let _ = writeln!(md, "## Summary\n\n| detector | false alarms/h | detection (all levels) | isolation, 50 % faults | isolation (all levels) | AUC 50 % |\n| --- | --- | --- | --- | --- | --- |");
-    let mut summary_csv = String::from("detector,level,runs,detection_rate,mean_delay_s,isolation_accuracy,severity_mae,auc,false_alarms_per_hour\n");
-    for s in &scores {
-        let total: usize = s.levels.iter().map(|l| l.runs).sum();
-        let w = |f: &dyn Fn(&LevelScore) -> f64| -> f64 {
-            s.levels.iter().map(|l| f(l) * l.runs as f64).sum::<f64>() / total.max(1) as f64
-        };
+    md
+}
+
+/// Weighted mean of a per-level score over all levels.
+fn over_levels(s: &VariantScore, f: &dyn Fn(&LevelScore) -> f64) -> f64 {
+    let total: usize = s.levels.iter().map(|l| l.runs).sum();
+    s.levels.iter().map(|l| f(l) * l.runs as f64).sum::<f64>() / total.max(1) as f64
+}
+
+fn summary_section(scores: &[VariantScore]) -> String {
+    let mut md = String::from("## Summary\n\n| detector | false alarms/h | detection (all levels) | isolation, 50 % faults | isolation (all levels) | AUC 50 % |\n| --- | --- | --- | --- | --- | --- |\n");
+    for s in scores {
         let half = s.levels.iter().find(|l| l.level == 0.5);
         let _ = writeln!(
             md,
@@ -275,14 +308,21 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
             s.name,
             s.false_alarms_per_hour,
             s.healthy_hours,
-            pct(w(&|l| l.detection_rate)),
+            pct(over_levels(s, &|l| l.detection_rate)),
             half.map_or("–".into(), |l| pct(l.isolation_accuracy)),
-            pct(w(&|l| l.isolation_accuracy)),
+            pct(over_levels(s, &|l| l.isolation_accuracy)),
             half.map_or("–".into(), |l| format!("{:.3}", l.auc))
         );
+    }
+    md
+}
+
+fn summary_csv(scores: &[VariantScore]) -> String {
+    let mut csv = String::from("detector,level,runs,detection_rate,mean_delay_s,isolation_accuracy,severity_mae,auc,false_alarms_per_hour\n");
+    for s in scores {
         for l in &s.levels {
             let _ = writeln!(
-                summary_csv,
+                csv,
                 "{},{},{},{:.4},{},{:.4},{},{:.4},{:.4}",
                 s.name,
                 l.level,
@@ -296,7 +336,12 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
             );
         }
     }
-    let _ = writeln!(md, "\n## By fault level\n\nDetection at the calibrated threshold / mean delay / isolation accuracy / severity error (mean |estimate − truth| where isolated right) / AUC.\n");
+    csv
+}
+
+fn level_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let c = &result.config;
+    let mut md = String::from("\n## By fault level\n\nDetection at the calibrated threshold / mean delay / isolation accuracy / severity error (mean |estimate − truth| where isolated right) / AUC.\n\n");
     let head: Vec<String> = c
         .levels
         .iter()
@@ -308,7 +353,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
         head.join(" | "),
         " --- |".repeat(c.levels.len())
     );
-    for s in &scores {
+    for s in scores {
         let cells: Vec<String> = s
             .levels
             .iter()
@@ -325,19 +370,28 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
             .collect();
         let _ = writeln!(md, "| {} | {} |", s.name, cells.join(" | "));
     }
-    // isolation accuracy of 50 % faults by condition
-    let _ = writeln!(md, "\n## 50 % faults by speed and spectrum (both damper laws)\n\nEach cell: detected / isolated right / runs.\n");
+    md
+}
+
+fn speed_header(speeds: &[f64]) -> String {
+    speeds
+        .iter()
+        .map(|v| format!("{v} m/s"))
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
+/// 50 % faults: detected and isolated by speed and spectrum.
+fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let c = &result.config;
+    let mut md = String::from("\n## 50 % faults by speed and spectrum (both damper laws)\n\nEach cell: detected / isolated right / runs.\n\n");
     let speeds = &c.speeds_mps;
     for (vi, s) in scores.iter().enumerate() {
         let _ = writeln!(
             md,
             "### {}\n\n| spectrum | {} |\n| --- |{}",
             s.name,
-            speeds
-                .iter()
-                .map(|v| format!("{v} m/s"))
-                .collect::<Vec<_>>()
-                .join(" | "),
+            speed_header(speeds),
             " --- |".repeat(speeds.len())
         );
         for spectrum in &c.spectra {
@@ -357,11 +411,14 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
         }
         let _ = writeln!(md);
     }
-    let _ = writeln!(
-        md,
-        "## Isolation confusion, 50 % faults (rows: true damper, columns: isolated)\n"
+    md
+}
+
+fn confusion_section(scores: &[VariantScore]) -> String {
+    let mut md = String::from(
+        "## Isolation confusion, 50 % faults (rows: true damper, columns: isolated)\n\n",
     );
-    for s in &scores {
+    for s in scores {
         let _ = writeln!(
             md,
             "**{}**\n\n| true \\ isolated | FL | FR | RL | RR |\n| --- | --- | --- | --- | --- |",
@@ -380,13 +437,20 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
         }
         let _ = writeln!(md);
     }
-    // robustness
+    md
+}
+
+/// Calibrated at the reference speed, run at the others.
+fn robustness_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let c = &result.config;
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "## Calibrated at {} m/s, run at another speed\n\nFleet thresholds, baseline and signatures of the {} m/s condition (same spectrum and dampers) used at each speed: false alarms in the hours of healthy running at that speed / detection / isolation accuracy (all levels).\n",
         c.reference_speed_mps, c.reference_speed_mps
     );
-    let others: Vec<f64> = speeds
+    let others: Vec<f64> = c
+        .speeds_mps
         .iter()
         .copied()
         .filter(|v| *v != c.reference_speed_mps)
@@ -394,97 +458,97 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
     let _ = writeln!(
         md,
         "| detector | spectrum | {} |\n| --- | --- |{}",
-        others
-            .iter()
-            .map(|v| format!("{v} m/s"))
-            .collect::<Vec<_>>()
-            .join(" | "),
+        speed_header(&others),
         " --- |".repeat(others.len())
     );
     for (vi, s) in scores.iter().enumerate() {
         for spectrum in &c.spectra {
             let cells: Vec<String> = others
                 .iter()
-                .map(|v| {
-                    let mine: Vec<&Outcome> = result
-                        .outcomes
-                        .iter()
-                        .filter(|o| {
-                            let cond = &result.conditions[o.condition];
-                            o.variant == vi
-                                && cond.speed_mps == *v
-                                && &cond.spectrum == spectrum
-                                && o.reference.is_some()
-                        })
-                        .collect();
-                    let (mut fa, mut hours, mut det, mut iso, mut nf) =
-                        (0usize, 0.0, 0usize, 0usize, 0usize);
-                    for o in &mine {
-                        let Some((alarms, early, delay, isolated)) = o.reference else {
-                            continue;
-                        };
-                        hours += monitored_hours(result, o);
-                        if let Some((corner, _)) = o.fault {
-                            fa += early;
-                            nf += 1;
-                            det += usize::from(delay.is_some());
-                            iso += usize::from(isolated == Some(corner));
-                        } else {
-                            fa += alarms;
-                        }
-                    }
-                    if mine.is_empty() {
-                        "–".into()
-                    } else {
-                        format!(
-                            "{fa} in {:.2} h / {} / {}",
-                            hours,
-                            pct(det as f64 / nf.max(1) as f64),
-                            pct(iso as f64 / nf.max(1) as f64)
-                        )
-                    }
-                })
+                .map(|v| robustness_cell(result, vi, *v, spectrum))
                 .collect();
             let _ = writeln!(md, "| {} | {spectrum} | {} |", s.name, cells.join(" | "));
         }
     }
-    md.push_str(&failures(result, &scores));
-    // files
-    let mut runs_csv = String::from("run,detector,speed_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining\n");
+    md
+}
+
+fn robustness_cell(result: &SuiteResult, vi: usize, speed: f64, spectrum: &TrackSpectrum) -> String {
+    let mine: Vec<&Outcome> = result
+        .outcomes
+        .iter()
+        .filter(|o| {
+            let cond = &result.conditions[o.condition];
+            o.variant == vi
+                && cond.speed_mps == speed
+                && cond.spectrum == *spectrum
+                && o.reference.is_some()
+        })
+        .collect();
+    if mine.is_empty() {
+        return "–".into();
+    }
+    let (mut fa, mut hours, mut det, mut iso, mut nf) = (0usize, 0.0, 0usize, 0usize, 0usize);
+    for o in &mine {
+        let Some(r) = o.reference else {
+            continue;
+        };
+        hours += monitored_hours(result, o);
+        if let Some(fault) = o.fault {
+            fa += r.early_alarms;
+            nf += 1;
+            det += usize::from(r.delay_s.is_some());
+            iso += usize::from(r.isolated == Some(fault.corner));
+        } else {
+            fa += r.alarms;
+        }
+    }
+    format!(
+        "{fa} in {:.2} h / {} / {}",
+        hours,
+        pct(det as f64 / nf.max(1) as f64),
+        pct(iso as f64 / nf.max(1) as f64)
+    )
+}
+
+fn runs_csv(result: &SuiteResult) -> String {
+    let mut csv = String::from("run,detector,speed_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining\n");
     for o in &result.outcomes {
         let cond = &result.conditions[o.condition];
         let run = &result.runs[o.run];
         let _ = writeln!(
-            runs_csv,
+            csv,
             "{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{},{}",
             o.run,
             result.variants[o.variant].name,
             cond.speed_mps,
             cond.spectrum,
             cond.damper,
-            if o.bogie == railfdi_vehicle::Bogie::Leading {
-                1
-            } else {
-                2
-            },
+            if o.bogie == Bogie::Leading { 1 } else { 2 },
             run.noise,
-            o.fault.map_or(String::new(), |f| f.0.to_string()),
-            o.fault.map_or(String::new(), |f| f.1.to_string()),
+            o.fault.map_or(String::new(), |f| f.corner.to_string()),
+            o.fault.map_or(String::new(), |f| f.remaining.to_string()),
             o.alarms,
             o.early_alarms,
             o.delay_s.map_or(String::new(), |d| format!("{d:.3}")),
             o.score,
-            o.isolated.map_or(String::new(), |i| i.0.to_string()),
-            o.isolated.map_or(String::new(), |i| format!("{:.3}", i.1)),
+            o.isolated.map_or(String::new(), |i| i.corner.to_string()),
+            o.isolated
+                .map_or(String::new(), |i| format!("{:.3}", i.remaining)),
         );
     }
-    for (name, text) in [("runs.csv", &runs_csv), ("summary.csv", &summary_csv)] {
-        let p = out.join(name);
-        write(&p, text)?;
-        files.push(p);
-    }
-    let _ = writeln!(md, "\n## Figures\n");
-    for (li, level) in c.levels.iter().enumerate() {
+    csv
+}
+
+/// ROC curves per level and the delay chart; returns their links.
+fn figures(
+    result: &SuiteResult,
+    scores: &[VariantScore],
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<String, EvalError> {
+    let mut md = String::from("\n## Figures\n\n");
+    for (li, level) in result.config.levels.iter().enumerate() {
         let lines = scores
             .iter()
             .enumerate()
@@ -492,7 +556,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
                 let mine = result.outcomes.iter().filter(|o| o.variant == vi);
                 let pos: Vec<f64> = mine
                     .clone()
-                    .filter(|o| o.fault.is_some_and(|x| x.1 == *level))
+                    .filter(|o| o.fault.is_some_and(|x| x.remaining == *level))
                     .map(|o| o.score)
                     .collect();
                 let neg: Vec<f64> = mine
@@ -540,14 +604,67 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, R
     .write_svg(&p)?;
     figure_link(&mut md, &p);
     files.push(p);
-    let p = out.join("compare.md");
-    write(&p, &md)?;
-    files.push(p);
-    Ok(CompareReport {
-        markdown: md,
-        scores,
-        files,
-    })
+    Ok(md)
+}
+
+/// Median of the thresholds a variant ran with, over conditions and
+/// bogies.
+fn median_threshold(result: &SuiteResult, vi: usize) -> f64 {
+    let mut t: Vec<f64> = result
+        .thresholds
+        .iter()
+        .flat_map(|per_variant| per_variant[vi])
+        .collect();
+    t.sort_by(f64::total_cmp);
+    if t.is_empty() {
+        f64::NAN
+    } else {
+        t[t.len() / 2]
+    }
+}
+
+/// The mechanism behind a detector's weak spots, with the numbers of this
+/// run: its window, prefilter and thresholds.
+fn mechanism(result: &SuiteResult, vi: usize) -> String {
+    use railfdi_detect::DetectorKind as K;
+    let spec = &result.variants[vi].spec;
+    let window = spec.config.window_s;
+    let threshold = median_threshold(result, vi);
+    let rule = result.config.rule;
+    let threshold_text = match rule {
+        railfdi_detect::Rule::Immediate => format!(
+            "the threshold (median {threshold:.1} σ of their fluctuation over the conditions of this run)"
+        ),
+        _ => format!(
+            "the threshold (median {threshold:.1} on the {rule:?} statistic, in σ units)"
+        ),
+    };
+    let band = match spec.config.prefilter {
+        Prefilter::ThesisNotch => {
+            "the input in time sits below the bogie modes, which the thesis notch keeps (SPEC §5)"
+                .to_string()
+        }
+        Prefilter::BandPass { low_hz, high_hz } => format!(
+            "the {low_hz}-{high_hz} Hz band-pass keeps only frequencies where steep spectra at low speed carry little energy, so sensor noise weighs more in the coefficients"
+        ),
+        Prefilter::None => {
+            "the input in time sits below the bogie modes and no prefilter shapes it".to_string()
+        }
+    };
+    match spec.kind {
+        K::Rms | K::Variance => {
+            "its level follows the vibration level, which changes with speed, track roughness and the ±spread of healthy components as much as with a fault; a damper fault mostly moves energy between corners".to_string()
+        }
+        K::CcfValue => {
+            "not normalised: it carries the coefficient's fault pattern and the energy change, so it is sensitive, but its healthy level follows the vibration level, so a baseline learned on one stretch of track or at one speed raises false alarms on another".to_string()
+        }
+        K::CcfCoefficient => format!(
+            "on steep spectra (FRA, ERRI) at low speed {band}, and a fault moves the {window} s coefficients by less than {threshold_text} although their mean over the rest of the run still isolates it: a longer window or a persistence or CUSUM rule trades delay for sensitivity; the ±spread of healthy dampers and springs unbalances the bogie like a small fault, so 75 % faults hide in it; and the healthy level depends on the spectrum's shape in time, which on steep spectra moves with speed, so thresholds do not carry over between speeds there (the robustness table)"
+        ),
+        K::RelativeVariance => {
+            "with the consistent input the primary resonance dominates the corner variances and a front damper fault barely lowers its corner's variance (SPEC §3); the healthy front/rear asymmetry also varies with speed".to_string()
+        }
+    }
 }
 
 /// Where each detector falls short in this suite, found from the scores,
@@ -585,21 +702,7 @@ fn failures(result: &SuiteResult, scores: &[VariantScore]) -> String {
                 )
             })
             .collect();
-        let kind = result.variants[vi].kind;
-        let why = match kind {
-            railfdi_detect::DetectorKind::Rms | railfdi_detect::DetectorKind::Variance => {
-                "its level follows the vibration level, which changes with speed, track roughness and the ±spread of healthy components as much as with a fault; a damper fault mostly moves energy between corners"
-            }
-            railfdi_detect::DetectorKind::CcfValue => {
-                "not normalised: it carries the coefficient's fault pattern and the energy change, so it is sensitive, but its healthy level follows the vibration level, so a baseline learned on one stretch of track or at one speed raises false alarms on another"
-            }
-            railfdi_detect::DetectorKind::CcfCoefficient => {
-                "on steep spectra (FRA, ERRI) at low speed the input in time sits below the bogie modes, which the thesis notch keeps (SPEC §5), and a fault moves the 2 s coefficients by less than the threshold (about 7 σ of their fluctuation) although their mean over the rest of the run still isolates it: a longer window or a persistence or CUSUM rule trades delay for sensitivity; the ±spread of healthy dampers and springs unbalances the bogie like a small fault, so 75 % faults hide in it; and the healthy level depends on the spectrum's shape in time, which on steep spectra moves with speed, so thresholds do not carry over between speeds there (the robustness table)"
-            }
-            railfdi_detect::DetectorKind::RelativeVariance => {
-                "with the consistent input the primary resonance dominates the corner variances and a front damper fault barely lowers its corner's variance (SPEC §3); the healthy front/rear asymmetry also varies with speed"
-            }
-        };
+        let why = mechanism(result, vi);
         let _ = writeln!(
             md,
             "- **{}**: {}{}{}{}. Known mechanism: {why}.",

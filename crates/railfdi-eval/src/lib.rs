@@ -9,8 +9,11 @@
 //! * [`plot`]: SVG line charts.
 
 pub mod compare;
+mod error;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod suite;
 pub mod thesis;
+
+pub use error::EvalError;

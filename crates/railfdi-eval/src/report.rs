@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use railfdi_detect::{DetectError, DetectorConfig, DetectorKind, Scenario};
+use railfdi_detect::{DetectorConfig, DetectorKind};
+use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
 use railfdi_vehicle::modal::THESIS_TABLE_2_2;
 use railfdi_vehicle::{
@@ -12,31 +13,10 @@ use railfdi_vehicle::{
     VehicleParams,
 };
 
-use crate::plot::{figure_link, Chart, Line, PlotError};
+use crate::error::{create_dir, write_file, EvalError};
+use crate::plot::{figure_link, Chart, Line};
 use crate::reproduce::{ccf_table, rms_var_table, rv_table, ReproduceConfig, Row, INPUTS};
 use crate::thesis::{CCF_COLUMNS, TABLES_5_2_TO_5_4, TABLE_4_1, TABLE_4_2, TABLE_5_1};
-
-/// Errors of a reproduction.
-#[derive(Debug, thiserror::Error)]
-pub enum ReportError {
-    /// A simulation or detector failed.
-    #[error(transparent)]
-    Detect(#[from] DetectError),
-    /// The vehicle model failed.
-    #[error(transparent)]
-    Vehicle(#[from] railfdi_vehicle::VehicleError),
-    /// Writing a file failed.
-    #[error("writing `{path}`: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Writing a chart failed.
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-}
 
 /// What a reproduction found, for callers and tests.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,13 +34,6 @@ pub struct Summary {
     pub files: Vec<PathBuf>,
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), ReportError> {
-    std::fs::write(path, text).map_err(|source| ReportError::Io {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
 fn thesis_ccf(damper: &str, case: &str) -> Option<[Option<f64>; 9]> {
     let table: &[(&str, [Option<f64>; 9])] = if damper == "linear" {
         &TABLE_4_1
@@ -71,24 +44,24 @@ fn thesis_ccf(damper: &str, case: &str) -> Option<[Option<f64>; 9]> {
 }
 
 /// Runs everything and writes it to `out`.
-pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, ReportError> {
-    std::fs::create_dir_all(out).map_err(|source| ReportError::Io {
-        path: out.display().to_string(),
-        source,
-    })?;
+pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, EvalError> {
+    create_dir(out)?;
     let mut files = Vec::new();
     let mut md = String::new();
     let _ = writeln!(md, "# Reproduction of the thesis results\n");
     let _ = writeln!(
         md,
-        "Made by `railfdi reproduce` (seed {}, {} s of record per case after {} s of settling, {} m/s, 1 kHz, 2 s windows, leading bogie). \
-         Each value is the mean of the running indicator over non-overlapping 2 s windows; `±` is its standard error. \
+        "Made by `railfdi reproduce` (seed {}, {} s of record per case after {} s of settling, {} m/s, {} kHz, {} s windows, leading bogie). \
+         Each value is the mean of the running indicator over non-overlapping {} s windows; `±` is its standard error. \
          Inputs (SPEC §3): `consistent` = the thesis track model with the dampers seeing the low-passed velocity; \
          `thesis` = the dampers see the white velocity before the 80 Hz low-pass.\n",
         config.seed,
         config.seconds,
-        crate::reproduce::SETTLE_S,
-        config.speed_mps
+        config.settle_s(),
+        config.speed_mps,
+        config.detector.sample_rate_hz / 1000.0,
+        config.detector.window_s,
+        config.detector.window_s
     );
 
     // modes
@@ -317,7 +290,7 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Re
             files.push(p);
         }
     }
-    md.push_str(DIFFERENCES);
+    md.push_str(&differences(config, &rv, &rmsv));
     let p = out.join("REPRODUCTION.md");
     write_file(&p, &md)?;
     files.push(p);
@@ -338,7 +311,7 @@ fn case_4_12_figures(
     input: &str,
     speed: f64,
     seed: u64,
-) -> Result<Vec<PathBuf>, ReportError> {
+) -> Result<Vec<PathBuf>, EvalError> {
     let lead = |c| DamperId::new(Bogie::Leading, c);
     let s = Scenario {
         faults: FaultSchedule::new(vec![
@@ -346,7 +319,7 @@ fn case_4_12_figures(
             Fault::new(lead(Corner::FrontRight), 0.5, 10.0),
             Fault::new(lead(Corner::RearLeft), 0.5, 15.0),
         ])
-        .map_err(DetectError::from)?,
+        .map_err(railfdi_sim::SimError::from)?,
         seed,
         ..Scenario::thesis(speed, variant)?
     };
@@ -395,7 +368,7 @@ fn rv_figures(
     variant: InputVariant,
     input: &str,
     seed: u64,
-) -> Result<Vec<PathBuf>, ReportError> {
+) -> Result<Vec<PathBuf>, EvalError> {
     let cases = [
         ("5_4", Corner::FrontLeft, false),
         ("5_5", Corner::FrontLeft, true),
@@ -446,29 +419,92 @@ fn rv_figures(
     Ok(paths)
 }
 
-const DIFFERENCES: &str = "
+/// Value `column` of the row of `input` and `case`, NaN if absent.
+fn cell(rows: &[Row], input: &str, case: &str, column: usize) -> f64 {
+    rows.iter()
+        .find(|r| r.input == input && r.case == case)
+        .and_then(|r| r.values.get(column))
+        .map_or(f64::NAN, |e| e.value)
+}
+
+/// The thesis's printed relative variance of `case` at `column`.
+fn printed_rv(case: &str, column: usize) -> f64 {
+    TABLES_5_2_TO_5_4
+        .iter()
+        .find(|(c, _)| *c == case)
+        .map_or(f64::NAN, |(_, v)| v[column])
+}
+
+/// The section on remaining differences; every number in it comes from
+/// this run's tables and settings (or the thesis's printed values).
+fn differences(config: &ReproduceConfig, rv: &[Row], rmsv: &[Row]) -> String {
+    let window_s = config.detector.window_s;
+    let windows = config.windows();
+    let rv_thesis_fl50 = cell(rv, "thesis", "FL50", 0);
+    let highest = (0..4)
+        .max_by(|&a, &b| cell(rv, "thesis", "FL50", a).total_cmp(&cell(rv, "thesis", "FL50", b)))
+        .map_or("?", |j| ["front-left", "front-right", "rear-left", "rear-right"][j]);
+    let rv_consistent_fl50 = cell(rv, "consistent", "FL50", 0);
+    let rms_consistent_fl50 = cell(rmsv, "consistent", "FL50", 0);
+    let printed_rms_fl50 = TABLE_5_1
+        .iter()
+        .find(|(c, _, _)| *c == "FL50")
+        .and_then(|t| t.1[0])
+        .unwrap_or(f64::NAN);
+    let (fl25, fl0) = (cell(rv, "thesis", "FL25", 0), cell(rv, "thesis", "FL0", 0));
+    let curve = if fl0 > fl25 {
+        format!(
+            "falls to {fl25:.2} at 25 % and rises again to {fl0:.2} at 0 % (the thesis: {:.3}, {:.3}): below about a quarter of the damping the corner's own resonance grows",
+            printed_rv("FL25", 0),
+            printed_rv("FL0", 0)
+        )
+    } else {
+        format!(
+            "falls to {fl25:.2} at 25 % and {fl0:.2} at 0 % (the thesis: {:.3}, {:.3})",
+            printed_rv("FL25", 0),
+            printed_rv("FL0", 0)
+        )
+    };
+    let rr50 = cell(rv, "thesis", "RR50", 3);
+    let printed_rr50 = printed_rv("RR50", 3);
+    let rear = format!(
+        "Rear faults fall {} than the thesis's (RR 50 %: {rr50:.3} against {printed_rr50:.3}).",
+        if rr50 < printed_rr50 { "further" } else { "less far" }
+    );
+    let front_rear = |values: [f64; 4]| {
+        (
+            0.5 * (values[0] + values[1]),
+            0.5 * (values[2] + values[3]),
+        )
+    };
+    let healthy = |input: &str| front_rear(std::array::from_fn(|j| cell(rv, input, "normal", j)));
+    let (cf, cr) = healthy("consistent");
+    let (tf, tr) = healthy("thesis");
+    let (pf, pr) = front_rear(std::array::from_fn(|j| printed_rv("normal", j)));
+    let lag = config.detector.lag_samples(config.speed_mps);
+    let window = config.detector.window_samples();
+    format!(
+        "
 ## Remaining differences and why
 
 - **Magnitudes.** The thesis's random track is unpublished, and so is the
   exact set-up of its Simulink model; we match signs and patterns, and
-  magnitudes roughly. Our values are averages over 30 windows of 2 s (the
+  magnitudes roughly. Our values are averages over {windows} windows of {window_s} s (the
   thesis quotes single 2 s windows), so they are also less noisy.
 - **Input variant.** With the `thesis` input the dampers see the white
   velocity before the 80 Hz low-pass, which puts more energy where the
   dampers act: its RV tables follow the thesis's pattern (FL 50 %: RV_FL
-  0.74 against the printed 0.644, the rear-left corner highest), while with
+  {rv_thesis_fl50:.2} against the printed {:.3}, the {highest} corner highest), while with
   the consistent input a front fault barely moves the front corner (RV_FL
-  1.11 for FL 50 %, RMS 0.997 against the printed 0.738 in Table 5.1). The
+  {rv_consistent_fl50:.2} for FL 50 %, RMS {rms_consistent_fl50:.3} against the printed {printed_rms_fl50:.3} in Table 5.1). The
   thesis's chapter 5 numbers are only matched by the `thesis` variant; SPEC
   §3 explains why it exists. The CCF signs hold with both inputs.
-- **Severity curves.** Our front-corner RV with the `thesis` input falls to
-  0.71 at 25 % and rises again to 0.81 at 0 % (the thesis: 0.524, 0.475):
-  below about a quarter of the damping the corner's own resonance grows.
-  Rear faults fall further than the thesis's (RR 50 %: 0.557 against
-  0.676).
-- **Healthy RV asymmetry.** Our healthy bogie shows RV above 1 at the front
-  and below 1 at the rear (about 1.12/0.88 consistent, 1.04/0.96 thesis
-  input); the thesis's Table 5.2 has 0.99/1.01. The asymmetry comes from
+- **Severity curves.** Our front-corner RV with the `thesis` input
+  {curve}.
+  {rear}
+- **Healthy RV asymmetry.** Our healthy bogie shows RV {} at the front
+  and {} at the rear (about {cf:.2}/{cr:.2} consistent, {tf:.2}/{tr:.2} thesis
+  input); the thesis's Table 5.2 has {pf:.2}/{pr:.2}. The asymmetry comes from
   the carbody coupling through the secondary suspension, which excites the
   front and rear wheelsets' responses differently, and it depends on
   speed. The calibrated detectors carry it in their baseline.
@@ -485,5 +521,11 @@ const DIFFERENCES: &str = "
 - **Normalisation.** Our coefficient divides by the energies of exactly
   the samples in the products (so |C| <= 1); the thesis divides by the
   unshifted windows. The two differ by edge terms of order |m|/window
-  (2.5 % at 50 of 2000 samples).
-";
+  ({:.1} % at {lag:.0} of {window} samples).
+",
+        printed_rv("FL50", 0),
+        if cf > 1.0 { "above 1" } else { "below 1" },
+        if cr < 1.0 { "below 1" } else { "above 1" },
+        100.0 * lag / window as f64,
+    )
+}

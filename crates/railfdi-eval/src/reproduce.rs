@@ -1,16 +1,19 @@
 //! The thesis's tables recomputed on our vehicle, with standard errors.
 //!
 //! Every case runs the thesis set-up (Table 2.1 vehicle, 50 m/s, thesis
-//! track, 1 kHz) with the fault present from the start, for `seconds` of
-//! record after a 2.2 s settling time. A value is the mean of the running
-//! indicator (2 s window, as the thesis) over non-overlapping windows, and
-//! its standard error the spread of those windows over the square root of
-//! their number.
+//! track, the detectors' sample rate, 1 kHz by default) with the fault
+//! present from the start, for `seconds` of record after the detector's
+//! settle time (window + [`railfdi_detect::SETTLE_MARGIN_S`]). A value is
+//! the mean of the running indicator (2 s window by default, as the thesis)
+//! over non-overlapping windows, and its standard error the spread of those
+//! windows over the square root of their number.
 
-use railfdi_detect::{DetectError, DetectorConfig, DetectorKind, Frame, Scenario};
-use railfdi_track::InputVariant;
+use railfdi_detect::{DetectorConfig, DetectorKind, Frame};
+use railfdi_sim::Scenario;
+use railfdi_track::{InputVariant, ProfileConfig};
 use railfdi_vehicle::{Bogie, Corner, DamperLaw, FaultSchedule};
 
+use crate::error::EvalError;
 use crate::thesis::CASES;
 
 /// Settings of a reproduction run.
@@ -22,6 +25,9 @@ pub struct ReproduceConfig {
     pub seed: u64,
     /// Speed, m/s (the thesis's tables are at 50).
     pub speed_mps: f64,
+    /// Sample rate and window of the detectors (each detector takes its
+    /// thesis prefilter); the simulation runs at the same rate.
+    pub detector: DetectorConfig,
 }
 
 impl Default for ReproduceConfig {
@@ -30,7 +36,32 @@ impl Default for ReproduceConfig {
             seconds: 60.0,
             seed: 1,
             speed_mps: 50.0,
+            detector: DetectorConfig::default(),
         }
+    }
+}
+
+impl ReproduceConfig {
+    /// Settling time before the first window, s: the detector's settle
+    /// time.
+    pub fn settle_s(&self) -> f64 {
+        self.detector.timing().settle_s()
+    }
+
+    /// Whole windows averaged per case.
+    pub fn windows(&self) -> usize {
+        (self.seconds / self.detector.window_s).floor() as usize
+    }
+
+    /// The thesis scenario of this reproduction at `speed_mps`.
+    pub fn scenario(&self, speed_mps: f64, variant: InputVariant) -> Result<Scenario, EvalError> {
+        let fs = self.detector.sample_rate_hz;
+        Ok(Scenario {
+            sample_rate_hz: fs,
+            profile: ProfileConfig::thesis(speed_mps, fs)?,
+            seed: self.seed,
+            ..Scenario::thesis(speed_mps, variant)?
+        })
     }
 }
 
@@ -93,13 +124,12 @@ pub fn simulate_case(
     damper: DamperLaw,
     case: &str,
     noise: Option<railfdi_vehicle::SensorNoise>,
-) -> Result<Vec<Frame>, DetectError> {
+) -> Result<Vec<Frame>, EvalError> {
     let base = Scenario {
         damper_law: damper,
-        duration_s: config.seconds + SETTLE_S,
-        seed: config.seed,
+        duration_s: config.seconds + config.settle_s(),
         noise,
-        ..Scenario::thesis(config.speed_mps, variant)?
+        ..config.scenario(config.speed_mps, variant)?
     };
     let s = match parse_case(case) {
         Some((corner, level)) => base.with_fault(Bogie::Leading, corner, level, 0.0)?,
@@ -112,19 +142,18 @@ pub fn simulate_case(
     Ok(lead)
 }
 
-/// Settling time before the first window, s.
-pub const SETTLE_S: f64 = 2.2;
-
-/// Window means and standard errors of a detector's indicators.
+/// Window means and standard errors of a detector's indicators, from
+/// non-overlapping windows after the detector's settle time.
 pub fn window_estimates(
     kind: DetectorKind,
+    config: DetectorConfig,
     frames: &[Frame],
-) -> Result<Vec<Estimate>, DetectError> {
-    let config = DetectorConfig::default();
+) -> Result<Vec<Estimate>, EvalError> {
     let mut det = kind.build_default(config)?;
     let series = det.run(frames);
-    let window = config.window_samples();
-    let first = (SETTLE_S * config.sample_rate_hz) as usize;
+    let timing = det.timing();
+    let window = timing.window_samples();
+    let first = (timing.settle_s() * timing.sample_rate_hz) as usize;
     let n = series.names.len();
     let mut picks: Vec<&[f64]> = Vec::new();
     for r in 0..series.len() {
@@ -134,7 +163,8 @@ pub fn window_estimates(
         }
     }
     if picks.len() < 2 {
-        return Err(DetectError::Calibration {
+        return Err(EvalError::Setting {
+            field: "seconds",
             reason: format!("{} windows; lengthen the record", picks.len()),
         });
     }
@@ -153,7 +183,7 @@ pub fn window_estimates(
 
 /// Thesis Tables 4.1/4.2 recomputed: 17 cases for each input and damper
 /// model, the nine CCF coefficients with the notch on.
-pub fn ccf_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
+pub fn ccf_table(config: &ReproduceConfig) -> Result<Vec<Row>, EvalError> {
     let mut rows = Vec::new();
     for (variant, input) in INPUTS {
         for (law, damper) in dampers() {
@@ -163,7 +193,7 @@ pub fn ccf_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
                     input,
                     damper,
                     case: case.to_string(),
-                    values: window_estimates(DetectorKind::CcfCoefficient, &frames)?,
+                    values: window_estimates(DetectorKind::CcfCoefficient, config.detector, &frames)?,
                 });
             }
         }
@@ -172,7 +202,7 @@ pub fn ccf_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
 }
 
 /// Thesis Tables 5.2-5.4 recomputed (bilinear): relative variances.
-pub fn rv_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
+pub fn rv_table(config: &ReproduceConfig) -> Result<Vec<Row>, EvalError> {
     let mut rows = Vec::new();
     for (variant, input) in INPUTS {
         for case in crate::thesis::RV_CASES {
@@ -181,7 +211,7 @@ pub fn rv_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
                 input,
                 damper: "bilinear",
                 case: case.to_string(),
-                values: window_estimates(DetectorKind::RelativeVariance, &frames)?,
+                values: window_estimates(DetectorKind::RelativeVariance, config.detector, &frames)?,
             });
         }
     }
@@ -191,17 +221,17 @@ pub fn rv_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
 /// Thesis Table 5.1 recomputed (bilinear): RMS and variance of each corner
 /// relative to the healthy case; values are `[rms FL..RR, variance FL..RR]`
 /// ratios (standard errors by first-order propagation).
-pub fn rms_var_table(config: &ReproduceConfig) -> Result<Vec<Row>, DetectError> {
+pub fn rms_var_table(config: &ReproduceConfig) -> Result<Vec<Row>, EvalError> {
     let mut rows = Vec::new();
     for (variant, input) in INPUTS {
         let law = DamperLaw::bilinear_thesis();
         let healthy = simulate_case(config, variant, law, "normal", None)?;
-        let rms0 = window_estimates(DetectorKind::Rms, &healthy)?;
-        let var0 = window_estimates(DetectorKind::Variance, &healthy)?;
+        let rms0 = window_estimates(DetectorKind::Rms, config.detector, &healthy)?;
+        let var0 = window_estimates(DetectorKind::Variance, config.detector, &healthy)?;
         for case in ["normal", "FL50", "FR50", "RL50", "RR50"] {
             let frames = simulate_case(config, variant, law, case, None)?;
-            let rms = window_estimates(DetectorKind::Rms, &frames)?;
-            let var = window_estimates(DetectorKind::Variance, &frames)?;
+            let rms = window_estimates(DetectorKind::Rms, config.detector, &frames)?;
+            let var = window_estimates(DetectorKind::Variance, config.detector, &frames)?;
             let ratio = |a: &Estimate, b: &Estimate| {
                 let r = a.value / b.value;
                 Estimate {

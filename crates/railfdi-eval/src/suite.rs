@@ -23,32 +23,30 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use railfdi_detect::{
-    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, Frame, Monitor, Prefilter,
-    Rule, Scenario, SignatureRuns, Signatures,
+    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
+    IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
 };
+use railfdi_sim::{Scenario, SignatureRuns};
 use railfdi_track::{Generator, InputVariant, ProfileConfig, SpeedProfile, TrackSpectrum};
 use railfdi_vehicle::{
     Bogie, Corner, DamperLaw, FaultSchedule, NoiseScale, SensorNoise, VehicleParams,
 };
+
+use crate::error::EvalError;
 
 /// A detector as the suite runs it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variant {
     /// Name in the tables.
     pub name: String,
-    /// Which built-in.
-    pub kind: DetectorKind,
-    /// Its prefilter.
-    pub prefilter: Prefilter,
+    /// Which built-in with which configuration.
+    pub spec: DetectorSpec,
 }
 
 impl Variant {
     /// Builds a fresh detector.
     pub fn build(&self) -> Result<Box<dyn Detector>, DetectError> {
-        self.kind.build(DetectorConfig {
-            prefilter: self.prefilter,
-            ..DetectorConfig::default()
-        })
+        self.spec.build()
     }
 }
 
@@ -59,16 +57,20 @@ pub fn default_variants() -> Vec<Variant> {
         .into_iter()
         .map(|kind| Variant {
             name: kind.name().to_string(),
-            kind,
-            prefilter: kind.default_prefilter(),
+            spec: DetectorSpec::with_default_prefilter(kind, DetectorConfig::default()),
         })
         .collect();
     v.push(Variant {
         name: "ccf_coefficient_bandpass".into(),
-        kind: DetectorKind::CcfCoefficient,
-        prefilter: Prefilter::BandPass {
-            low_hz: 20.0,
-            high_hz: 60.0,
+        spec: DetectorSpec {
+            kind: DetectorKind::CcfCoefficient,
+            config: DetectorConfig {
+                prefilter: Prefilter::BandPass {
+                    low_hz: 20.0,
+                    high_hz: 60.0,
+                },
+                ..DetectorConfig::default()
+            },
         },
     });
     v
@@ -79,10 +81,10 @@ pub fn default_variants() -> Vec<Variant> {
 pub struct SuiteConfig {
     /// Constant speeds of the grid, m/s.
     pub speeds_mps: Vec<f64>,
-    /// Track spectra of the grid (names of `TrackSpectrum::from_name`).
-    pub spectra: Vec<String>,
-    /// Damper laws of the grid: `linear`, `bilinear`.
-    pub dampers: Vec<String>,
+    /// Track spectra of the grid.
+    pub spectra: Vec<TrackSpectrum>,
+    /// Damper laws of the grid.
+    pub dampers: Vec<DamperLaw>,
     /// Runs in all (faulty and healthy).
     pub runs: usize,
     /// Share of healthy runs.
@@ -133,9 +135,9 @@ impl Default for SuiteConfig {
             speeds_mps: vec![20.0, 35.0, 50.0, 65.0, 80.0],
             spectra: railfdi_track::psd::SPECTRUM_NAMES
                 .iter()
-                .map(|s| s.to_string())
+                .filter_map(|s| TrackSpectrum::from_name(s))
                 .collect(),
-            dampers: vec!["linear".into(), "bilinear".into()],
+            dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
             runs: 900,
             healthy_fraction: 0.2,
             levels: vec![0.75, 0.5, 0.25, 0.0],
@@ -153,41 +155,93 @@ impl Default for SuiteConfig {
     }
 }
 
+impl SuiteConfig {
+    /// Checks the suite's rules: at least one speed (each >= 10 m/s, the
+    /// detectors' lowest), spectrum, damper law, level and run; levels in
+    /// [0, 1); shares, noise and spread in range; at least 100 s of healthy
+    /// running per condition for the thresholds (the extreme-value fit
+    /// needs 20 blocks); a vehicle's own healthy running longer than one
+    /// detector window plus its settle time; the fault onset inside a run;
+    /// the reference speed on the grid.
+    pub fn check(&self) -> Result<(), EvalError> {
+        let bad = |field: &'static str, reason: String| Err(EvalError::Setting { field, reason });
+        if self.speeds_mps.is_empty() || self.speeds_mps.iter().any(|v| !(v.is_finite() && *v >= 10.0)) {
+            return bad("speeds_mps", format!("need speeds of at least 10 m/s, got {:?}", self.speeds_mps));
+        }
+        if self.spectra.is_empty() {
+            return bad("spectra", "no track spectrum".into());
+        }
+        for s in &self.spectra {
+            s.validate()?;
+        }
+        if self.dampers.is_empty() {
+            return bad("dampers", "no damper law".into());
+        }
+        for d in &self.dampers {
+            d.validate()?;
+        }
+        if self.runs == 0 {
+            return bad("runs", "no runs".into());
+        }
+        if self.levels.is_empty() || self.levels.iter().any(|l| !(0.0..1.0).contains(l)) {
+            return bad("levels", format!("need remaining-damping levels in [0, 1), got {:?}", self.levels));
+        }
+        for (field, v, hi) in [
+            ("healthy_fraction", self.healthy_fraction, 1.0),
+            ("max_noise", self.max_noise, 1.0),
+            ("spread", self.spread, 0.5),
+        ] {
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
+                return bad(field, format!("must be in [0, {hi}], got {v}"));
+            }
+        }
+        if !(self.calibration_s.is_finite() && self.calibration_s >= 100.0) {
+            return bad("calibration_s", format!("must be at least 100 s, got {}", self.calibration_s));
+        }
+        let settle = DetectorConfig::default().timing().settle_s();
+        if !(self.run_s.is_finite() && self.onset_s.is_finite() && self.onset_s >= 0.0 && self.run_s > self.onset_s + settle) {
+            return bad("onset_s", format!("the onset {} s must leave more than {settle} s of the {} s run", self.onset_s, self.run_s));
+        }
+        if let CalibrationMode::Vehicle { healthy_s } = self.calibration {
+            if !(healthy_s.is_finite() && healthy_s > settle) {
+                return bad("calibration", format!("a vehicle's own healthy running must exceed one window and its settle time ({settle} s), got {healthy_s} s"));
+            }
+        }
+        if !(self.false_alarms_per_hour.is_finite() && self.false_alarms_per_hour > 0.0) {
+            return bad("false_alarms_per_hour", format!("must be finite and > 0, got {}", self.false_alarms_per_hour));
+        }
+        if !self.speeds_mps.contains(&self.reference_speed_mps) {
+            return bad("reference_speed_mps", format!("{} m/s is not on the grid {:?}", self.reference_speed_mps, self.speeds_mps));
+        }
+        self.rule.validate()?;
+        Ok(())
+    }
+}
+
 /// One operating condition of the grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
     /// Speed, m/s.
     pub speed_mps: f64,
-    /// Spectrum name.
-    pub spectrum: String,
-    /// `linear` or `bilinear`.
-    pub damper: String,
+    /// Track spectrum.
+    pub spectrum: TrackSpectrum,
+    /// Damper law of all eight dampers.
+    pub damper: DamperLaw,
 }
 
 impl Condition {
-    /// The scenario of this condition (nominal vehicle, healthy).
-    pub fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, DetectError> {
-        let spectrum =
-            TrackSpectrum::from_name(&self.spectrum).ok_or_else(|| DetectError::Calibration {
-                reason: format!("unknown spectrum `{}`", self.spectrum),
-            })?;
-        let profile = if self.spectrum == "thesis" {
+    /// The scenario of this condition (nominal vehicle, healthy): the
+    /// thesis's own time-domain scheme for the thesis spectrum, the
+    /// spectral generator for every other.
+    pub fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
+        let profile = if self.spectrum == TrackSpectrum::thesis_default() {
             ProfileConfig::thesis(self.speed_mps, 1000.0)?
         } else {
-            ProfileConfig::new(spectrum, Generator::Spectral)
-        };
-        let damper_law = match self.damper.as_str() {
-            "linear" => DamperLaw::Linear,
-            "bilinear" => DamperLaw::bilinear_thesis(),
-            other => {
-                return Err(DetectError::Calibration {
-                    reason: format!("unknown damper law `{other}`"),
-                })
-            }
+            ProfileConfig::new(self.spectrum, Generator::Spectral)
         };
         Ok(Scenario {
             params: VehicleParams::default(),
-            damper_law,
+            damper_law: self.damper,
             faults: FaultSchedule::healthy(),
             profile,
             variant: InputVariant::Consistent,
@@ -212,6 +266,40 @@ struct Calibrated {
     signatures: [Signatures; 2],
 }
 
+/// A damper fault of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunFault {
+    /// The faulty damper's bogie.
+    pub bogie: Bogie,
+    /// Its corner.
+    pub corner: Corner,
+    /// Remaining damping fraction.
+    pub remaining: f64,
+}
+
+/// A corner and a remaining damping fraction: a fault on the monitored
+/// bogie, or what isolation found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerLevel {
+    /// The corner.
+    pub corner: Corner,
+    /// Remaining damping fraction.
+    pub remaining: f64,
+}
+
+/// What a detector did with the calibration of the reference speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceOutcome {
+    /// Alarms over the run.
+    pub alarms: usize,
+    /// Alarms before the onset.
+    pub early_alarms: usize,
+    /// First alarm after the onset, s after it.
+    pub delay_s: Option<f64>,
+    /// Isolated corner.
+    pub isolated: Option<Corner>,
+}
+
 /// One drawn run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSpec {
@@ -219,8 +307,8 @@ pub struct RunSpec {
     pub id: usize,
     /// Index into the conditions.
     pub condition: usize,
-    /// The fault, if any: bogie, corner, remaining fraction.
-    pub fault: Option<(Bogie, Corner, f64)>,
+    /// The fault, if any.
+    pub fault: Option<RunFault>,
     /// Sensor noise level (fraction of peak).
     pub noise: f64,
     /// Track seed.
@@ -242,8 +330,8 @@ pub struct Outcome {
     pub condition: usize,
     /// Monitored bogie.
     pub bogie: Bogie,
-    /// True fault on this bogie: corner and level.
-    pub fault: Option<(Corner, f64)>,
+    /// True fault on this bogie.
+    pub fault: Option<CornerLevel>,
     /// Alarms (rising edges) over the whole run.
     pub alarms: usize,
     /// Alarms before the onset (false alarms on a faulty run, all alarms on
@@ -254,12 +342,11 @@ pub struct Outcome {
     /// Largest statistic from one window after the onset to the end (the
     /// ROC score).
     pub score: f64,
-    /// Isolated corner and remaining fraction (from the mean indicators one
-    /// window after the onset).
-    pub isolated: Option<(Corner, f64)>,
-    /// With the calibration and signatures of the reference speed: alarms,
-    /// early alarms, delay and isolated corner.
-    pub reference: Option<(usize, usize, Option<f64>, Option<Corner>)>,
+    /// Isolated corner and remaining fraction (from the mean indicators
+    /// from the detector's settle time after the onset on).
+    pub isolated: Option<CornerLevel>,
+    /// With the calibration and signatures of the reference speed.
+    pub reference: Option<ReferenceOutcome>,
 }
 
 /// Everything a suite produced.
@@ -275,6 +362,10 @@ pub struct SuiteResult {
     pub runs: Vec<RunSpec>,
     /// Outcomes, sorted by run, bogie and variant.
     pub outcomes: Vec<Outcome>,
+    /// `thresholds[condition][variant]`: the threshold each bogie's
+    /// detector ran with (the fleet's, or the nominal vehicle's when each
+    /// vehicle learns its own mean), on the rule's statistic.
+    pub thresholds: Vec<Vec<[f64; 2]>>,
 }
 
 /// Progress of a suite, for a progress bar.
@@ -304,8 +395,8 @@ pub fn conditions(config: &SuiteConfig) -> Vec<Condition> {
             for speed in &config.speeds_mps {
                 out.push(Condition {
                     speed_mps: *speed,
-                    spectrum: spectrum.clone(),
-                    damper: damper.clone(),
+                    spectrum: *spectrum,
+                    damper: *damper,
                 });
             }
         }
@@ -328,13 +419,15 @@ pub fn draw_runs(config: &SuiteConfig, conditions: usize) -> Vec<RunSpec> {
             };
             let corner = Corner::ALL[rng.random_range(0..4)];
             let level = config.levels[rng.random_range(0..config.levels.len())];
-            let mut factor = || 1.0 + config.spread * (2.0 * rng.random::<f64>() - 1.0);
-            let stiffness = std::array::from_fn(|_| factor());
-            let damping = std::array::from_fn(|_| factor());
+            let (stiffness, damping) = spread_factors(&mut rng, config.spread);
             RunSpec {
                 id,
                 condition: id % conditions,
-                fault: (!healthy).then_some((bogie, corner, level)),
+                fault: (!healthy).then_some(RunFault {
+                    bogie,
+                    corner,
+                    remaining: level,
+                }),
                 noise: config.max_noise * rng.random::<f64>(),
                 seed: 10_000 + id as u64,
                 stiffness,
@@ -344,12 +437,21 @@ pub fn draw_runs(config: &SuiteConfig, conditions: usize) -> Vec<RunSpec> {
         .collect()
 }
 
+/// Manufacturing factors of the eight primary springs and dampers, each
+/// uniform within `1 ± spread`.
+fn spread_factors(rng: &mut ChaCha8Rng, spread: f64) -> ([f64; 8], [f64; 8]) {
+    let mut factor = || 1.0 + spread * (2.0 * rng.random::<f64>() - 1.0);
+    let stiffness = std::array::from_fn(|_| factor());
+    let damping = std::array::from_fn(|_| factor());
+    (stiffness, damping)
+}
+
 fn calibrate(
     config: &SuiteConfig,
     variants: &[Variant],
     condition: &Condition,
     index: usize,
-) -> Result<Vec<Calibrated>, DetectError> {
+) -> Result<Vec<Calibrated>, EvalError> {
     let seed = 1_000_000 + 1000 * index as u64;
     // healthy running of the fleet: runs of the same length as the suite's,
     // each a vehicle with its own spread and noise level
@@ -358,9 +460,7 @@ fn calibrate(
         .map(|k| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(k as u64 + 1);
-            let mut factor = || 1.0 + config.spread * (2.0 * rng.random::<f64>() - 1.0);
-            let stiffness = std::array::from_fn(|_| factor());
-            let damping = std::array::from_fn(|_| factor());
+            let (stiffness, damping) = spread_factors(&mut rng, config.spread);
             let spec = RunSpec {
                 id: k,
                 condition: index,
@@ -394,7 +494,6 @@ fn calibrate(
             &config.levels,
         )?,
     ];
-    let settle = DetectorConfig::default().window_s + 0.2;
     variants
         .iter()
         .map(|v| {
@@ -404,18 +503,18 @@ fn calibrate(
                 for piece in &healthy[1..] {
                     series.append(&make()?.run(&piece[b]))?;
                 }
-                Calibration::fit(&series, config.rule, config.false_alarms_per_hour, 4.0)
+                Calibration::fit(&series, config.rule, config.false_alarms_per_hour)
             };
             let nominal = |b: usize| -> Result<Calibration, DetectError> {
                 let series = make()?.run(&nominal_run[b]);
-                Calibration::fit(&series, config.rule, config.false_alarms_per_hour, 4.0)
+                Calibration::fit(&series, config.rule, config.false_alarms_per_hour)
             };
             Ok(Calibrated {
                 fleet: [cal(0)?, cal(1)?],
                 nominal: [nominal(0)?, nominal(1)?],
                 signatures: [
-                    sig_runs[0].signatures(&make, settle)?,
-                    sig_runs[1].signatures(&make, settle)?,
+                    sig_runs[0].signatures(&make)?,
+                    sig_runs[1].signatures(&make)?,
                 ],
             })
         })
@@ -426,7 +525,7 @@ fn simulate_run(
     config: &SuiteConfig,
     condition: &Condition,
     run: &RunSpec,
-) -> Result<[Vec<Frame>; 2], DetectError> {
+) -> Result<[Vec<Frame>; 2], EvalError> {
     simulate_for(config, condition, run, config.run_s, run.seed)
 }
 
@@ -436,7 +535,7 @@ fn simulate_for(
     run: &RunSpec,
     duration_s: f64,
     seed: u64,
-) -> Result<[Vec<Frame>; 2], DetectError> {
+) -> Result<[Vec<Frame>; 2], EvalError> {
     let base = condition.scenario(duration_s, seed)?;
     let params = VehicleParams {
         primary_stiffness_factors: run.stiffness,
@@ -444,10 +543,10 @@ fn simulate_for(
         ..VehicleParams::default()
     };
     let s = match run.fault {
-        Some((bogie, corner, level)) => base.with_fault(bogie, corner, level, config.onset_s)?,
+        Some(f) => base.with_fault(f.bogie, f.corner, f.remaining, config.onset_s)?,
         None => base,
     };
-    Scenario {
+    Ok(Scenario {
         params,
         noise: (run.noise > 0.0).then_some(SensorNoise {
             level: run.noise,
@@ -456,42 +555,54 @@ fn simulate_for(
         }),
         ..s
     }
-    .simulate()
+    .simulate()?)
 }
 
-/// Alarms, early alarms, delay, ROC score and isolation of one series.
-type Scored = (usize, usize, Option<f64>, f64, Option<(Corner, f64)>);
+/// What one detector did on one series.
+#[derive(Debug, Clone, PartialEq)]
+struct Scored {
+    alarms: usize,
+    early_alarms: usize,
+    delay_s: Option<f64>,
+    score: f64,
+    isolated: Option<CornerLevel>,
+}
 
 fn score_one(
     config: &SuiteConfig,
-    series: &railfdi_detect::IndicatorSeries,
+    series: &IndicatorSeries,
     calibration: &Calibration,
     signatures: &Signatures,
-) -> Result<Scored, DetectError> {
-    // one alarm per excursion: re-armed after a window below the threshold
-    let rearm = DetectorConfig::default().window_samples();
-    let alarms = Monitor::with_rearm(calibration.clone(), rearm)?.scan(series);
+) -> Result<Scored, EvalError> {
+    // one alarm per excursion: the monitor re-arms after a window below
+    // the threshold (the calibration's timing)
+    let alarms = Monitor::new(calibration.clone())?.scan(series)?;
     let onset = config.onset_s;
-    let early = alarms.iter().filter(|a| a.time_s < onset).count();
-    let delay = alarms
+    let early_alarms = alarms.iter().filter(|a| a.time_s < onset).count();
+    let delay_s = alarms
         .iter()
         .find(|a| a.time_s >= onset)
         .map(|a| a.time_s - onset);
-    let from = onset + DetectorConfig::default().window_s + 0.2;
+    let from = onset + series.timing.settle_s();
     let mut score = 0.0f64;
     for r in 0..series.len() {
         if series.time_s(r) >= from {
             score = score.max(calibration.baseline.deviation(series.row(r)).0);
         }
     }
-    let (observed, rows) = series.mean_between(from, f64::INFINITY);
-    let isolated = if rows > 0 {
-        let iso = signatures.isolate(&observed)?;
-        Some((iso.corner, iso.remaining))
-    } else {
-        None
-    };
-    Ok((alarms.len(), early, delay, score, isolated))
+    let isolated = signatures
+        .isolate_after(series, onset)?
+        .map(|found| CornerLevel {
+            corner: found.isolation.corner,
+            remaining: found.isolation.remaining,
+        });
+    Ok(Scored {
+        alarms: alarms.len(),
+        early_alarms,
+        delay_s,
+        score,
+        isolated,
+    })
 }
 
 /// Runs the suite. `progress` is called from worker threads.
@@ -499,14 +610,15 @@ pub fn run_suite(
     config: &SuiteConfig,
     variants: &[Variant],
     progress: &(dyn Fn(Progress) + Sync),
-) -> Result<SuiteResult, DetectError> {
-    let conds = conditions(config);
-    if conds.is_empty() || variants.is_empty() || config.runs == 0 {
-        return Err(DetectError::Calibration {
-            reason: "the suite needs at least one speed, spectrum, damper law, detector and run"
-                .into(),
+) -> Result<SuiteResult, EvalError> {
+    config.check()?;
+    if variants.is_empty() {
+        return Err(EvalError::Setting {
+            field: "variants",
+            reason: "no detector to score".into(),
         });
     }
+    let conds = conditions(config);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let calibrated: Vec<Vec<Calibrated>> = conds
         .par_iter()
@@ -536,7 +648,7 @@ pub fn run_suite(
     let done = std::sync::atomic::AtomicUsize::new(0);
     let per_run: Vec<Vec<Outcome>> = runs
         .par_iter()
-        .map(|run| -> Result<Vec<Outcome>, DetectError> {
+        .map(|run| -> Result<Vec<Outcome>, EvalError> {
             let frames = simulate_run(config, &conds[run.condition], run)?;
             // the vehicle's own healthy running, for its baseline
             let own = match config.calibration {
@@ -553,7 +665,7 @@ pub fn run_suite(
                 CalibrationMode::Fleet => None,
             };
             let bogies: Vec<Bogie> = match run.fault {
-                Some((b, _, _)) => vec![b],
+                Some(f) => vec![f.bogie],
                 None => Bogie::ALL.to_vec(),
             };
             let mut out = Vec::new();
@@ -568,7 +680,8 @@ pub fn run_suite(
                             let (mean, rows) =
                                 v.build()?.run(&own[b]).mean_between(0.0, f64::INFINITY);
                             if rows == 0 {
-                                return Err(DetectError::Calibration {
+                                return Err(EvalError::Setting {
+                                    field: "calibration",
                                     reason: "the vehicle's healthy run is shorter than a window"
                                         .into(),
                                 });
@@ -578,14 +691,17 @@ pub fn run_suite(
                         }
                         None => cal.fleet[b].clone(),
                     };
-                    let (alarms, early, delay, score, isolated) =
-                        score_one(config, &series, &calibration, &cal.signatures[b])?;
+                    let scored = score_one(config, &series, &calibration, &cal.signatures[b])?;
                     let reference = match reference[run.condition] {
                         Some(r) if r != run.condition => {
                             let rc = &calibrated[r][vi];
-                            let (a, e, d, _, iso) =
-                                score_one(config, &series, &rc.fleet[b], &rc.signatures[b])?;
-                            Some((a, e, d, iso.map(|i| i.0)))
+                            let s = score_one(config, &series, &rc.fleet[b], &rc.signatures[b])?;
+                            Some(ReferenceOutcome {
+                                alarms: s.alarms,
+                                early_alarms: s.early_alarms,
+                                delay_s: s.delay_s,
+                                isolated: s.isolated.map(|i| i.corner),
+                            })
                         }
                         _ => None,
                     };
@@ -594,12 +710,15 @@ pub fn run_suite(
                         variant: vi,
                         condition: run.condition,
                         bogie,
-                        fault: run.fault.filter(|f| f.0 == bogie).map(|f| (f.1, f.2)),
-                        alarms,
-                        early_alarms: early,
-                        delay_s: delay,
-                        score,
-                        isolated,
+                        fault: run.fault.filter(|f| f.bogie == bogie).map(|f| CornerLevel {
+                            corner: f.corner,
+                            remaining: f.remaining,
+                        }),
+                        alarms: scored.alarms,
+                        early_alarms: scored.early_alarms,
+                        delay_s: scored.delay_s,
+                        score: scored.score,
+                        isolated: scored.isolated,
                         reference,
                     });
                 }
@@ -612,12 +731,28 @@ pub fn run_suite(
             Ok(out)
         })
         .collect::<Result<_, _>>()?;
+    let thresholds = calibrated
+        .iter()
+        .map(|per_variant| {
+            per_variant
+                .iter()
+                .map(|c| {
+                    let used = match config.calibration {
+                        CalibrationMode::Fleet => &c.fleet,
+                        CalibrationMode::Vehicle { .. } => &c.nominal,
+                    };
+                    [used[0].threshold, used[1].threshold]
+                })
+                .collect()
+        })
+        .collect();
     Ok(SuiteResult {
         config: config.clone(),
         variants: variants.to_vec(),
         conditions: conds,
         runs,
         outcomes: per_run.into_iter().flatten().collect(),
+        thresholds,
     })
 }
 
@@ -643,7 +778,7 @@ mod tests {
         assert!((20..60).contains(&healthy), "{healthy}");
         assert!((0..10).all(|k| a.iter().any(|r| r.condition == k)));
         for level in &c.levels {
-            assert!(a.iter().any(|r| r.fault.is_some_and(|f| f.2 == *level)));
+            assert!(a.iter().any(|r| r.fault.is_some_and(|f| f.remaining == *level)));
         }
         assert_eq!(conditions(&c).len(), 5 * 9 * 2);
     }

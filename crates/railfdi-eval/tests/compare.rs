@@ -3,12 +3,17 @@
 
 use railfdi_eval::compare::{auc, write_report};
 use railfdi_eval::suite::{default_variants, run_suite, SuiteConfig};
+use railfdi_eval::EvalError;
+use railfdi_track::TrackSpectrum;
+use railfdi_vehicle::DamperLaw;
 
 fn small() -> SuiteConfig {
     SuiteConfig {
         speeds_mps: vec![30.0, 50.0],
-        spectra: vec!["thesis".into(), "fra4".into()],
-        dampers: vec!["bilinear".into()],
+        spectra: ["thesis", "fra4"]
+            .map(|s| s.parse::<TrackSpectrum>().expect("a catalogue name"))
+            .to_vec(),
+        dampers: vec![DamperLaw::bilinear_thesis()],
         runs: 32,
         calibration_s: 120.0,
         ..SuiteConfig::default()
@@ -19,14 +24,18 @@ fn small() -> SuiteConfig {
 fn a_small_suite_scores_every_detector() {
     let config = small();
     let variants = default_variants();
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool");
-    let a = one
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("pool")
+    };
+    let a = pool(1)
         .install(|| run_suite(&config, &variants, &|_| {}))
         .expect("runs");
-    let b = run_suite(&config, &variants, &|_| {}).expect("runs");
+    let b = pool(3)
+        .install(|| run_suite(&config, &variants, &|_| {}))
+        .expect("runs");
     assert_eq!(a.outcomes, b.outcomes, "thread count changed the result");
     let out = std::env::temp_dir().join(format!("railfdi-compare-{}", std::process::id()));
     let report = write_report(&a, &out).expect("writes");
@@ -57,6 +66,14 @@ fn a_small_suite_scores_every_detector() {
     assert!(report
         .markdown
         .contains("## Where and why each detector fails"));
+    // the headline is the start of the report, the rest only in the file
+    assert!(report.markdown.starts_with(&report.summary));
+    assert!(report.summary.contains("## Summary"));
+    assert!(!report.summary.contains("## By fault level"));
+    // the prose names this run's window and prefilter, and its thresholds
+    assert!(report.markdown.contains("the 2 s coefficients"));
+    assert!(report.markdown.contains("the 20-60 Hz band-pass keeps"));
+    assert!(!report.markdown.contains("about 7 σ"));
     std::fs::remove_dir_all(&out).expect("cleaned");
 }
 
@@ -66,4 +83,49 @@ fn auc_of_separated_and_identical_scores() {
     assert_eq!(auc(&[1.0, 2.0], &[3.0, 4.0]), 0.0);
     assert_eq!(auc(&[1.0], &[1.0]), 0.5);
     assert!(auc(&[], &[1.0]).is_nan());
+}
+
+#[test]
+fn suite_rules_are_the_suite_s_own() {
+    let bad = |config: SuiteConfig, field: &str| match config.check() {
+        Err(EvalError::Setting { field: f, .. }) => assert_eq!(f, field),
+        other => panic!("{field}: {other:?}"),
+    };
+    bad(
+        SuiteConfig {
+            speeds_mps: vec![5.0],
+            ..small()
+        },
+        "speeds_mps",
+    );
+    bad(
+        SuiteConfig {
+            calibration_s: 50.0,
+            ..small()
+        },
+        "calibration_s",
+    );
+    bad(
+        SuiteConfig {
+            levels: vec![1.5],
+            ..small()
+        },
+        "levels",
+    );
+    bad(
+        SuiteConfig {
+            reference_speed_mps: 40.0,
+            ..small()
+        },
+        "reference_speed_mps",
+    );
+    bad(
+        SuiteConfig {
+            onset_s: 19.0,
+            ..small()
+        },
+        "onset_s",
+    );
+    assert!(small().check().is_ok());
+    assert!(SuiteConfig::default().check().is_ok());
 }

@@ -91,6 +91,9 @@ pub enum TrackError {
         /// Last point of the profile, m.
         end_m: f64,
     },
+    /// A spectrum name that is not in the catalogue.
+    #[error("unknown track spectrum `{0}`; one of {names}", names = crate::psd::SPECTRUM_NAMES.join(", "))]
+    UnknownSpectrum(String),
     /// Invalid vehicle parameters.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),

@@ -1,6 +1,8 @@
 //! Track irregularity spectra with their constants, units and sources.
 
 use std::f64::consts::PI;
+use std::fmt;
+use std::str::FromStr;
 
 use crate::error::{positive, TrackError};
 
@@ -100,6 +102,26 @@ pub enum TrackSpectrum {
     Erri(ErriLevel),
 }
 
+/// The catalogue name ([`TrackSpectrum::catalogue_name`]), or the formula
+/// with its constants ([`TrackSpectrum::describe`]) for any other spectrum.
+impl fmt::Display for TrackSpectrum {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.catalogue_name() {
+            Some(name) => f.write_str(name),
+            None => f.write_str(&self.describe()),
+        }
+    }
+}
+
+/// A catalogue name, as [`TrackSpectrum::from_name`].
+impl FromStr for TrackSpectrum {
+    type Err = TrackError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::from_name(s.trim()).ok_or_else(|| TrackError::UnknownSpectrum(s.to_string()))
+    }
+}
+
 /// Roughness of [`TrackSpectrum::thesis_default`], m²·rad/m.
 ///
 /// The thesis gives no value for `A_v`. This one makes the 80 Hz low-passed
@@ -145,6 +167,14 @@ impl TrackSpectrum {
             "erri-high" => TrackSpectrum::Erri(ErriLevel::High),
             _ => return None,
         })
+    }
+
+    /// The catalogue name of this spectrum (one of [`SPECTRUM_NAMES`]), or
+    /// `None` for a spectrum with other constants.
+    pub fn catalogue_name(&self) -> Option<&'static str> {
+        SPECTRUM_NAMES
+            .into_iter()
+            .find(|n| Self::from_name(n).as_ref() == Some(self))
     }
 
     /// One line: formula, constants and units.
@@ -366,5 +396,22 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn catalogue_spectra_print_and_parse_themselves() {
+        for name in SPECTRUM_NAMES {
+            let s: TrackSpectrum = name.parse().expect("a catalogue name");
+            assert_eq!(s.to_string(), name);
+        }
+        assert!(matches!(
+            "fra7".parse::<TrackSpectrum>(),
+            Err(TrackError::UnknownSpectrum(_))
+        ));
+        let other = TrackSpectrum::Thesis {
+            roughness_m2_rad_per_m: 1e-8,
+        };
+        assert_eq!(other.catalogue_name(), None);
+        assert!(other.to_string().contains("eq 2.38"));
     }
 }

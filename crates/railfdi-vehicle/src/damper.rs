@@ -1,5 +1,8 @@
 //! Primary damper laws and fault schedules.
 
+use std::fmt;
+use std::str::FromStr;
+
 use crate::error::VehicleError;
 use crate::geometry::{DamperId, N_DAMPER};
 
@@ -47,6 +50,13 @@ impl DamperLaw {
             }
         }
         Ok(())
+    }
+
+    /// Short name as [`Display`](fmt::Display) prints it and
+    /// [`FromStr`] reads it: `linear`, `bilinear` (the thesis's ratios) or
+    /// `bilinear:E:C` (extension and compression multipliers).
+    pub fn name(&self) -> String {
+        self.to_string()
     }
 
     /// The mean of the extension and compression multipliers: the linear
@@ -191,6 +201,47 @@ impl FaultSchedule {
     }
 }
 
+impl fmt::Display for DamperLaw {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DamperLaw::Linear => f.write_str("linear"),
+            law if law == DamperLaw::bilinear_thesis() => f.write_str("bilinear"),
+            DamperLaw::Bilinear {
+                extension,
+                compression,
+            } => write!(f, "bilinear:{extension}:{compression}"),
+        }
+    }
+}
+
+impl FromStr for DamperLaw {
+    type Err = VehicleError;
+
+    /// `linear`, `bilinear` (thesis eq 4.1: 1.52 in extension, 0.48 in
+    /// compression) or `bilinear:E:C`; the ratios are checked.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let unknown = || VehicleError::UnknownName {
+            what: "damper law",
+            value: s.to_string(),
+            expected: "linear, bilinear or bilinear:E:C",
+        };
+        let law = match s.trim() {
+            "linear" => DamperLaw::Linear,
+            "bilinear" => DamperLaw::bilinear_thesis(),
+            other => {
+                let rest = other.strip_prefix("bilinear:").ok_or_else(unknown)?;
+                let (e, c) = rest.split_once(':').ok_or_else(unknown)?;
+                DamperLaw::Bilinear {
+                    extension: e.trim().parse().map_err(|_| unknown())?,
+                    compression: c.trim().parse().map_err(|_| unknown())?,
+                }
+            }
+        };
+        law.validate()?;
+        Ok(law)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,5 +294,28 @@ mod tests {
         assert_eq!(s.remaining_at(2.0)[0], 0.5);
         assert_eq!(s.remaining_at(9.0)[0], 0.0);
         assert_eq!(s.onsets(), vec![2.0, 8.0]);
+    }
+
+    #[test]
+    fn damper_laws_print_and_parse_themselves() {
+        for law in [
+            DamperLaw::Linear,
+            DamperLaw::bilinear_thesis(),
+            DamperLaw::Bilinear {
+                extension: 1.3,
+                compression: 0.7,
+            },
+        ] {
+            assert_eq!(law.to_string().parse::<DamperLaw>(), Ok(law));
+        }
+        assert_eq!(DamperLaw::bilinear_thesis().to_string(), "bilinear");
+        assert!(matches!(
+            "cubic".parse::<DamperLaw>(),
+            Err(VehicleError::UnknownName { .. })
+        ));
+        assert!(matches!(
+            "bilinear:-1:0.5".parse::<DamperLaw>(),
+            Err(VehicleError::DamperRatio { .. })
+        ));
     }
 }

@@ -91,6 +91,17 @@ pub enum VehicleError {
         /// The rejected value.
         value: f64,
     },
+    /// A name that is not one of a closed set (a bogie, a corner, a damper
+    /// law).
+    #[error("unknown {what} `{value}`; expected {expected}")]
+    UnknownName {
+        /// What was being named, e.g. `corner`.
+        what: &'static str,
+        /// The text given.
+        value: String,
+        /// The accepted names.
+        expected: &'static str,
+    },
 }
 
 pub(crate) fn positive(field: &'static str, value: f64) -> Result<(), VehicleError> {

@@ -16,6 +16,9 @@
 //!   velocity: positive when the bogie rises relative to the wheel.
 
 use std::fmt;
+use std::str::FromStr;
+
+use crate::error::VehicleError;
 
 /// One of the two bogies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -58,6 +61,24 @@ impl Bogie {
 impl fmt::Display for Bogie {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+impl FromStr for Bogie {
+    type Err = VehicleError;
+
+    /// `leading` or `trailing` (also `1` and `2`, as the sensor boxes are
+    /// numbered), case-insensitive.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "leading" | "1" => Ok(Bogie::Leading),
+            "trailing" | "2" => Ok(Bogie::Trailing),
+            _ => Err(VehicleError::UnknownName {
+                what: "bogie",
+                value: s.to_string(),
+                expected: "leading (1) or trailing (2)",
+            }),
+        }
     }
 }
 
@@ -136,6 +157,22 @@ impl Corner {
 impl fmt::Display for Corner {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.code())
+    }
+}
+
+impl FromStr for Corner {
+    type Err = VehicleError;
+
+    /// The two-letter code (`FL`, `FR`, `RL`, `RR`), case-insensitive.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Corner::ALL
+            .into_iter()
+            .find(|c| c.code().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| VehicleError::UnknownName {
+                what: "corner",
+                value: s.to_string(),
+                expected: "FL, FR, RL or RR",
+            })
     }
 }
 
@@ -233,5 +270,30 @@ impl Dof {
             Dof::BogieRoll(b) => 5 + 3 * b.index(),
             Dof::AirSpringMass { bogie, left } => 9 + 2 * bogie.index() + if left { 0 } else { 1 },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bogies_and_corners_print_and_parse_themselves() {
+        for b in Bogie::ALL {
+            assert_eq!(b.to_string().parse::<Bogie>(), Ok(b));
+        }
+        assert_eq!("2".parse::<Bogie>(), Ok(Bogie::Trailing));
+        for c in Corner::ALL {
+            assert_eq!(c.to_string().parse::<Corner>(), Ok(c));
+            assert_eq!(c.code().to_lowercase().parse::<Corner>(), Ok(c));
+        }
+        assert!(matches!(
+            "XL".parse::<Corner>(),
+            Err(VehicleError::UnknownName { what: "corner", .. })
+        ));
+        assert!(matches!(
+            "middle".parse::<Bogie>(),
+            Err(VehicleError::UnknownName { what: "bogie", .. })
+        ));
     }
 }

@@ -7,9 +7,10 @@
 //! `cargo test -p railfdi-detect --test detection -- --nocapture` prints
 //! every case.
 
+use railfdi_sim::{calibrate_signatures, Scenario};
 use railfdi_detect::{
-    calibrate_signatures, lowest_rv_rule, thesis_ccf_rule, Calibration, Detector, DetectorConfig,
-    DetectorKind, IndicatorSeries, Monitor, Rule, Scenario, Signatures,
+    lowest_rv_rule, thesis_ccf_rule, Calibration, Detector, DetectorConfig, DetectorKind,
+    IndicatorSeries, Monitor, Rule, Signatures,
 };
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, Corner};
@@ -39,7 +40,7 @@ fn healthy_series(
 
 fn calibration(kind: DetectorKind, variant: InputVariant) -> Calibration {
     let series = healthy_series(kind, variant, 50.0, 1000);
-    Calibration::fit(&series, Rule::Immediate, FALSE_ALARMS_PER_HOUR, 4.0).expect("calibrates")
+    Calibration::fit(&series, Rule::Immediate, FALSE_ALARMS_PER_HOUR).expect("calibrates")
 }
 
 fn signatures(kind: DetectorKind, variant: InputVariant, bogie: Bogie) -> Signatures {
@@ -47,7 +48,7 @@ fn signatures(kind: DetectorKind, variant: InputVariant, bogie: Bogie) -> Signat
         seed: 5000 + 100 * bogie.index() as u64,
         ..Scenario::thesis(50.0, variant).expect("valid")
     };
-    calibrate_signatures(&make(kind), &base, bogie, &LEVELS, 2.2).expect("calibrates")
+    calibrate_signatures(&make(kind), &base, bogie, &LEVELS).expect("calibrates")
 }
 
 struct Outcome {
@@ -74,9 +75,12 @@ fn run_fault(
     };
     let frames = s.simulate().expect("simulates");
     let series = make(kind)().expect("valid").run(&frames[bogie.index()]);
-    let alarms = Monitor::new(cal.clone()).expect("valid").scan(&series);
+    let alarms = Monitor::new(cal.clone())
+        .expect("valid")
+        .scan(&series)
+        .expect("the calibrated detector");
     // once the window (2 s) and the wheelbase delay hold only fault data
-    let (observed, _) = series.mean_between(ONSET_S + 2.2, f64::INFINITY);
+    let (observed, _) = series.mean_between(ONSET_S + series.timing.settle_s(), f64::INFINITY);
     let change = observed
         .iter()
         .zip(&cal.baseline.mean)
@@ -236,7 +240,7 @@ fn complete_failure() {
         InputVariant::Thesis,
         Bogie::Leading,
     );
-    let rv_fl = |level: usize| sig.points[0][level][0];
+    let rv_fl = |level: usize| sig.points()[0][level][0];
     println!(
         "RV_FL at 75/50/25/0 %: {:.3} {:.3} {:.3} {:.3}",
         rv_fl(0),
@@ -248,7 +252,11 @@ fn complete_failure() {
 }
 
 fn alarms(cal: &Calibration, series: &IndicatorSeries) -> usize {
-    Monitor::new(cal.clone()).expect("valid").scan(series).len()
+    Monitor::new(cal.clone())
+        .expect("valid")
+        .scan(series)
+        .expect("the calibrated detector")
+        .len()
 }
 
 #[test]
@@ -295,7 +303,7 @@ fn relative_variance_across_speeds_needs_a_calibration_that_covers_them() {
         .append(&healthy_series(kind, variant, 25.0, 1001))
         .expect("same indicators");
     let both =
-        Calibration::fit(&pooled, Rule::Immediate, FALSE_ALARMS_PER_HOUR, 4.0).expect("calibrates");
+        Calibration::fit(&pooled, Rule::Immediate, FALSE_ALARMS_PER_HOUR).expect("calibrates");
     let at25 = alarms(&both, &healthy25);
     let at50 = alarms(&both, &healthy_series(kind, variant, 50.0, 2000));
     println!(
@@ -336,9 +344,10 @@ fn rms_and_variance_thresholds_do_not_carry_over_to_another_speed() {
             let found = Monitor::new(cal.clone())
                 .expect("valid")
                 .scan(&series)
+                .expect("the calibrated detector")
                 .iter()
                 .any(|a| (ONSET_S..=ONSET_S + 2.5).contains(&a.time_s));
-            let (observed, _) = series.mean_between(ONSET_S + 2.2, f64::INFINITY);
+            let (observed, _) = series.mean_between(ONSET_S + series.timing.settle_s(), f64::INFINITY);
             let isolated = sig.isolate(&observed).expect("isolates").corner;
             println!(
                 "{variant:?} {}: 25 m/s healthy alarms {false_alarms}, FL 50 % detected {found}, isolated {isolated}",

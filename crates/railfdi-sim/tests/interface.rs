@@ -3,9 +3,10 @@
 
 use railfdi_detect::{
     Baseline, Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries,
-    Monitor, Prefilter, Rule, Scenario,
+    Monitor, Prefilter, Rule, Timing,
 };
 use railfdi_signal::corners::BogieGeometry;
+use railfdi_sim::Scenario;
 use railfdi_track::{InputVariant, SpeedProfile};
 use railfdi_vehicle::VehicleParams;
 
@@ -33,6 +34,13 @@ fn names_and_kinds() {
         let d = kind.build_default(cfg).expect("valid");
         assert_eq!(d.name(), name);
         assert_eq!(DetectorKind::from_name(name), Some(kind));
+        assert_eq!(kind.to_string().parse::<DetectorKind>(), Ok(kind));
+        // a built-in reports what rebuilds it, and its clock
+        assert_eq!(
+            d.spec(),
+            Some(railfdi_detect::DetectorSpec::with_default_prefilter(kind, cfg))
+        );
+        assert_eq!(d.timing(), cfg.timing());
         assert_eq!(d.indicator_names().len(), n);
         assert!(
             d.indicator_names().iter().any(|s| s == some),
@@ -240,47 +248,59 @@ fn lags_follow_the_speed() {
 #[test]
 fn calibration_errors_and_rules() {
     let f = frames(30.0, 6);
-    let mut d = DetectorKind::CcfCoefficient
-        .build_default(DetectorConfig::default())
-        .expect("valid");
-    let series = d.run(&f);
-    // 28 s of indicators in 4 s blocks: 7 blocks, too few
+    let detector = |window_s: f64| {
+        DetectorKind::CcfCoefficient
+            .build_default(DetectorConfig {
+                window_s,
+                ..DetectorConfig::default()
+            })
+            .expect("valid")
+    };
+    // 2 s windows: 28 s of indicators in 4 s blocks, 7 blocks, too few
+    let series = detector(2.0).run(&f);
     assert!(matches!(
-        Calibration::fit(&series, Rule::Immediate, 0.01, 4.0),
+        Calibration::fit(&series, Rule::Immediate, 0.01),
         Err(DetectError::Calibration { .. })
     ));
+    // 0.5 s windows: 1 s blocks, 29 of them, enough
+    let series = detector(0.5).run(&f);
     assert!(matches!(
-        Calibration::fit(&series, Rule::Immediate, 0.0, 1.0),
+        Calibration::fit(&series, Rule::Immediate, 0.0),
         Err(DetectError::NotPositive {
             field: "false_alarms_per_hour",
             ..
         })
     ));
-    // 1 s blocks: 28, enough; every rule calibrates and stays quiet on its
-    // own data
     for rule in [
         Rule::Immediate,
         Rule::Persistence { samples: 50 },
         Rule::Cusum { drift: 3.0 },
     ] {
-        let cal = Calibration::fit(&series, rule, 0.01, 1.0).expect("calibrates");
-        assert!(cal.threshold >= cal.calibration_max);
-        assert!(
-            Monitor::new(cal).expect("valid").scan(&series).is_empty(),
-            "{rule:?}"
-        );
+        let strict = Calibration::fit(&series, rule, 0.01).expect("calibrates");
+        let loose = Calibration::fit(&series, rule, 100.0).expect("calibrates");
+        // the block length and the monitor's timing come from the detector
+        assert_eq!(strict.timing.block_s, 1.0);
+        assert_eq!(strict.timing.rearm_rows, 500);
+        assert_eq!(strict.timing.settle_s, 0.7);
+        // a rarer false alarm needs a higher threshold
+        assert!(strict.threshold > loose.threshold, "{rule:?}");
     }
-    assert!(Calibration::fit(&series, Rule::Persistence { samples: 0 }, 0.01, 1.0).is_err());
-    assert!(Calibration::fit(&series, Rule::Cusum { drift: -1.0 }, 0.01, 1.0).is_err());
+    assert!(Calibration::fit(&series, Rule::Persistence { samples: 0 }, 0.01).is_err());
+    assert!(Calibration::fit(&series, Rule::Cusum { drift: -1.0 }, 0.01).is_err());
     // a baseline of other indicators
-    let other = IndicatorSeries::new(vec!["x".into()], 1000.0);
+    let other = IndicatorSeries::new(vec!["x".into()], series.timing);
     let base = Baseline::from_series(&series).expect("rows");
-    assert!(Calibration::fit_with_baseline(&other, base, Rule::Immediate, 0.01, 1.0).is_err());
+    assert!(Calibration::fit_with_baseline(&other, base, Rule::Immediate, 0.01).is_err());
 }
 
-/// A one-indicator series of 400 rows of bounded pseudo-noise at 10 Hz.
+/// A one-indicator series of 400 rows of bounded pseudo-noise at 10 Hz,
+/// as from a detector with a 0.5 s window.
 fn noise_series() -> IndicatorSeries {
-    let mut s = IndicatorSeries::new(vec!["a".into()], 10.0);
+    let timing = Timing {
+        sample_rate_hz: 10.0,
+        window_s: 0.5,
+    };
+    let mut s = IndicatorSeries::new(vec!["a".into()], timing);
     for i in 0..400 {
         s.index.push(i);
         s.values.push(((i * 7919) % 13) as f64 / 13.0 - 0.5);
@@ -296,7 +316,10 @@ fn events(
     high: impl Fn(usize) -> bool,
 ) -> Vec<railfdi_detect::AlarmEvent> {
     (0..rows)
-        .filter_map(|i| m.update(i, 10.0, &[if high(i) { 50.0 } else { 0.0 }]))
+        .filter_map(|i| {
+            m.update(i, &[if high(i) { 50.0 } else { 0.0 }])
+                .expect("one value")
+        })
         .collect()
 }
 
@@ -304,14 +327,14 @@ fn events(
 fn monitor_raises_one_alarm_per_excursion() {
     let s = noise_series();
     let excursions = |i: usize| (20..30).contains(&i) || (60..65).contains(&i);
-    let cal = Calibration::fit(&s, Rule::Immediate, 1.0, 1.0).expect("calibrates");
+    let cal = Calibration::fit(&s, Rule::Immediate, 1.0).expect("calibrates");
     let e = events(Monitor::new(cal).expect("valid"), 100, excursions);
     assert_eq!(e.len(), 2);
     assert_eq!(e[0].frame, 20);
     assert!((e[1].time_s - 6.0).abs() < 1e-12);
     assert_eq!(e[0].indicator, "a");
     // persistence of 8: the 5-sample excursion does not alarm
-    let cal = Calibration::fit(&s, Rule::Persistence { samples: 8 }, 1.0, 1.0).expect("calibrates");
+    let cal = Calibration::fit(&s, Rule::Persistence { samples: 8 }, 1.0).expect("calibrates");
     let e = events(Monitor::new(cal).expect("valid"), 100, excursions);
     assert_eq!(e.len(), 1);
     assert_eq!(e[0].frame, 27);
@@ -319,15 +342,56 @@ fn monitor_raises_one_alarm_per_excursion() {
 
 #[test]
 fn rearm_merges_a_flickering_excursion() {
-    let cal = Calibration::fit(&noise_series(), Rule::Immediate, 1.0, 1.0).expect("calibrates");
-    // above, below for 3 rows, above again, then quiet for 20 rows, above
+    let mut cal = Calibration::fit(&noise_series(), Rule::Immediate, 1.0).expect("calibrates");
+    // above, below for 3 rows, above again, then quiet for 20 rows, above:
+    // with the default re-arm of one window (5 rows) the flicker is one
+    // excursion; without re-arm it is two
     let pattern = |i: usize| matches!(i, 10..=12 | 16..=18 | 40..=41);
+    assert_eq!(cal.timing.rearm_rows, 5);
     assert_eq!(
         events(Monitor::new(cal.clone()).expect("valid"), 60, pattern).len(),
-        3
-    );
-    assert_eq!(
-        events(Monitor::with_rearm(cal, 5).expect("valid"), 60, pattern).len(),
         2
     );
+    cal.timing.rearm_rows = 0;
+    assert_eq!(
+        events(Monitor::new(cal).expect("valid"), 60, pattern).len(),
+        3
+    );
+}
+
+#[test]
+fn the_monitor_rejects_series_of_another_detector() {
+    let cal = Calibration::fit(&noise_series(), Rule::Immediate, 1.0).expect("calibrates");
+    let mut m = Monitor::new(cal.clone()).expect("valid");
+    assert!(matches!(
+        m.update(0, &[0.0, 1.0]),
+        Err(DetectError::Indicators { .. })
+    ));
+    let renamed = IndicatorSeries {
+        names: vec!["b".into()],
+        ..noise_series()
+    };
+    assert!(m.scan(&renamed).is_err());
+    let slower = IndicatorSeries {
+        timing: Timing {
+            window_s: 1.0,
+            ..noise_series().timing
+        },
+        ..noise_series()
+    };
+    assert!(m.scan(&slower).is_err());
+    // an empty baseline or a negative threshold is refused up front
+    let mut empty = cal.clone();
+    empty.baseline.names.clear();
+    empty.baseline.mean.clear();
+    empty.baseline.std.clear();
+    assert!(matches!(Monitor::new(empty), Err(DetectError::Field { .. })));
+    let negative = Calibration {
+        threshold: -1.0,
+        ..cal
+    };
+    assert!(matches!(
+        Monitor::new(negative),
+        Err(DetectError::Field { .. })
+    ));
 }

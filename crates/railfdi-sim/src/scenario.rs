@@ -1,17 +1,15 @@
-//! Simulated runs for calibration and tests: a scenario (vehicle, dampers,
-//! faults, track, speed, noise, seed) becomes the sensor-box frames of
-//! both bogies; fault signatures are calibrated from such runs.
+//! Scenarios and signature runs: a scenario (vehicle, dampers, faults,
+//! track, speed, noise, seed) becomes the sensor-box frames of both
+//! bogies; fault signatures are calibrated from such runs.
 
+use railfdi_detect::{Detector, DetectError, Frame, IndicatorSeries, Signatures};
 use railfdi_track::{InputVariant, ProfileConfig, SpeedProfile, TrackInput};
 use railfdi_vehicle::{
     Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SensorNoise, SimConfig, Simulator,
     VehicleModel, VehicleParams,
 };
 
-use crate::config::Frame;
-use crate::detector::Detector;
-use crate::error::{positive, DetectError};
-use crate::isolate::Signatures;
+use crate::error::{positive, SimError};
 
 /// Everything that defines one simulated run.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,7 +40,7 @@ impl Scenario {
     /// The thesis's set-up at constant speed: Table 2.1 vehicle, bilinear
     /// dampers, the thesis track (80 Hz white velocity, right rail + 10 %),
     /// 1 kHz, no noise, healthy, 20 s.
-    pub fn thesis(speed_mps: f64, variant: InputVariant) -> Result<Self, DetectError> {
+    pub fn thesis(speed_mps: f64, variant: InputVariant) -> Result<Self, SimError> {
         Ok(Self {
             params: VehicleParams::default(),
             damper_law: DamperLaw::bilinear_thesis(),
@@ -65,7 +63,7 @@ impl Scenario {
         corner: Corner,
         remaining: f64,
         onset_s: f64,
-    ) -> Result<Self, DetectError> {
+    ) -> Result<Self, SimError> {
         Ok(Self {
             faults: FaultSchedule::new(vec![Fault::new(
                 DamperId::new(bogie, corner),
@@ -78,7 +76,7 @@ impl Scenario {
 
     /// Simulates the run: frames of the leading (`[0]`) and trailing (`[1]`)
     /// bogie.
-    pub fn simulate(&self) -> Result<[Vec<Frame>; 2], DetectError> {
+    pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
         let fs = positive("sample_rate_hz", self.sample_rate_hz)?;
         let samples = (positive("duration_s", self.duration_s)? * fs).round() as usize;
         let track = TrackInput {
@@ -125,9 +123,6 @@ impl Scenario {
     }
 }
 
-/// Mean and variance of each indicator over one run, and their names.
-type RunSummary = (Vec<f64>, Vec<f64>, Vec<String>);
-
 /// The simulated runs behind a set of fault signatures: a healthy run and
 /// one run per corner and level, faults from t = 0. Simulate once, then
 /// derive signatures for any number of detectors.
@@ -149,7 +144,7 @@ impl SignatureRuns {
         scenario: &Scenario,
         bogie: Bogie,
         levels: &[f64],
-    ) -> Result<Self, DetectError> {
+    ) -> Result<Self, SimError> {
         let mut seed = scenario.seed;
         let mut next = |s: Scenario| {
             seed += 1;
@@ -176,71 +171,31 @@ impl SignatureRuns {
         })
     }
 
-    /// Signatures of the detector `make` builds, each run's indicators
-    /// averaged after the first `settle_s` seconds.
+    /// Signatures of the detector `make` builds (a fresh one per run),
+    /// each run averaged from the detector's settle time on
+    /// ([`railfdi_detect::Timing::settle_s`]).
     pub fn signatures(
         &self,
         make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>,
-        settle_s: f64,
-    ) -> Result<Signatures, DetectError> {
-        let run = |frames: &[Frame]| -> Result<RunSummary, DetectError> {
-            let mut det = make()?;
-            let series = det.run(frames);
-            let (mean, rows) = series.mean_between(settle_s, f64::INFINITY);
-            if rows < 2 {
-                return Err(DetectError::Calibration {
-                    reason: format!(
-                        "{rows} indicator rows after {settle_s} s; lengthen the scenario"
-                    ),
-                });
-            }
-            let n = series.names.len();
-            let mut var = vec![0.0; n];
-            let mut count = 0.0;
-            for r in 0..series.len() {
-                if series.time_s(r) >= settle_s {
-                    for ((v, x), m) in var.iter_mut().zip(series.row(r)).zip(&mean) {
-                        *v += (x - m) * (x - m);
-                    }
-                    count += 1.0;
-                }
-            }
-            var.iter_mut().for_each(|v| *v /= count);
-            Ok((mean, var, series.names.clone()))
+    ) -> Result<Signatures, SimError> {
+        let run = |frames: &[Frame]| -> Result<IndicatorSeries, DetectError> {
+            Ok(make()?.run(frames))
         };
-        let (healthy, mut pooled, names) = run(&self.healthy)?;
-        let mut runs = 1.0;
-        let mut points: [Vec<Vec<f64>>; 4] = Default::default();
+        let healthy = run(&self.healthy)?;
+        let mut faulty: [Vec<IndicatorSeries>; 4] = Default::default();
         for (c, per_level) in self.faulty.iter().enumerate() {
             for frames in per_level {
-                let (mean, var, _) = run(frames)?;
-                for (p, v) in pooled.iter_mut().zip(&var) {
-                    *p += v;
-                }
-                runs += 1.0;
-                points[c].push(mean);
+                faulty[c].push(run(frames)?);
             }
         }
-        let scale = pooled
-            .iter()
-            .map(|v| (v / runs).sqrt().max(1e-300))
-            .collect();
-        let sig = Signatures {
-            names,
-            healthy,
-            scale,
-            levels: self.levels.clone(),
-            points,
-        };
-        sig.validate()?;
-        Ok(sig)
+        Ok(Signatures::from_runs(&healthy, &faulty, &self.levels)?)
     }
 }
 
 /// Calibrates fault signatures by simulation: a healthy run and one run
 /// per corner of `bogie` and level (faults from t = 0), each of the
 /// scenario's length, seeds `seed + 1`, `seed + 2`, ...; each run's
-/// indicators are averaged after the first `settle_s` seconds. `make`
+/// indicators are averaged from the detector's settle time on. `make`
 /// builds a fresh detector for each run. To calibrate several detectors on
 /// the same runs, use [`SignatureRuns`].
 pub fn calibrate_signatures(
@@ -248,7 +203,6 @@ pub fn calibrate_signatures(
     scenario: &Scenario,
     bogie: Bogie,
     levels: &[f64],
-    settle_s: f64,
-) -> Result<Signatures, DetectError> {
-    SignatureRuns::simulate(scenario, bogie, levels)?.signatures(make, settle_s)
+) -> Result<Signatures, SimError> {
+    SignatureRuns::simulate(scenario, bogie, levels)?.signatures(make)
 }

@@ -1,0 +1,387 @@
+//! A calibration as `railfdi calibrate` stores it and `railfdi detect`
+//! reads it: which detector (kind and configuration), which bogie, the
+//! decision (baseline, rule, threshold, timing) and, optionally, fault
+//! signatures.
+//!
+//! Two types, after the checked-parameter pattern: [`StoredCalibration`] is
+//! plain data, as written in a file (serde behind the `serde` feature), and
+//! [`DetectorCalibration`] is the checked form. The conversion checks every
+//! field once and against the detector the file names: its indicator names
+//! and timing must be the detector's, so a file cannot pair one detector's
+//! thresholds with another's indicators, or a 4 s calibration with a 2 s
+//! window.
+//!
+//! ```
+//! use railfdi_detect::{Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
+//!                      DetectorSpec, Frame, Rule};
+//! use railfdi_vehicle::Bogie;
+//! let spec = DetectorSpec::with_default_prefilter(DetectorKind::Rms,
+//!     DetectorConfig { sample_rate_hz: 200.0, window_s: 1.0, ..DetectorConfig::default() });
+//! let frames: Vec<Frame> = (0..40_000)
+//!     .map(|k| Frame { bounce_mps2: ((k * 7919) % 1000) as f64 / 1000.0 - 0.5,
+//!                      pitch_radps2: ((k * 104_729) % 997) as f64 / 997.0 - 0.5,
+//!                      roll_radps2: 0.0, speed_mps: 50.0 })
+//!     .collect();
+//! let series = spec.build()?.run(&frames);
+//! let calibration = Calibration::fit(&series, Rule::Immediate, 0.01)?;
+//! let checked = DetectorCalibration::new(spec, Bogie::Leading, calibration, None)?;
+//! let stored = checked.to_stored();
+//! assert_eq!(stored.detector.window_s, 1.0);
+//! assert_eq!(DetectorCalibration::try_from(stored)?, checked);
+//! # Ok::<(), railfdi_detect::DetectError>(())
+//! ```
+
+use railfdi_signal::corners::BogieGeometry;
+use railfdi_vehicle::{Bogie, Corner};
+
+use crate::builtin::{DetectorKind, DetectorSpec};
+use crate::config::{DetectorConfig, Prefilter};
+use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
+use crate::detector::Detector;
+use crate::error::DetectError;
+use crate::isolate::Signatures;
+
+fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
+    DetectError::Field {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+/// A checked calibration of one built-in detector on one bogie.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DetectorCalibration {
+    spec: DetectorSpec,
+    bogie: Bogie,
+    calibration: Calibration,
+    signatures: Option<CalibratedSignatures>,
+}
+
+/// Fault signatures with a note of how they were made (e.g. simulated on
+/// which vehicle, track and speed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibratedSignatures {
+    /// The signatures.
+    pub signatures: Signatures,
+    /// How they were made.
+    pub source: String,
+}
+
+impl DetectorCalibration {
+    /// Checks the parts against each other: the detector builds, its
+    /// indicator names are the baseline's (and the signatures'), the
+    /// calibration is valid ([`Calibration::validate`]) and its timing is
+    /// the detector's.
+    pub fn new(
+        spec: DetectorSpec,
+        bogie: Bogie,
+        calibration: Calibration,
+        signatures: Option<CalibratedSignatures>,
+    ) -> Result<Self, DetectError> {
+        let detector = spec
+            .build()
+            .map_err(|e| field("detector", e.to_string()))?;
+        calibration.validate()?;
+        let names = detector.indicator_names();
+        if calibration.baseline.names != names {
+            return Err(field(
+                "baseline.names",
+                format!(
+                    "{:?} are not the indicators of the {} detector ({names:?})",
+                    calibration.baseline.names, spec.kind
+                ),
+            ));
+        }
+        if !calibration.timing.matches(&detector.timing()) {
+            return Err(field(
+                "decision",
+                format!(
+                    "calibrated at {} Hz with a {} s window, but the detector runs at {} Hz with {} s",
+                    calibration.timing.sample_rate_hz,
+                    calibration.timing.window_s,
+                    detector.timing().sample_rate_hz,
+                    detector.timing().window_s
+                ),
+            ));
+        }
+        if let Some(s) = &signatures {
+            if s.signatures.names() != names {
+                return Err(field(
+                    "signatures",
+                    format!(
+                        "signatures of {:?}, the detector has {names:?}",
+                        s.signatures.names()
+                    ),
+                ));
+            }
+        }
+        Ok(Self {
+            spec,
+            bogie,
+            calibration,
+            signatures,
+        })
+    }
+
+    /// The detector's kind and configuration.
+    pub fn spec(&self) -> &DetectorSpec {
+        &self.spec
+    }
+
+    /// The monitored bogie.
+    pub fn bogie(&self) -> Bogie {
+        self.bogie
+    }
+
+    /// The decision.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// The fault signatures, if any.
+    pub fn signatures(&self) -> Option<&CalibratedSignatures> {
+        self.signatures.as_ref()
+    }
+
+    /// A fresh detector as calibrated.
+    pub fn build_detector(&self) -> Result<Box<dyn Detector>, DetectError> {
+        self.spec.build()
+    }
+
+    /// A fresh alarm monitor with this calibration.
+    pub fn monitor(&self) -> Result<Monitor, DetectError> {
+        Monitor::new(self.calibration.clone())
+    }
+
+    /// The plain form, for writing.
+    pub fn to_stored(&self) -> StoredCalibration {
+        let c = &self.spec.config;
+        let cal = &self.calibration;
+        StoredCalibration {
+            bogie: self.bogie.to_string(),
+            detector: StoredDetector {
+                kind: self.spec.kind.to_string(),
+                sample_rate_hz: c.sample_rate_hz,
+                window_s: c.window_s,
+                prefilter: c.prefilter.to_string(),
+                min_speed_mps: c.min_speed_mps,
+                semi_wheelbase_m: c.geometry.semi_wheelbase_m(),
+                semi_gauge_m: c.geometry.semi_gauge_m(),
+            },
+            decision: StoredDecision {
+                rule: cal.rule.to_string(),
+                threshold: cal.threshold,
+                false_alarms_per_hour: cal.false_alarms_per_hour,
+                calibration_max: cal.calibration_max,
+                hours: cal.hours,
+                settle_s: cal.timing.settle_s,
+                block_s: cal.timing.block_s,
+                rearm_rows: cal.timing.rearm_rows,
+            },
+            baseline: StoredBaseline {
+                names: cal.baseline.names.clone(),
+                mean: cal.baseline.mean.clone(),
+                std: cal.baseline.std.clone(),
+                rows: cal.baseline.rows,
+            },
+            signatures: self.signatures.as_ref().map(|s| StoredSignatures {
+                source: s.source.clone(),
+                levels: s.signatures.levels().to_vec(),
+                scale: s.signatures.scale().to_vec(),
+                healthy: s.signatures.healthy().to_vec(),
+                points: s.signatures.points().to_vec(),
+            }),
+        }
+    }
+}
+
+impl TryFrom<StoredCalibration> for DetectorCalibration {
+    type Error = DetectError;
+
+    fn try_from(s: StoredCalibration) -> Result<Self, DetectError> {
+        let bogie: Bogie = s
+            .bogie
+            .parse()
+            .map_err(|e: railfdi_vehicle::VehicleError| field("bogie", e.to_string()))?;
+        let d = &s.detector;
+        let kind: DetectorKind = d
+            .kind
+            .parse()
+            .map_err(|e: DetectError| field("detector.kind", e.to_string()))?;
+        let prefilter: Prefilter = d
+            .prefilter
+            .parse()
+            .map_err(|e: DetectError| field("detector.prefilter", e.to_string()))?;
+        let geometry = BogieGeometry::new(d.semi_wheelbase_m, d.semi_gauge_m)
+            .map_err(|e| field("detector.semi_wheelbase_m/semi_gauge_m", e.to_string()))?;
+        let spec = DetectorSpec {
+            kind,
+            config: DetectorConfig {
+                sample_rate_hz: d.sample_rate_hz,
+                window_s: d.window_s,
+                geometry,
+                prefilter,
+                min_speed_mps: d.min_speed_mps,
+            },
+        };
+        let rule: Rule = s
+            .decision
+            .rule
+            .parse()
+            .map_err(|e: DetectError| field("decision.rule", e.to_string()))?;
+        let calibration = Calibration {
+            baseline: Baseline {
+                names: s.baseline.names.clone(),
+                mean: s.baseline.mean,
+                std: s.baseline.std,
+                rows: s.baseline.rows,
+            },
+            rule,
+            threshold: s.decision.threshold,
+            false_alarms_per_hour: s.decision.false_alarms_per_hour,
+            calibration_max: s.decision.calibration_max,
+            hours: s.decision.hours,
+            timing: MonitorTiming {
+                sample_rate_hz: d.sample_rate_hz,
+                window_s: d.window_s,
+                settle_s: s.decision.settle_s,
+                block_s: s.decision.block_s,
+                rearm_rows: s.decision.rearm_rows,
+            },
+        };
+        let signatures = match s.signatures {
+            None => None,
+            Some(sig) => {
+                let n = sig.points.len();
+                let points: [Vec<Vec<f64>>; 4] = sig.points.try_into().map_err(|_| {
+                    field(
+                        "signatures.points",
+                        format!("{n} corners; need 4 ({})", Corner::ALL.map(|c| c.code()).join(", ")),
+                    )
+                })?;
+                Some(CalibratedSignatures {
+                    signatures: Signatures::new(
+                        s.baseline.names,
+                        sig.healthy,
+                        sig.scale,
+                        sig.levels,
+                        points,
+                    )?,
+                    source: sig.source,
+                })
+            }
+        };
+        Self::new(spec, bogie, calibration, signatures)
+    }
+}
+
+/// A calibration as stored: plain data, checked by converting it into a
+/// [`DetectorCalibration`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredCalibration {
+    /// `leading` or `trailing`.
+    pub bogie: String,
+    /// The detector.
+    pub detector: StoredDetector,
+    /// The decision.
+    pub decision: StoredDecision,
+    /// The healthy baseline.
+    pub baseline: StoredBaseline,
+    /// Fault signatures, if calibrated.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub signatures: Option<StoredSignatures>,
+}
+
+/// [`DetectorSpec`] as stored.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredDetector {
+    /// One of [`DetectorKind::NAMES`].
+    pub kind: String,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Window, s.
+    pub window_s: f64,
+    /// `none`, `notch` or `bandpass:LOW:HIGH`.
+    pub prefilter: String,
+    /// Lowest speed accepted, m/s.
+    pub min_speed_mps: f64,
+    /// Half the wheelbase, m.
+    pub semi_wheelbase_m: f64,
+    /// Half the lateral spacing of the sensor corners, m.
+    pub semi_gauge_m: f64,
+}
+
+/// The decision of a [`Calibration`] as stored (its rate and window are
+/// the detector's).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredDecision {
+    /// `immediate`, `persistence:N` or `cusum:D`.
+    pub rule: String,
+    /// Threshold on the rule's statistic.
+    pub threshold: f64,
+    /// Target false alarms per hour.
+    pub false_alarms_per_hour: f64,
+    /// Largest statistic on the calibration data.
+    pub calibration_max: f64,
+    /// Hours of healthy data.
+    pub hours: f64,
+    /// Settle time after an alarm before isolation, s.
+    pub settle_s: f64,
+    /// Block length of the extreme-value fit, s.
+    pub block_s: f64,
+    /// Rows below the threshold before the monitor re-arms.
+    pub rearm_rows: usize,
+}
+
+/// A [`Baseline`] as stored.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredBaseline {
+    /// Indicator names.
+    pub names: Vec<String>,
+    /// Healthy means.
+    pub mean: Vec<f64>,
+    /// Healthy standard deviations.
+    pub std: Vec<f64>,
+    /// Rows they were estimated from.
+    pub rows: usize,
+}
+
+/// [`Signatures`] as stored (names are the baseline's).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredSignatures {
+    /// How they were made.
+    pub source: String,
+    /// Remaining-damping levels, descending.
+    pub levels: Vec<f64>,
+    /// Noise scale of each indicator.
+    pub scale: Vec<f64>,
+    /// Healthy mean.
+    pub healthy: Vec<f64>,
+    /// `points[corner][level][indicator]`, corners FL, FR, RL, RR.
+    pub points: Vec<Vec<Vec<f64>>>,
+}

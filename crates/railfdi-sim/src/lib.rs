@@ -1,0 +1,29 @@
+//! Simulated runs for calibrating and testing detectors: a [`Scenario`]
+//! (vehicle, damper law, faults, track, speed, sensor noise, seed) becomes
+//! the sensor-box frames of both bogies, and [`SignatureRuns`] simulate the
+//! healthy and faulty runs behind a set of fault signatures.
+//!
+//! This crate sits between the models (`railfdi-vehicle`, `railfdi-track`)
+//! and the detectors (`railfdi-detect`), which never simulate: they are
+//! given indicator runs ([`railfdi_detect::Signatures::from_runs`]).
+//!
+//! ```
+//! use railfdi_detect::{DetectorConfig, DetectorKind};
+//! use railfdi_sim::Scenario;
+//! use railfdi_track::InputVariant;
+//! use railfdi_vehicle::{Bogie, Corner};
+//! // the thesis set-up at 50 m/s, 4 s, front-left damper at 50 % from 1 s
+//! let base = Scenario { duration_s: 4.0, ..Scenario::thesis(50.0, InputVariant::Consistent)? };
+//! let [leading, trailing] = base.with_fault(Bogie::Leading, Corner::FrontLeft, 0.5, 1.0)?.simulate()?;
+//! assert_eq!((leading.len(), trailing.len()), (4000, 4000));
+//! let mut det = DetectorKind::CcfCoefficient.build_default(DetectorConfig::default())?;
+//! let series = det.run(&leading);
+//! assert_eq!(series.len(), 4000 - 2000 + 1); // one row per frame once the 2 s window is full
+//! # Ok::<(), railfdi_sim::SimError>(())
+//! ```
+
+mod error;
+pub mod scenario;
+
+pub use error::SimError;
+pub use scenario::{calibrate_signatures, Scenario, SignatureRuns};
