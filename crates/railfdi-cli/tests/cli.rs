@@ -180,7 +180,7 @@ fn malformed_recordings_name_the_line_and_column() {
 fn bad_scenario_files_are_named() {
     let d = dir("scenario");
     for (content, want) in [
-        ("damper = \"stiff\"\n", "damper `stiff`"),
+        ("damper = \"stiff\"\n", "damper law `stiff`"),
         ("[speed]\nconstant_mps = -5.0\n", "speed_mps"),
         ("unknown_key = 1\n", "unknown field"),
         (
@@ -277,5 +277,35 @@ fn rules_and_calibration_modes() {
         "{stdout}"
     );
     assert!(out.join("compare.md").is_file());
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn a_non_default_window_round_trips_through_calibrate_and_detect() {
+    let d = dir("window");
+    let (_, run, cal) = simulate_and_calibrate(
+        &d,
+        "duration_s = 150.0\nseed = 21\n",
+        "duration_s = 30.0\nseed = 5\n[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.25\nonset_s = 8.0\n",
+        &["--window-s", "3", "--signatures", "none"],
+    );
+    let file = std::fs::read_to_string(&cal).expect("written");
+    assert!(file.contains("window_s = 3.0"), "{file}");
+    assert!(file.contains("block_s = 6.0"), "{file}");
+    assert!(file.contains("settle_s = 3.2"), "{file}");
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("ccf_coefficient detector, 3 s window"), "{out}");
+    // the first indicator row comes once a 3 s window and the longest lag
+    // (0.25 s at the 10 m/s minimum speed) are full: 30 000 frames give
+    // 26 750 rows (a 2 s window would give 27 750)
+    assert!(out.contains("26750 indicator rows"), "{out}");
+    // a file edited to another window is refused, naming the field
+    std::fs::write(&cal, file.replace("window_s = 3.0", "window_s = 4.0")).expect("written");
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("timing.settle_s"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

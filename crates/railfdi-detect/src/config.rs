@@ -183,7 +183,7 @@ impl DetectorConfig {
 
     /// Longest lag (at the minimum speed), whole samples, rounded up.
     pub fn max_lag_samples(&self) -> usize {
-        self.lag_samples(self.min_speed_mps).ceil() as usize + 1
+        (self.lag_samples(self.min_speed_mps).ceil() as usize).saturating_add(1)
     }
 
     /// Checks every field: positive rate, window and minimum speed, a
@@ -194,6 +194,13 @@ impl DetectorConfig {
         positive("min_speed_mps", self.min_speed_mps)?;
         let window = self.window_samples();
         let lag = self.max_lag_samples();
+        if window > MAX_WINDOW_SAMPLES {
+            return Err(DetectError::WindowTooLong {
+                window_s: self.window_s,
+                sample_rate_hz: self.sample_rate_hz,
+                max: MAX_WINDOW_SAMPLES,
+            });
+        }
         if window <= lag {
             return Err(DetectError::WindowShorterThanLag {
                 window,
@@ -205,6 +212,10 @@ impl DetectorConfig {
         Ok(())
     }
 }
+
+/// Longest window a detector holds, samples: 10⁷, over two hours at 1 kHz
+/// (each channel's window is kept in memory).
+pub const MAX_WINDOW_SAMPLES: usize = 10_000_000;
 
 /// Time a detector's indicators need after a change before they show only
 /// the new state, beyond one window: the notch's ring-down (its slowest

@@ -27,6 +27,16 @@ pub enum DetectError {
         /// The speed that gives it, m/s.
         min_speed_mps: f64,
     },
+    /// A window of more samples than a detector holds.
+    #[error("a window of {window_s} s at {sample_rate_hz} Hz is longer than the {max} samples a detector holds")]
+    WindowTooLong {
+        /// The window, s.
+        window_s: f64,
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// The largest window, samples.
+        max: usize,
+    },
     /// A frame whose speed is not usable (non-finite, <= 0, or below the
     /// configured minimum). The detector treats the frame as a gap.
     #[error("frame {index}: speed {speed_mps} m/s is not usable (need a finite speed >= {min_speed_mps} m/s)")]

@@ -17,7 +17,7 @@
 //! use railfdi_vehicle::Bogie;
 //! let spec = DetectorSpec::with_default_prefilter(DetectorKind::Rms,
 //!     DetectorConfig { sample_rate_hz: 200.0, window_s: 1.0, ..DetectorConfig::default() });
-//! let frames: Vec<Frame> = (0..40_000)
+//! let frames: Vec<Frame> = (0..40_000u64)
 //!     .map(|k| Frame { bounce_mps2: ((k * 7919) % 1000) as f64 / 1000.0 - 0.5,
 //!                      pitch_radps2: ((k * 104_729) % 997) as f64 / 997.0 - 0.5,
 //!                      roll_radps2: 0.0, speed_mps: 50.0 })

@@ -1,0 +1,271 @@
+//! Stored calibrations: a valid file round-trips, and no file, however
+//! mutated, panics the path from text to alarms and isolation: each one is
+//! either accepted (and then runs) or refused with a typed error.
+#![cfg(feature = "serde")]
+
+use proptest::prelude::*;
+use railfdi_detect::{
+    CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
+    DetectorKind, DetectorSpec, Frame, Rule, Signatures, StoredCalibration,
+};
+use railfdi_vehicle::Bogie;
+use toml::Value;
+
+/// Bounded pseudo-noise frames at 200 Hz, 50 m/s.
+fn frames(n: u64) -> Vec<Frame> {
+    let u = |k: u64, p: u64, m: u64| ((k * p) % m) as f64 / m as f64 - 0.5;
+    (0..n)
+        .map(|k| Frame {
+            bounce_mps2: u(k, 7919, 1009),
+            pitch_radps2: u(k, 104_729, 997) + 0.3 * u(k, 7919, 1009),
+            roll_radps2: u(k, 15_485_863, 991),
+            speed_mps: 50.0,
+        })
+        .collect()
+}
+
+fn spec() -> DetectorSpec {
+    DetectorSpec::with_default_prefilter(
+        DetectorKind::CcfCoefficient,
+        DetectorConfig {
+            sample_rate_hz: 200.0,
+            window_s: 1.5,
+            ..DetectorConfig::default()
+        },
+    )
+}
+
+/// A valid calibration with signatures (synthetic severity curves).
+fn valid() -> DetectorCalibration {
+    let series = spec().build().expect("valid").run(&frames(30_000));
+    let cal = Calibration::fit(&series, Rule::Persistence { samples: 3 }, 0.01).expect("fits");
+    let n = cal.baseline.names.len();
+    let levels = vec![0.75, 0.5, 0.25, 0.0];
+    let points = std::array::from_fn(|c| {
+        levels
+            .iter()
+            .map(|l| {
+                (0..n)
+                    .map(|i| cal.baseline.mean[i] + (1.0 - l) * 0.1 * ((i + c) % 3) as f64)
+                    .collect()
+            })
+            .collect()
+    });
+    let signatures = Signatures::new(
+        cal.baseline.names.clone(),
+        cal.baseline.mean.clone(),
+        cal.baseline.std.clone(),
+        levels,
+        points,
+    )
+    .expect("valid signatures");
+    DetectorCalibration::new(
+        spec(),
+        Bogie::Trailing,
+        cal,
+        Some(CalibratedSignatures {
+            signatures,
+            source: "synthetic".into(),
+        }),
+    )
+    .expect("consistent")
+}
+
+/// Text to alarms and isolation, as `railfdi detect` runs it. Returns
+/// whether the file was accepted.
+fn run_file(text: &str, frames: &[Frame]) -> bool {
+    let Ok(stored) = toml::from_str::<StoredCalibration>(text) else {
+        return false;
+    };
+    let checked = match DetectorCalibration::try_from(stored) {
+        Ok(c) => c,
+        Err(e) => {
+            // a typed error that says what was wrong
+            assert!(!e.to_string().is_empty());
+            return false;
+        }
+    };
+    let series = checked.build_detector().expect("checked").run(frames);
+    let alarms = checked
+        .monitor()
+        .expect("checked")
+        .scan(&series)
+        .expect("the detector the file names");
+    if let (Some(sig), Some(first)) = (checked.signatures(), alarms.first()) {
+        sig.signatures
+            .isolate_after(&series, first.time_s)
+            .expect("same indicators");
+    }
+    true
+}
+
+/// Every leaf and every array or table of a TOML value, as paths.
+fn paths(v: &Value, here: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    out.push(here.clone());
+    match v {
+        Value::Table(t) => {
+            for (k, x) in t {
+                here.push(k.clone());
+                paths(x, here, out);
+                here.pop();
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                here.push(i.to_string());
+                paths(x, here, out);
+                here.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn at<'a>(v: &'a mut Value, path: &[String]) -> &'a mut Value {
+    path.iter().fold(v, |v, k| match v {
+        Value::Table(t) => t.get_mut(k).expect("path exists"),
+        Value::Array(a) => &mut a[k.parse::<usize>().expect("index")],
+        _ => unreachable!("paths end at leaves"),
+    })
+}
+
+const MUTATIONS: usize = 12;
+
+/// Mutation `m` of the value at `path`; `false` if it does not apply.
+fn mutate(root: &mut Value, path: &[String], m: usize) -> bool {
+    if m == 11 {
+        // drop the key or element
+        let Some((last, parent)) = path.split_last() else {
+            return false;
+        };
+        match at(root, parent) {
+            Value::Table(t) => {
+                t.remove(last);
+            }
+            Value::Array(a) => {
+                a.remove(last.parse::<usize>().expect("index"));
+            }
+            _ => return false,
+        }
+        return true;
+    }
+    let v = at(root, path);
+    let new = match (m, &*v) {
+        (0, _) => Value::Float(f64::NAN),
+        (1, _) => Value::Float(-1.0),
+        (2, _) => Value::Float(0.0),
+        (3, _) => Value::Float(1e300),
+        (4, _) => Value::Float(f64::NEG_INFINITY),
+        (5, _) => Value::Integer(0),
+        (6, _) => Value::String(String::new()),
+        (7, _) => Value::String("bogus:1".into()),
+        (8, _) => Value::Array(Vec::new()),
+        (9, Value::Array(a)) if !a.is_empty() => {
+            let mut a = a.clone();
+            a.push(a[a.len() - 1].clone());
+            Value::Array(a)
+        }
+        (10, Value::Table(t)) => {
+            let mut t = t.clone();
+            t.insert("unknown_key".into(), Value::Integer(1));
+            Value::Table(t)
+        }
+        _ => return false,
+    };
+    *v = new;
+    true
+}
+
+fn stored_value() -> Value {
+    Value::try_from(valid().to_stored()).expect("serialises")
+}
+
+#[test]
+fn a_valid_file_round_trips_with_its_window() {
+    let c = valid();
+    let text = toml::to_string(&c.to_stored()).expect("serialises");
+    assert!(text.contains("window_s = 1.5"), "{text}");
+    let back: StoredCalibration = toml::from_str(&text).expect("parses");
+    assert_eq!(DetectorCalibration::try_from(back).expect("valid"), c);
+    assert!(run_file(&text, &frames(2_000)));
+}
+
+#[test]
+fn every_single_mutation_is_accepted_or_a_typed_error() {
+    let base = stored_value();
+    let mut all = Vec::new();
+    paths(&base, &mut Vec::new(), &mut all);
+    let f = frames(1_500);
+    let (mut accepted, mut refused) = (0, 0);
+    for path in &all {
+        for m in 0..MUTATIONS {
+            let mut v = base.clone();
+            if !mutate(&mut v, path, m) {
+                continue;
+            }
+            let Ok(text) = toml::to_string(&v) else {
+                refused += 1;
+                continue;
+            };
+            if run_file(&text, &f) {
+                accepted += 1;
+            } else {
+                refused += 1;
+            }
+        }
+    }
+    println!("{} paths: {accepted} mutations accepted, {refused} refused", all.len());
+    // many mutations leave a usable file (another finite mean, a larger
+    // threshold, another source note), and those ran to the end
+    assert!(accepted > 0 && refused > 0, "{accepted} accepted, {refused} refused");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn any_two_mutations_are_accepted_or_a_typed_error(
+        a in any::<prop::sample::Index>(),
+        ma in 0..MUTATIONS,
+        b in any::<prop::sample::Index>(),
+        mb in 0..MUTATIONS,
+    ) {
+        let mut v = stored_value();
+        let mut all = Vec::new();
+        paths(&v, &mut Vec::new(), &mut all);
+        mutate(&mut v, &all[a.index(all.len())], ma);
+        let mut again = Vec::new();
+        paths(&v, &mut Vec::new(), &mut again);
+        mutate(&mut v, &again[b.index(again.len())], mb);
+        if let Ok(text) = toml::to_string(&v) {
+            run_file(&text, &frames(1_000));
+        }
+    }
+}
+
+#[test]
+fn a_file_for_another_detector_or_window_is_refused() {
+    let good = valid().to_stored();
+    let mut other_kind = good.clone();
+    other_kind.detector.kind = "relative_variance".into();
+    assert!(matches!(
+        DetectorCalibration::try_from(other_kind),
+        Err(DetectError::Field { field, .. }) if field == "baseline.names"
+    ));
+    // a window edited in the file leaves a settle time shorter than it
+    let mut other_window = good.clone();
+    other_window.detector.window_s = 2.0;
+    assert!(matches!(
+        DetectorCalibration::try_from(other_window),
+        Err(DetectError::Field { field, .. }) if field == "timing.settle_s"
+    ));
+    let mut short_settle = good.clone();
+    short_settle.decision.settle_s = 0.5;
+    assert!(matches!(
+        DetectorCalibration::try_from(short_settle),
+        Err(DetectError::Field { field, .. }) if field == "timing.settle_s"
+    ));
+    let mut renamed = good;
+    renamed.baseline.names[0] = "ccf_xx".into();
+    assert!(DetectorCalibration::try_from(renamed).is_err());
+}
