@@ -13,7 +13,7 @@ use railfdi::track::{
     FraClass, Generator, InputVariant, ProfileConfig, SpeedProfile, TrackInput, TrackSpectrum,
 };
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
-use railfdi::vehicle::VehicleParams;
+use railfdi::vehicle::CheckedParams;
 
 const POINTS: usize = 1 << 18;
 
@@ -37,7 +37,7 @@ fn generators(c: &mut Criterion) {
             b.iter(|| black_box(cfg.generate(0.0, length).expect("valid")));
         });
     }
-    let p = VehicleParams::default();
+    let p = CheckedParams::default();
     group.bench_function("baseline_white_velocity_time_domain", |b| {
         let t = WhiteVelocityTrack::default();
         b.iter(|| black_box(t.generate(&p, POINTS).expect("valid")));
@@ -48,7 +48,7 @@ fn generators(c: &mut Criterion) {
 fn wheel_inputs(c: &mut Criterion) {
     // 20 s at 1 kHz and 50 m/s, profile generation included
     let samples = 20_000;
-    let p = VehicleParams::default();
+    let p = CheckedParams::default();
     let mut group = c.benchmark_group("wheel_inputs_20s");
     group.throughput(Throughput::Elements(samples as u64));
     group.sample_size(20);

@@ -17,7 +17,7 @@ use railfdi::track::psd::SPECTRUM_NAMES;
 use railfdi::track::{
     Generator, InputVariant, ProfileConfig, SpeedProfile, TrackInput, TrackSpectrum,
 };
-use railfdi::vehicle::{Bogie, Corner, DamperId, VehicleParams};
+use railfdi::vehicle::{Bogie, CheckedParams, Corner, DamperId};
 
 #[derive(Debug, Parser)]
 #[command(about = "Print a random rail profile under the leading wheelset as CSV")]
@@ -100,7 +100,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         variant: InputVariant::Consistent,
     };
     let samples = (args.seconds * fs).round() as usize;
-    let run = track.generate(&VehicleParams::default(), samples)?;
+    let run = track.generate(&CheckedParams::default(), samples)?;
     let fl = DamperId::new(Bogie::Leading, Corner::FrontLeft).index();
     let fr = DamperId::new(Bogie::Leading, Corner::FrontRight).index();
     writeln!(out, "time_s,distance_m,left_m,right_m")?;

@@ -12,7 +12,7 @@ use std::str::FromStr;
 
 use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::iir::{AnalogSection, Biquad};
-use railfdi_vehicle::VehicleParams;
+use railfdi_vehicle::CheckedParams;
 
 use crate::error::{positive, DetectError};
 
@@ -154,9 +154,8 @@ fn thesis_geometry() -> BogieGeometry {
 }
 
 impl DetectorConfig {
-    /// Defaults with the bogie geometry of `params` (the two lengths are
-    /// checked; the rest of the vehicle does not matter to a detector).
-    pub fn for_vehicle(params: &VehicleParams) -> Result<Self, DetectError> {
+    /// Defaults with the bogie geometry of (checked) `params`.
+    pub fn for_vehicle(params: &CheckedParams) -> Result<Self, DetectError> {
         Ok(Self {
             geometry: BogieGeometry::new(params.semi_wheelbase_m, params.semi_gauge_m)?,
             ..Self::default()

@@ -88,8 +88,10 @@ impl Scenario {
             sample_rate_hz: fs,
             variant: self.variant,
         };
-        let run = track.generate(&self.params, samples)?;
-        let model = VehicleModel::new(self.params.clone())?;
+        // checked once: the track's wheel positions and the model use them
+        let params = self.params.clone().check()?;
+        let run = track.generate(&params, samples)?;
+        let model = VehicleModel::from_checked(params);
         let mut sim = Simulator::new(
             &model,
             SimConfig {

@@ -177,14 +177,15 @@ fn bad_configurations_are_named() {
     ));
     // geometry: a bogie with no wheelbase does not exist
     assert!(BogieGeometry::new(0.0, 0.75).is_err());
+    // a vehicle's geometry comes from checked parameters only
     let params = VehicleParams {
         semi_gauge_m: -0.75,
         ..VehicleParams::default()
     };
-    assert!(matches!(
-        DetectorConfig::for_vehicle(&params),
-        Err(DetectError::Vehicle(_))
-    ));
+    assert!(params.check().is_err());
+    let cfg = DetectorConfig::for_vehicle(&VehicleParams::default().check().expect("valid"))
+        .expect("positive lengths");
+    assert_eq!(cfg.geometry.semi_gauge_m(), 0.75);
 }
 
 #[test]

@@ -17,7 +17,7 @@
 //! ```
 //! use railfdi_track::{FraClass, Generator, InputVariant, ProfileConfig, SpeedProfile,
 //!                     TrackInput, TrackSpectrum};
-//! use railfdi_vehicle::VehicleParams;
+//! use railfdi_vehicle::CheckedParams;
 //! // FRA class 4 track, accelerating from 20 to 40 m/s over 5 s, 1 kHz
 //! let track = TrackInput {
 //!     profile: ProfileConfig::new(TrackSpectrum::Fra(FraClass::Class4), Generator::Spectral),
@@ -25,7 +25,7 @@
 //!     sample_rate_hz: 1000.0,
 //!     variant: InputVariant::Consistent,
 //! };
-//! let run = track.generate(&VehicleParams::default(), 5000)?;
+//! let run = track.generate(&CheckedParams::default(), 5000)?;
 //! assert!((run.speed_mps[4999] - 39.996).abs() < 1e-9);
 //! # Ok::<(), railfdi_track::TrackError>(())
 //! ```
@@ -38,7 +38,8 @@ pub mod wheel;
 
 pub use error::TrackError;
 pub use profile::{
-    Generator, Profile, ProfileConfig, Rail, RailPair, RailProfile, RailSample, WavelengthBand,
+    CheckedProfile, Generator, Profile, ProfileConfig, Rail, RailPair, RailProfile, RailSample,
+    WavelengthBand,
 };
 pub use psd::{ErriLevel, FraClass, TrackSpectrum};
 pub use speed::{Kinematics, SpeedPoint, SpeedProfile};

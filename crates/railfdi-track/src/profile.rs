@@ -217,8 +217,10 @@ impl ProfileConfig {
         Ok(cfg)
     }
 
-    /// Checks every field and that the generator can realise the spectra.
-    pub fn validate(&self) -> Result<(), TrackError> {
+    /// Checks every field and that the generator can realise the spectra,
+    /// once: the checked profile generates and reports its densities
+    /// without checking again.
+    pub fn check(&self) -> Result<CheckedProfile, TrackError> {
         self.spectrum.validate()?;
         self.band.validate()?;
         let dx = positive("spacing_m", self.spacing_m)?;
@@ -228,41 +230,38 @@ impl ProfileConfig {
                 shortest_m: self.band.shortest_m,
             });
         }
-        self.component(self.spectrum)?;
-        match self.rails {
-            RailPair::IndependentDifference { fraction } => {
-                non_negative("fraction", fraction)?;
-            }
+        let main = self.component(self.spectrum)?;
+        let rails = match self.rails {
+            RailPair::IndependentDifference { fraction } => CheckedRails::Difference {
+                fraction: non_negative("fraction", fraction)?,
+            },
             RailPair::CrossLevel { spectrum } => {
                 spectrum.validate()?;
-                self.component(spectrum)?;
+                CheckedRails::CrossLevel(self.component(spectrum)?)
             }
-        }
-        Ok(())
-    }
-
-    /// One-sided density (m²/(rad/m)) that the generator realises for a
-    /// single component of the given spectrum at wavenumber `Ω` (rad/m):
-    /// the target the generated profile is tested against. It equals the
-    /// nominal spectrum inside the band within 1 dB (the thesis generator
-    /// with [`TrackSpectrum::Thesis`], its
-    /// low-pass being at `Ω_hi`: within 1 dB up to about `Ω_hi / 2`).
-    pub fn target_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
-        self.validate()?;
-        let w = positive("omega_rad_per_m", omega_rad_per_m)?;
-        Ok(self.component(self.spectrum)?.density(w))
-    }
-
-    /// Target density of the cross-level `z_left − z_right`, m²/(rad/m).
-    pub fn cross_level_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
-        self.validate()?;
-        let w = positive("omega_rad_per_m", omega_rad_per_m)?;
-        Ok(match self.rails {
-            RailPair::IndependentDifference { fraction } => {
-                fraction * fraction * self.component(self.spectrum)?.density(w)
-            }
-            RailPair::CrossLevel { spectrum } => self.component(spectrum)?.density(w),
+        };
+        Ok(CheckedProfile {
+            config: *self,
+            main,
+            rails,
         })
+    }
+
+    /// Checks every field ([`ProfileConfig::check`]) and drops the result.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        self.check().map(|_| ())
+    }
+
+    /// One-sided density the generator realises at `Ω` (rad/m); see
+    /// [`CheckedProfile::target_density`].
+    pub fn target_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
+        self.check()?.target_density(omega_rad_per_m)
+    }
+
+    /// Target density of the cross-level; see
+    /// [`CheckedProfile::cross_level_density`].
+    pub fn cross_level_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
+        self.check()?.cross_level_density(omega_rad_per_m)
     }
 
     fn component(&self, spectrum: TrackSpectrum) -> Result<Component, TrackError> {
@@ -312,10 +311,58 @@ impl ProfileConfig {
         }
     }
 
+    /// Generates both rails; see [`CheckedProfile::generate`].
+    pub fn generate(&self, start_m: f64, length_m: f64) -> Result<Profile, TrackError> {
+        self.check()?.generate(start_m, length_m)
+    }
+}
+
+/// A [`ProfileConfig`] that passed [`ProfileConfig::check`], with its
+/// generator components designed.
+#[derive(Debug, Clone)]
+pub struct CheckedProfile {
+    config: ProfileConfig,
+    main: Component,
+    rails: CheckedRails,
+}
+
+/// The right rail's relation to the left, with its component designed.
+#[derive(Debug, Clone)]
+enum CheckedRails {
+    Difference { fraction: f64 },
+    CrossLevel(Component),
+}
+
+impl CheckedProfile {
+    /// The configuration.
+    pub fn config(&self) -> &ProfileConfig {
+        &self.config
+    }
+
+    /// One-sided density (m²/(rad/m)) that the generator realises for a
+    /// single component of the given spectrum at wavenumber `Ω` (rad/m):
+    /// the target the generated profile is tested against. It equals the
+    /// nominal spectrum inside the band within 1 dB (the thesis generator
+    /// with [`TrackSpectrum::Thesis`], its
+    /// low-pass being at `Ω_hi`: within 1 dB up to about `Ω_hi / 2`).
+    pub fn target_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
+        let w = positive("omega_rad_per_m", omega_rad_per_m)?;
+        Ok(self.main.density(w))
+    }
+
+    /// Target density of the cross-level `z_left − z_right`, m²/(rad/m).
+    pub fn cross_level_density(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
+        let w = positive("omega_rad_per_m", omega_rad_per_m)?;
+        Ok(match &self.rails {
+            CheckedRails::Difference { fraction } => fraction * fraction * self.main.density(w),
+            CheckedRails::CrossLevel(cross) => cross.density(w),
+        })
+    }
+
     /// Generates both rails from `start_m` over `length_m` (m), on the grid
     /// `start_m + i · spacing_m`, `i = 0 ..= ceil(length / spacing)`.
     pub fn generate(&self, start_m: f64, length_m: f64) -> Result<Profile, TrackError> {
-        self.validate()?;
+        let spacing_m = self.config.spacing_m;
         if !start_m.is_finite() {
             return Err(TrackError::NotPositive {
                 field: "start_m",
@@ -323,37 +370,37 @@ impl ProfileConfig {
             });
         }
         let length = positive("length_m", length_m)?;
-        let points_f = (length / self.spacing_m).ceil() + 1.0;
+        let points_f = (length / spacing_m).ceil() + 1.0;
         if points_f > MAX_POINTS as f64 {
             return Err(TrackError::TooLong {
                 length_m: length,
-                spacing_m: self.spacing_m,
+                spacing_m,
                 points: points_f,
                 max: MAX_POINTS,
             });
         }
         let n = points_f as usize;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
         rng.set_stream(0);
-        let main = self.component(self.spectrum)?.generate(n, &mut rng)?;
+        let main = self.main.generate(n, &mut rng)?;
         rng.set_stream(1);
-        let (left, right) = match self.rails {
-            RailPair::IndependentDifference { fraction } => {
-                let other = self.component(self.spectrum)?.generate(n, &mut rng)?;
-                let right = main.combine(&other, 1.0, fraction);
-                (main, right)
-            }
-            RailPair::CrossLevel { spectrum } => {
-                let cross = self.component(spectrum)?.generate(n, &mut rng)?;
+        let (left, right) = match &self.rails {
+            CheckedRails::CrossLevel(cross) => {
+                let cross = cross.generate(n, &mut rng)?;
                 (
                     main.combine(&cross, 1.0, 0.5),
                     main.combine(&cross, 1.0, -0.5),
                 )
             }
+            CheckedRails::Difference { fraction } => {
+                let other = self.main.generate(n, &mut rng)?;
+                let right = main.combine(&other, 1.0, *fraction);
+                (main, right)
+            }
         };
         Ok(Profile {
             start_m,
-            spacing_m: self.spacing_m,
+            spacing_m,
             left,
             right,
         })

@@ -11,17 +11,17 @@
 //!
 //! ```
 //! use railfdi_track::{InputVariant, TrackInput};
-//! use railfdi_vehicle::VehicleParams;
+//! use railfdi_vehicle::CheckedParams;
 //! // the thesis's track at 50 m/s, 1 kHz, consistent input, 2 s
 //! let track = TrackInput::thesis(50.0, InputVariant::Consistent)?;
-//! let run = track.generate(&VehicleParams::default(), 2000)?;
+//! let run = track.generate(&CheckedParams::default(), 2000)?;
 //! assert_eq!(run.inputs.len(), 2000);
 //! assert!((run.distance_m[1999] - 99.95).abs() < 1e-9);
 //! # Ok::<(), railfdi_track::TrackError>(())
 //! ```
 
 pub use railfdi_vehicle::excitation::InputVariant;
-use railfdi_vehicle::{Bogie, Corner, DamperId, VehicleParams, WheelInput};
+use railfdi_vehicle::{Bogie, CheckedParams, Corner, DamperId, VehicleParams, WheelInput};
 
 use crate::error::{positive, TrackError};
 use crate::profile::{Profile, ProfileConfig, Rail};
@@ -95,11 +95,10 @@ impl TrackInput {
     }
 
     /// Generates the profile needed for `samples` samples and the wheel
-    /// inputs of a vehicle with parameters `params`.
-    pub fn generate(&self, params: &VehicleParams, samples: usize) -> Result<TrackRun, TrackError> {
-        params.validate()?;
+    /// inputs of a vehicle with (checked) parameters `params`.
+    pub fn generate(&self, params: &CheckedParams, samples: usize) -> Result<TrackRun, TrackError> {
         let fs = positive("sample_rate_hz", self.sample_rate_hz)?;
-        self.profile.validate()?;
+        let profile = self.profile.check()?;
         if self.variant == InputVariant::Thesis
             && self.profile.generator != crate::profile::Generator::Thesis
         {
@@ -111,7 +110,7 @@ impl TrackInput {
         let end_s = samples.saturating_sub(1) as f64 / fs;
         let start_m = -(offsets[3] + 2.0 * dx);
         let length_m = kin.distance_m(end_s) - start_m + 2.0 * dx;
-        let profile = self.profile.generate(start_m, length_m)?;
+        let profile = profile.generate(start_m, length_m)?;
         let (inputs, distance_m, speed_mps) =
             sample_wheels(&profile, &kin, &offsets, fs, samples, self.variant)?;
         Ok(TrackRun {
@@ -164,12 +163,11 @@ fn sample_wheels(
 pub fn wheel_inputs(
     profile: &Profile,
     speed: &SpeedProfile,
-    params: &VehicleParams,
+    params: &CheckedParams,
     sample_rate_hz: f64,
     samples: usize,
     variant: InputVariant,
 ) -> Result<Vec<WheelInput>, TrackError> {
-    params.validate()?;
     let fs = positive("sample_rate_hz", sample_rate_hz)?;
     let kin = speed.kinematics()?;
     let offsets = wheelset_offsets_m(params);

@@ -14,7 +14,7 @@ use railfdi_track::{
     FraClass, Generator, InputVariant, ProfileConfig, Rail, SpeedProfile, TrackInput,
     TrackSpectrum, WavelengthBand,
 };
-use railfdi_vehicle::VehicleParams;
+use railfdi_vehicle::CheckedParams;
 
 const SEGMENT: usize = 1 << 16;
 const POINTS: usize = 1 << 20;
@@ -136,7 +136,7 @@ fn band_variance_is_within_5_percent_of_the_integral() {
 
 #[test]
 fn time_domain_density_is_the_distance_density_over_speed() {
-    let params = VehicleParams::default();
+    let params = CheckedParams::default();
     let profile = ProfileConfig {
         band: WavelengthBand {
             shortest_m: 0.5,

@@ -5,7 +5,7 @@ use railfdi_track::{
     wheelset_offsets_m, FraClass, Generator, InputVariant, ProfileConfig, SpeedPoint, SpeedProfile,
     TrackError, TrackInput, TrackSpectrum, WavelengthBand,
 };
-use railfdi_vehicle::{Bogie, Corner, DamperId, VehicleParams, WheelInput};
+use railfdi_vehicle::{Bogie, CheckedParams, Corner, DamperId, VehicleParams, WheelInput};
 
 const FS: f64 = 1000.0;
 
@@ -40,7 +40,7 @@ fn delay_errors(
     offset: f64,
     samples: usize,
 ) -> (f64, f64) {
-    let p = VehicleParams::default();
+    let p = CheckedParams::default();
     let run = track.generate(&p, samples).expect("valid");
     let kin = track.speed.kinematics().expect("valid");
     let z_lead: Vec<f64> = run.inputs.iter().map(|w| w.displacement_m[lead]).collect();
@@ -164,7 +164,7 @@ fn right_wheels_follow_the_right_rail() {
         variant: InputVariant::Consistent,
     };
     let run = track
-        .generate(&VehicleParams::default(), 500)
+        .generate(&CheckedParams::default(), 500)
         .expect("valid");
     for w in &run.inputs {
         for b in [Bogie::Leading, Bogie::Trailing] {
@@ -183,7 +183,7 @@ fn right_wheels_follow_the_right_rail() {
         profile: fra4(),
         ..track
     }
-    .generate(&VehicleParams::default(), 20_000)
+    .generate(&CheckedParams::default(), 20_000)
     .expect("valid");
     let fl = id(Bogie::Leading, Corner::FrontLeft);
     let fr = id(Bogie::Leading, Corner::FrontRight);
@@ -202,7 +202,7 @@ fn thesis_variant_delays_are_whole_samples_at_50_mps() {
     // dx = V / fs and wheel spacings of 50 and 380 samples: exact copies
     let track = TrackInput::thesis(50.0, InputVariant::Thesis).expect("valid");
     let run = track
-        .generate(&VehicleParams::default(), 2000)
+        .generate(&CheckedParams::default(), 2000)
         .expect("valid");
     let fl = id(Bogie::Leading, Corner::FrontLeft);
     let rl = id(Bogie::Leading, Corner::RearLeft);
@@ -224,14 +224,14 @@ fn thesis_variant_delays_are_whole_samples_at_50_mps() {
     // the consistent input is the low-passed one: about 0.01 m/s RMS
     let run = TrackInput::thesis(50.0, InputVariant::Consistent)
         .expect("valid")
-        .generate(&VehicleParams::default(), 20_000)
+        .generate(&CheckedParams::default(), 20_000)
         .expect("valid");
     let v: Vec<f64> = run.inputs.iter().map(|w| w.velocity_mps[fl]).collect();
     assert!((rms(&v) / 0.01 - 1.0).abs() < 0.05, "{}", rms(&v));
 }
 
 fn generate_all(seed: u64) -> Vec<Vec<WheelInput>> {
-    let p = VehicleParams::default();
+    let p = CheckedParams::default();
     Generator::ALL
         .iter()
         .map(|g| {
@@ -276,7 +276,7 @@ fn same_seed_same_output_across_runs_and_threads() {
 
 #[test]
 fn bad_input_is_named() {
-    let p = VehicleParams::default();
+    let p = CheckedParams::default();
     let good = TrackInput {
         profile: fra4(),
         speed: SpeedProfile::Constant { speed_mps: 50.0 },
@@ -358,12 +358,10 @@ fn bad_input_is_named() {
             ..
         }
     ));
+    // a bad vehicle cannot reach the track: its parameters do not check
     let bad_vehicle = VehicleParams {
         semi_wheelbase_m: -1.0,
         ..VehicleParams::default()
     };
-    assert!(matches!(
-        good.generate(&bad_vehicle, 10),
-        Err(TrackError::Vehicle(_))
-    ));
+    assert!(bad_vehicle.check().is_err());
 }

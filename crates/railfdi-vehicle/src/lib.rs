@@ -33,7 +33,7 @@ pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
 pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
 pub use model::{Output, StateSpace, VehicleModel};
 pub use noise::{NoiseScale, SensorNoise};
-pub use params::VehicleParams;
+pub use params::{CheckedParams, VehicleParams};
 pub use simulate::{
     Accelerations, BodyAcceleration, BodySeries, Response, SimConfig, Simulator, WheelInput,
 };

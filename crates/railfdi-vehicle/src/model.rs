@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::VehicleError;
 use crate::geometry::{Bogie, DamperId, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
-use crate::params::VehicleParams;
+use crate::params::{CheckedParams, VehicleParams};
 
 type Form = [f64; N_DOF];
 
@@ -20,7 +20,7 @@ type Form = [f64; N_DOF];
 /// not depend on the primary damping.
 #[derive(Debug, Clone)]
 pub struct VehicleModel {
-    params: VehicleParams,
+    params: CheckedParams,
     mass: [f64; N_DOF],
     stiffness: DMatrix<f64>,
     secondary_damping: DMatrix<f64>,
@@ -94,7 +94,11 @@ impl VehicleModel {
     /// # Ok::<(), railfdi_vehicle::VehicleError>(())
     /// ```
     pub fn new(params: VehicleParams) -> Result<Self, VehicleError> {
-        params.validate()?;
+        Ok(Self::from_checked(params.check()?))
+    }
+
+    /// Assembles the structural matrices of parameters checked before.
+    pub fn from_checked(params: CheckedParams) -> Self {
         let p = &params;
         let mass = {
             let mut m = [0.0; N_DOF];
@@ -169,18 +173,18 @@ impl VehicleModel {
             }
         }
 
-        Ok(Self {
+        Self {
             params,
             mass,
             stiffness,
             secondary_damping,
             corners,
             primary_stiffness,
-        })
+        }
     }
 
     /// The parameters this model was built from.
-    pub fn params(&self) -> &VehicleParams {
+    pub fn params(&self) -> &CheckedParams {
         &self.params
     }
 

@@ -104,7 +104,60 @@ const DAMPING_FACTOR_FIELDS: [&str; N_DAMPER] = [
     "primary_damping_factors[7]",
 ];
 
+/// Vehicle parameters that passed [`VehicleParams::check`]; read-only (they
+/// deref to [`VehicleParams`]), so code that takes them checks nothing
+/// again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedParams(VehicleParams);
+
+impl std::ops::Deref for CheckedParams {
+    type Target = VehicleParams;
+
+    fn deref(&self) -> &VehicleParams {
+        &self.0
+    }
+}
+
+/// Thesis Table 2.1, which passes the checks (a unit test says so).
+impl Default for CheckedParams {
+    fn default() -> Self {
+        Self(VehicleParams::default())
+    }
+}
+
+impl CheckedParams {
+    /// The plain parameters, e.g. to change one and check again.
+    pub fn into_inner(self) -> VehicleParams {
+        self.0
+    }
+}
+
+impl TryFrom<VehicleParams> for CheckedParams {
+    type Error = VehicleError;
+
+    fn try_from(p: VehicleParams) -> Result<Self, VehicleError> {
+        p.check()
+    }
+}
+
 impl VehicleParams {
+    /// Checks every field ([`VehicleParams::validate`]) once, giving the
+    /// checked parameters the model, the track inputs and the detectors
+    /// take.
+    ///
+    /// ```
+    /// use railfdi_vehicle::{VehicleError, VehicleParams};
+    /// let checked = VehicleParams::default().check()?;
+    /// assert_eq!(checked.semi_wheelbase_m, 1.25);
+    /// let bad = VehicleParams { semi_gauge_m: -0.75, ..VehicleParams::default() };
+    /// assert!(matches!(bad.check(), Err(VehicleError::NotPositive { field: "semi_gauge_m", .. })));
+    /// # Ok::<(), VehicleError>(())
+    /// ```
+    pub fn check(self) -> Result<CheckedParams, VehicleError> {
+        self.validate()?;
+        Ok(CheckedParams(self))
+    }
+
     /// Checks every field; the error names the first bad one.
     ///
     /// ```
@@ -179,6 +232,11 @@ mod tests {
     #[test]
     fn default_is_valid() {
         assert_eq!(VehicleParams::default().validate(), Ok(()));
+        // so the checked default is honest
+        assert_eq!(
+            VehicleParams::default().check(),
+            Ok(CheckedParams::default())
+        );
     }
 
     #[test]
