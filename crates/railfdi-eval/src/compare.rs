@@ -645,7 +645,7 @@ fn mechanism(result: &SuiteResult, vi: usize) -> String {
                 .to_string()
         }
         Prefilter::BandPass { low_hz, high_hz } => format!(
-            "the {low_hz}-{high_hz} Hz band-pass keeps only frequencies where steep spectra at low speed carry little energy, so sensor noise weighs more in the coefficients"
+            "the {low_hz}-{high_hz} Hz band-pass passes only frequencies above the bogie modes, where the input then carries little energy, so sensor noise weighs more in the coefficients"
         ),
         Prefilter::None => {
             "the input in time sits below the bogie modes and no prefilter shapes it".to_string()

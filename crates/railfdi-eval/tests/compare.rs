@@ -72,7 +72,7 @@ fn a_small_suite_scores_every_detector() {
     assert!(!report.summary.contains("## By fault level"));
     // the prose names this run's window and prefilter, and its thresholds
     assert!(report.markdown.contains("the 2 s coefficients"));
-    assert!(report.markdown.contains("the 20-60 Hz band-pass keeps"));
+    assert!(report.markdown.contains("the 20-60 Hz band-pass passes"));
     assert!(!report.markdown.contains("about 7 σ"));
     std::fs::remove_dir_all(&out).expect("cleaned");
 }

@@ -18,7 +18,9 @@
 //! assert_eq!((leading.len(), trailing.len()), (4000, 4000));
 //! let mut det = DetectorKind::CcfCoefficient.build_default(DetectorConfig::default())?;
 //! let series = det.run(&leading);
-//! assert_eq!(series.len(), 4000 - 2000 + 1); // one row per frame once the 2 s window is full
+//! // one row per frame once the 2 s window and the longest lag (0.25 s, at
+//! // the 10 m/s minimum speed) are full
+//! assert_eq!(series.len(), 4000 - 2000 - 250);
 //! # Ok::<(), railfdi_sim::SimError>(())
 //! ```
 
