@@ -10,8 +10,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use railfdi::detect::{DetectorConfig, DetectorKind, Frame};
-use railfdi::sim::Scenario;
 use railfdi::signal::iir::Biquad;
+use railfdi::sim::Scenario;
 use railfdi::track::InputVariant;
 
 const FRAMES: usize = 1 << 18;

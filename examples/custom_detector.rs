@@ -17,8 +17,8 @@ use railfdi::detect::{
     Prefilter, Rule, Timing,
 };
 use railfdi::signal::iir::{AnalogSection, Biquad};
-use railfdi::sim::{calibrate_signatures, Scenario};
 use railfdi::signal::sliding::SlidingMoments;
+use railfdi::sim::{calibrate_signatures, Scenario};
 use railfdi::track::InputVariant;
 use railfdi::vehicle::{Bogie, Corner};
 

@@ -49,7 +49,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .transpose()?;
     if let (Some(d), Some(c)) = (args.detector, &calibration) {
         if d != c.spec().kind {
-            return Err(format!("--detector {d} but the calibration is for {}", c.spec().kind).into());
+            return Err(format!(
+                "--detector {d} but the calibration is for {}",
+                c.spec().kind
+            )
+            .into());
         }
     }
     let bogie = args
@@ -95,7 +99,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let alarm_times = match &calibration {
         None => {
             let (mean, _) = series.mean_between(0.0, f64::INFINITY);
-            println!("{} (no calibration: indicator means over the record)", spec.kind);
+            println!(
+                "{} (no calibration: indicator means over the record)",
+                spec.kind
+            );
             for (n, m) in series.names.iter().zip(mean) {
                 println!("  {n} = {m:.4}");
             }

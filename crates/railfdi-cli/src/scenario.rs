@@ -150,8 +150,12 @@ impl ScenarioFile {
             .map(|f| {
                 Ok(Fault::new(
                     DamperId::new(
-                        f.bogie.parse::<Bogie>().map_err(|e| format!("[[faults]]: {e}"))?,
-                        f.corner.parse::<Corner>().map_err(|e| format!("[[faults]]: {e}"))?,
+                        f.bogie
+                            .parse::<Bogie>()
+                            .map_err(|e| format!("[[faults]]: {e}"))?,
+                        f.corner
+                            .parse::<Corner>()
+                            .map_err(|e| format!("[[faults]]: {e}"))?,
                     ),
                     f.remaining,
                     f.onset_s,

@@ -296,7 +296,10 @@ fn a_non_default_window_round_trips_through_calibrate_and_detect() {
     let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("ccf_coefficient detector, 3 s window"), "{out}");
+    assert!(
+        out.contains("ccf_coefficient detector, 3 s window"),
+        "{out}"
+    );
     // the first indicator row comes once a 3 s window and the longest lag
     // (0.25 s at the 10 m/s minimum speed) are full: 30 000 frames give
     // 26 750 rows (a 2 s window would give 27 750)
@@ -305,7 +308,10 @@ fn a_non_default_window_round_trips_through_calibrate_and_detect() {
     std::fs::write(&cal, file.replace("window_s = 3.0", "window_s = 4.0")).expect("written");
     let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
     let (_, err) = text(&o);
-    assert!(!o.status.success() && err.contains("timing.settle_s"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("timing.settle_s"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

@@ -104,7 +104,10 @@ impl Baseline {
                 return Err(field(format!("baseline.names[{i}]"), "empty name"));
             }
             if self.names[..i].contains(name) {
-                return Err(field(format!("baseline.names[{i}]"), format!("`{name}` twice")));
+                return Err(field(
+                    format!("baseline.names[{i}]"),
+                    format!("`{name}` twice"),
+                ));
             }
         }
         for (what, v) in [("mean", &self.mean), ("std", &self.std)] {
@@ -117,7 +120,10 @@ impl Baseline {
         }
         for (i, m) in self.mean.iter().enumerate() {
             if !m.is_finite() {
-                return Err(field(format!("baseline.mean[{i}]"), format!("not finite ({m})")));
+                return Err(field(
+                    format!("baseline.mean[{i}]"),
+                    format!("not finite ({m})"),
+                ));
             }
         }
         for (i, s) in self.std.iter().enumerate() {
@@ -547,10 +553,7 @@ impl Monitor {
         let n = self.calibration.baseline.names.len();
         if values.len() != n {
             return Err(DetectError::Indicators {
-                what: format!(
-                    "{} indicator values, the calibration has {n}",
-                    values.len()
-                ),
+                what: format!("{} indicator values, the calibration has {n}", values.len()),
             });
         }
         let (d, worst) = self.calibration.baseline.deviation(values);

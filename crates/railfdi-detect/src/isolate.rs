@@ -81,7 +81,9 @@ impl Signatures {
             }
         }
         if levels.is_empty()
-            || levels.windows(2).any(|w| !(w[0] > w[1]))
+            || levels
+                .windows(2)
+                .any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Greater))
             || levels.iter().any(|l| !(0.0..1.0).contains(l))
         {
             return bad(

@@ -41,8 +41,8 @@ pub mod isolate;
 pub mod stored;
 
 pub use builtin::{
-    CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec,
-    RelativeVarianceDetector, RmsDetector, VarianceDetector,
+    CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,
+    RmsDetector, VarianceDetector,
 };
 pub use config::{DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing, SETTLE_MARGIN_S};
 pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};

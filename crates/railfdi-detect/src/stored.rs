@@ -78,9 +78,7 @@ impl DetectorCalibration {
         calibration: Calibration,
         signatures: Option<CalibratedSignatures>,
     ) -> Result<Self, DetectError> {
-        let detector = spec
-            .build()
-            .map_err(|e| field("detector", e.to_string()))?;
+        let detector = spec.build().map_err(|e| field("detector", e.to_string()))?;
         calibration.validate()?;
         let names = detector.indicator_names();
         if calibration.baseline.names != names {
@@ -256,7 +254,10 @@ impl TryFrom<StoredCalibration> for DetectorCalibration {
                 let points: [Vec<Vec<f64>>; 4] = sig.points.try_into().map_err(|_| {
                     field(
                         "signatures.points",
-                        format!("{n} corners; need 4 ({})", Corner::ALL.map(|c| c.code()).join(", ")),
+                        format!(
+                            "{n} corners; need 4 ({})",
+                            Corner::ALL.map(|c| c.code()).join(", ")
+                        ),
                     )
                 })?;
                 Some(CalibratedSignatures {

@@ -214,10 +214,16 @@ fn every_single_mutation_is_accepted_or_a_typed_error() {
             }
         }
     }
-    println!("{} paths: {accepted} mutations accepted, {refused} refused", all.len());
+    println!(
+        "{} paths: {accepted} mutations accepted, {refused} refused",
+        all.len()
+    );
     // many mutations leave a usable file (another finite mean, a larger
     // threshold, another source note), and those ran to the end
-    assert!(accepted > 0 && refused > 0, "{accepted} accepted, {refused} refused");
+    assert!(
+        accepted > 0 && refused > 0,
+        "{accepted} accepted, {refused} refused"
+    );
 }
 
 proptest! {

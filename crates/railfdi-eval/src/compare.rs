@@ -9,8 +9,8 @@ use railfdi_detect::Prefilter;
 use railfdi_track::TrackSpectrum;
 use railfdi_vehicle::{Bogie, Corner};
 
-use crate::plot::{figure_link, Chart, Line};
 use crate::error::{create_dir, write_file, EvalError};
+use crate::plot::{figure_link, Chart, Line};
 use crate::suite::{CalibrationMode, Outcome, SuiteResult};
 
 /// Scores of one detector at one fault level.
@@ -473,7 +473,12 @@ fn robustness_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     md
 }
 
-fn robustness_cell(result: &SuiteResult, vi: usize, speed: f64, spectrum: &TrackSpectrum) -> String {
+fn robustness_cell(
+    result: &SuiteResult,
+    vi: usize,
+    speed: f64,
+    spectrum: &TrackSpectrum,
+) -> String {
     let mine: Vec<&Outcome> = result
         .outcomes
         .iter()

@@ -443,7 +443,9 @@ fn differences(config: &ReproduceConfig, rv: &[Row], rmsv: &[Row]) -> String {
     let rv_thesis_fl50 = cell(rv, "thesis", "FL50", 0);
     let highest = (0..4)
         .max_by(|&a, &b| cell(rv, "thesis", "FL50", a).total_cmp(&cell(rv, "thesis", "FL50", b)))
-        .map_or("?", |j| ["front-left", "front-right", "rear-left", "rear-right"][j]);
+        .map_or("?", |j| {
+            ["front-left", "front-right", "rear-left", "rear-right"][j]
+        });
     let rv_consistent_fl50 = cell(rv, "consistent", "FL50", 0);
     let rms_consistent_fl50 = cell(rmsv, "consistent", "FL50", 0);
     let printed_rms_fl50 = TABLE_5_1
@@ -469,14 +471,14 @@ fn differences(config: &ReproduceConfig, rv: &[Row], rmsv: &[Row]) -> String {
     let printed_rr50 = printed_rv("RR50", 3);
     let rear = format!(
         "Rear faults fall {} than the thesis's (RR 50 %: {rr50:.3} against {printed_rr50:.3}).",
-        if rr50 < printed_rr50 { "further" } else { "less far" }
+        if rr50 < printed_rr50 {
+            "further"
+        } else {
+            "less far"
+        }
     );
-    let front_rear = |values: [f64; 4]| {
-        (
-            0.5 * (values[0] + values[1]),
-            0.5 * (values[2] + values[3]),
-        )
-    };
+    let front_rear =
+        |values: [f64; 4]| (0.5 * (values[0] + values[1]), 0.5 * (values[2] + values[3]));
     let healthy = |input: &str| front_rear(std::array::from_fn(|j| cell(rv, input, "normal", j)));
     let (cf, cr) = healthy("consistent");
     let (tf, tr) = healthy("thesis");

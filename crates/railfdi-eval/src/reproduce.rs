@@ -193,7 +193,11 @@ pub fn ccf_table(config: &ReproduceConfig) -> Result<Vec<Row>, EvalError> {
                     input,
                     damper,
                     case: case.to_string(),
-                    values: window_estimates(DetectorKind::CcfCoefficient, config.detector, &frames)?,
+                    values: window_estimates(
+                        DetectorKind::CcfCoefficient,
+                        config.detector,
+                        &frames,
+                    )?,
                 });
             }
         }

@@ -165,8 +165,16 @@ impl SuiteConfig {
     /// the reference speed on the grid.
     pub fn check(&self) -> Result<(), EvalError> {
         let bad = |field: &'static str, reason: String| Err(EvalError::Setting { field, reason });
-        if self.speeds_mps.is_empty() || self.speeds_mps.iter().any(|v| !(v.is_finite() && *v >= 10.0)) {
-            return bad("speeds_mps", format!("need speeds of at least 10 m/s, got {:?}", self.speeds_mps));
+        if self.speeds_mps.is_empty()
+            || self
+                .speeds_mps
+                .iter()
+                .any(|v| !(v.is_finite() && *v >= 10.0))
+        {
+            return bad(
+                "speeds_mps",
+                format!("need speeds of at least 10 m/s, got {:?}", self.speeds_mps),
+            );
         }
         if self.spectra.is_empty() {
             return bad("spectra", "no track spectrum".into());
@@ -184,7 +192,13 @@ impl SuiteConfig {
             return bad("runs", "no runs".into());
         }
         if self.levels.is_empty() || self.levels.iter().any(|l| !(0.0..1.0).contains(l)) {
-            return bad("levels", format!("need remaining-damping levels in [0, 1), got {:?}", self.levels));
+            return bad(
+                "levels",
+                format!(
+                    "need remaining-damping levels in [0, 1), got {:?}",
+                    self.levels
+                ),
+            );
         }
         for (field, v, hi) in [
             ("healthy_fraction", self.healthy_fraction, 1.0),
@@ -196,11 +210,24 @@ impl SuiteConfig {
             }
         }
         if !(self.calibration_s.is_finite() && self.calibration_s >= 100.0) {
-            return bad("calibration_s", format!("must be at least 100 s, got {}", self.calibration_s));
+            return bad(
+                "calibration_s",
+                format!("must be at least 100 s, got {}", self.calibration_s),
+            );
         }
         let settle = DetectorConfig::default().timing().settle_s();
-        if !(self.run_s.is_finite() && self.onset_s.is_finite() && self.onset_s >= 0.0 && self.run_s > self.onset_s + settle) {
-            return bad("onset_s", format!("the onset {} s must leave more than {settle} s of the {} s run", self.onset_s, self.run_s));
+        if !(self.run_s.is_finite()
+            && self.onset_s.is_finite()
+            && self.onset_s >= 0.0
+            && self.run_s > self.onset_s + settle)
+        {
+            return bad(
+                "onset_s",
+                format!(
+                    "the onset {} s must leave more than {settle} s of the {} s run",
+                    self.onset_s, self.run_s
+                ),
+            );
         }
         if let CalibrationMode::Vehicle { healthy_s } = self.calibration {
             if !(healthy_s.is_finite() && healthy_s > settle) {
@@ -208,10 +235,19 @@ impl SuiteConfig {
             }
         }
         if !(self.false_alarms_per_hour.is_finite() && self.false_alarms_per_hour > 0.0) {
-            return bad("false_alarms_per_hour", format!("must be finite and > 0, got {}", self.false_alarms_per_hour));
+            return bad(
+                "false_alarms_per_hour",
+                format!("must be finite and > 0, got {}", self.false_alarms_per_hour),
+            );
         }
         if !self.speeds_mps.contains(&self.reference_speed_mps) {
-            return bad("reference_speed_mps", format!("{} m/s is not on the grid {:?}", self.reference_speed_mps, self.speeds_mps));
+            return bad(
+                "reference_speed_mps",
+                format!(
+                    "{} m/s is not on the grid {:?}",
+                    self.reference_speed_mps, self.speeds_mps
+                ),
+            );
         }
         self.rule.validate()?;
         Ok(())
@@ -778,7 +814,9 @@ mod tests {
         assert!((20..60).contains(&healthy), "{healthy}");
         assert!((0..10).all(|k| a.iter().any(|r| r.condition == k)));
         for level in &c.levels {
-            assert!(a.iter().any(|r| r.fault.is_some_and(|f| f.remaining == *level)));
+            assert!(a
+                .iter()
+                .any(|r| r.fault.is_some_and(|f| f.remaining == *level)));
         }
         assert_eq!(conditions(&c).len(), 5 * 9 * 2);
     }

@@ -2,7 +2,7 @@
 //! track, speed, noise, seed) becomes the sensor-box frames of both
 //! bogies; fault signatures are calibrated from such runs.
 
-use railfdi_detect::{Detector, DetectError, Frame, IndicatorSeries, Signatures};
+use railfdi_detect::{DetectError, Detector, Frame, IndicatorSeries, Signatures};
 use railfdi_track::{InputVariant, ProfileConfig, SpeedProfile, TrackInput};
 use railfdi_vehicle::{
     Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SensorNoise, SimConfig, Simulator,
@@ -142,11 +142,7 @@ pub struct SignatureRuns {
 
 impl SignatureRuns {
     /// Simulates the runs (seeds `scenario.seed + 1`, `+ 2`, ...).
-    pub fn simulate(
-        scenario: &Scenario,
-        bogie: Bogie,
-        levels: &[f64],
-    ) -> Result<Self, SimError> {
+    pub fn simulate(scenario: &Scenario, bogie: Bogie, levels: &[f64]) -> Result<Self, SimError> {
         let mut seed = scenario.seed;
         let mut next = |s: Scenario| {
             seed += 1;
@@ -180,9 +176,8 @@ impl SignatureRuns {
         &self,
         make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>,
     ) -> Result<Signatures, SimError> {
-        let run = |frames: &[Frame]| -> Result<IndicatorSeries, DetectError> {
-            Ok(make()?.run(frames))
-        };
+        let run =
+            |frames: &[Frame]| -> Result<IndicatorSeries, DetectError> { Ok(make()?.run(frames)) };
         let healthy = run(&self.healthy)?;
         let mut faulty: [Vec<IndicatorSeries>; 4] = Default::default();
         for (c, per_level) in self.faulty.iter().enumerate() {

@@ -7,11 +7,11 @@
 //! `cargo test -p railfdi-detect --test detection -- --nocapture` prints
 //! every case.
 
-use railfdi_sim::{calibrate_signatures, Scenario};
 use railfdi_detect::{
     lowest_rv_rule, thesis_ccf_rule, Calibration, Detector, DetectorConfig, DetectorKind,
     IndicatorSeries, Monitor, Rule, Signatures,
 };
+use railfdi_sim::{calibrate_signatures, Scenario};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, Corner};
 
@@ -347,7 +347,8 @@ fn rms_and_variance_thresholds_do_not_carry_over_to_another_speed() {
                 .expect("the calibrated detector")
                 .iter()
                 .any(|a| (ONSET_S..=ONSET_S + 2.5).contains(&a.time_s));
-            let (observed, _) = series.mean_between(ONSET_S + series.timing.settle_s(), f64::INFINITY);
+            let (observed, _) =
+                series.mean_between(ONSET_S + series.timing.settle_s(), f64::INFINITY);
             let isolated = sig.isolate(&observed).expect("isolates").corner;
             println!(
                 "{variant:?} {}: 25 m/s healthy alarms {false_alarms}, FL 50 % detected {found}, isolated {isolated}",

@@ -38,7 +38,9 @@ fn names_and_kinds() {
         // a built-in reports what rebuilds it, and its clock
         assert_eq!(
             d.spec(),
-            Some(railfdi_detect::DetectorSpec::with_default_prefilter(kind, cfg))
+            Some(railfdi_detect::DetectorSpec::with_default_prefilter(
+                kind, cfg
+            ))
         );
         assert_eq!(d.timing(), cfg.timing());
         assert_eq!(d.indicator_names().len(), n);
@@ -386,7 +388,10 @@ fn the_monitor_rejects_series_of_another_detector() {
     empty.baseline.names.clear();
     empty.baseline.mean.clear();
     empty.baseline.std.clear();
-    assert!(matches!(Monitor::new(empty), Err(DetectError::Field { .. })));
+    assert!(matches!(
+        Monitor::new(empty),
+        Err(DetectError::Field { .. })
+    ));
     let negative = Calibration {
         threshold: -1.0,
         ..cal

@@ -42,7 +42,6 @@ pub struct BogieCcf {
     since_rebase: usize,
 }
 
-
 impl BogieCcf {
     /// Window and lag `L` in samples; the window must exceed `L`.
     pub fn new(window: usize, lag: usize) -> Result<Self, SignalError> {
@@ -172,4 +171,3 @@ impl BogieCcf {
         self.since_rebase = 0;
     }
 }
-

@@ -337,4 +337,3 @@ impl SlidingCcf {
         self.frames = 0;
     }
 }
-

@@ -118,4 +118,3 @@ pub fn coefficient_direct(x: &[f64], y: &[f64], window: usize, lag: i64, k: usiz
     let d = ex * ey;
     (d > 0.0).then(|| r / d.sqrt())
 }
-

@@ -190,4 +190,3 @@ impl SpeedAlignedCcf {
         self.since_rebase = 0;
     }
 }
-
