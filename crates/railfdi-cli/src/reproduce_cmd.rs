@@ -33,11 +33,14 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         "modes: worst frequency difference {:.2} % of thesis Table 2.2",
         100.0 * summary.worst_mode_error
     );
-    for (input, damper, compared, same) in &summary.ccf_signs {
-        println!("CCF, {damper} dampers, {input} input: {same} of {compared} thesis values (|v| >= 0.1) with our sign");
+    for c in &summary.ccf_signs {
+        println!(
+            "CCF, {} dampers, {} input: {} of {} thesis values (|v| >= 0.1) with our sign",
+            c.damper, c.input, c.same, c.compared
+        );
     }
     for (input, lows) in &summary.rv_lowest {
-        let ok = lows.iter().filter(|(_, ok)| *ok).count();
+        let ok = lows.iter().filter(|l| l.lowest).count();
         println!(
             "RV, {input} input: faulty corner lowest in {ok} of {} 50 % faults",
             lows.len()

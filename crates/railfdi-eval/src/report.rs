@@ -18,16 +18,39 @@ use crate::plot::{figure_link, Chart, Line};
 use crate::reproduce::{ccf_table, rms_var_table, rv_table, ReproduceConfig, Row, INPUTS};
 use crate::thesis::{CCF_COLUMNS, TABLES_5_2_TO_5_4, TABLE_4_1, TABLE_4_2, TABLE_5_1};
 
+/// CCF signs reproduced for one input and damper law.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SignCount {
+    /// `consistent` or `thesis`.
+    pub input: String,
+    /// `linear` or `bilinear`.
+    pub damper: String,
+    /// Thesis values with |v| >= 0.1 compared.
+    pub compared: usize,
+    /// Of those, how many have our sign.
+    pub same: usize,
+}
+
+/// Whether the faulty corner has the lowest relative variance, for one
+/// 50 % fault case.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LowestRv {
+    /// The case, e.g. `FL50`.
+    pub case: String,
+    /// `true` if the faulty corner's RV is the lowest.
+    pub lowest: bool,
+}
+
 /// What a reproduction found, for callers and tests.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
-    /// Thesis CCF values with |v| >= 0.1 compared, and how many have our sign,
-    /// per (input, damper).
-    pub ccf_signs: Vec<(String, String, usize, usize)>,
+    /// CCF signs reproduced, per input and damper law.
+    pub ccf_signs: Vec<SignCount>,
     /// Largest relative error of the modal frequencies against Table 2.2.
     pub worst_mode_error: f64,
-    /// For each input, the 50 % faults whose faulty corner has the lowest RV.
-    pub rv_lowest: Vec<(String, Vec<(String, bool)>)>,
+    /// For each input, the 50 % faults and whether their corner has the
+    /// lowest RV.
+    pub rv_lowest: Vec<(String, Vec<LowestRv>)>,
     /// Largest standard error of any CCF value.
     pub ccf_max_stderr: f64,
     /// Files written.
@@ -43,10 +66,38 @@ fn thesis_ccf(damper: &str, case: &str) -> Option<[Option<f64>; 9]> {
     table.iter().find(|(c, _)| *c == case).map(|(_, v)| *v)
 }
 
-/// Runs everything and writes it to `out`.
+/// Runs everything and writes it to `out`: one section per table, then
+/// the figures and the differences that remain.
 pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, EvalError> {
     create_dir(out)?;
     let mut files = Vec::new();
+    let mut md = header(config);
+    let (section, worst_mode_error) = modes_section(out, &mut files)?;
+    md.push_str(&section);
+    let ccf = ccf_table(config)?;
+    let (section, ccf_signs, ccf_max_stderr) = ccf_section(out, &ccf, &mut files)?;
+    md.push_str(&section);
+    let rv = rv_table(config)?;
+    let (section, rv_lowest) = rv_section(out, &rv, &mut files)?;
+    md.push_str(&section);
+    let rmsv = rms_var_table(config)?;
+    md.push_str(&rms_var_section(out, &rmsv, &mut files)?);
+    md.push_str(&figures_section(out, config, &mut files)?);
+    md.push_str(&differences(config, &rv, &rmsv));
+    let p = out.join("REPRODUCTION.md");
+    write_file(&p, &md)?;
+    files.push(p);
+    Ok(Summary {
+        ccf_signs,
+        worst_mode_error,
+        rv_lowest,
+        ccf_max_stderr,
+        files,
+    })
+}
+
+/// Title and the set-up of the run.
+fn header(config: &ReproduceConfig) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Reproduction of the thesis results\n");
     let _ = writeln!(
@@ -63,8 +114,12 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
         config.detector.window_s,
         config.detector.window_s
     );
+    md
+}
 
-    // modes
+/// Modal frequencies and damping against thesis Table 2.2; `modes.csv`.
+fn modes_section(out: &Path, files: &mut Vec<PathBuf>) -> Result<(String, f64), EvalError> {
+    let mut md = String::new();
     let model = VehicleModel::new(VehicleParams::default())?;
     let modes = model.modes()?;
     let mut csv = String::from("mode,frequency_hz,damping_ratio\n");
@@ -99,10 +154,19 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
     write_file(&p, &csv)?;
     files.push(p);
 
-    // CCF
-    let ccf = ccf_table(config)?;
+    Ok((md, worst_mode_error))
+}
+
+/// The nine CCF coefficients of every case against thesis Tables
+/// 4.1/4.2, with the sign count; `ccf.csv`.
+fn ccf_section(
+    out: &Path,
+    ccf: &[Row],
+    files: &mut Vec<PathBuf>,
+) -> Result<(String, Vec<SignCount>, f64), EvalError> {
+    let mut md = String::new();
     let mut csv = String::from("input,damper,case,pair,lag,value\n");
-    for r in &ccf {
+    for r in ccf {
         for ((pair, lag), e) in CCF_COLUMNS.iter().zip(&r.values) {
             let _ = writeln!(
                 csv,
@@ -168,7 +232,12 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
                 md,
                 "\nSigns: {same} of {compared} thesis values with magnitude >= 0.1 reproduced.\n"
             );
-            ccf_signs.push((input.to_string(), damper.to_string(), compared, same));
+            ccf_signs.push(SignCount {
+                input: input.to_string(),
+                damper: damper.to_string(),
+                compared,
+                same,
+            });
         }
     }
     let _ = writeln!(
@@ -176,10 +245,19 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
         "Largest standard error of a CCF value: {ccf_max_stderr:.3}.\n"
     );
 
-    // RV
-    let rv = rv_table(config)?;
+    Ok((md, ccf_signs, ccf_max_stderr))
+}
+
+/// Relative variances against thesis Tables 5.2-5.4, and whether the
+/// faulty corner is the lowest; `rv.csv`.
+fn rv_section(
+    out: &Path,
+    rv: &[Row],
+    files: &mut Vec<PathBuf>,
+) -> Result<(String, Vec<(String, Vec<LowestRv>)>), EvalError> {
+    let mut md = String::new();
     let mut csv = String::from("input,damper,case,corner,value\n");
-    for r in &rv {
+    for r in rv {
         for (c, e) in ["FL", "FR", "RL", "RR"].iter().zip(&r.values) {
             let _ = writeln!(
                 csv,
@@ -218,7 +296,10 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
                         .unwrap_or(0);
                     let ok = Corner::ALL[min] == corner;
                     if r.case.ends_with("50") {
-                        lows.push((r.case.clone(), ok));
+                        lows.push(LowestRv {
+                            case: r.case.clone(),
+                            lowest: ok,
+                        });
                     }
                     if ok {
                         "yes"
@@ -234,10 +315,19 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
         rv_lowest.push((input.to_string(), lows));
     }
 
-    // RMS and variance
-    let rmsv = rms_var_table(config)?;
+    Ok((md, rv_lowest))
+}
+
+/// RMS and variance relative to the healthy bogie against thesis Table
+/// 5.1; `rms_var.csv`.
+fn rms_var_section(
+    out: &Path,
+    rmsv: &[Row],
+    files: &mut Vec<PathBuf>,
+) -> Result<String, EvalError> {
+    let mut md = String::new();
     let mut csv = String::from("input,damper,case,measure,corner,value\n");
-    for r in &rmsv {
+    for r in rmsv {
         for (j, e) in r.values.iter().enumerate() {
             let measure = if j < 4 { "rms" } else { "variance" };
             let corner = ["FL", "FR", "RL", "RR"][j % 4];
@@ -276,7 +366,16 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
         let _ = writeln!(md);
     }
 
-    // figures
+    Ok(md)
+}
+
+/// Cases 4.12/4.13 at 50 and 25 m/s and cases 5.4-5.6, for both inputs.
+fn figures_section(
+    out: &Path,
+    config: &ReproduceConfig,
+    files: &mut Vec<PathBuf>,
+) -> Result<String, EvalError> {
+    let mut md = String::new();
     let _ = writeln!(md, "## Figures\n");
     for (variant, input) in INPUTS {
         for speed in [50.0, 25.0] {
@@ -290,17 +389,7 @@ pub fn reproduce_all(out: &Path, config: &ReproduceConfig) -> Result<Summary, Ev
             files.push(p);
         }
     }
-    md.push_str(&differences(config, &rv, &rmsv));
-    let p = out.join("REPRODUCTION.md");
-    write_file(&p, &md)?;
-    files.push(p);
-    Ok(Summary {
-        ccf_signs,
-        worst_mode_error,
-        rv_lowest,
-        ccf_max_stderr,
-        files,
-    })
+    Ok(md)
 }
 
 /// Case 4.12/4.13: FL, FR, RL to 50 % at 5, 10, 15 s; running CCF

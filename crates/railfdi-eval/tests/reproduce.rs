@@ -1,8 +1,9 @@
 //! The reproduction targets of SPEC §6 on a shorter record than the
 //! default (10 s per case instead of 60): every CCF value that thesis
 //! Tables 4.1/4.2 give with magnitude >= 0.1 has our sign, for both inputs
-//! and both damper models; modes within 1 %; with the `thesis` input the
-//! faulty corner has the lowest RV for every 50 % fault; every file exists.
+//! and both damper models; modes within 0.2 % (thesis Table 2.2); with the
+//! `thesis` input the faulty corner has the lowest RV for every 50 % fault;
+//! every file exists; the report's prose states this run's settings.
 
 use railfdi_eval::report::reproduce_all;
 use railfdi_eval::reproduce::ReproduceConfig;
@@ -15,12 +16,12 @@ fn reproduction_targets_hold() {
         ..ReproduceConfig::default()
     };
     let s = reproduce_all(&out, &config).expect("reproduces");
-    assert!(s.worst_mode_error < 0.01, "{}", s.worst_mode_error);
+    assert!(s.worst_mode_error < 0.002, "{}", s.worst_mode_error);
     assert_eq!(s.ccf_signs.len(), 4);
-    for (input, damper, compared, same) in &s.ccf_signs {
-        println!("{damper} {input}: {same} of {compared}");
-        let want = if damper == "linear" { 30 } else { 96 };
-        assert_eq!((*compared, *same), (want, want), "{damper} {input}");
+    for c in &s.ccf_signs {
+        println!("{} {}: {} of {}", c.damper, c.input, c.same, c.compared);
+        let want = if c.damper == "linear" { 30 } else { 96 };
+        assert_eq!((c.compared, c.same), (want, want), "{c:?}");
     }
     let thesis = s
         .rv_lowest
@@ -28,7 +29,12 @@ fn reproduction_targets_hold() {
         .find(|(i, _)| i == "thesis")
         .expect("thesis input");
     assert_eq!(thesis.1.len(), 4);
-    assert!(thesis.1.iter().all(|(_, ok)| *ok), "{:?}", thesis.1);
+    assert!(thesis.1.iter().all(|l| l.lowest), "{:?}", thesis.1);
+    let md = std::fs::read_to_string(out.join("REPRODUCTION.md")).expect("written");
+    // 10 s of record per case: 5 windows of 2 s, after the 2.2 s settle time
+    assert!(md.contains("10 s of record per case after 2.2 s of settling"));
+    assert!(md.contains("averages over 5 windows of 2 s"), "{md}");
+    assert!(!md.contains("30 windows"));
     for name in [
         "REPRODUCTION.md",
         "modes.csv",
