@@ -16,7 +16,10 @@ fn both_corner_projections_agree() {
         let signal = g.to_corners(bpr);
         for c in Corner::ALL {
             let vehicle = c.from_body(bpr[0], bpr[1], bpr[2], p.semi_wheelbase_m, p.semi_gauge_m);
-            assert!((signal[c.index()] - vehicle).abs() <= 1e-15 * (1.0 + vehicle.abs()), "{c}");
+            assert!(
+                (signal[c.index()] - vehicle).abs() <= 1e-15 * (1.0 + vehicle.abs()),
+                "{c}"
+            );
         }
     }
 }
