@@ -7,7 +7,7 @@ use railfdi_detect::{
     DetectorSpec, Rule,
 };
 use railfdi_sim::{calibrate_signatures, Scenario};
-use railfdi_vehicle::Bogie;
+use railfdi_vehicle::{Bogie, CheckedParams};
 
 use crate::recording;
 use crate::scenario::parse_input;
@@ -43,6 +43,11 @@ pub(crate) struct Args {
     /// `none`.
     #[arg(long, default_value = "consistent")]
     signatures: String,
+    /// Vehicle parameter file (TOML, see `examples/vehicle.toml`): the
+    /// detector's bogie geometry and the vehicle the signatures are
+    /// simulated on; the thesis vehicle without it.
+    #[arg(long)]
+    vehicle: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -53,12 +58,16 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         args.input.display(),
         rec.sample_rate_hz
     );
+    let vehicle = match &args.vehicle {
+        Some(path) => crate::vehicle_file::load(path)?,
+        None => CheckedParams::default(),
+    };
     let spec = DetectorSpec::with_default_prefilter(
         args.detector,
         DetectorConfig {
             sample_rate_hz: rec.sample_rate_hz,
             window_s: args.window_s,
-            ..DetectorConfig::default()
+            ..DetectorConfig::for_vehicle(&vehicle)?
         },
     );
     let make = || spec.build();
@@ -88,12 +97,19 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         let base = Scenario {
             seed: 5000,
             sample_rate_hz: rec.sample_rate_hz,
+            params: vehicle.clone().into_inner(),
             ..Scenario::thesis(speed, variant)?
         };
         let levels = [0.75, 0.5, 0.25, 0.0];
         let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
+        let on = args
+            .vehicle
+            .as_ref()
+            .map_or("the thesis vehicle".to_string(), |p| {
+                format!("the vehicle of {}", p.display())
+            });
         let source = format!(
-            "simulated on the thesis vehicle at {speed:.1} m/s, thesis track, {} input, 75/50/25/0 %",
+            "simulated on {on} at {speed:.1} m/s, thesis track, {} input, 75/50/25/0 %",
             args.signatures
         );
         println!("fault signatures {source}");

@@ -17,6 +17,7 @@ mod recording;
 mod reproduce_cmd;
 mod scenario;
 mod simulate_cmd;
+mod vehicle_file;
 
 #[derive(Debug, Parser)]
 #[command(

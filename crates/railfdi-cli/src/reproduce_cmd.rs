@@ -39,7 +39,8 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             c.damper, c.input, c.same, c.compared
         );
     }
-    for (input, lows) in &summary.rv_lowest {
+    for r in &summary.rv_lowest {
+        let (input, lows) = (&r.input, &r.cases);
         let ok = lows.iter().filter(|l| l.lowest).count();
         println!(
             "RV, {input} input: faulty corner lowest in {ok} of {} 50 % faults",

@@ -14,6 +14,10 @@ pub(crate) struct Args {
     /// Output CSV: time_s,speed_mps,bounce,pitch,roll,bounce2,pitch2,roll2.
     #[arg(long)]
     out: PathBuf,
+    /// Vehicle parameter file (TOML, see `examples/vehicle.toml`); the
+    /// thesis vehicle without it.
+    #[arg(long)]
+    vehicle: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -21,9 +25,12 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("{}: {e}", args.config.display()))?;
     let file =
         ScenarioFile::from_toml(&text).map_err(|e| format!("{}: {e}", args.config.display()))?;
-    let scenario = file
+    let mut scenario = file
         .to_scenario()
         .map_err(|e| format!("{}: {e}", args.config.display()))?;
+    if let Some(path) = &args.vehicle {
+        scenario.params = crate::vehicle_file::load(path)?.into_inner();
+    }
     let [lead, trail] = scenario.simulate()?;
     let out =
         std::fs::File::create(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;

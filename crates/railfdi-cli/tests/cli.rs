@@ -315,3 +315,104 @@ fn a_non_default_window_round_trips_through_calibrate_and_detect() {
     assert!(!err.contains("panicked"), "{err}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+/// `(corner, remaining %)` from `detect`'s "isolated:" line.
+fn isolated(out: &str) -> Option<(String, f64)> {
+    let line = out.lines().find_map(|l| l.strip_prefix("isolated: "))?;
+    let corner = line.split(' ').next()?.to_string();
+    let pct = line
+        .split("about ")
+        .nth(1)?
+        .split(' ')
+        .next()?
+        .parse()
+        .ok()?;
+    Some((corner, pct))
+}
+
+#[test]
+fn a_user_vehicle_file_calibrates_that_vehicle() {
+    let d = dir("vehicle");
+    // primary dampers 20 % stiffer than the thesis vehicle's
+    let stiff = d.join("stiff.toml");
+    std::fs::write(&stiff, "primary_damping_ns_per_m = 21480.0\n").expect("written");
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).expect("written");
+        p
+    };
+    let healthy_toml = write("healthy.toml", "duration_s = 150.0\nseed = 31\n");
+    let fault = |corner: &str| {
+        write(
+            &format!("fault_{corner}.toml"),
+            &format!(
+                "duration_s = 30.0\nseed = 7\n[[faults]]\nbogie = \"leading\"\ncorner = \"{corner}\"\nremaining = 0.5\nonset_s = 5.0\n"
+            ),
+        )
+    };
+    // each vehicle with its own calibration: the stiffer one from its file,
+    // the thesis one from the defaults
+    for (label, vehicle) in [("stiffer, own file", Some(&stiff)), ("thesis", None)] {
+        let with_vehicle = |mut args: Vec<String>| {
+            if let Some(v) = vehicle {
+                args.extend(["--vehicle".to_string(), p(v).to_string()]);
+            }
+            args
+        };
+        let healthy = d.join("healthy.csv");
+        let cal = d.join("cal.toml");
+        for args in [
+            with_vehicle(vec![
+                "simulate".into(),
+                "--config".into(),
+                p(&healthy_toml).into(),
+                "--out".into(),
+                p(&healthy).into(),
+            ]),
+            with_vehicle(vec![
+                "calibrate".into(),
+                "--input".into(),
+                p(&healthy).into(),
+                "--out".into(),
+                p(&cal).into(),
+            ]),
+        ] {
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = railfdi(&args);
+            assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+        }
+        for corner in ["FL", "RR"] {
+            let run = d.join("run.csv");
+            let args = with_vehicle(vec![
+                "simulate".into(),
+                "--config".into(),
+                p(&fault(corner)).into(),
+                "--out".into(),
+                p(&run).into(),
+            ]);
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            assert!(railfdi(&args).status.success());
+            let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+            let (out, err) = text(&o);
+            assert!(o.status.success(), "{err}");
+            let (found, pct) = isolated(&out).expect("an isolation");
+            println!("{label}: {corner} 50 % isolated as {found}, {pct} % left");
+            assert_eq!(found, corner, "{label}: {out}");
+            assert!((pct - 50.0).abs() <= 15.0, "{label}: {out}");
+        }
+    }
+    // a bad vehicle file stops with the field
+    std::fs::write(&stiff, "semi_gauge_m = 0.0\n").expect("written");
+    let o = railfdi(&[
+        "simulate",
+        "--config",
+        p(&healthy_toml),
+        "--out",
+        p(&d.join("x.csv")),
+        "--vehicle",
+        p(&stiff),
+    ]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("semi_gauge_m"), "{err}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

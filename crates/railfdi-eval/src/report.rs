@@ -41,6 +41,15 @@ pub struct LowestRv {
     pub lowest: bool,
 }
 
+/// The lowest-RV check of one track input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputLowestRv {
+    /// `consistent` or `thesis`.
+    pub input: String,
+    /// Each 50 % fault case.
+    pub cases: Vec<LowestRv>,
+}
+
 /// What a reproduction found, for callers and tests.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
@@ -50,7 +59,7 @@ pub struct Summary {
     pub worst_mode_error: f64,
     /// For each input, the 50 % faults and whether their corner has the
     /// lowest RV.
-    pub rv_lowest: Vec<(String, Vec<LowestRv>)>,
+    pub rv_lowest: Vec<InputLowestRv>,
     /// Largest standard error of any CCF value.
     pub ccf_max_stderr: f64,
     /// Files written.
@@ -254,7 +263,7 @@ fn rv_section(
     out: &Path,
     rv: &[Row],
     files: &mut Vec<PathBuf>,
-) -> Result<(String, Vec<(String, Vec<LowestRv>)>), EvalError> {
+) -> Result<(String, Vec<InputLowestRv>), EvalError> {
     let mut md = String::new();
     let mut csv = String::from("input,damper,case,corner,value\n");
     for r in rv {
@@ -312,7 +321,10 @@ fn rv_section(
             let _ = writeln!(md, "| {} | {} | {lowest} |", r.case, cells.join(" | "));
         }
         let _ = writeln!(md);
-        rv_lowest.push((input.to_string(), lows));
+        rv_lowest.push(InputLowestRv {
+            input: input.to_string(),
+            cases: lows,
+        });
     }
 
     Ok((md, rv_lowest))

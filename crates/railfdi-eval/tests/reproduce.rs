@@ -26,10 +26,10 @@ fn reproduction_targets_hold() {
     let thesis = s
         .rv_lowest
         .iter()
-        .find(|(i, _)| i == "thesis")
+        .find(|r| r.input == "thesis")
         .expect("thesis input");
-    assert_eq!(thesis.1.len(), 4);
-    assert!(thesis.1.iter().all(|l| l.lowest), "{:?}", thesis.1);
+    assert_eq!(thesis.cases.len(), 4);
+    assert!(thesis.cases.iter().all(|l| l.lowest), "{:?}", thesis.cases);
     let md = std::fs::read_to_string(out.join("REPRODUCTION.md")).expect("written");
     // 10 s of record per case: 5 windows of 2 s, after the 2.2 s settle time
     assert!(md.contains("10 s of record per case after 2.2 s of settling"));

@@ -10,7 +10,28 @@ use crate::geometry::N_DAMPER;
 /// [`crate::VehicleModel::new`]): masses, inertias, lengths and the primary,
 /// reservoir and air-spring stiffnesses must be finite and `> 0`; damping
 /// coefficients and the change-of-area stiffness `K_a` may be zero.
+///
+/// With the `serde` feature it reads and writes itself under its field
+/// names (units in the names, as Table 2.1's); every key is optional and
+/// defaults to the thesis vehicle, an unknown key is an error, and the
+/// values are checked by [`VehicleParams::check`] afterwards:
+///
+/// ```
+/// # #[cfg(feature = "serde")] {
+/// use railfdi_vehicle::VehicleParams;
+/// let p: VehicleParams = toml::from_str("primary_damping_ns_per_m = 21480.0").unwrap();
+/// assert_eq!(p.primary_damping_ns_per_m, 21_480.0);
+/// assert_eq!(p.bogie_mass_kg, VehicleParams::default().bogie_mass_kg);
+/// assert!(toml::from_str::<VehicleParams>("bogie_mass = 1.0").is_err());
+/// assert!(p.check().is_ok());
+/// # }
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct VehicleParams {
     /// Carbody mass (`m_bd`), kg.
     pub carbody_mass_kg: f64,
