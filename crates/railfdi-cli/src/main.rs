@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
 mod calibrate_cmd;
 mod compare_cmd;
 mod detect_cmd;
+mod profile_file;
 mod recording;
 mod reproduce_cmd;
 mod scenario;

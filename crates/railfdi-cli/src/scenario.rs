@@ -50,6 +50,9 @@ struct SpeedSection {
 struct TrackSection {
     spectrum: Option<String>,
     generator: Option<String>,
+    /// A measured profile (CSV `distance_m,left_m,right_m`), relative to
+    /// the scenario file's folder; replaces the random track.
+    measured: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -99,7 +102,9 @@ impl ScenarioFile {
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
-    pub(crate) fn to_scenario(&self) -> Result<Scenario, String> {
+    /// The scenario; `dir` is the scenario file's folder, against which a
+    /// measured profile's path is resolved.
+    pub(crate) fn to_scenario(&self, dir: &std::path::Path) -> Result<Scenario, String> {
         let variant = parse_input(&self.input)?;
         let damper_law: DamperLaw = self.damper.parse().map_err(|e| format!("damper: {e}"))?;
         let speed = match (&self.speed.constant_mps, &self.speed.table) {
@@ -162,8 +167,16 @@ impl ScenarioFile {
                 ))
             })
             .collect::<Result<Vec<_>, String>>()?;
+        let measured = match &self.track.measured {
+            None => None,
+            Some(_) if variant != InputVariant::Consistent => {
+                return Err("[track] measured: a measured profile has no white slope; use input = \"consistent\"".into())
+            }
+            Some(file) => Some(std::sync::Arc::new(crate::profile_file::read(&dir.join(file))?)),
+        };
         Ok(Scenario {
             params: VehicleParams::default(),
+            measured,
             damper_law,
             faults: FaultSchedule::new(faults).map_err(|e| format!("[[faults]]: {e}"))?,
             profile,

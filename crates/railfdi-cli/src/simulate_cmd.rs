@@ -25,8 +25,12 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("{}: {e}", args.config.display()))?;
     let file =
         ScenarioFile::from_toml(&text).map_err(|e| format!("{}: {e}", args.config.display()))?;
+    let dir = args.config.parent().map_or_else(
+        || std::path::PathBuf::from("."),
+        std::path::Path::to_path_buf,
+    );
     let mut scenario = file
-        .to_scenario()
+        .to_scenario(&dir)
         .map_err(|e| format!("{}: {e}", args.config.display()))?;
     if let Some(path) = &args.vehicle {
         scenario.params = crate::vehicle_file::load(path)?.into_inner();

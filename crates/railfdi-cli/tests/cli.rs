@@ -416,3 +416,103 @@ fn a_user_vehicle_file_calibrates_that_vehicle() {
     assert!(!o.status.success() && err.contains("semi_gauge_m"), "{err}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+/// Writes a "measured" profile: both rails of a random thesis-spectrum
+/// track up to 80 Hz at 50 m/s (as the thesis's own track), 0.1 m spacing.
+fn write_measured_profile(path: &Path, length_m: f64) {
+    use railfdi_track::{Generator, ProfileConfig, TrackSpectrum, WavelengthBand};
+    let profile = ProfileConfig {
+        band: WavelengthBand {
+            shortest_m: 50.0 / 80.0,
+            longest_m: 100.0,
+        },
+        spacing_m: 0.1,
+        seed: 77,
+        ..ProfileConfig::new(TrackSpectrum::thesis_default(), Generator::Spectral)
+    }
+    .generate(1000.0, length_m)
+    .expect("generates");
+    let mut csv = String::from("distance_m,left_m,right_m\n");
+    for i in 0..profile.len() {
+        csv.push_str(&format!(
+            "{:.3},{:e},{:e}\n",
+            profile.start_m + i as f64 * profile.spacing_m,
+            profile.left.elevation_m[i],
+            profile.right.elevation_m[i]
+        ));
+    }
+    std::fs::write(path, csv).expect("written");
+}
+
+#[test]
+fn a_measured_profile_round_trips_through_simulate_calibrate_detect() {
+    let d = dir("measured");
+    write_measured_profile(&d.join("track.csv"), 6000.0);
+    let track = "[track]\nmeasured = \"track.csv\"\n";
+    let (_, run, cal) = simulate_and_calibrate(
+        &d,
+        &format!("duration_s = 110.0\n{track}"),
+        &format!("duration_s = 30.0\n{track}[[faults]]\nbogie = \"leading\"\ncorner = \"FR\"\nremaining = 0.5\nonset_s = 5.0\n"),
+        &[],
+    );
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    println!("{out}");
+    assert!(out.lines().any(|l| l.starts_with("alarm at ")), "{out}");
+    // the right damper; the severity is not asserted: the signatures are
+    // simulated on the thesis track model, whose fault pattern is weaker on
+    // this track (the estimate comes out near 80 % for the 50 % fault)
+    let (corner, pct) = isolated(&out).expect("an isolation");
+    println!("FR 50 % on the measured profile: isolated as {corner}, {pct} % left");
+    assert_eq!(corner, "FR", "{out}");
+    // bad profiles stop with the line, or with what is missing
+    let good = std::fs::read_to_string(d.join("track.csv")).expect("written");
+    let mut lines: Vec<&str> = good.lines().collect();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("short", lines[..200].join("\n"), "the run needs track from"),
+        (
+            "nan",
+            {
+                lines[5] = "1000.400,NaN,0";
+                lines.join("\n")
+            },
+            "line 6, column 2 (`left_m`): NaN is not finite",
+        ),
+        (
+            "backwards",
+            "distance_m,left_m,right_m\n0,0,0\n1,0,0\n0.5,0,0\n2,0,0\n3,0,0\n".to_string(),
+            "line 4, column 1 (`distance_m`): distance 0.5 does not increase",
+        ),
+        (
+            "uneven",
+            "distance_m,left_m,right_m\n0,0,0\n0.1,0,0\n0.3,0,0\n0.4,0,0\n0.5,0,0\n".to_string(),
+            "differs from the mean spacing",
+        ),
+        (
+            "coarse",
+            (0..40_000)
+                .map(|i| format!("{},0,0", i as f64 * 2.0))
+                .fold("distance_m,left_m,right_m".to_string(), |a, l| {
+                    a + "\n" + &l
+                }),
+            "too coarse",
+        ),
+    ];
+    for (name, text_of_file, want) in cases {
+        std::fs::write(d.join("track.csv"), text_of_file).expect("written");
+        let scenario = d.join("s.toml");
+        std::fs::write(&scenario, format!("duration_s = 10.0\n{track}")).expect("written");
+        let o = railfdi(&[
+            "simulate",
+            "--config",
+            p(&scenario),
+            "--out",
+            p(&d.join("x.csv")),
+        ]);
+        let (_, err) = text(&o);
+        assert!(!o.status.success() && err.contains(want), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

@@ -278,6 +278,7 @@ impl Condition {
         Ok(Scenario {
             params: VehicleParams::default(),
             damper_law: self.damper,
+            measured: None,
             faults: FaultSchedule::healthy(),
             profile,
             variant: InputVariant::Consistent,

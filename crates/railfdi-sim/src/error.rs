@@ -17,6 +17,23 @@ pub enum SimError {
         /// The rejected value.
         value: f64,
     },
+    /// A measured profile too coarse for the run: at the run's lowest speed
+    /// (taken as at least 10 m/s, the detectors' default minimum) its
+    /// shortest wavelength passes the wheels below
+    /// [`crate::scenario::MIN_PROFILE_NYQUIST_HZ`].
+    #[error("measured profile spacing {spacing_m} m is too coarse: at {speed_mps} m/s it carries the track only up to {nyquist_hz:.1} Hz; need {min_hz} Hz (spacing at most {max_spacing_m:.4} m)")]
+    CoarseProfile {
+        /// The profile's spacing, m.
+        spacing_m: f64,
+        /// The speed it was judged at, m/s.
+        speed_mps: f64,
+        /// `V / (2 spacing)`, Hz.
+        nyquist_hz: f64,
+        /// The least accepted, Hz.
+        min_hz: f64,
+        /// The largest spacing that would do, m.
+        max_spacing_m: f64,
+    },
     /// From the vehicle crate.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),

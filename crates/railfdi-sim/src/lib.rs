@@ -28,4 +28,4 @@ mod error;
 pub mod scenario;
 
 pub use error::SimError;
-pub use scenario::{calibrate_signatures, Scenario, SignatureRuns};
+pub use scenario::{calibrate_signatures, Scenario, SignatureRuns, MIN_PROFILE_NYQUIST_HZ};

@@ -3,13 +3,25 @@
 //! bogies; fault signatures are calibrated from such runs.
 
 use railfdi_detect::{DetectError, Detector, Frame, IndicatorSeries, Signatures};
-use railfdi_track::{InputVariant, ProfileConfig, SpeedProfile, TrackInput};
+use std::sync::Arc;
+
+use railfdi_track::{
+    run_on_profile, wheelset_offsets_m, InputVariant, Profile, ProfileConfig, SpeedProfile,
+    TrackInput,
+};
 use railfdi_vehicle::{
     Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SensorNoise, SimConfig, Simulator,
     VehicleModel, VehicleParams,
 };
 
 use crate::error::{positive, SimError};
+
+/// Least frequency, Hz, up to which a measured profile must carry the track
+/// at the run's speed (`V / (2 spacing)`): twice the top of the band the
+/// bogie modes (8-16 Hz, thesis Table 2.2) and the thesis notch (5-20 Hz)
+/// occupy, so the input the detectors see is complete. At 20 m/s it asks
+/// for a spacing of 0.25 m or finer.
+pub const MIN_PROFILE_NYQUIST_HZ: f64 = 40.0;
 
 /// Everything that defines one simulated run.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,8 +32,13 @@ pub struct Scenario {
     pub damper_law: DamperLaw,
     /// Faults.
     pub faults: FaultSchedule,
-    /// Track profile (its seed is replaced by the scenario's).
+    /// Track profile (its seed is replaced by the scenario's); unused when
+    /// `measured` is given.
     pub profile: ProfileConfig,
+    /// A measured profile to run on instead of a random one
+    /// ([`railfdi_track::Profile::from_measured`]; the rearmost wheelset
+    /// starts on its first point), shared between the scenario's copies.
+    pub measured: Option<Arc<Profile>>,
     /// Which velocity the dampers see.
     pub variant: InputVariant,
     /// Speed over time.
@@ -46,6 +63,7 @@ impl Scenario {
             damper_law: DamperLaw::bilinear_thesis(),
             faults: FaultSchedule::healthy(),
             profile: ProfileConfig::thesis(speed_mps, 1000.0)?,
+            measured: None,
             variant,
             speed: SpeedProfile::Constant { speed_mps },
             noise: None,
@@ -79,18 +97,49 @@ impl Scenario {
     pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
         let fs = positive("sample_rate_hz", self.sample_rate_hz)?;
         let samples = (positive("duration_s", self.duration_s)? * fs).round() as usize;
-        let track = TrackInput {
-            profile: ProfileConfig {
-                seed: self.seed,
-                ..self.profile
-            },
-            speed: self.speed.clone(),
-            sample_rate_hz: fs,
-            variant: self.variant,
-        };
         // checked once: the track's wheel positions and the model use them
         let params = self.params.clone().check()?;
-        let run = track.generate(&params, samples)?;
+        let (inputs, speed_mps) = match &self.measured {
+            Some(measured) => {
+                // the file's first point under the rearmost wheelset
+                let shifted = Profile {
+                    start_m: -wheelset_offsets_m(&params)[3],
+                    ..(**measured).clone()
+                };
+                let run =
+                    run_on_profile(&shifted, &self.speed, &params, fs, samples, self.variant)?;
+                let slowest = run
+                    .speed_mps
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+                    .max(10.0);
+                let nyquist_hz = slowest / (2.0 * measured.spacing_m);
+                if nyquist_hz < MIN_PROFILE_NYQUIST_HZ {
+                    return Err(SimError::CoarseProfile {
+                        spacing_m: measured.spacing_m,
+                        speed_mps: slowest,
+                        nyquist_hz,
+                        min_hz: MIN_PROFILE_NYQUIST_HZ,
+                        max_spacing_m: slowest / (2.0 * MIN_PROFILE_NYQUIST_HZ),
+                    });
+                }
+                (run.inputs, run.speed_mps)
+            }
+            None => {
+                let track = TrackInput {
+                    profile: ProfileConfig {
+                        seed: self.seed,
+                        ..self.profile
+                    },
+                    speed: self.speed.clone(),
+                    sample_rate_hz: fs,
+                    variant: self.variant,
+                };
+                let run = track.generate(&params, samples)?;
+                (run.inputs, run.speed_mps)
+            }
+        };
         let model = VehicleModel::from_checked(params);
         let mut sim = Simulator::new(
             &model,
@@ -101,7 +150,7 @@ impl Scenario {
                 ..SimConfig::default()
             },
         )?;
-        let mut response = sim.run(&run.inputs)?;
+        let mut response = sim.run(&inputs)?;
         if let Some(noise) = self.noise {
             response.add_noise(&SensorNoise {
                 seed: self
@@ -118,7 +167,7 @@ impl Scenario {
                     bounce_mps2: s.bounce[k],
                     pitch_radps2: s.pitch[k],
                     roll_radps2: s.roll[k],
-                    speed_mps: run.speed_mps[k],
+                    speed_mps: speed_mps[k],
                 })
                 .collect()
         }))

@@ -91,6 +91,13 @@ pub enum TrackError {
         /// Last point of the profile, m.
         end_m: f64,
     },
+    /// A measured profile that cannot be used: `what` says why, naming the
+    /// point where it applies.
+    #[error("measured profile: {what}")]
+    Measured {
+        /// What is wrong.
+        what: String,
+    },
     /// A spectrum name that is not in the catalogue.
     #[error("unknown track spectrum `{0}`; one of {names}", names = crate::psd::SPECTRUM_NAMES.join(", "))]
     UnknownSpectrum(String),

@@ -39,8 +39,10 @@ pub mod wheel;
 pub use error::TrackError;
 pub use profile::{
     CheckedProfile, Generator, Profile, ProfileConfig, Rail, RailPair, RailProfile, RailSample,
-    WavelengthBand,
+    WavelengthBand, MIN_MEASURED_POINTS,
 };
 pub use psd::{ErriLevel, FraClass, TrackSpectrum};
 pub use speed::{Kinematics, SpeedPoint, SpeedProfile};
-pub use wheel::{wheel_inputs, wheelset_offsets_m, InputVariant, TrackInput, TrackRun};
+pub use wheel::{
+    run_on_profile, wheel_inputs, wheelset_offsets_m, InputVariant, TrackInput, TrackRun, WheelRun,
+};

@@ -462,7 +462,83 @@ pub struct Profile {
     pub right: RailProfile,
 }
 
+/// Fewest points of a measured profile.
+pub const MIN_MEASURED_POINTS: usize = 4;
+
 impl Profile {
+    /// A profile from measured rail elevations (m, up positive) on a
+    /// uniform grid of `spacing_m` starting at `start_m`. Slopes come from
+    /// central differences (one-sided at the ends), so the cubic Hermite
+    /// interpolation of [`Profile::sample`] passes through every measured
+    /// point; there is no white slope, so only the consistent input variant
+    /// can use it. Every value must be finite (the error names the first
+    /// that is not), both rails as long, at least [`MIN_MEASURED_POINTS`].
+    ///
+    /// ```
+    /// use railfdi_track::{Profile, Rail};
+    /// let z: Vec<f64> = (0..100).map(|i| 1e-3 * (0.3 * i as f64).sin()).collect();
+    /// let p = Profile::from_measured(0.0, 0.25, z.clone(), z.clone())?;
+    /// assert_eq!(p.end_m(), 24.75);
+    /// assert!((p.sample(Rail::Left, 2.5)?.elevation_m - z[10]).abs() < 1e-15);
+    /// assert!(Profile::from_measured(0.0, 0.25, vec![0.0; 3], vec![0.0; 3]).is_err());
+    /// # Ok::<(), railfdi_track::TrackError>(())
+    /// ```
+    pub fn from_measured(
+        start_m: f64,
+        spacing_m: f64,
+        left: Vec<f64>,
+        right: Vec<f64>,
+    ) -> Result<Self, TrackError> {
+        let bad = |what: String| Err(TrackError::Measured { what });
+        if !start_m.is_finite() {
+            return bad(format!("start {start_m} m is not finite"));
+        }
+        let h = positive("spacing_m", spacing_m)?;
+        if left.len() != right.len() {
+            return bad(format!(
+                "{} left and {} right elevations",
+                left.len(),
+                right.len()
+            ));
+        }
+        if left.len() < MIN_MEASURED_POINTS {
+            return bad(format!(
+                "{} points; need at least {MIN_MEASURED_POINTS}",
+                left.len()
+            ));
+        }
+        for (name, rail) in [("left", &left), ("right", &right)] {
+            if let Some(i) = rail.iter().position(|z| !z.is_finite()) {
+                return bad(format!(
+                    "{name} elevation at point {i} ({} m) is not finite ({})",
+                    start_m + i as f64 * h,
+                    rail[i]
+                ));
+            }
+        }
+        let rail = |z: Vec<f64>| {
+            let n = z.len();
+            let slope = (0..n)
+                .map(|i| match i {
+                    0 => (z[1] - z[0]) / h,
+                    i if i == n - 1 => (z[n - 1] - z[n - 2]) / h,
+                    i => (z[i + 1] - z[i - 1]) / (2.0 * h),
+                })
+                .collect();
+            RailProfile {
+                elevation_m: z,
+                slope,
+                white_slope: None,
+            }
+        };
+        Ok(Self {
+            start_m,
+            spacing_m: h,
+            left: rail(left),
+            right: rail(right),
+        })
+    }
+
     /// Number of grid points.
     pub fn len(&self) -> usize {
         self.left.elevation_m.len()

@@ -157,6 +157,56 @@ fn sample_wheels(
     Ok((inputs, distance_m, speed_mps))
 }
 
+/// Wheel inputs on an existing profile (e.g. a measured one,
+/// [`Profile::from_measured`]), with the vehicle's position and speed at
+/// each sample.
+/// The leading wheelset starts at distance 0, so the profile must start at
+/// or before `−wheelset_offsets_m(params)[3]` (the rearmost wheelset) and
+/// reach the distance run at the last sample; otherwise the error says how
+/// much is missing.
+pub fn run_on_profile(
+    profile: &Profile,
+    speed: &SpeedProfile,
+    params: &CheckedParams,
+    sample_rate_hz: f64,
+    samples: usize,
+    variant: InputVariant,
+) -> Result<WheelRun, TrackError> {
+    let fs = positive("sample_rate_hz", sample_rate_hz)?;
+    let kin = speed.kinematics()?;
+    let offsets = wheelset_offsets_m(params);
+    let first = -offsets[3];
+    let last = kin.distance_m(samples.saturating_sub(1) as f64 / fs);
+    if profile.start_m > first || profile.end_m() < last {
+        return Err(TrackError::Measured {
+            what: format!(
+                "the run needs track from {first:.2} m (the rearmost wheelset at the start) to {last:.2} m (the leading one at the end); the profile covers [{:.2}, {:.2}] m",
+                profile.start_m,
+                profile.end_m()
+            ),
+        });
+    }
+    let (inputs, distance_m, speed_mps) =
+        sample_wheels(profile, &kin, &offsets, fs, samples, variant)?;
+    Ok(WheelRun {
+        inputs,
+        distance_m,
+        speed_mps,
+    })
+}
+
+/// Wheel inputs on a given profile, with the vehicle's position and speed
+/// at each sample ([`run_on_profile`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelRun {
+    /// Inputs at each sample.
+    pub inputs: Vec<WheelInput>,
+    /// Distance of the leading wheelset at each sample, m.
+    pub distance_m: Vec<f64>,
+    /// Speed at each sample, m/s.
+    pub speed_mps: Vec<f64>,
+}
+
 /// Wheel inputs at `sample_rate_hz` for `samples` samples from an existing
 /// profile, which must cover every wheel's position (else
 /// [`TrackError::OutsideProfile`]).
