@@ -6,7 +6,8 @@ use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
     DetectorSpec, Rule,
 };
-use railfdi_sim::{calibrate_signatures, Scenario};
+use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
+use railfdi_track::{Generator, InputVariant, ProfileConfig, RailPair};
 use railfdi_vehicle::{Bogie, CheckedParams};
 
 use crate::recording;
@@ -38,10 +39,12 @@ pub(crate) struct Args {
     /// threshold) or cusum:D (CUSUM with drift D σ).
     #[arg(long, default_value = "immediate")]
     rule: Rule,
-    /// Fault signatures for isolation, simulated on the thesis vehicle at the
-    /// recording's mean speed with this track input (consistent, thesis), or
-    /// `none`.
-    #[arg(long, default_value = "consistent")]
+    /// Fault signatures for isolation, simulated at the recording's mean
+    /// speed: `identified` (on the track identified from this recording:
+    /// its spectrum and cross-level, through the vehicle's own response),
+    /// `consistent` or `thesis` (on the thesis track model with that input
+    /// variant), or `none`.
+    #[arg(long, default_value = "identified")]
     signatures: String,
     /// Vehicle parameter file (TOML, see `examples/vehicle.toml`): the
     /// detector's bogie geometry and the vehicle the signatures are
@@ -89,31 +92,58 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         cal.calibration_max,
         cal.hours
     );
-    let signatures = if args.signatures == "none" {
-        None
-    } else {
-        let variant = parse_input(&args.signatures)?;
-        let speed = rec.frames.iter().map(|f| f.speed_mps).sum::<f64>() / rec.frames.len() as f64;
-        let base = Scenario {
-            seed: 5000,
-            sample_rate_hz: rec.sample_rate_hz,
-            params: vehicle.clone().into_inner(),
-            ..Scenario::thesis(speed, variant)?
-        };
-        let levels = [0.75, 0.5, 0.25, 0.0];
-        let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
-        let on = args
-            .vehicle
-            .as_ref()
-            .map_or("the thesis vehicle".to_string(), |p| {
-                format!("the vehicle of {}", p.display())
-            });
-        let source = format!(
-            "simulated on {on} at {speed:.1} m/s, thesis track, {} input, 75/50/25/0 %",
-            args.signatures
-        );
-        println!("fault signatures {source}");
-        Some(CalibratedSignatures { signatures, source })
+    let signatures = match args.signatures.as_str() {
+        "none" => None,
+        kind => {
+            let speed =
+                rec.frames.iter().map(|f| f.speed_mps).sum::<f64>() / rec.frames.len() as f64;
+            let on = args
+                .vehicle
+                .as_ref()
+                .map_or("the thesis vehicle".to_string(), |p| {
+                    format!("the vehicle of {}", p.display())
+                });
+            let (base, track) = if kind == "identified" {
+                let id = identify_excitation(
+                    &rec.frames,
+                    rec.sample_rate_hz,
+                    &vehicle,
+                    args.bogie,
+                    &IdentifyConfig::default(),
+                )?;
+                println!("identified excitation: {}", id.summary());
+                let profile = ProfileConfig {
+                    rails: RailPair::IndependentDifference {
+                        fraction: id.cross_level_ratio.sqrt(),
+                    },
+                    ..ProfileConfig::new(id.spectrum, Generator::Spectral)
+                };
+                (
+                    Scenario {
+                        profile,
+                        ..Scenario::thesis(speed, InputVariant::Consistent)?
+                    },
+                    format!("the identified track ({})", id.summary()),
+                )
+            } else {
+                let variant = parse_input(kind)?;
+                (
+                    Scenario::thesis(speed, variant)?,
+                    format!("the thesis track model, {kind} input"),
+                )
+            };
+            let base = Scenario {
+                seed: 5000,
+                sample_rate_hz: rec.sample_rate_hz,
+                params: vehicle.clone().into_inner(),
+                ..base
+            };
+            let levels = [0.75, 0.5, 0.25, 0.0];
+            let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
+            let source = format!("simulated on {on} at {speed:.1} m/s on {track}, 75/50/25/0 %");
+            println!("fault signatures {source}");
+            Some(CalibratedSignatures { signatures, source })
+        }
     };
     let file = DetectorCalibration::new(spec, args.bogie, cal, signatures)?;
     let text = toml::to_string(&file.to_stored())?;

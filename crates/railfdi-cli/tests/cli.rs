@@ -516,3 +516,75 @@ fn a_measured_profile_round_trips_through_simulate_calibrate_detect() {
     }
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
+    let d = dir("fra4");
+    let common =
+        "[speed]\nconstant_mps = 50.0\n[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let healthy_toml = d.join("healthy.toml");
+    std::fs::write(
+        &healthy_toml,
+        format!("duration_s = 300.0\nseed = 41\n{common}"),
+    )
+    .expect("written");
+    let (healthy, cal) = (d.join("healthy.csv"), d.join("cal.toml"));
+    for args in [
+        vec![
+            "simulate",
+            "--config",
+            p(&healthy_toml),
+            "--out",
+            p(&healthy),
+        ],
+        vec!["calibrate", "--input", p(&healthy), "--out", p(&cal)],
+    ] {
+        let o = railfdi(&args);
+        assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+        println!("{}", text(&o).0);
+    }
+    let mut right = 0;
+    for (bogie, flag) in [("leading", "1"), ("trailing", "2")] {
+        let cal_b = if flag == "1" {
+            cal.clone()
+        } else {
+            let c2 = d.join("cal2.toml");
+            let o = railfdi(&[
+                "calibrate",
+                "--input",
+                p(&healthy),
+                "--out",
+                p(&c2),
+                "--bogie",
+                "2",
+            ]);
+            assert!(o.status.success(), "{:?}", text(&o));
+            c2
+        };
+        for corner in ["FL", "FR", "RL", "RR"] {
+            let t = d.join("fault.toml");
+            std::fs::write(
+                &t,
+                format!("duration_s = 60.0\nseed = 42\n{common}[[faults]]\nbogie = \"{bogie}\"\ncorner = \"{corner}\"\nremaining = 0.5\nonset_s = 10.0\n"),
+            )
+            .expect("written");
+            let run = d.join("run.csv");
+            assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&run)])
+                .status
+                .success());
+            let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal_b)]);
+            let (out, err) = text(&o);
+            assert!(o.status.success(), "{err}");
+            let found = isolated(&out);
+            println!("{bogie} {corner} 50 %: {found:?}");
+            if let Some((c, pct)) = found {
+                if c == corner && (pct - 50.0).abs() <= 15.0 {
+                    right += 1;
+                }
+            }
+        }
+    }
+    println!("{right} of 8 isolated with the remaining damping within 0.15");
+    assert_eq!(right, 8);
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

@@ -34,6 +34,12 @@ pub enum SimError {
         /// The largest spacing that would do, m.
         max_spacing_m: f64,
     },
+    /// A recording the excitation cannot be identified from.
+    #[error("identification: {reason}")]
+    Identify {
+        /// Why.
+        reason: String,
+    },
     /// From the vehicle crate.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),

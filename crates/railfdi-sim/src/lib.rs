@@ -25,7 +25,9 @@
 //! ```
 
 mod error;
+pub mod identify;
 pub mod scenario;
 
 pub use error::SimError;
+pub use identify::{identify_excitation, BandEstimate, IdentifiedExcitation, IdentifyConfig};
 pub use scenario::{calibrate_signatures, Scenario, SignatureRuns, MIN_PROFILE_NYQUIST_HZ};

@@ -31,8 +31,7 @@ use crate::speed::{Kinematics, SpeedProfile};
 /// and rear, trailing bogie front and rear, `[0, 2 L_bx, 2 L_bdx,
 /// 2 (L_bdx + L_bx)]`.
 pub fn wheelset_offsets_m(p: &VehicleParams) -> [f64; 4] {
-    let (a, b) = (p.semi_wheelbase_m, p.bogie_semi_spacing_m);
-    [0.0, 2.0 * a, 2.0 * b, 2.0 * (a + b)]
+    p.wheelset_offsets_m()
 }
 
 /// Wheelset (0..4, as [`wheelset_offsets_m`]) and rail of each contact in

@@ -91,6 +91,13 @@ pub enum VehicleError {
         /// The rejected value.
         value: f64,
     },
+    /// The model has a mode at this frequency with no damping, so its
+    /// response is unbounded.
+    #[error("the model's response at {frequency_hz} Hz is unbounded (an undamped mode)")]
+    SingularResponse {
+        /// The frequency, Hz.
+        frequency_hz: f64,
+    },
     /// A name that is not one of a closed set (a bogie, a corner, a damper
     /// law).
     #[error("unknown {what} `{value}`; expected {expected}")]

@@ -31,7 +31,7 @@ pub use damper::{DamperLaw, Fault, FaultSchedule};
 pub use error::VehicleError;
 pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
 pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
-pub use model::{Output, StateSpace, VehicleModel};
+pub use model::{Output, RailPattern, StateSpace, VehicleModel};
 pub use noise::{NoiseScale, SensorNoise};
 pub use params::{CheckedParams, VehicleParams};
 pub use simulate::{

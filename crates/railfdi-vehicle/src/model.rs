@@ -9,6 +9,7 @@
 //! thesis is not used: it has typos.
 
 use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
 
 use crate::error::VehicleError;
 use crate::geometry::{Bogie, DamperId, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
@@ -45,6 +46,17 @@ pub struct StateSpace {
     pub b: DMatrix<f64>,
     /// Corner force input matrix, 26 × 8.
     pub e: DMatrix<f64>,
+}
+
+/// How the two rails move under a unit profile, for a frequency response
+/// ([`VehicleModel::track_response`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RailPattern {
+    /// Both rails alike: the mean vertical profile `(z_l + z_r) / 2`.
+    Mean,
+    /// The cross-level `z_l − z_r`: the left rail up by half, the right
+    /// down by half.
+    CrossLevel,
 }
 
 /// An acceleration the model can output.
@@ -287,6 +299,53 @@ impl VehicleModel {
             }
         }
         (c, d, f)
+    }
+
+    /// Frequency response of `outputs` (accelerations) to a unit sinusoidal
+    /// track profile of the given `pattern`, passing at `speed_mps`: the
+    /// wheelset `k` of [`VehicleParams::wheelset_offsets_m`] sees it delayed
+    /// by `offset_k / V`. Linear dampers with the nominal (healthy)
+    /// coefficients; for bilinear dampers this is the response of their
+    /// mean law. The response to a profile with one-sided density `S(Ω)` in
+    /// distance is an acceleration density `|H(f)|² S(2π f / V) 2π / V`.
+    pub fn track_response(
+        &self,
+        ss: &StateSpace,
+        outputs: &[Output],
+        pattern: RailPattern,
+        speed_mps: f64,
+        frequency_hz: f64,
+    ) -> Result<Vec<Complex64>, VehicleError> {
+        crate::error::positive("speed_mps", speed_mps)?;
+        crate::error::positive("frequency_hz", frequency_hz)?;
+        let w = 2.0 * std::f64::consts::PI * frequency_hz;
+        let offsets = self.params.wheelset_offsets_m();
+        let mut u = DVector::<Complex64>::zeros(N_INPUT);
+        for id in DamperId::ALL {
+            let wheelset = match (id.bogie, id.corner.x_sign() > 0.0) {
+                (Bogie::Leading, true) => 0,
+                (Bogie::Leading, false) => 1,
+                (Bogie::Trailing, true) => 2,
+                (Bogie::Trailing, false) => 3,
+            };
+            let rail = match pattern {
+                RailPattern::Mean => 1.0,
+                RailPattern::CrossLevel => 0.5 * id.corner.y_sign(),
+            };
+            let z = Complex64::from_polar(rail, -w * offsets[wheelset] / speed_mps);
+            u[id.index()] = z;
+            u[N_DAMPER + id.index()] = Complex64::new(0.0, w) * z;
+        }
+        let a = ss.a.map(|x| Complex64::new(-x, 0.0))
+            + DMatrix::from_diagonal_element(N_STATE, N_STATE, Complex64::new(0.0, w));
+        let bu = ss.b.map(|x| Complex64::new(x, 0.0)) * &u;
+        let x = a
+            .lu()
+            .solve(&bu)
+            .ok_or(VehicleError::SingularResponse { frequency_hz })?;
+        let (c, d, _) = self.output_matrices(ss, outputs);
+        let y = c.map(|v| Complex64::new(v, 0.0)) * x + d.map(|v| Complex64::new(v, 0.0)) * u;
+        Ok(y.iter().copied().collect())
     }
 
     /// Extension velocity of each primary damper (bogie corner velocity

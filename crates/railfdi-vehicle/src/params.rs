@@ -233,6 +233,14 @@ impl VehicleParams {
         Ok(())
     }
 
+    /// Distance of each wheelset behind the leading one, m: leading bogie
+    /// front and rear, trailing bogie front and rear, `[0, 2 L_bx, 2 L_bdx,
+    /// 2 (L_bdx + L_bx)]`.
+    pub fn wheelset_offsets_m(&self) -> [f64; 4] {
+        let (a, b) = (self.semi_wheelbase_m, self.bogie_semi_spacing_m);
+        [0.0, 2.0 * a, 2.0 * b, 2.0 * (a + b)]
+    }
+
     /// Time for a point of track to travel from a bogie's front wheelset to
     /// its rear one, `2 L_bx / V` in seconds (thesis `T_shift`).
     pub fn wheelset_delay_s(&self, speed_mps: f64) -> f64 {

@@ -1,0 +1,199 @@
+//! The vehicle's track response against a time simulation, and the
+//! excitation identified from healthy running against the spectrum the
+//! track was made from.
+
+use std::sync::Arc;
+
+use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario};
+use railfdi_track::{Generator, InputVariant, Profile, ProfileConfig, TrackSpectrum};
+use railfdi_vehicle::{Bogie, CheckedParams, DamperLaw, Dof, Output, RailPattern, VehicleModel};
+
+/// Amplitude of a sinusoid of frequency `f` in `x` (least squares).
+fn amplitude(x: &[f64], fs: f64, f: f64) -> f64 {
+    let w = 2.0 * std::f64::consts::PI * f / fs;
+    let (mut c, mut s) = (0.0, 0.0);
+    for (k, v) in x.iter().enumerate() {
+        c += v * (w * k as f64).cos();
+        s += v * (w * k as f64).sin();
+    }
+    2.0 * (c * c + s * s).sqrt() / x.len() as f64
+}
+
+#[test]
+fn track_response_matches_a_simulated_sine_track() {
+    let params = CheckedParams::default();
+    let model = VehicleModel::from_checked(params.clone());
+    let ss = model.state_space(&model.healthy_damping());
+    let outputs = [
+        Output::Dof(Dof::BogieBounce(Bogie::Leading)),
+        Output::Dof(Dof::BogiePitch(Bogie::Leading)),
+        Output::Dof(Dof::BogieRoll(Bogie::Leading)),
+    ];
+    let v = 40.0;
+    for (f, pattern) in [
+        (3.0, RailPattern::Mean),
+        (9.0, RailPattern::Mean),
+        (21.0, RailPattern::Mean),
+        (9.0, RailPattern::CrossLevel),
+    ] {
+        // 1 mm sine of wavelength V / f on the rails of the pattern
+        let dx = 0.01;
+        let n = (2400.0 / dx) as usize;
+        let z: Vec<f64> = (0..n)
+            .map(|i| 1e-3 * (2.0 * std::f64::consts::PI * f / v * i as f64 * dx).sin())
+            .collect();
+        let (left, right) = match pattern {
+            RailPattern::Mean => (z.clone(), z),
+            RailPattern::CrossLevel => (
+                z.iter().map(|x| 0.5 * x).collect(),
+                z.iter().map(|x| -0.5 * x).collect(),
+            ),
+        };
+        let profile = Profile::from_measured(0.0, dx, left, right).expect("valid");
+        let scenario = Scenario {
+            damper_law: DamperLaw::Linear,
+            measured: Some(Arc::new(profile)),
+            duration_s: 20.0,
+            ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
+        };
+        let [lead, _] = scenario.simulate().expect("simulates");
+        let h = model
+            .track_response(&ss, &outputs, pattern, v, f)
+            .expect("damped");
+        // the last 10 s, once the start-up transient has gone
+        let tail = &lead[10_000..];
+        for (k, hk) in h.iter().enumerate() {
+            let x: Vec<f64> = tail.iter().map(|fr| fr.bpr()[k]).collect();
+            let measured = amplitude(&x, 1000.0, f);
+            let predicted = 1e-3 * hk.norm();
+            println!("{f} Hz {pattern:?} channel {k}: simulated {measured:.4e}, predicted {predicted:.4e}");
+            if predicted > 1e-3 * h.iter().map(|c| c.norm()).fold(0.0, f64::max) {
+                assert!(
+                    (measured / predicted - 1.0).abs() < 0.002,
+                    "{f} Hz {pattern:?} channel {k}: {measured} vs {predicted}"
+                );
+            }
+        }
+    }
+}
+
+fn true_db_error(id: &railfdi_sim::IdentifiedExcitation, truth: &TrackSpectrum) -> f64 {
+    let (lo, hi) = id.band_rad_per_m;
+    (0..=50)
+        .map(|k| {
+            let w = lo * (hi / lo).powf(k as f64 / 50.0);
+            let fit = id.spectrum.density_distance(w).expect("valid");
+            let t = truth.density_distance(w).expect("valid");
+            (10.0 * (fit / t).log10()).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn identified_spectra_lie_within_2_db_of_the_truth() {
+    let params = CheckedParams::default();
+    let mut worst = 0.0f64;
+    for name in railfdi_track::psd::SPECTRUM_NAMES {
+        let truth: TrackSpectrum = name.parse().expect("catalogue");
+        for v in [30.0, 70.0] {
+            let scenario = Scenario {
+                damper_law: DamperLaw::Linear,
+                profile: ProfileConfig::new(truth, Generator::Spectral),
+                duration_s: 240.0,
+                seed: 3,
+                ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
+            };
+            let [lead, _] = scenario.simulate().expect("simulates");
+            let id = identify_excitation(
+                &lead,
+                1000.0,
+                &params,
+                Bogie::Leading,
+                &IdentifyConfig::default(),
+            )
+            .expect("identifies");
+            let err = true_db_error(&id, &truth);
+            worst = worst.max(err);
+            println!(
+                "{name} at {v} m/s: fit {:?}, rms {:.2} dB, cross-level ratio {:.4}, worst {err:.2} dB",
+                id.spectrum, id.fit_rms_db, id.cross_level_ratio
+            );
+        }
+    }
+    println!("worst deviation over all: {worst:.2} dB");
+    // measured 0.27 dB (the target of the estimator is 2 dB)
+    assert!(worst <= 0.5, "{worst}");
+}
+
+#[test]
+fn bilinear_dampers_and_sensor_noise_move_the_estimate_little() {
+    use railfdi_vehicle::{NoiseScale, SensorNoise};
+    let params = CheckedParams::default();
+    let mut worst = 0.0f64;
+    for name in ["thesis", "fra4", "erri-high"] {
+        let truth: TrackSpectrum = name.parse().expect("catalogue");
+        for v in [30.0, 70.0] {
+            let scenario = Scenario {
+                damper_law: DamperLaw::bilinear_thesis(),
+                profile: ProfileConfig::new(truth, Generator::Spectral),
+                noise: Some(SensorNoise {
+                    level: 0.025,
+                    scale: NoiseScale::Peak,
+                    seed: 0,
+                }),
+                duration_s: 240.0,
+                seed: 4,
+                ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
+            };
+            let [lead, _] = scenario.simulate().expect("simulates");
+            let id = identify_excitation(
+                &lead,
+                1000.0,
+                &params,
+                Bogie::Leading,
+                &IdentifyConfig::default(),
+            )
+            .expect("identifies");
+            let err = true_db_error(&id, &truth);
+            worst = worst.max(err);
+            println!(
+                "{name} at {v} m/s, bilinear, 2.5 % noise: rms {:.2} dB, cross-level ratio {:.4}, worst {err:.2} dB",
+                id.fit_rms_db, id.cross_level_ratio
+            );
+        }
+    }
+    println!("worst deviation: {worst:.2} dB");
+    // measured 0.30 dB
+    assert!(worst <= 0.6, "{worst}");
+}
+
+#[test]
+fn a_varying_speed_or_a_short_record_is_refused() {
+    let params = CheckedParams::default();
+    let base = Scenario::thesis(50.0, InputVariant::Consistent).expect("valid");
+    let [short, _] = Scenario {
+        duration_s: 10.0,
+        ..base.clone()
+    }
+    .simulate()
+    .expect("simulates");
+    let cfg = IdentifyConfig::default();
+    assert!(matches!(
+        identify_excitation(&short, 1000.0, &params, Bogie::Leading, &cfg),
+        Err(railfdi_sim::SimError::Identify { .. })
+    ));
+    let [ramp, _] = Scenario {
+        duration_s: 40.0,
+        speed: railfdi_track::SpeedProfile::Ramp {
+            initial_mps: 30.0,
+            final_mps: 60.0,
+            start_s: 0.0,
+            duration_s: 40.0,
+        },
+        ..base
+    }
+    .simulate()
+    .expect("simulates");
+    let e = identify_excitation(&ramp, 1000.0, &params, Bogie::Leading, &cfg).expect_err("ramp");
+    assert!(e.to_string().contains("steady speed"), "{e}");
+}
