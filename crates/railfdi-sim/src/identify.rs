@@ -142,7 +142,7 @@ pub fn identify_excitation(
     let speeds = frames.iter().map(|f| f.speed_mps);
     let v = speeds.clone().sum::<f64>() / frames.len() as f64;
     let (lo, hi) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), s| (a.min(s), b.max(s)));
-    if !(v > 0.0) || hi - lo > 0.05 * v {
+    if v.is_nan() || v <= 0.0 || hi - lo > 0.05 * v {
         return Err(bad(format!(
             "speed from {lo} to {hi} m/s; the identification needs a steady speed (within 5 %)"
         )));
