@@ -7,6 +7,7 @@
 # isolated with the remaining damping within 0.15.
 #
 #   bash scripts/cli_isolation_sweep.sh [--signatures identified|consistent]
+#   SPECS="thesis fra4" bash scripts/cli_isolation_sweep.sh   # some tracks only
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bin railfdi --quiet
@@ -15,7 +16,7 @@ SIG=("$@")
 W="$(mktemp -d)"
 trap 'rm -rf "$W"' EXIT
 cd "$W"
-for spec in thesis fra4 fra6 erri-high; do
+for spec in ${SPECS:-thesis fra4 fra6 erri-high}; do
   for v in 30 50 70; do
     common="[speed]\nconstant_mps = $v.0\n[track]\nspectrum = \"$spec\"\n[noise]\nlevel = 0.025\n"
     printf "duration_s = 300.0\nseed = 41\n$common" > h.toml
