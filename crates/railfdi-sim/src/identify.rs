@@ -10,12 +10,14 @@
 //! where they are in phase), so the two are combined in a least-squares
 //! sense, each weighted by its own gain:
 //!
-//! `S_t(f) = (P_b/v_b + P_p/v_p) / (|H_b|²/v_b + |H_p|²/v_p)`,
+//! `S_t = Σ (P_b/v_b + P_p/v_p) / Σ (|H_b|²/v_b + |H_p|²/v_p)`,
 //!
-//! with `v` each channel's variance over the band (so the units cancel).
-//! Roll sees the cross-level, `S_c(f) = P_r / |H_r|²`. In distance,
-//! `S(Ω) = S_t(f) V / 2π` at `Ω = 2π f / V`. The bins are averaged in
-//! sixth-octave bands, and the mean profile's spectrum is fitted, in dB,
+//! summed over the Welch bins of a sixth-octave band, with `v` each
+//! channel's variance over the fit band (so the units cancel). Roll sees
+//! the cross-level, `S_c = Σ P_r / Σ |H_r|²` (roll has the bounce's zeros:
+//! dividing sums, not averaging ratios, keeps a bin at a zero from
+//! blowing up its band). In distance, `S(Ω) = S_t(f) V / 2π` at
+//! `Ω = 2π f / V`. The mean profile's spectrum is fitted, in dB,
 //! by the FRA shape `S = 2π A Ω_c² / (Ω² (Ω² + Ω_c²))` (thesis eq 2.37;
 //! `Ω_c` large gives the thesis's `A / Ω²`, and ERRI's low corner lies
 //! below any band a bogie sees). A parametric fit because signatures need
@@ -171,19 +173,21 @@ pub fn identify_excitation(
     };
     let (vb, vp) = (var(0), var(1));
     let to_distance = v / (2.0 * std::f64::consts::PI);
-    // per bin: (Ω, vertical, cross-level)
+    // per bin: Ω, then the numerators and denominators of the vertical and
+    // cross-level estimates; a band divides the sums, so the bins near a
+    // response zero (where the delay cancels the wheelsets) weigh little
     let mut per_bin = Vec::with_capacity(bins.len());
     for &i in &bins {
         let f = psd[0].frequency_hz[i];
         let mean = model.track_response(&ss, &outputs, RailPattern::Mean, v, f)?;
         let cross = model.track_response(&ss, &outputs, RailPattern::CrossLevel, v, f)?;
         let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
-        let vertical = (psd[0].density[i] / vb + psd[1].density[i] / vp) / (hb / vb + hp / vp);
-        let cross_level = psd[2].density[i] / hr.max(1e-300);
         per_bin.push((
             2.0 * std::f64::consts::PI * f / v,
-            vertical * to_distance,
-            cross_level * to_distance,
+            psd[0].density[i] / vb + psd[1].density[i] / vp,
+            hb / vb + hp / vp,
+            psd[2].density[i],
+            hr,
         ));
     }
     // sixth-octave bands
@@ -197,14 +201,17 @@ pub fn identify_excitation(
         );
         let inside: Vec<_> = per_bin
             .iter()
-            .filter(|(w, _, _)| *w >= w_lo && *w < w_hi)
+            .filter(|b| b.0 >= w_lo && b.0 < w_hi)
             .collect();
-        if !inside.is_empty() {
-            let n = inside.len() as f64;
+        let sum =
+            |k: fn(&(f64, f64, f64, f64, f64)) -> f64| -> f64 { inside.iter().map(|b| k(b)).sum() };
+        let (vn, vd) = (sum(|b| b.1), sum(|b| b.2));
+        let (cn, cd) = (sum(|b| b.3), sum(|b| b.4));
+        if !inside.is_empty() && vd > 0.0 && cd > 0.0 {
             bands.push(BandEstimate {
                 omega_rad_per_m: (w_lo * w_hi).sqrt(),
-                vertical: inside.iter().map(|b| b.1).sum::<f64>() / n,
-                cross_level: inside.iter().map(|b| b.2).sum::<f64>() / n,
+                vertical: vn / vd * to_distance,
+                cross_level: cn / cd * to_distance,
             });
         }
         edge = next;

@@ -121,8 +121,8 @@ fn identified_spectra_lie_within_2_db_of_the_truth() {
         }
     }
     println!("worst deviation over all: {worst:.2} dB");
-    // measured 0.27 dB (the target of the estimator is 2 dB)
-    assert!(worst <= 0.5, "{worst}");
+    // measured 0.19 dB (the estimator's target is 2 dB)
+    assert!(worst <= 0.4, "{worst}");
 }
 
 #[test]
@@ -163,8 +163,8 @@ fn bilinear_dampers_and_sensor_noise_move_the_estimate_little() {
         }
     }
     println!("worst deviation: {worst:.2} dB");
-    // measured 0.30 dB
-    assert!(worst <= 0.6, "{worst}");
+    // measured 0.28 dB
+    assert!(worst <= 0.5, "{worst}");
 }
 
 #[test]
