@@ -28,6 +28,11 @@ pub struct LevelScore {
     pub isolation_accuracy: f64,
     /// Mean |estimated − true remaining| where isolated right.
     pub severity_mae: Option<f64>,
+    /// Share isolated to the right damper with blind signatures.
+    pub blind_isolation_accuracy: f64,
+    /// Share detected, isolated right with blind signatures, and with the
+    /// remaining damping within 0.15: what a user gets end to end.
+    pub blind_end_to_end: f64,
     /// Area under the ROC curve (faulty vs healthy scores).
     pub auc: f64,
 }
@@ -126,6 +131,25 @@ fn isolated_right(o: &Outcome) -> bool {
     o.isolated.map(|i| i.corner) == o.fault.map(|x| x.corner)
 }
 
+/// Whether blind signatures isolated its fault's damper.
+fn blind_right(o: &Outcome) -> bool {
+    o.fault.is_some() && o.isolated_blind.map(|i| i.corner) == o.fault.map(|x| x.corner)
+}
+
+/// Remaining-damping error that still counts as a right severity.
+const SEVERITY_TOLERANCE: f64 = 0.15;
+
+/// Detected, right damper with blind signatures, severity within
+/// [`SEVERITY_TOLERANCE`].
+fn blind_end_to_end(o: &Outcome) -> bool {
+    o.delay_s.is_some()
+        && blind_right(o)
+        && match (o.isolated_blind, o.fault) {
+            (Some(i), Some(f)) => (i.remaining - f.remaining).abs() <= SEVERITY_TOLERANCE,
+            _ => false,
+        }
+}
+
 /// Scores every detector.
 pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
     result
@@ -177,6 +201,11 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                                 / right.len() as f64
                         }),
                         auc: auc(&pos, &negatives),
+                        blind_isolation_accuracy: f.iter().filter(|o| blind_right(o)).count()
+                            as f64
+                            / n,
+                        blind_end_to_end: f.iter().filter(|o| blind_end_to_end(o)).count() as f64
+                            / n,
                     }
                 })
                 .collect();
@@ -234,6 +263,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, E
     let summary = md.clone();
     md.push_str(&level_section(result, &scores));
     md.push_str(&condition_section(result, &scores));
+    md.push_str(&blind_section(result, &scores));
     md.push_str(&confusion_section(&scores));
     md.push_str(&robustness_section(result, &scores));
     md.push_str(&failures(result, &scores));
@@ -299,31 +329,33 @@ fn over_levels(s: &VariantScore, f: &dyn Fn(&LevelScore) -> f64) -> f64 {
 }
 
 fn summary_section(scores: &[VariantScore]) -> String {
-    let mut md = String::from("## Summary\n\n| detector | false alarms/h | detection (all levels) | isolation, 50 % faults | isolation (all levels) | AUC 50 % |\n| --- | --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("## Summary\n\nIsolation with signatures simulated on each condition's true track is an upper bound; blind signatures are simulated on the track identified from a healthy recording (what a user has); end to end = detected, right damper and remaining damping within 0.15.\n\n| detector | false alarms/h | detection (all levels) | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for s in scores {
         let half = s.levels.iter().find(|l| l.level == 0.5);
         let _ = writeln!(
             md,
-            "| {} | {:.2} ({:.1} h) | {} | {} | {} | {} |",
+            "| {} | {:.2} ({:.1} h) | {} | {} | {} | {} | {} | {} |",
             s.name,
             s.false_alarms_per_hour,
             s.healthy_hours,
             pct(over_levels(s, &|l| l.detection_rate)),
             half.map_or("–".into(), |l| pct(l.isolation_accuracy)),
             pct(over_levels(s, &|l| l.isolation_accuracy)),
-            half.map_or("–".into(), |l| format!("{:.3}", l.auc))
+            half.map_or("–".into(), |l| format!("{:.3}", l.auc)),
+            half.map_or("–".into(), |l| pct(l.blind_isolation_accuracy)),
+            half.map_or("–".into(), |l| pct(l.blind_end_to_end))
         );
     }
     md
 }
 
 fn summary_csv(scores: &[VariantScore]) -> String {
-    let mut csv = String::from("detector,level,runs,detection_rate,mean_delay_s,isolation_accuracy,severity_mae,auc,false_alarms_per_hour\n");
+    let mut csv = String::from("detector,level,runs,detection_rate,mean_delay_s,isolation_accuracy,severity_mae,auc,false_alarms_per_hour,blind_isolation_accuracy,blind_end_to_end\n");
     for s in scores {
         for l in &s.levels {
             let _ = writeln!(
                 csv,
-                "{},{},{},{:.4},{},{:.4},{},{:.4},{:.4}",
+                "{},{},{},{:.4},{},{:.4},{},{:.4},{:.4},{:.4},{:.4}",
                 s.name,
                 l.level,
                 l.runs,
@@ -332,7 +364,9 @@ fn summary_csv(scores: &[VariantScore]) -> String {
                 l.isolation_accuracy,
                 l.severity_mae.map_or(String::new(), |d| format!("{d:.3}")),
                 l.auc,
-                s.false_alarms_per_hour
+                s.false_alarms_per_hour,
+                l.blind_isolation_accuracy,
+                l.blind_end_to_end
             );
         }
     }
@@ -405,6 +439,39 @@ fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
                     let right = f.iter().filter(|o| isolated_right(o)).count();
                     let detected = f.iter().filter(|o| o.delay_s.is_some()).count();
                     format!("{detected} / {right} / {}", f.len())
+                })
+                .collect();
+            let _ = writeln!(md, "| {spectrum} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(md);
+    }
+    md
+}
+
+/// 50 % faults with blind signatures, by speed and spectrum.
+fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let c = &result.config;
+    let mut md = String::from("## 50 % faults with blind signatures, by speed and spectrum\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum. Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
+    let speeds = &c.speeds_mps;
+    for (vi, s) in scores.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "### {}\n\n| spectrum | {} |\n| --- |{}",
+            s.name,
+            speed_header(speeds),
+            " --- |".repeat(speeds.len())
+        );
+        for spectrum in &c.spectra {
+            let cells: Vec<String> = speeds
+                .iter()
+                .map(|v| {
+                    let f = half_faults(result, vi, *v, spectrum);
+                    if f.is_empty() {
+                        return "–".into();
+                    }
+                    let right = f.iter().filter(|o| blind_right(o)).count();
+                    let whole = f.iter().filter(|o| blind_end_to_end(o)).count();
+                    format!("{right} / {whole} / {}", f.len())
                 })
                 .collect();
             let _ = writeln!(md, "| {spectrum} | {} |", cells.join(" | "));
@@ -517,13 +584,13 @@ fn robustness_cell(
 }
 
 fn runs_csv(result: &SuiteResult) -> String {
-    let mut csv = String::from("run,detector,speed_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining\n");
+    let mut csv = String::from("run,detector,speed_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining,isolated_blind,remaining_blind\n");
     for o in &result.outcomes {
         let cond = &result.conditions[o.condition];
         let run = &result.runs[o.run];
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{},{}",
+            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{},{},{},{}",
             o.run,
             result.variants[o.variant].name,
             cond.speed_mps,
@@ -539,6 +606,10 @@ fn runs_csv(result: &SuiteResult) -> String {
             o.score,
             o.isolated.map_or(String::new(), |i| i.corner.to_string()),
             o.isolated
+                .map_or(String::new(), |i| format!("{:.3}", i.remaining)),
+            o.isolated_blind
+                .map_or(String::new(), |i| i.corner.to_string()),
+            o.isolated_blind
                 .map_or(String::new(), |i| format!("{:.3}", i.remaining)),
         );
     }

@@ -26,8 +26,10 @@ use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
     IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
 };
-use railfdi_sim::{Scenario, SignatureRuns};
-use railfdi_track::{Generator, InputVariant, ProfileConfig, SpeedProfile, TrackSpectrum};
+use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns};
+use railfdi_track::{
+    Generator, InputVariant, ProfileConfig, RailPair, SpeedProfile, TrackSpectrum,
+};
 use railfdi_vehicle::{
     Bogie, Corner, DamperLaw, FaultSchedule, NoiseScale, SensorNoise, VehicleParams,
 };
@@ -300,7 +302,11 @@ struct Calibrated {
     fleet: [Calibration; 2],
     /// From the nominal vehicle's healthy running.
     nominal: [Calibration; 2],
+    /// Simulated on the condition's true track (the upper bound).
     signatures: [Signatures; 2],
+    /// Simulated on the track identified from the nominal vehicle's
+    /// healthy running (what a user has).
+    blind: [Signatures; 2],
 }
 
 /// A damper fault of a run.
@@ -382,6 +388,9 @@ pub struct Outcome {
     /// Isolated corner and remaining fraction (from the mean indicators
     /// from the detector's settle time after the onset on).
     pub isolated: Option<CornerLevel>,
+    /// The same with blind signatures: simulated on the track identified
+    /// from a healthy recording, not on the condition's true spectrum.
+    pub isolated_blind: Option<CornerLevel>,
     /// With the calibration and signatures of the reference speed.
     pub reference: Option<ReferenceOutcome>,
 }
@@ -520,6 +529,36 @@ fn calibrate(
     }
     .simulate()?;
     let sig_base = condition.scenario(config.run_s, seed + 10)?;
+    // blind: the track as identified from the healthy recording
+    let identified = identify_excitation(
+        &nominal_run[0],
+        sig_base.sample_rate_hz,
+        &VehicleParams::default().check()?,
+        Bogie::Leading,
+        &IdentifyConfig::default(),
+    )?;
+    let blind_base = Scenario {
+        profile: ProfileConfig {
+            rails: RailPair::IndependentDifference {
+                fraction: identified.cross_level_ratio.sqrt(),
+            },
+            ..ProfileConfig::new(identified.spectrum, Generator::Spectral)
+        },
+        measured: None,
+        seed: seed + 70,
+        ..sig_base.clone()
+    };
+    let blind_runs = [
+        SignatureRuns::simulate(&blind_base, Bogie::Leading, &config.levels)?,
+        SignatureRuns::simulate(
+            &Scenario {
+                seed: seed + 90,
+                ..blind_base
+            },
+            Bogie::Trailing,
+            &config.levels,
+        )?,
+    ];
     let sig_runs = [
         SignatureRuns::simulate(&sig_base, Bogie::Leading, &config.levels)?,
         SignatureRuns::simulate(
@@ -552,6 +591,10 @@ fn calibrate(
                 signatures: [
                     sig_runs[0].signatures(&make)?,
                     sig_runs[1].signatures(&make)?,
+                ],
+                blind: [
+                    blind_runs[0].signatures(&make)?,
+                    blind_runs[1].signatures(&make)?,
                 ],
             })
         })
@@ -729,6 +772,13 @@ pub fn run_suite(
                         None => cal.fleet[b].clone(),
                     };
                     let scored = score_one(config, &series, &calibration, &cal.signatures[b])?;
+                    let isolated_blind =
+                        cal.blind[b]
+                            .isolate_after(&series, config.onset_s)?
+                            .map(|found| CornerLevel {
+                                corner: found.isolation.corner,
+                                remaining: found.isolation.remaining,
+                            });
                     let reference = match reference[run.condition] {
                         Some(r) if r != run.condition => {
                             let rc = &calibrated[r][vi];
@@ -756,6 +806,7 @@ pub fn run_suite(
                         delay_s: scored.delay_s,
                         score: scored.score,
                         isolated: scored.isolated,
+                        isolated_blind,
                         reference,
                     });
                 }

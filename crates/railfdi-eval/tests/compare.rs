@@ -66,6 +66,12 @@ fn a_small_suite_scores_every_detector() {
     assert!(report
         .markdown
         .contains("## Where and why each detector fails"));
+    // blind signatures, from the identified track, isolate too
+    assert!(half.blind_isolation_accuracy >= 0.9, "{half:?}");
+    assert!(half.blind_end_to_end <= half.detection_rate, "{half:?}");
+    assert!(report
+        .markdown
+        .contains("## 50 % faults with blind signatures, by speed and spectrum"));
     // the headline is the start of the report, the rest only in the file
     assert!(report.markdown.starts_with(&report.summary));
     assert!(report.summary.contains("## Summary"));
