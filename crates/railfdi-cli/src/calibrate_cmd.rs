@@ -110,7 +110,12 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     &vehicle,
                     args.bogie,
                     &IdentifyConfig::default(),
-                )?;
+                )
+                .map_err(|e| {
+                    format!(
+                        "{e}; `--signatures consistent` simulates them on the thesis track model instead, `--signatures none` skips them"
+                    )
+                })?;
                 println!("identified excitation: {}", id.summary());
                 let profile = ProfileConfig {
                     rails: RailPair::IndependentDifference {

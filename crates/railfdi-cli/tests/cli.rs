@@ -588,3 +588,33 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     assert_eq!(right, 8);
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn identification_needs_a_steady_speed_and_says_what_else_to_do() {
+    let d = dir("ramp");
+    let t = d.join("ramp.toml");
+    std::fs::write(
+        &t,
+        "duration_s = 100.0\n[speed]\ntable = [[0.0, 30.0], [100.0, 60.0]]\n",
+    )
+    .expect("written");
+    let (csv, cal) = (d.join("ramp.csv"), d.join("cal.toml"));
+    assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
+        .status
+        .success());
+    let o = railfdi(&["calibrate", "--input", p(&csv), "--out", p(&cal)]);
+    let (_, err) = text(&o);
+    assert!(!o.status.success() && err.contains("steady speed"), "{err}");
+    assert!(err.contains("--signatures consistent"), "{err}");
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&csv),
+        "--out",
+        p(&cal),
+        "--signatures",
+        "consistent",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
