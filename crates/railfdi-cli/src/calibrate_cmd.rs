@@ -7,7 +7,7 @@ use railfdi_detect::{
     DetectorSpec, Rule,
 };
 use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
-use railfdi_track::{Generator, InputVariant, ProfileConfig, RailPair};
+use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams};
 
 use crate::recording;
@@ -117,12 +117,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     )
                 })?;
                 println!("identified excitation: {}", id.summary());
-                let profile = ProfileConfig {
-                    rails: RailPair::IndependentDifference {
-                        fraction: id.cross_level_ratio.sqrt(),
-                    },
-                    ..ProfileConfig::new(id.spectrum, Generator::Spectral)
-                };
+                let profile = id.profile_config();
                 (
                     Scenario {
                         profile,

@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 
 mod calibrate_cmd;
 mod compare_cmd;
+mod csv_columns;
 mod detect_cmd;
 mod profile_file;
 mod recording;

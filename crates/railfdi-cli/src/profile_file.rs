@@ -6,6 +6,8 @@ use std::path::Path;
 
 use railfdi_track::Profile;
 
+use crate::csv_columns::read_increasing;
+
 /// Spacing may differ from the mean by this share of it (printed distances
 /// are rounded).
 const SPACING_TOLERANCE: f64 = 1e-3;
@@ -14,67 +16,11 @@ const SPACING_TOLERANCE: f64 = 1e-3;
 /// elevations (m) must be finite.
 pub(crate) fn read(path: &Path) -> Result<Profile, String> {
     let name = path.display();
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| format!("{name}: {e}"))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| format!("{name}: header: {e}"))?
-        .clone();
-    let wanted = ["distance_m", "left_m", "right_m"];
-    let mut cols = [0usize; 3];
-    for (c, w) in cols.iter_mut().zip(wanted) {
-        *c = headers.iter().position(|h| h == w).ok_or_else(|| {
-            format!(
-                "{name}: line 1: no column `{w}` (header: {})",
-                headers.iter().collect::<Vec<_>>().join(",")
-            )
-        })?;
-    }
-    let (mut distance, mut left, mut right) = (Vec::new(), Vec::new(), Vec::new());
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
-            format!("{name}: line {line}: {e}")
-        })?;
-        let line = record.position().map_or(0, |p| p.line());
-        let mut v = [0.0f64; 3];
-        for (k, (c, w)) in cols.iter().zip(wanted).enumerate() {
-            let cell = record.get(*c).ok_or_else(|| {
-                format!(
-                    "{name}: line {line}: missing column `{w}` (column {})",
-                    c + 1
-                )
-            })?;
-            let x: f64 = cell.parse().map_err(|_| {
-                format!(
-                    "{name}: line {line}, column {} (`{w}`): `{cell}` is not a number",
-                    c + 1
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(format!(
-                    "{name}: line {line}, column {} (`{w}`): {cell} is not finite",
-                    c + 1
-                ));
-            }
-            v[k] = x;
-        }
-        if let Some(&last) = distance.last() {
-            if v[0] <= last {
-                return Err(format!(
-                    "{name}: line {line}, column {} (`distance_m`): distance {} does not increase (previous {last})",
-                    cols[0] + 1,
-                    v[0]
-                ));
-            }
-        }
-        distance.push(v[0]);
-        left.push(v[1]);
-        right.push(v[2]);
-    }
+    let wanted = ["distance_m", "left_m", "right_m"].map(String::from);
+    let rows = read_increasing(path, &wanted, "distance")?;
+    let distance: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let left: Vec<f64> = rows.iter().map(|r| r[1]).collect();
+    let right: Vec<f64> = rows.iter().map(|r| r[2]).collect();
     if distance.len() < railfdi_track::MIN_MEASURED_POINTS {
         return Err(format!(
             "{name}: {} data rows; need at least {}",

@@ -30,14 +30,7 @@ use std::str::FromStr;
 
 use crate::config::Timing;
 use crate::detector::IndicatorSeries;
-use crate::error::{positive, DetectError};
-
-fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
-    DetectError::Field {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
+use crate::error::{field, positive, DetectError};
 
 /// Healthy mean and standard deviation of each indicator.
 #[derive(Debug, Clone, PartialEq)]

@@ -106,3 +106,11 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, DetectErr
         Err(DetectError::NotPositive { field, value })
     }
 }
+
+/// A [`DetectError::Field`]: the field's path and what is wrong with it.
+pub(crate) fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
+    DetectError::Field {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}

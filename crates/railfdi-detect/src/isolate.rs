@@ -20,7 +20,7 @@
 use railfdi_vehicle::Corner;
 
 use crate::detector::{moments_after, IndicatorSeries};
-use crate::error::DetectError;
+use crate::error::{field, DetectError};
 
 /// Calibrated fault signatures of one detector at one operating condition,
 /// checked when built ([`Signatures::new`]) and not again.
@@ -68,7 +68,7 @@ impl Signatures {
         points: [Vec<Vec<f64>>; 4],
     ) -> Result<Self, DetectError> {
         let n = names.len();
-        let bad = |field: String, reason: String| Err(DetectError::Field { field, reason });
+        let bad = |path: String, reason: String| Err(field(path, reason));
         if n == 0 {
             return bad("signatures.names".into(), "no indicators".into());
         }

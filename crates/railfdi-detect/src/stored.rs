@@ -38,15 +38,8 @@ use crate::builtin::{DetectorKind, DetectorSpec};
 use crate::config::{DetectorConfig, Prefilter};
 use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
 use crate::detector::Detector;
-use crate::error::DetectError;
+use crate::error::{field, DetectError};
 use crate::isolate::Signatures;
-
-fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
-    DetectError::Field {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
 
 /// A checked calibration of one built-in detector on one bogie.
 #[derive(Debug, Clone, PartialEq)]

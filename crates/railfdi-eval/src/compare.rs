@@ -415,11 +415,16 @@ fn speed_header(speeds: &[f64]) -> String {
         .join(" | ")
 }
 
-/// 50 % faults: detected and isolated by speed and spectrum.
-fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+/// One table per detector of its 50 % faults by spectrum (rows) and speed
+/// (columns), each cell `cell` of that condition's outcomes.
+fn half_fault_tables(
+    result: &SuiteResult,
+    scores: &[VariantScore],
+    cell: &dyn Fn(&[&Outcome]) -> String,
+) -> String {
     let c = &result.config;
-    let mut md = String::from("\n## 50 % faults by speed and spectrum (both damper laws)\n\nEach cell: detected / isolated right / runs.\n\n");
     let speeds = &c.speeds_mps;
+    let mut md = String::new();
     for (vi, s) in scores.iter().enumerate() {
         let _ = writeln!(
             md,
@@ -434,11 +439,10 @@ fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
                 .map(|v| {
                     let f = half_faults(result, vi, *v, spectrum);
                     if f.is_empty() {
-                        return "–".into();
+                        "–".into()
+                    } else {
+                        cell(&f)
                     }
-                    let right = f.iter().filter(|o| isolated_right(o)).count();
-                    let detected = f.iter().filter(|o| o.delay_s.is_some()).count();
-                    format!("{detected} / {right} / {}", f.len())
                 })
                 .collect();
             let _ = writeln!(md, "| {spectrum} | {} |", cells.join(" | "));
@@ -448,36 +452,25 @@ fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     md
 }
 
+/// 50 % faults: detected and isolated by speed and spectrum.
+fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let mut md = String::from("\n## 50 % faults by speed and spectrum (both damper laws)\n\nEach cell: detected / isolated right / runs.\n\n");
+    md.push_str(&half_fault_tables(result, scores, &|f| {
+        let right = f.iter().filter(|o| isolated_right(o)).count();
+        let detected = f.iter().filter(|o| o.delay_s.is_some()).count();
+        format!("{detected} / {right} / {}", f.len())
+    }));
+    md
+}
+
 /// 50 % faults with blind signatures, by speed and spectrum.
 fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
-    let c = &result.config;
     let mut md = String::from("## 50 % faults with blind signatures, by speed and spectrum\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum. Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
-    let speeds = &c.speeds_mps;
-    for (vi, s) in scores.iter().enumerate() {
-        let _ = writeln!(
-            md,
-            "### {}\n\n| spectrum | {} |\n| --- |{}",
-            s.name,
-            speed_header(speeds),
-            " --- |".repeat(speeds.len())
-        );
-        for spectrum in &c.spectra {
-            let cells: Vec<String> = speeds
-                .iter()
-                .map(|v| {
-                    let f = half_faults(result, vi, *v, spectrum);
-                    if f.is_empty() {
-                        return "–".into();
-                    }
-                    let right = f.iter().filter(|o| blind_right(o)).count();
-                    let whole = f.iter().filter(|o| blind_end_to_end(o)).count();
-                    format!("{right} / {whole} / {}", f.len())
-                })
-                .collect();
-            let _ = writeln!(md, "| {spectrum} | {} |", cells.join(" | "));
-        }
-        let _ = writeln!(md);
-    }
+    md.push_str(&half_fault_tables(result, scores, &|f| {
+        let right = f.iter().filter(|o| blind_right(o)).count();
+        let whole = f.iter().filter(|o| blind_end_to_end(o)).count();
+        format!("{right} / {whole} / {}", f.len())
+    }));
     md
 }
 

@@ -27,9 +27,7 @@ use railfdi_detect::{
     IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
 };
 use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns};
-use railfdi_track::{
-    Generator, InputVariant, ProfileConfig, RailPair, SpeedProfile, TrackSpectrum,
-};
+use railfdi_track::{Generator, InputVariant, ProfileConfig, SpeedProfile, TrackSpectrum};
 use railfdi_vehicle::{
     Bogie, Corner, DamperLaw, FaultSchedule, NoiseScale, SensorNoise, VehicleParams,
 };
@@ -538,38 +536,13 @@ fn calibrate(
         &IdentifyConfig::default(),
     )?;
     let blind_base = Scenario {
-        profile: ProfileConfig {
-            rails: RailPair::IndependentDifference {
-                fraction: identified.cross_level_ratio.sqrt(),
-            },
-            ..ProfileConfig::new(identified.spectrum, Generator::Spectral)
-        },
+        profile: identified.profile_config(),
         measured: None,
         seed: seed + 70,
         ..sig_base.clone()
     };
-    let blind_runs = [
-        SignatureRuns::simulate(&blind_base, Bogie::Leading, &config.levels)?,
-        SignatureRuns::simulate(
-            &Scenario {
-                seed: seed + 90,
-                ..blind_base
-            },
-            Bogie::Trailing,
-            &config.levels,
-        )?,
-    ];
-    let sig_runs = [
-        SignatureRuns::simulate(&sig_base, Bogie::Leading, &config.levels)?,
-        SignatureRuns::simulate(
-            &Scenario {
-                seed: seed + 50,
-                ..sig_base
-            },
-            Bogie::Trailing,
-            &config.levels,
-        )?,
-    ];
+    let blind_runs = signature_runs(&blind_base, seed + 90, &config.levels)?;
+    let sig_runs = signature_runs(&sig_base, seed + 50, &config.levels)?;
     variants
         .iter()
         .map(|v| {
@@ -599,6 +572,26 @@ fn calibrate(
             })
         })
         .collect()
+}
+
+/// Signature runs of both bogies: the leading one's on `base`, the
+/// trailing one's on `base` with seed `trailing_seed`.
+fn signature_runs(
+    base: &Scenario,
+    trailing_seed: u64,
+    levels: &[f64],
+) -> Result<[SignatureRuns; 2], EvalError> {
+    Ok([
+        SignatureRuns::simulate(base, Bogie::Leading, levels)?,
+        SignatureRuns::simulate(
+            &Scenario {
+                seed: trailing_seed,
+                ..base.clone()
+            },
+            Bogie::Trailing,
+            levels,
+        )?,
+    ])
 }
 
 fn simulate_run(

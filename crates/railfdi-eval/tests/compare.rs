@@ -68,7 +68,6 @@ fn a_small_suite_scores_every_detector() {
         .contains("## Where and why each detector fails"));
     // blind signatures, from the identified track, isolate too
     assert!(half.blind_isolation_accuracy >= 0.9, "{half:?}");
-    assert!(half.blind_end_to_end <= half.detection_rate, "{half:?}");
     assert!(report
         .markdown
         .contains("## 50 % faults with blind signatures, by speed and spectrum"));

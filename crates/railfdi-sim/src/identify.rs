@@ -32,7 +32,7 @@
 
 use railfdi_detect::Frame;
 use railfdi_signal::welch::{welch, WelchConfig};
-use railfdi_track::TrackSpectrum;
+use railfdi_track::{Generator, ProfileConfig, RailPair, TrackSpectrum};
 use railfdi_vehicle::{Bogie, CheckedParams, Dof, Output, RailPattern, VehicleModel};
 
 use crate::error::SimError;
@@ -89,6 +89,19 @@ pub struct IdentifiedExcitation {
 }
 
 impl IdentifiedExcitation {
+    /// A random track with the identified spectra, to simulate signatures
+    /// on: the fitted spectrum by the spectral generator, the right rail
+    /// the left plus the independent part that gives the identified
+    /// cross-level.
+    pub fn profile_config(&self) -> ProfileConfig {
+        ProfileConfig {
+            rails: RailPair::IndependentDifference {
+                fraction: self.cross_level_ratio.sqrt(),
+            },
+            ..ProfileConfig::new(self.spectrum, Generator::Spectral)
+        }
+    }
+
     /// One line: speed, band, the fit and its deviation, the cross-level.
     pub fn summary(&self) -> String {
         let (a, c) = match self.spectrum {

@@ -89,25 +89,30 @@ fn true_db_error(id: &railfdi_sim::IdentifiedExcitation, truth: &TrackSpectrum) 
         .fold(0.0, f64::max)
 }
 
-#[test]
-fn identified_spectra_lie_within_2_db_of_the_truth() {
-    let params = CheckedParams::default();
+/// Worst deviation (dB) of the spectrum identified from 240 s of the
+/// leading bogie on each of `spectra` at 30 and 70 m/s, the run's dampers,
+/// noise and seed as in `like`.
+fn worst_identified_db(spectra: &[&str], like: &Scenario) -> f64 {
     let mut worst = 0.0f64;
-    for name in railfdi_track::psd::SPECTRUM_NAMES {
+    for name in spectra {
         let truth: TrackSpectrum = name.parse().expect("catalogue");
         for v in [30.0, 70.0] {
             let scenario = Scenario {
-                damper_law: DamperLaw::Linear,
                 profile: ProfileConfig::new(truth, Generator::Spectral),
                 duration_s: 240.0,
-                seed: 3,
                 ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
+            };
+            let scenario = Scenario {
+                damper_law: like.damper_law,
+                noise: like.noise,
+                seed: like.seed,
+                ..scenario
             };
             let [lead, _] = scenario.simulate().expect("simulates");
             let id = identify_excitation(
                 &lead,
                 1000.0,
-                &params,
+                &CheckedParams::default(),
                 Bogie::Leading,
                 &IdentifyConfig::default(),
             )
@@ -120,6 +125,17 @@ fn identified_spectra_lie_within_2_db_of_the_truth() {
             );
         }
     }
+    worst
+}
+
+#[test]
+fn identified_spectra_lie_within_2_db_of_the_truth() {
+    let like = Scenario {
+        damper_law: DamperLaw::Linear,
+        seed: 3,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    let worst = worst_identified_db(&railfdi_track::psd::SPECTRUM_NAMES, &like);
     println!("worst deviation over all: {worst:.2} dB");
     // measured 0.19 dB (the estimator's target is 2 dB)
     assert!(worst <= 0.4, "{worst}");
@@ -128,41 +144,18 @@ fn identified_spectra_lie_within_2_db_of_the_truth() {
 #[test]
 fn bilinear_dampers_and_sensor_noise_move_the_estimate_little() {
     use railfdi_vehicle::{NoiseScale, SensorNoise};
-    let params = CheckedParams::default();
-    let mut worst = 0.0f64;
-    for name in ["thesis", "fra4", "erri-high"] {
-        let truth: TrackSpectrum = name.parse().expect("catalogue");
-        for v in [30.0, 70.0] {
-            let scenario = Scenario {
-                damper_law: DamperLaw::bilinear_thesis(),
-                profile: ProfileConfig::new(truth, Generator::Spectral),
-                noise: Some(SensorNoise {
-                    level: 0.025,
-                    scale: NoiseScale::Peak,
-                    seed: 0,
-                }),
-                duration_s: 240.0,
-                seed: 4,
-                ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
-            };
-            let [lead, _] = scenario.simulate().expect("simulates");
-            let id = identify_excitation(
-                &lead,
-                1000.0,
-                &params,
-                Bogie::Leading,
-                &IdentifyConfig::default(),
-            )
-            .expect("identifies");
-            let err = true_db_error(&id, &truth);
-            worst = worst.max(err);
-            println!(
-                "{name} at {v} m/s, bilinear, 2.5 % noise: rms {:.2} dB, cross-level ratio {:.4}, worst {err:.2} dB",
-                id.fit_rms_db, id.cross_level_ratio
-            );
-        }
-    }
-    println!("worst deviation: {worst:.2} dB");
+    let like = Scenario {
+        damper_law: DamperLaw::bilinear_thesis(),
+        noise: Some(SensorNoise {
+            level: 0.025,
+            scale: NoiseScale::Peak,
+            seed: 0,
+        }),
+        seed: 4,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    let worst = worst_identified_db(&["thesis", "fra4", "erri-high"], &like);
+    println!("worst deviation, bilinear, 2.5 % noise: {worst:.2} dB");
     // measured 0.28 dB
     assert!(worst <= 0.5, "{worst}");
 }
