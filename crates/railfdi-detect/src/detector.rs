@@ -52,10 +52,7 @@ pub trait Detector {
         let mut out = IndicatorSeries::new(self.indicator_names().to_vec(), self.timing());
         for (i, f) in frames.iter().enumerate() {
             match self.push(f) {
-                Ok(Some(v)) => {
-                    out.index.push(i);
-                    out.values.extend_from_slice(v);
-                }
+                Ok(Some(v)) => out.push_row(i, f.speed_mps, v),
                 Ok(None) => {}
                 Err(e) => out.gaps.push((i, e)),
             }
@@ -74,6 +71,9 @@ pub struct IndicatorSeries {
     pub timing: Timing,
     /// Frame index of each row.
     pub index: Vec<usize>,
+    /// Vehicle speed at each row (the speed of its frame), m/s; what the
+    /// speed-scheduled baselines of [`crate::sequential`] look up.
+    pub speed_mps: Vec<f64>,
     /// Rows, row-major: `values[row * names.len() + i]`.
     pub values: Vec<f64>,
     /// Frames rejected, with the reason.
@@ -89,6 +89,7 @@ impl IndicatorSeries {
             names,
             timing,
             index: Vec::new(),
+            speed_mps: Vec::new(),
             values: Vec::new(),
             gaps: Vec::new(),
             frames: 0,
@@ -98,6 +99,15 @@ impl IndicatorSeries {
     /// Sample rate of the frames, Hz.
     pub fn sample_rate_hz(&self) -> f64 {
         self.timing.sample_rate_hz
+    }
+
+    /// Appends a row: the frame it belongs to, that frame's speed, the
+    /// indicator vector (as long as the names).
+    pub fn push_row(&mut self, frame: usize, speed_mps: f64, values: &[f64]) {
+        debug_assert_eq!(values.len(), self.names.len());
+        self.index.push(frame);
+        self.speed_mps.push(speed_mps);
+        self.values.extend_from_slice(values);
     }
 
     /// Number of rows.
@@ -138,6 +148,7 @@ impl IndicatorSeries {
         }
         let shift = self.frames;
         self.index.extend(other.index.iter().map(|i| i + shift));
+        self.speed_mps.extend_from_slice(&other.speed_mps);
         self.values.extend_from_slice(&other.values);
         self.gaps
             .extend(other.gaps.iter().map(|(i, e)| (i + shift, e.clone())));

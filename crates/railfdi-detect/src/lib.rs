@@ -8,6 +8,10 @@
 //!   window, bogie geometry, prefilter, minimum speed).
 //! * [`decision`]: healthy baseline, threshold calibrated for a target
 //!   false-alarm rate per hour, persistence or CUSUM rules, alarm events.
+//! * [`sequential`]: decisions that accumulate evidence over independent
+//!   blocks: a speed-scheduled multivariate baseline, Hotelling, χ² CUSUM
+//!   and GLR statistics, thresholds from the in-control run length, alarm
+//!   and cleared events.
 //! * [`isolate`]: which damper, and how much damping is left, from fault
 //!   signatures built from indicator runs; the thesis's sign and lowest-RV
 //!   rules as special cases.
@@ -38,6 +42,7 @@ pub mod decision;
 pub mod detector;
 mod error;
 pub mod isolate;
+pub mod sequential;
 pub mod stored;
 
 pub use builtin::{

@@ -305,8 +305,7 @@ fn noise_series() -> IndicatorSeries {
     };
     let mut s = IndicatorSeries::new(vec!["a".into()], timing);
     for i in 0..400 {
-        s.index.push(i);
-        s.values.push(((i * 7919) % 13) as f64 / 13.0 - 0.5);
+        s.push_row(i, 50.0, &[((i * 7919) % 13) as f64 / 13.0 - 0.5]);
     }
     s.frames = 400;
     s

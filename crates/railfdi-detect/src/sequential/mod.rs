@@ -1,0 +1,369 @@
+//! Decisions that accumulate evidence: a multivariate healthy baseline
+//! scheduled on speed, sequential statistics on the whitened indicator
+//! vector, thresholds from the in-control run length, alarm and cleared
+//! events.
+//!
+//! The per-window rules of [`crate::decision`] judge each indicator row
+//! alone against the largest `|z|` of strongly correlated indicators, so a
+//! fault that moves the mean by a few noise units waits for one window to
+//! cross an extreme-value threshold. Here:
+//!
+//! * **Blocks.** One indicator row per detector window (the rows a window
+//!   apart, [`block_rows`]): successive blocks do not overlap, so their
+//!   values are close to independent and evidence can be summed.
+//! * **Baseline.** The healthy mean and covariance as functions of speed
+//!   ([`SpeedSchedule`]); each block is whitened at its own speed,
+//!   `z = L⁻¹(x − μ(v))` with `LLᵀ = Σ(v)`. A block at a speed outside the
+//!   calibrated range is not used and is reported.
+//! * **Statistics** ([`Statistic`]): Hotelling's `T²` (each block alone),
+//!   a CUSUM of `T²` (any change), and the GLR over the fault signatures
+//!   (one CUSUM of the log-likelihood ratio per damper and severity; the
+//!   largest detects, its hypothesis isolates).
+//! * **Thresholds** for a target false-alarm rate per hour from the
+//!   statistic's in-control run length, by resampling healthy blocks
+//!   ([`ThresholdMethod`] says whether the target was interpolated or
+//!   extrapolated along the exponential tail).
+//! * **Events** ([`SequentialEvent`]): one alarm per excursion (time,
+//!   statistic, speed, for the GLR the damper, severity and estimated
+//!   onset), a cleared event once the statistic has stayed below the
+//!   threshold for [`SequentialConfig::rearm_blocks`] blocks, and speed
+//!   range exits and returns.
+//!
+//! ```
+//! use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, SequentialEvent,
+//!                                  Statistic};
+//! use railfdi_detect::{Detector, DetectorConfig, DetectorKind, Frame};
+//! // two hours of healthy frames at 200 Hz, then a change of bounce level
+//! let config = DetectorConfig { sample_rate_hz: 200.0, window_s: 1.0, ..DetectorConfig::default() };
+//! let mut state = 7u64;
+//! let mut noise = move || {
+//!     state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+//!     (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+//! };
+//! let frames: Vec<Frame> = (0..1_440_000)
+//!     .map(|_| Frame { bounce_mps2: noise(), pitch_radps2: noise(), roll_radps2: noise(),
+//!                      speed_mps: 50.0 })
+//!     .collect();
+//! let mut det = DetectorKind::Rms.build_default(config)?;
+//! let healthy = det.run(&frames);
+//! let calibration = SequentialCalibration::fit(
+//!     &healthy, None,
+//!     &SequentialConfig { statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
+//!                         false_alarms_per_hour: 0.1, ..SequentialConfig::default() })?;
+//! let faulty: Vec<Frame> = frames[..20_000].iter()
+//!     .map(|f| Frame { bounce_mps2: 1.3 * f.bounce_mps2, ..*f })
+//!     .collect();
+//! det.reset();
+//! let events = calibration.monitor()?.scan(&det.run(&faulty))?;
+//! assert!(matches!(events.first(), Some(SequentialEvent::Alarm(_))));
+//! # Ok::<(), railfdi_detect::DetectError>(())
+//! ```
+
+mod monitor;
+mod schedule;
+mod statistic;
+mod threshold;
+
+pub use monitor::{SequentialAlarm, SequentialEvent, SequentialMonitor};
+pub use schedule::{Blocks, ScheduleConfig, SpeedBin, SpeedSchedule};
+pub use statistic::{FaultHypothesis, Statistic};
+pub use threshold::{ThresholdMethod, MIN_COUNT, TAIL_MAX_COUNT};
+
+use statistic::Kernel;
+
+use crate::decision::MonitorTiming;
+use crate::detector::IndicatorSeries;
+use crate::error::{field, positive, DetectError};
+use crate::isolate::Signatures;
+
+/// How a [`SequentialCalibration`] is fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SequentialConfig {
+    /// The statistic.
+    pub statistic: Statistic,
+    /// Target false alarms per hour of running.
+    pub false_alarms_per_hour: f64,
+    /// Speed bins of the baseline.
+    pub schedule: ScheduleConfig,
+    /// Blocks the statistic must stay at or below the threshold before an
+    /// alarm clears and the next can be raised (>= 1).
+    pub rearm_blocks: usize,
+    /// Length of the resampled healthy stream the threshold is fitted on,
+    /// blocks.
+    pub resampled_blocks: usize,
+    /// Folds of the cross-fitting: each block's increment is computed
+    /// against a schedule fitted on the other folds (>= 2).
+    pub folds: usize,
+    /// Seed of the resampling.
+    pub seed: u64,
+}
+
+impl Default for SequentialConfig {
+    /// The GLR at 0.01 false alarms per hour, default speed bins, two
+    /// blocks to clear, 200 000 resampled blocks, five folds.
+    fn default() -> Self {
+        Self {
+            statistic: Statistic::Glr,
+            false_alarms_per_hour: 0.01,
+            schedule: ScheduleConfig::default(),
+            rearm_blocks: 2,
+            resampled_blocks: 200_000,
+            folds: 5,
+            seed: 0,
+        }
+    }
+}
+
+/// A calibrated sequential decision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequentialCalibration {
+    /// The statistic.
+    pub statistic: Statistic,
+    /// Healthy mean and covariance over speed.
+    pub schedule: SpeedSchedule,
+    /// The GLR's fault hypotheses (empty for the other statistics).
+    pub hypotheses: Vec<FaultHypothesis>,
+    /// Threshold on the statistic.
+    pub threshold: f64,
+    /// Target false alarms per hour.
+    pub false_alarms_per_hour: f64,
+    /// How the threshold was obtained.
+    pub method: ThresholdMethod,
+    /// Healthy blocks it was fitted on.
+    pub blocks: usize,
+    /// Blocks below the threshold that clear an alarm.
+    pub rearm_blocks: usize,
+    /// The detector's timing.
+    pub timing: MonitorTiming,
+}
+
+/// Rows between blocks: one detector window.
+pub fn block_rows(timing: &MonitorTiming) -> usize {
+    (timing.window_s * timing.sample_rate_hz).round().max(1.0) as usize
+}
+
+/// The blocks of a series: its first row, then each first row at least
+/// one window (in frames) after the previous block.
+pub fn blocks_of(series: &IndicatorSeries) -> Blocks {
+    let hop = series.timing.window_samples().max(1);
+    let p = series.names.len();
+    let mut out = Blocks::default();
+    let mut next = 0usize;
+    for r in 0..series.len() {
+        let i = series.index[r];
+        if r == 0 || i >= next {
+            out.speed_mps.push(series.speed_mps.get(r).copied().unwrap_or(f64::NAN));
+            out.values.extend_from_slice(&series.values[r * p..(r + 1) * p]);
+            next = i + hop;
+        }
+    }
+    out
+}
+
+impl SequentialCalibration {
+    /// Fits the schedule and the threshold on healthy running. The GLR
+    /// needs `signatures` of the same indicators; the others ignore them.
+    pub fn fit(
+        healthy: &IndicatorSeries,
+        signatures: Option<&Signatures>,
+        config: &SequentialConfig,
+    ) -> Result<Self, DetectError> {
+        config.statistic.validate()?;
+        let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
+        if config.folds < 2 || config.rearm_blocks == 0 || config.resampled_blocks < 10_000 {
+            return Err(field(
+                "sequential",
+                format!(
+                    "need at least 2 folds, 1 re-arm block and 10 000 resampled blocks, got {}, {} and {}",
+                    config.folds, config.rearm_blocks, config.resampled_blocks
+                ),
+            ));
+        }
+        healthy.timing.validate()?;
+        let timing = MonitorTiming::from(healthy.timing);
+        let names = &healthy.names;
+        let p = names.len();
+        let hypotheses = match (config.statistic, signatures) {
+            (Statistic::Glr, None) => {
+                return Err(field(
+                    "statistic",
+                    "the GLR needs fault signatures of the detector",
+                ))
+            }
+            (Statistic::Glr, Some(s)) => {
+                if s.names() != names.as_slice() {
+                    return Err(DetectError::Indicators {
+                        what: format!(
+                            "signatures of {:?}, the series has {names:?}",
+                            s.names()
+                        ),
+                    });
+                }
+                FaultHypothesis::from_signatures(s)
+            }
+            _ => Vec::new(),
+        };
+        let blocks = blocks_of(healthy);
+        let n = blocks.len(p);
+        let schedule = SpeedSchedule::fit(names, &blocks, &config.schedule)?;
+        // cross-fitted increments: each block against a schedule that has
+        // not seen it, so the threshold carries the estimation error
+        let width = Kernel::width(config.statistic, hypotheses.len());
+        let mut increments = Vec::with_capacity(n * width);
+        let folds = config.folds.min(n / (p + 2)).max(2);
+        let mut kernel = Kernel::new(config.statistic, p);
+        let mut out = vec![0.0; width];
+        for fold in 0..folds {
+            let (train, test) = blocks.split_fold(fold, folds, p);
+            let fitted = SpeedSchedule::fit(
+                names,
+                &train,
+                &ScheduleConfig {
+                    min_blocks_per_bin: config.schedule.min_blocks_per_bin.min(train.len(p) / 2),
+                    ..config.schedule
+                },
+            )?;
+            for k in 0..test.len(p) {
+                if kernel.increments(
+                    &fitted,
+                    &hypotheses,
+                    test.speed_mps[k],
+                    test.row(k, p),
+                    &mut out,
+                ) {
+                    increments.extend_from_slice(&out);
+                }
+            }
+        }
+        let stream = threshold::resampled_stream(
+            config.statistic,
+            &increments,
+            width,
+            config.resampled_blocks,
+            config.seed,
+        );
+        let fit = threshold::fit_threshold(
+            &stream,
+            timing.window_s,
+            rate,
+            config.rearm_blocks,
+        )?;
+        let calibration = Self {
+            statistic: config.statistic,
+            schedule,
+            hypotheses,
+            threshold: fit.threshold,
+            false_alarms_per_hour: rate,
+            method: fit.method,
+            blocks: n,
+            rearm_blocks: config.rearm_blocks,
+            timing,
+        };
+        calibration.validate()?;
+        Ok(calibration)
+    }
+
+    /// The same decision with the schedule's mean moved to a vehicle's own
+    /// healthy running (e.g. a minute after installation): the average
+    /// offset of its blocks from the schedule is added to every bin. At
+    /// least 5 of its blocks must be at calibrated speeds.
+    pub fn rebased(&self, own: &IndicatorSeries) -> Result<Self, DetectError> {
+        if own.names != self.schedule.names() {
+            return Err(DetectError::Indicators {
+                what: "the vehicle's series has other indicators than the calibration".into(),
+            });
+        }
+        let p = own.names.len();
+        let blocks = blocks_of(own);
+        let mut offset = vec![0.0; p];
+        let mut used = 0usize;
+        let mut mean = vec![0.0; p];
+        let mut cov = vec![0.0; p * p];
+        for k in 0..blocks.len(p) {
+            let v = blocks.speed_mps[k];
+            if !self.schedule.covers(v) {
+                continue;
+            }
+            self.schedule.at(v, &mut mean, &mut cov);
+            for ((o, x), m) in offset.iter_mut().zip(blocks.row(k, p)).zip(&mean) {
+                *o += x - m;
+            }
+            used += 1;
+        }
+        if used < 5 {
+            return Err(DetectError::Calibration {
+                reason: format!(
+                    "{used} blocks of the vehicle's own running at calibrated speeds; need at least 5"
+                ),
+            });
+        }
+        offset.iter_mut().for_each(|o| *o /= used as f64);
+        if offset.iter().any(|o| !o.is_finite()) {
+            return Err(DetectError::Calibration {
+                reason: "the vehicle's own running has non-finite indicators".into(),
+            });
+        }
+        let mut out = self.clone();
+        out.schedule.shift_mean(&offset);
+        Ok(out)
+    }
+
+    /// Checks every field: the statistic, hypotheses for the GLR (of the
+    /// schedule's length, finite), a finite positive threshold and rate,
+    /// at least one re-arm block, and the timing.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        self.statistic.validate()?;
+        let p = self.schedule.names().len();
+        if self.statistic.needs_signatures() && self.hypotheses.is_empty() {
+            return Err(field("sequential.hypotheses", "the GLR has no hypothesis"));
+        }
+        for (i, h) in self.hypotheses.iter().enumerate() {
+            if h.change.len() != p || h.change.iter().any(|x| !x.is_finite()) {
+                return Err(field(
+                    format!("sequential.hypotheses[{i}].change"),
+                    format!("need {p} finite values"),
+                ));
+            }
+            if !(0.0..1.0).contains(&h.remaining) {
+                return Err(field(
+                    format!("sequential.hypotheses[{i}].remaining"),
+                    format!("must be in [0, 1), got {}", h.remaining),
+                ));
+            }
+        }
+        for (name, v) in [
+            ("sequential.threshold", self.threshold),
+            ("sequential.false_alarms_per_hour", self.false_alarms_per_hour),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(field(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if self.rearm_blocks == 0 {
+            return Err(field("sequential.rearm_blocks", "must be >= 1"));
+        }
+        self.timing.validate()
+    }
+
+    /// A fresh monitor with this calibration.
+    pub fn monitor(&self) -> Result<SequentialMonitor, DetectError> {
+        SequentialMonitor::new(self.clone())
+    }
+
+    /// One line: statistic, threshold, rate, method, speeds.
+    pub fn summary(&self) -> String {
+        let (lo, hi) = self.schedule.range_mps();
+        format!(
+            "{} threshold {:.2} for {} false alarms/h ({} from {} healthy blocks, resampled), speeds {lo:.1}-{hi:.1} m/s in {} bins",
+            self.statistic,
+            self.threshold,
+            self.false_alarms_per_hour,
+            self.method,
+            self.blocks,
+            self.schedule.bins().len()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests;

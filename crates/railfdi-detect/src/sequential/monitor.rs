@@ -1,0 +1,265 @@
+//! The streaming sequential monitor and its events.
+
+use railfdi_vehicle::Corner;
+
+use super::statistic::{Edge, Excursions, Kernel, Recursion};
+use super::{block_rows, SequentialCalibration};
+use crate::detector::IndicatorSeries;
+use crate::error::DetectError;
+
+/// An alarm of a [`SequentialMonitor`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequentialAlarm {
+    /// Frame index of the block that raised it.
+    pub frame: usize,
+    /// Its time, s.
+    pub time_s: f64,
+    /// The statistic.
+    pub statistic: f64,
+    /// Speed of the block, m/s.
+    pub speed_mps: f64,
+    /// Estimated start of the change: the time of the block from which
+    /// the statistic has been rising, s.
+    pub onset_s: f64,
+    /// For the GLR: the most likely damper and its remaining damping.
+    pub fault: Option<(Corner, f64)>,
+}
+
+/// What a [`SequentialMonitor`] reports.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SequentialEvent {
+    /// The statistic rose above the threshold.
+    Alarm(SequentialAlarm),
+    /// After an alarm, the statistic stayed at or below the threshold for
+    /// the re-arm blocks.
+    Cleared {
+        /// Frame index.
+        frame: usize,
+        /// Time, s.
+        time_s: f64,
+        /// The statistic.
+        statistic: f64,
+    },
+    /// The speed left the calibrated range: blocks are not used until it
+    /// returns.
+    SpeedOutOfRange {
+        /// Frame index.
+        frame: usize,
+        /// Time, s.
+        time_s: f64,
+        /// The speed, m/s.
+        speed_mps: f64,
+    },
+    /// The speed is back in the calibrated range.
+    SpeedInRange {
+        /// Frame index.
+        frame: usize,
+        /// Time, s.
+        time_s: f64,
+        /// The speed, m/s.
+        speed_mps: f64,
+    },
+}
+
+impl SequentialEvent {
+    /// The event's time, s.
+    pub fn time_s(&self) -> f64 {
+        match self {
+            SequentialEvent::Alarm(a) => a.time_s,
+            SequentialEvent::Cleared { time_s, .. }
+            | SequentialEvent::SpeedOutOfRange { time_s, .. }
+            | SequentialEvent::SpeedInRange { time_s, .. } => *time_s,
+        }
+    }
+}
+
+/// Streaming sequential decision: takes every indicator row, uses one per
+/// window (a block), and reports events.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequentialMonitor {
+    calibration: SequentialCalibration,
+    kernel: Kernel,
+    recursion: Recursion,
+    excursions: Excursions,
+    increments: Vec<f64>,
+    hop: usize,
+    next_frame: Option<usize>,
+    out_of_range: bool,
+    blocks_used: usize,
+    blocks_out_of_range: usize,
+    statistic: f64,
+}
+
+impl SequentialMonitor {
+    /// A monitor with this calibration, which is checked
+    /// ([`SequentialCalibration::validate`]).
+    pub fn new(calibration: SequentialCalibration) -> Result<Self, DetectError> {
+        calibration.validate()?;
+        let p = calibration.schedule.names().len();
+        let width = Kernel::width(calibration.statistic, calibration.hypotheses.len());
+        Ok(Self {
+            kernel: Kernel::new(calibration.statistic, p),
+            recursion: Recursion::new(calibration.statistic, width),
+            excursions: Excursions::new(calibration.rearm_blocks),
+            increments: vec![0.0; width],
+            hop: block_rows(&calibration.timing),
+            next_frame: None,
+            out_of_range: false,
+            blocks_used: 0,
+            blocks_out_of_range: 0,
+            statistic: 0.0,
+            calibration,
+        })
+    }
+
+    /// The calibration.
+    pub fn calibration(&self) -> &SequentialCalibration {
+        &self.calibration
+    }
+
+    /// Blocks that entered the statistic.
+    pub fn blocks_used(&self) -> usize {
+        self.blocks_used
+    }
+
+    /// Blocks skipped because the speed was outside the calibrated range.
+    pub fn blocks_out_of_range(&self) -> usize {
+        self.blocks_out_of_range
+    }
+
+    /// The statistic after the last block.
+    pub fn statistic(&self) -> f64 {
+        self.statistic
+    }
+
+    /// Whether an alarm is standing (raised and not cleared).
+    pub fn in_alarm(&self) -> bool {
+        self.excursions.active()
+    }
+
+    /// Feeds one indicator row of frame `frame` at `speed_mps`; the
+    /// events it causes are appended to `events` (at most two: a return
+    /// into the speed range and an alarm). Rows less than a window after
+    /// the last block are skipped. A row of another length than the
+    /// calibration's is an error.
+    pub fn update(
+        &mut self,
+        frame: usize,
+        speed_mps: f64,
+        values: &[f64],
+        events: &mut Vec<SequentialEvent>,
+    ) -> Result<(), DetectError> {
+        let p = self.calibration.schedule.names().len();
+        if values.len() != p {
+            return Err(DetectError::Indicators {
+                what: format!("{} indicator values, the calibration has {p}", values.len()),
+            });
+        }
+        if self.next_frame.is_some_and(|next| frame < next) {
+            return Ok(());
+        }
+        self.next_frame = Some(frame + self.hop);
+        let time_s = frame as f64 / self.calibration.timing.sample_rate_hz;
+        if !(speed_mps.is_finite() && self.calibration.schedule.covers(speed_mps)) {
+            self.blocks_out_of_range += 1;
+            if !self.out_of_range {
+                self.out_of_range = true;
+                events.push(SequentialEvent::SpeedOutOfRange {
+                    frame,
+                    time_s,
+                    speed_mps,
+                });
+            }
+            return Ok(());
+        }
+        if self.out_of_range {
+            self.out_of_range = false;
+            events.push(SequentialEvent::SpeedInRange {
+                frame,
+                time_s,
+                speed_mps,
+            });
+        }
+        if values.iter().any(|v| !v.is_finite())
+            || !self.kernel.increments(
+                &self.calibration.schedule,
+                &self.calibration.hypotheses,
+                speed_mps,
+                values,
+                &mut self.increments,
+            )
+        {
+            // a NaN indicator (a silent channel): not evidence either way
+            return Ok(());
+        }
+        let (s, track, since) = self.recursion.step(&self.increments, frame);
+        self.blocks_used += 1;
+        self.statistic = s;
+        match self.excursions.step(s > self.calibration.threshold) {
+            Some(Edge::Rise) => {
+                let fs = self.calibration.timing.sample_rate_hz;
+                // the block's row covers the window before it
+                let onset_frame = since.saturating_sub(self.hop);
+                events.push(SequentialEvent::Alarm(SequentialAlarm {
+                    frame,
+                    time_s,
+                    statistic: s,
+                    speed_mps,
+                    onset_s: onset_frame as f64 / fs,
+                    fault: self
+                        .calibration
+                        .hypotheses
+                        .get(track)
+                        .map(|h| (h.corner, h.remaining)),
+                }));
+            }
+            Some(Edge::Clear) => events.push(SequentialEvent::Cleared {
+                frame,
+                time_s,
+                statistic: s,
+            }),
+            None => {}
+        }
+        Ok(())
+    }
+
+    /// Every event over a series, which must be of the calibrated
+    /// detector (names and timing).
+    pub fn scan(&mut self, series: &IndicatorSeries) -> Result<Vec<SequentialEvent>, DetectError> {
+        if series.names != self.calibration.schedule.names() {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "the series has indicators {:?}, the calibration {:?}",
+                    series.names,
+                    self.calibration.schedule.names()
+                ),
+            });
+        }
+        if !self.calibration.timing.matches(&series.timing) {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "the series is of a detector at {} Hz with a {} s window, the calibration of one at {} Hz with {} s",
+                    series.timing.sample_rate_hz,
+                    series.timing.window_s,
+                    self.calibration.timing.sample_rate_hz,
+                    self.calibration.timing.window_s
+                ),
+            });
+        }
+        let mut events = Vec::new();
+        for r in 0..series.len() {
+            let speed = series.speed_mps.get(r).copied().unwrap_or(f64::NAN);
+            self.update(series.index[r], speed, series.row(r), &mut events)?;
+        }
+        Ok(events)
+    }
+
+    /// Forgets the evidence (e.g. after maintenance).
+    pub fn reset(&mut self) {
+        self.recursion.reset();
+        self.excursions.reset();
+        self.next_frame = None;
+        self.out_of_range = false;
+        self.statistic = 0.0;
+    }
+}

@@ -1,0 +1,644 @@
+//! The healthy indicator vector's mean and covariance as functions of
+//! speed: binned, linearly interpolated between bin centres, refused
+//! outside the calibrated range.
+
+use crate::error::{field, DetectError};
+
+/// How a [`SpeedSchedule`] is binned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScheduleConfig {
+    /// Width of the speed bins, m/s (> 0).
+    pub bin_width_mps: f64,
+    /// Fewest blocks a bin holds; a thinner bin is merged with its
+    /// neighbour (>= 2).
+    pub min_blocks_per_bin: usize,
+    /// How far beyond the slowest and fastest calibration block a speed
+    /// still counts as calibrated, m/s (>= 0).
+    pub margin_mps: f64,
+}
+
+impl Default for ScheduleConfig {
+    /// 5 m/s bins of at least 30 blocks (a minute of 2 s blocks), 2 m/s
+    /// margin.
+    fn default() -> Self {
+        Self {
+            bin_width_mps: 5.0,
+            min_blocks_per_bin: 30,
+            margin_mps: 2.0,
+        }
+    }
+}
+
+impl ScheduleConfig {
+    pub(crate) fn validate(&self) -> Result<(), DetectError> {
+        if !(self.bin_width_mps.is_finite() && self.bin_width_mps > 0.0) {
+            return Err(field(
+                "schedule.bin_width_mps",
+                format!("must be finite and > 0, got {}", self.bin_width_mps),
+            ));
+        }
+        if self.min_blocks_per_bin < 2 {
+            return Err(field(
+                "schedule.min_blocks_per_bin",
+                format!("must be >= 2, got {}", self.min_blocks_per_bin),
+            ));
+        }
+        if !(self.margin_mps.is_finite() && self.margin_mps >= 0.0) {
+            return Err(field(
+                "schedule.margin_mps",
+                format!("must be finite and >= 0, got {}", self.margin_mps),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Healthy mean and covariance of the blocks of one speed bin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedBin {
+    /// Mean speed of the bin's blocks, m/s.
+    pub centre_mps: f64,
+    /// Blocks it was estimated from.
+    pub blocks: usize,
+    /// Healthy mean of each indicator.
+    pub mean: Vec<f64>,
+    /// Covariance, row-major `p × p` (after shrinkage).
+    pub cov: Vec<f64>,
+}
+
+/// Healthy mean and covariance of an indicator vector over speed.
+///
+/// Estimated from non-overlapping blocks (one indicator row per detector
+/// window) of healthy running: blocks are binned by speed
+/// ([`ScheduleConfig::bin_width_mps`]); a bin with fewer than
+/// [`ScheduleConfig::min_blocks_per_bin`] blocks is merged with its
+/// neighbour. Each bin has its own mean. Its covariance is the bin's
+/// sample covariance shrunk towards the pooled within-bin covariance with
+/// the weight of `p + 2` blocks, and the pooled covariance itself is
+/// shrunk towards its diagonal with the Schäfer–Strimmer intensity (the
+/// estimated sampling variance of the correlations over their squares;
+/// the nine CCF coefficients are strongly correlated, so a sample
+/// covariance of a few dozen blocks would be near singular). Between bin
+/// centres mean and covariance are interpolated linearly (a mix of
+/// positive definite matrices stays positive definite); between the end
+/// centres and the ends of the calibrated range the mean follows the end
+/// bins' slope and the covariance holds. A speed more than
+/// [`ScheduleConfig::margin_mps`] outside the calibrated range is refused
+/// ([`SpeedSchedule::covers`]): a monitor reports it and does not use the
+/// block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedSchedule {
+    names: Vec<String>,
+    bins: Vec<SpeedBin>,
+    lowest_mps: f64,
+    highest_mps: f64,
+    margin_mps: f64,
+}
+
+/// Blocks of healthy running: speed and indicator vector of each.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Blocks {
+    /// Speed of each block, m/s.
+    pub speed_mps: Vec<f64>,
+    /// Indicator vectors, row-major.
+    pub values: Vec<f64>,
+}
+
+impl Blocks {
+    /// Number of blocks of vectors of `p` indicators.
+    pub fn len(&self, p: usize) -> usize {
+        if p == 0 {
+            0
+        } else {
+            self.values.len() / p
+        }
+    }
+
+    /// Block `k` of vectors of `p` indicators.
+    pub fn row(&self, k: usize, p: usize) -> &[f64] {
+        &self.values[k * p..(k + 1) * p]
+    }
+
+    fn subset(&self, keep: impl Fn(usize) -> bool, p: usize) -> Blocks {
+        let mut out = Blocks::default();
+        for k in 0..self.speed_mps.len() {
+            if keep(k) {
+                out.speed_mps.push(self.speed_mps[k]);
+                out.values.extend_from_slice(self.row(k, p));
+            }
+        }
+        out
+    }
+
+    /// The blocks whose index is not `fold` modulo `folds`, and those that
+    /// are.
+    pub(crate) fn split_fold(&self, fold: usize, folds: usize, p: usize) -> (Blocks, Blocks) {
+        (
+            self.subset(|k| k % folds != fold, p),
+            self.subset(|k| k % folds == fold, p),
+        )
+    }
+}
+
+impl SpeedSchedule {
+    /// Fits the schedule to healthy blocks of the indicators `names`.
+    pub fn fit(
+        names: &[String],
+        blocks: &Blocks,
+        config: &ScheduleConfig,
+    ) -> Result<Self, DetectError> {
+        config.validate()?;
+        let p = names.len();
+        if p == 0 {
+            return Err(field("schedule.names", "no indicators"));
+        }
+        let n = blocks.speed_mps.len();
+        if blocks.values.len() != n * p {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "{} values for {n} blocks of {p} indicators",
+                    blocks.values.len()
+                ),
+            });
+        }
+        let need = config.min_blocks_per_bin.max(p + 2);
+        if n < need {
+            return Err(DetectError::Calibration {
+                reason: format!(
+                    "{n} blocks of healthy running; a speed schedule of {p} indicators needs at least {need}"
+                ),
+            });
+        }
+        if let Some(k) = (0..n).find(|&k| {
+            !blocks.speed_mps[k].is_finite() || blocks.row(k, p).iter().any(|v| !v.is_finite())
+        }) {
+            return Err(DetectError::Calibration {
+                reason: format!("block {k} has a non-finite speed or indicator"),
+            });
+        }
+        let groups = bin_groups(&blocks.speed_mps, config, need);
+        // means per group, residuals
+        let mut residuals = vec![0.0; n * p];
+        let mut means = Vec::with_capacity(groups.len());
+        for g in &groups {
+            let mut m = vec![0.0; p];
+            for &k in g {
+                for (mi, v) in m.iter_mut().zip(blocks.row(k, p)) {
+                    *mi += v;
+                }
+            }
+            m.iter_mut().for_each(|mi| *mi /= g.len() as f64);
+            for &k in g {
+                for i in 0..p {
+                    residuals[k * p + i] = blocks.row(k, p)[i] - m[i];
+                }
+            }
+            means.push(m);
+        }
+        let pooled = shrunk_pooled_covariance(&residuals, n, p, n - groups.len());
+        let prior = (p + 2) as f64;
+        let bins = groups
+            .iter()
+            .zip(means)
+            .map(|(g, mean)| {
+                let mut cov = vec![0.0; p * p];
+                for &k in g {
+                    let r = &residuals[k * p..(k + 1) * p];
+                    for i in 0..p {
+                        for j in 0..p {
+                            cov[i * p + j] += r[i] * r[j];
+                        }
+                    }
+                }
+                let dof = (g.len() - 1) as f64;
+                for (c, q) in cov.iter_mut().zip(&pooled) {
+                    *c = (*c + prior * q) / (dof + prior);
+                }
+                SpeedBin {
+                    centre_mps: g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>()
+                        / g.len() as f64,
+                    blocks: g.len(),
+                    mean,
+                    cov,
+                }
+            })
+            .collect();
+        let lowest = blocks
+            .speed_mps
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let highest = blocks
+            .speed_mps
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        Self::new(names.to_vec(), bins, lowest, highest, config.margin_mps)
+    }
+
+    /// A schedule from its parts, checked: names distinct and non-empty,
+    /// bins ordered by centre, each mean and covariance of the right size
+    /// and finite, each covariance symmetric positive definite, the range
+    /// ordered.
+    pub fn new(
+        names: Vec<String>,
+        bins: Vec<SpeedBin>,
+        lowest_mps: f64,
+        highest_mps: f64,
+        margin_mps: f64,
+    ) -> Result<Self, DetectError> {
+        let p = names.len();
+        if p == 0 {
+            return Err(field("schedule.names", "no indicators"));
+        }
+        for (i, name) in names.iter().enumerate() {
+            if name.is_empty() || names[..i].contains(name) {
+                return Err(field(
+                    format!("schedule.names[{i}]"),
+                    format!("`{name}` is empty or repeated"),
+                ));
+            }
+        }
+        if bins.is_empty() {
+            return Err(field("schedule.bins", "no speed bin"));
+        }
+        for (b, bin) in bins.iter().enumerate() {
+            let at = |what: &str| format!("schedule.bins[{b}].{what}");
+            if !bin.centre_mps.is_finite() || (b > 0 && bin.centre_mps <= bins[b - 1].centre_mps)
+            {
+                return Err(field(
+                    at("centre_mps"),
+                    format!(
+                        "{} must be finite and above the previous bin's",
+                        bin.centre_mps
+                    ),
+                ));
+            }
+            if bin.mean.len() != p || bin.mean.iter().any(|v| !v.is_finite()) {
+                return Err(field(at("mean"), format!("need {p} finite values")));
+            }
+            if bin.cov.len() != p * p || bin.cov.iter().any(|v| !v.is_finite()) {
+                return Err(field(at("cov"), format!("need {} finite values", p * p)));
+            }
+            let symmetric = (0..p).all(|i| {
+                (0..i).all(|j| {
+                    let (a, c) = (bin.cov[i * p + j], bin.cov[j * p + i]);
+                    (a - c).abs() <= 1e-9 * (a.abs() + c.abs()) + f64::MIN_POSITIVE
+                })
+            });
+            let mut l = vec![0.0; p * p];
+            if !symmetric || !cholesky(&bin.cov, p, &mut l) {
+                return Err(field(at("cov"), "not symmetric positive definite"));
+            }
+        }
+        if !(lowest_mps.is_finite() && highest_mps.is_finite() && lowest_mps <= highest_mps) {
+            return Err(field(
+                "schedule.lowest_mps/highest_mps",
+                format!("{lowest_mps}..{highest_mps} is not a speed range"),
+            ));
+        }
+        if !(margin_mps.is_finite() && margin_mps >= 0.0) {
+            return Err(field(
+                "schedule.margin_mps",
+                format!("must be finite and >= 0, got {margin_mps}"),
+            ));
+        }
+        Ok(Self {
+            names,
+            bins,
+            lowest_mps,
+            highest_mps,
+            margin_mps,
+        })
+    }
+
+    /// Indicator names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The bins, by speed.
+    pub fn bins(&self) -> &[SpeedBin] {
+        &self.bins
+    }
+
+    /// Slowest and fastest calibration block, m/s.
+    pub fn range_mps(&self) -> (f64, f64) {
+        (self.lowest_mps, self.highest_mps)
+    }
+
+    /// How far outside [`SpeedSchedule::range_mps`] a speed still counts
+    /// as calibrated, m/s.
+    pub fn margin_mps(&self) -> f64 {
+        self.margin_mps
+    }
+
+    /// Whether `speed_mps` is within the calibrated range and its margin.
+    pub fn covers(&self, speed_mps: f64) -> bool {
+        speed_mps >= self.lowest_mps - self.margin_mps
+            && speed_mps <= self.highest_mps + self.margin_mps
+    }
+
+    /// Shifts every bin's mean by `offset` (e.g. a vehicle's own healthy
+    /// offset from a fleet's schedule).
+    pub fn shift_mean(&mut self, offset: &[f64]) {
+        for bin in &mut self.bins {
+            for (m, o) in bin.mean.iter_mut().zip(offset) {
+                *m += o;
+            }
+        }
+    }
+
+    /// Mean and covariance at `speed_mps` into `mean` (`p`) and `cov`
+    /// (`p × p`).
+    pub(crate) fn at(&self, speed_mps: f64, mean: &mut [f64], cov: &mut [f64]) {
+        let bins = &self.bins;
+        let last = bins.len() - 1;
+        // the pair of bins around the speed; beyond the end centres (but
+        // within the calibrated range) the mean follows the end pair's
+        // slope, the covariance holds
+        let k = bins
+            .partition_point(|b| b.centre_mps <= speed_mps)
+            .clamp(1, last.max(1));
+        let (a, b) = (k - 1, k.min(last));
+        let t = if a == b {
+            0.0
+        } else {
+            (speed_mps - bins[a].centre_mps) / (bins[b].centre_mps - bins[a].centre_mps)
+        };
+        for (i, m) in mean.iter_mut().enumerate() {
+            *m = (1.0 - t) * bins[a].mean[i] + t * bins[b].mean[i];
+        }
+        let tc = t.clamp(0.0, 1.0);
+        for (i, c) in cov.iter_mut().enumerate() {
+            *c = (1.0 - tc) * bins[a].cov[i] + tc * bins[b].cov[i];
+        }
+    }
+}
+
+/// Groups of block indices, by speed bin, each of at least `need` blocks.
+fn bin_groups(speed: &[f64], config: &ScheduleConfig, need: usize) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..speed.len()).collect();
+    order.sort_by(|&a, &b| speed[a].total_cmp(&speed[b]));
+    let lowest = speed[order[0]];
+    let bin_of = |k: usize| ((speed[k] - lowest) / config.bin_width_mps).floor() as i64;
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut current: Vec<usize> = Vec::new();
+    let mut current_bin = bin_of(order[0]);
+    for &k in &order {
+        let b = bin_of(k);
+        if b != current_bin && current.len() >= need {
+            groups.push(std::mem::take(&mut current));
+        }
+        current_bin = b;
+        current.push(k);
+    }
+    match groups.last_mut() {
+        Some(last) if current.len() < need => last.extend(current),
+        _ => groups.push(current),
+    }
+    groups
+}
+
+/// Pooled covariance of residuals (`n × p`, `dof` degrees of freedom),
+/// its correlations shrunk towards zero with the Schäfer–Strimmer
+/// intensity.
+fn shrunk_pooled_covariance(residuals: &[f64], n: usize, p: usize, dof: usize) -> Vec<f64> {
+    let dof = dof.max(1) as f64;
+    let mut cov = vec![0.0; p * p];
+    for r in residuals.chunks_exact(p) {
+        for i in 0..p {
+            for j in 0..p {
+                cov[i * p + j] += r[i] * r[j];
+            }
+        }
+    }
+    cov.iter_mut().for_each(|c| *c /= dof);
+    let sd: Vec<f64> = (0..p)
+        .map(|i| cov[i * p + i].sqrt().max(f64::MIN_POSITIVE))
+        .collect();
+    // correlations and the sampling variance of each, from the products of
+    // standardised residuals
+    let mut sum_var = 0.0;
+    let mut sum_sq = 0.0;
+    for i in 0..p {
+        for j in 0..p {
+            if i == j {
+                continue;
+            }
+            let w: Vec<f64> = residuals
+                .chunks_exact(p)
+                .map(|r| r[i] / sd[i] * r[j] / sd[j])
+                .collect();
+            let mean = w.iter().sum::<f64>() / n as f64;
+            let var = w.iter().map(|x| (x - mean).powi(2)).sum::<f64>() * n as f64
+                / ((n as f64 - 1.0).max(1.0)).powi(3);
+            let r = cov[i * p + j] / (sd[i] * sd[j]);
+            sum_var += var;
+            sum_sq += r * r;
+        }
+    }
+    let lambda = if sum_sq > 0.0 {
+        (sum_var / sum_sq).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    for i in 0..p {
+        for j in 0..p {
+            if i != j {
+                cov[i * p + j] *= 1.0 - lambda;
+            }
+        }
+    }
+    cov
+}
+
+/// Lower Cholesky factor of the `p × p` matrix `a` into `l`; `false` when
+/// `a` is not positive definite.
+pub(crate) fn cholesky(a: &[f64], p: usize, l: &mut [f64]) -> bool {
+    l.iter_mut().for_each(|x| *x = 0.0);
+    for i in 0..p {
+        for j in 0..=i {
+            let mut s = a[i * p + j];
+            for k in 0..j {
+                s -= l[i * p + k] * l[j * p + k];
+            }
+            if i == j {
+                if !(s > 0.0 && s.is_finite()) {
+                    return false;
+                }
+                l[i * p + i] = s.sqrt();
+            } else {
+                l[i * p + j] = s / l[j * p + j];
+            }
+        }
+    }
+    true
+}
+
+/// Solves `L y = b` in place (`L` lower triangular `p × p`).
+pub(crate) fn forward_solve(l: &[f64], p: usize, b: &mut [f64]) {
+    for i in 0..p {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * p + k] * b[k];
+        }
+        b[i] = s / l[i * p + i];
+    }
+}
+
+/// Whitens indicator vectors against a schedule, with its own buffers (no
+/// allocation per block).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Whitener {
+    p: usize,
+    mean: Vec<f64>,
+    cov: Vec<f64>,
+    chol: Vec<f64>,
+}
+
+impl Whitener {
+    pub(crate) fn new(p: usize) -> Self {
+        Self {
+            p,
+            mean: vec![0.0; p],
+            cov: vec![0.0; p * p],
+            chol: vec![0.0; p * p],
+        }
+    }
+
+    /// Sets the speed; `false` if the interpolated covariance cannot be
+    /// factored (it always can for a checked schedule).
+    pub(crate) fn set_speed(&mut self, schedule: &SpeedSchedule, speed_mps: f64) -> bool {
+        schedule.at(speed_mps, &mut self.mean, &mut self.cov);
+        cholesky(&self.cov, self.p, &mut self.chol)
+    }
+
+    /// `z = L⁻¹ (x − μ)` at the speed set last.
+    pub(crate) fn whiten(&self, x: &[f64], z: &mut [f64]) {
+        for ((zi, xi), m) in z.iter_mut().zip(x).zip(&self.mean) {
+            *zi = xi - m;
+        }
+        forward_solve(&self.chol, self.p, z);
+    }
+
+    /// `w = L⁻¹ d` for a change `d` at the speed set last.
+    pub(crate) fn whiten_change(&self, d: &[f64], w: &mut [f64]) {
+        w.copy_from_slice(d);
+        forward_solve(&self.chol, self.p, w);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(p: usize) -> Vec<String> {
+        (0..p).map(|i| format!("x{i}")).collect()
+    }
+
+    #[test]
+    fn cholesky_reproduces_the_matrix_and_refuses_an_indefinite_one() {
+        let a = [4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
+        let mut l = [0.0; 9];
+        assert!(cholesky(&a, 3, &mut l));
+        for i in 0..3 {
+            for j in 0..3 {
+                let llt: f64 = (0..3).map(|k| l[i * 3 + k] * l[j * 3 + k]).sum();
+                assert!((llt - a[i * 3 + j]).abs() < 1e-14, "{i}{j}");
+            }
+        }
+        let mut y = [1.0, -2.0, 0.5];
+        forward_solve(&l, 3, &mut y);
+        let back: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|k| l[i * 3 + k] * y[k]).sum())
+            .collect();
+        assert!((back[0] - 1.0).abs() < 1e-14 && (back[1] + 2.0).abs() < 1e-14);
+        assert!(!cholesky(&[1.0, 2.0, 2.0, 1.0], 2, &mut [0.0; 4]));
+    }
+
+    #[test]
+    fn bins_follow_speed_and_thin_bins_merge() {
+        // mean 10·v for x0, constant x1; 40 blocks at 30, 40 at 50, 5 at 70
+        let mut blocks = Blocks::default();
+        let mut add = |v: f64, k: usize| {
+            let e = ((k * 7919) % 101) as f64 / 101.0 - 0.5;
+            let f = ((k * 104_729) % 97) as f64 / 97.0 - 0.5;
+            blocks.speed_mps.push(v);
+            blocks.values.extend_from_slice(&[10.0 * v + e, 1.0 + f]);
+        };
+        for k in 0..40 {
+            add(30.0, k);
+            add(50.0, k + 40);
+        }
+        for k in 0..5 {
+            add(70.0, k + 80);
+        }
+        let s = SpeedSchedule::fit(&names(2), &blocks, &ScheduleConfig::default()).expect("fits");
+        // the 5 blocks at 70 m/s join the 50 m/s bin
+        assert_eq!(s.bins().len(), 2);
+        assert_eq!(s.bins()[0].blocks, 40);
+        assert_eq!(s.bins()[1].blocks, 45);
+        assert!((s.bins()[0].centre_mps - 30.0).abs() < 1e-12);
+        assert!((s.bins()[0].mean[0] - 300.0).abs() < 0.1);
+        // halfway between the centres the mean is halfway
+        let mut w = Whitener::new(2);
+        let mid = 0.5 * (s.bins()[0].centre_mps + s.bins()[1].centre_mps);
+        assert!(w.set_speed(&s, mid));
+        let expect = 0.5 * (s.bins()[0].mean[0] + s.bins()[1].mean[0]);
+        assert!((w.mean[0] - expect).abs() < 1e-9);
+        assert!(s.covers(72.0) && !s.covers(72.1) && !s.covers(27.9));
+    }
+
+    #[test]
+    fn whitened_healthy_blocks_have_unit_covariance() {
+        // correlated pair: x1 = 0.9 x0 + small noise, many blocks, one bin
+        let mut blocks = Blocks::default();
+        let mut state = 12345u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..4000 {
+            let a = uniform() + uniform() + uniform();
+            let b = 0.9 * a + 0.3 * (uniform() + uniform() + uniform());
+            blocks.speed_mps.push(50.0);
+            blocks.values.extend_from_slice(&[a, b]);
+        }
+        let s = SpeedSchedule::fit(&names(2), &blocks, &ScheduleConfig::default()).expect("fits");
+        let mut w = Whitener::new(2);
+        assert!(w.set_speed(&s, 50.0));
+        let mut m = [0.0; 3];
+        let mut z = [0.0; 2];
+        for k in 0..4000 {
+            w.whiten(blocks.row(k, 2), &mut z);
+            m[0] += z[0] * z[0];
+            m[1] += z[1] * z[1];
+            m[2] += z[0] * z[1];
+        }
+        m.iter_mut().for_each(|x| *x /= 4000.0);
+        // shrinkage of a strong correlation from 4000 blocks is tiny
+        assert!((m[0] - 1.0).abs() < 0.01, "{m:?}");
+        assert!((m[1] - 1.0).abs() < 0.02, "{m:?}");
+        assert!(m[2].abs() < 0.02, "{m:?}");
+    }
+
+    #[test]
+    fn a_bad_schedule_is_refused_naming_the_field() {
+        let bin = SpeedBin {
+            centre_mps: 50.0,
+            blocks: 10,
+            mean: vec![0.0, 0.0],
+            cov: vec![1.0, 2.0, 2.0, 1.0],
+        };
+        let e = SpeedSchedule::new(names(2), vec![bin], 40.0, 60.0, 2.0).expect_err("indefinite");
+        assert!(e.to_string().contains("schedule.bins[0].cov"), "{e}");
+        let too_few = Blocks {
+            speed_mps: vec![50.0; 5],
+            values: vec![0.0; 10],
+        };
+        assert!(SpeedSchedule::fit(&names(2), &too_few, &ScheduleConfig::default()).is_err());
+    }
+}

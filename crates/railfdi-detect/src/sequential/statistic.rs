@@ -1,0 +1,372 @@
+//! The sequential statistics: what each block adds, and the recursion
+//! that accumulates it.
+
+use std::fmt;
+use std::str::FromStr;
+
+use railfdi_vehicle::Corner;
+
+use super::schedule::{SpeedSchedule, Whitener};
+use crate::error::{field, DetectError};
+use crate::isolate::Signatures;
+
+/// A statistic on the whitened indicator vector `z` of each block
+/// (`p` indicators, `T² = |z|²`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Statistic {
+    /// Hotelling's `T²` of each block alone (no memory): the multivariate
+    /// form of the immediate rule.
+    Hotelling,
+    /// CUSUM of the standardised `T²`:
+    /// `S_k = max(0, S_{k−1} + (T²_k − p)/√(2p) − allowance)`; reacts to a
+    /// change in any direction.
+    ChiSquareCusum {
+        /// Allowance per block, in standard deviations of `T²` (> 0).
+        allowance: f64,
+    },
+    /// Generalised likelihood ratio over the fault signatures: for each
+    /// damper and severity `h`, with whitened change `w_h`, the CUSUM of
+    /// the log-likelihood ratio `S_h = max(0, S_h + w_hᵀz − |w_h|²/2)`;
+    /// the statistic is the largest `S_h`, and its `h` is the damper and
+    /// severity the alarm names (detection and isolation from one
+    /// likelihood).
+    Glr,
+}
+
+impl Statistic {
+    /// The default allowance of [`Statistic::ChiSquareCusum`].
+    pub const DEFAULT_ALLOWANCE: f64 = 1.0;
+
+    /// Checks the allowance.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        match self {
+            Statistic::ChiSquareCusum { allowance } if !(allowance.is_finite() && *allowance > 0.0) => {
+                Err(field(
+                    "statistic",
+                    format!("the allowance must be finite and > 0, got {allowance}"),
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether the statistic needs fault signatures.
+    pub fn needs_signatures(&self) -> bool {
+        matches!(self, Statistic::Glr)
+    }
+}
+
+/// `hotelling`, `chi2-cusum:K` or `glr`, as [`FromStr`] reads it.
+impl fmt::Display for Statistic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Statistic::Hotelling => f.write_str("hotelling"),
+            Statistic::ChiSquareCusum { allowance } => write!(f, "chi2-cusum:{allowance}"),
+            Statistic::Glr => f.write_str("glr"),
+        }
+    }
+}
+
+impl FromStr for Statistic {
+    type Err = DetectError;
+
+    /// `hotelling`, `chi2-cusum` (allowance 1), `chi2-cusum:K` (K > 0) or
+    /// `glr`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || DetectError::UnknownName {
+            what: "sequential statistic",
+            value: s.to_string(),
+            expected: "hotelling, chi2-cusum, chi2-cusum:K (K > 0) or glr",
+        };
+        let st = match s.trim().split_once(':') {
+            None => match s.trim() {
+                "hotelling" => Statistic::Hotelling,
+                "chi2-cusum" => Statistic::ChiSquareCusum {
+                    allowance: Self::DEFAULT_ALLOWANCE,
+                },
+                "glr" => Statistic::Glr,
+                _ => return Err(bad()),
+            },
+            Some(("chi2-cusum", k)) => Statistic::ChiSquareCusum {
+                allowance: k.trim().parse().map_err(|_| bad())?,
+            },
+            _ => return Err(bad()),
+        };
+        st.validate().map_err(|_| bad())?;
+        Ok(st)
+    }
+}
+
+/// One fault hypothesis of the GLR: a damper, its remaining damping, and
+/// the change of the mean indicator vector it causes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultHypothesis {
+    /// The damper.
+    pub corner: Corner,
+    /// Remaining damping fraction.
+    pub remaining: f64,
+    /// Change of the mean indicator vector against healthy.
+    pub change: Vec<f64>,
+}
+
+impl FaultHypothesis {
+    /// The hypotheses of a set of signatures: every corner at every
+    /// signature level (the simulated faulty mean less the simulated
+    /// healthy mean: changes, not levels) and halfway between neighbouring
+    /// levels, linearly interpolated, so a fault between two levels is near
+    /// one hypothesis. Nothing milder than the mildest level: the smaller a
+    /// hypothesis' change, the smaller its drift `|w|²/2`, and the more a
+    /// slight persistent error of the healthy baseline along it would look
+    /// like evidence.
+    pub fn from_signatures(signatures: &Signatures) -> Vec<Self> {
+        let healthy = signatures.healthy();
+        let levels = signatures.levels();
+        let mut out = Vec::new();
+        for (c, corner) in Corner::ALL.into_iter().enumerate() {
+            let mut previous: Option<(f64, Vec<f64>)> = None;
+            for (l, level) in levels.iter().enumerate() {
+                let change: Vec<f64> = signatures.points()[c][l]
+                    .iter()
+                    .zip(healthy)
+                    .map(|(x, h)| x - h)
+                    .collect();
+                if let Some((above, before)) = &previous {
+                    out.push(FaultHypothesis {
+                        corner,
+                        remaining: 0.5 * (above + level),
+                        change: before
+                            .iter()
+                            .zip(&change)
+                            .map(|(a, b)| 0.5 * (a + b))
+                            .collect(),
+                    });
+                }
+                out.push(FaultHypothesis {
+                    corner,
+                    remaining: *level,
+                    change: change.clone(),
+                });
+                previous = Some((*level, change));
+            }
+        }
+        out
+    }
+}
+
+/// What each block adds to a statistic's tracks: one track for Hotelling
+/// and the χ² CUSUM, one per hypothesis for the GLR.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Kernel {
+    statistic: Statistic,
+    p: usize,
+    whitener: Whitener,
+    z: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Kernel {
+    pub(crate) fn new(statistic: Statistic, p: usize) -> Self {
+        Self {
+            statistic,
+            p,
+            whitener: Whitener::new(p),
+            z: vec![0.0; p],
+            w: vec![0.0; p],
+        }
+    }
+
+    /// Tracks of the statistic.
+    pub(crate) fn width(statistic: Statistic, hypotheses: usize) -> usize {
+        match statistic {
+            Statistic::Glr => hypotheses,
+            _ => 1,
+        }
+    }
+
+    /// The block's increments into `out` (`width` values); `false` if the
+    /// schedule cannot whiten at this speed.
+    pub(crate) fn increments(
+        &mut self,
+        schedule: &SpeedSchedule,
+        hypotheses: &[FaultHypothesis],
+        speed_mps: f64,
+        values: &[f64],
+        out: &mut [f64],
+    ) -> bool {
+        if !self.whitener.set_speed(schedule, speed_mps) {
+            return false;
+        }
+        self.whitener.whiten(values, &mut self.z);
+        let t2: f64 = self.z.iter().map(|z| z * z).sum();
+        let p = self.p as f64;
+        match self.statistic {
+            Statistic::Hotelling => out[0] = t2,
+            Statistic::ChiSquareCusum { allowance } => {
+                out[0] = (t2 - p) / (2.0 * p).sqrt() - allowance;
+            }
+            Statistic::Glr => {
+                for (o, h) in out.iter_mut().zip(hypotheses) {
+                    self.whitener.whiten_change(&h.change, &mut self.w);
+                    let wz: f64 = self.w.iter().zip(&self.z).map(|(a, b)| a * b).sum();
+                    let ww: f64 = self.w.iter().map(|a| a * a).sum();
+                    *o = wz - 0.5 * ww;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// The recursion over blocks: the tracks' values, and where each track's
+/// current rise began (the change-time estimate).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Recursion {
+    memory: bool,
+    tracks: Vec<f64>,
+    since: Vec<usize>,
+}
+
+impl Recursion {
+    pub(crate) fn new(statistic: Statistic, width: usize) -> Self {
+        Self {
+            memory: !matches!(statistic, Statistic::Hotelling),
+            tracks: vec![0.0; width],
+            since: vec![0; width],
+        }
+    }
+
+    /// Adds a block's increments (`block`: its number or frame); returns
+    /// the statistic, the track that gives it, and the `block` its rise
+    /// began at.
+    pub(crate) fn step(&mut self, increments: &[f64], block: usize) -> (f64, usize, usize) {
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for (i, (t, x)) in self.tracks.iter_mut().zip(increments).enumerate() {
+            if self.memory {
+                if *t <= 0.0 {
+                    self.since[i] = block;
+                }
+                *t = (*t + x).max(0.0);
+            } else {
+                *t = *x;
+                self.since[i] = block;
+            }
+            if *t > best.0 {
+                best = (*t, i);
+            }
+        }
+        (best.0, best.1, self.since[best.1])
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.tracks.iter_mut().for_each(|t| *t = 0.0);
+        self.since.iter_mut().for_each(|s| *s = 0);
+    }
+}
+
+/// Rising and clearing edges of a statistic against a threshold: an
+/// excursion starts when the statistic exceeds it and ends once it has
+/// stayed at or below it for `rearm` blocks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Excursions {
+    rearm: usize,
+    active: bool,
+    below: usize,
+}
+
+/// An edge of [`Excursions`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Edge {
+    Rise,
+    Clear,
+}
+
+impl Excursions {
+    pub(crate) fn new(rearm: usize) -> Self {
+        Self {
+            rearm: rearm.max(1),
+            active: false,
+            below: 0,
+        }
+    }
+
+    pub(crate) fn step(&mut self, above: bool) -> Option<Edge> {
+        if above {
+            self.below = 0;
+            if !self.active {
+                self.active = true;
+                return Some(Edge::Rise);
+            }
+        } else if self.active {
+            self.below += 1;
+            if self.below >= self.rearm {
+                self.active = false;
+                return Some(Edge::Clear);
+            }
+        }
+        None
+    }
+
+    pub(crate) fn active(&self) -> bool {
+        self.active
+    }
+
+    pub(crate) fn reset(&mut self) {
+        self.active = false;
+        self.below = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_parse_and_print() {
+        for s in ["hotelling", "chi2-cusum:1.5", "glr"] {
+            assert_eq!(s.parse::<Statistic>().expect(s).to_string(), s);
+        }
+        assert_eq!(
+            "chi2-cusum".parse::<Statistic>().expect("default"),
+            Statistic::ChiSquareCusum { allowance: 1.0 }
+        );
+        for bad in ["chi2-cusum:0", "chi2-cusum:x", "cusum", ""] {
+            assert!(bad.parse::<Statistic>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_cusum_recursion_and_its_change_time() {
+        let mut r = Recursion::new(Statistic::ChiSquareCusum { allowance: 1.0 }, 1);
+        let steps: Vec<_> = [-1.0, 2.0, -0.5, 3.0, -10.0, 1.0]
+            .iter()
+            .enumerate()
+            .map(|(k, x)| r.step(&[*x], k))
+            .collect();
+        let values: Vec<f64> = steps.iter().map(|s| s.0).collect();
+        assert_eq!(values, vec![0.0, 2.0, 1.5, 4.5, 0.0, 1.0]);
+        // the rise that reached 4.5 began at block 1; the last at block 5
+        assert_eq!(steps[3].2, 1);
+        assert_eq!(steps[5].2, 5);
+    }
+
+    #[test]
+    fn excursions_rise_once_and_clear_after_rearm_blocks() {
+        let mut e = Excursions::new(2);
+        let edges: Vec<_> = [true, true, false, true, false, false, true]
+            .iter()
+            .map(|a| e.step(*a))
+            .collect();
+        assert_eq!(
+            edges,
+            vec![
+                Some(Edge::Rise),
+                None,
+                None,
+                None,
+                None,
+                Some(Edge::Clear),
+                Some(Edge::Rise)
+            ]
+        );
+    }
+}

@@ -1,0 +1,282 @@
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use railfdi_vehicle::Corner;
+
+use super::*;
+use crate::config::Timing;
+use crate::detector::IndicatorSeries;
+
+const P: usize = 3;
+/// A block is one window of 1 s at 10 Hz.
+const TIMING: Timing = Timing {
+    sample_rate_hz: 10.0,
+    window_s: 1.0,
+};
+
+fn names() -> Vec<String> {
+    ["a", "b", "c"].map(String::from).to_vec()
+}
+
+fn healthy_mean(v: f64) -> [f64; P] {
+    [0.01 * v, -0.02 * v, 0.3]
+}
+
+/// `blocks` independent correlated Gaussian blocks, one row per window,
+/// at speeds uniform in 30-70 m/s, the mean a function of speed; `shift`
+/// is added from block `from` on.
+fn series(blocks: usize, seed: u64, shift: [f64; P], from: usize) -> IndicatorSeries {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut gauss = move || {
+        let u: f64 = rng.random::<f64>().max(1e-300);
+        let w: f64 = rng.random();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos()
+    };
+    let mut s = IndicatorSeries::new(names(), TIMING);
+    for k in 0..blocks {
+        let v = 30.0 + 40.0 * (0.5 + 0.5 * (k as f64 / 977.0).sin());
+        let e = [gauss(), gauss(), gauss()];
+        let m = healthy_mean(v);
+        let on = if k >= from { 1.0 } else { 0.0 };
+        let x = [
+            m[0] + 0.05 * e[0] + on * shift[0],
+            m[1] + 0.04 * e[0] + 0.03 * e[1] + on * shift[1],
+            m[2] + 0.02 * e[1] + 0.05 * e[2] + on * shift[2],
+        ];
+        s.push_row(10 * (k + 1), v, &x);
+    }
+    s.frames = 10 * (blocks + 1);
+    s
+}
+
+/// Signatures whose front-left change is along `a`, the others along other
+/// directions.
+fn signatures() -> Signatures {
+    let healthy = vec![0.0; P];
+    let dir = |c: usize| match c {
+        0 => [0.1, 0.0, 0.0],
+        1 => [0.0, 0.1, 0.0],
+        2 => [0.0, 0.0, 0.1],
+        _ => [0.07, -0.07, 0.0],
+    };
+    let levels = vec![0.75, 0.5, 0.25, 0.0];
+    let points: [Vec<Vec<f64>>; 4] = std::array::from_fn(|c| {
+        levels
+            .iter()
+            .map(|l| dir(c).iter().map(|d| d * (1.0 - l) * 2.0).collect())
+            .collect()
+    });
+    Signatures::new(names(), healthy, vec![0.05; P], levels, points).expect("valid")
+}
+
+fn alarms(events: &[SequentialEvent]) -> Vec<&SequentialAlarm> {
+    events
+        .iter()
+        .filter_map(|e| match e {
+            SequentialEvent::Alarm(a) => Some(a),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_false_alarm_count_on_independent_data_is_poisson_at_the_target() {
+    // 60 alarms per hour: 600 expected in 10 h; the count must lie within
+    // 4 Poisson standard deviations (and the threshold's own estimation
+    // error from 10 h of calibration)
+    let sig = signatures();
+    for statistic in [
+        Statistic::Hotelling,
+        Statistic::ChiSquareCusum { allowance: 1.0 },
+        Statistic::Glr,
+    ] {
+        let config = SequentialConfig {
+            statistic,
+            false_alarms_per_hour: 60.0,
+            ..SequentialConfig::default()
+        };
+        let cal = SequentialCalibration::fit(&series(36_000, 1, [0.0; P], 0), Some(&sig), &config)
+            .expect("fits");
+        assert_eq!(cal.method, ThresholdMethod::Interpolated, "{statistic}");
+        let events = cal
+            .monitor()
+            .expect("valid")
+            .scan(&series(36_000, 2, [0.0; P], 0))
+            .expect("scans");
+        let n = alarms(&events).len() as f64;
+        assert!(
+            (n - 600.0).abs() < 4.0 * 600f64.sqrt() + 0.05 * 600.0,
+            "{statistic}: {n} alarms in 10 h for a target of 600"
+        );
+    }
+}
+
+#[test]
+fn an_extrapolated_threshold_is_quiet_on_independent_data() {
+    // 0.5 per hour: the 200 000-block stream holds about 28, the tail fit
+    // places the threshold; 10 h of independent data then see about 5
+    let config = SequentialConfig {
+        statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
+        false_alarms_per_hour: 0.1,
+        ..SequentialConfig::default()
+    };
+    let cal =
+        SequentialCalibration::fit(&series(36_000, 3, [0.0; P], 0), None, &config).expect("fits");
+    assert!(
+        matches!(cal.method, ThresholdMethod::ExponentialTail { .. }),
+        "{:?}",
+        cal.method
+    );
+    let events = cal
+        .monitor()
+        .expect("valid")
+        .scan(&series(36_000, 4, [0.0; P], 0))
+        .expect("scans");
+    // expected 1; Poisson(1) exceeds 6 with probability 1e-4
+    assert!(alarms(&events).len() <= 6, "{}", alarms(&events).len());
+}
+
+#[test]
+fn the_glr_detects_and_isolates_a_persistent_shift_with_one_alarm() {
+    let sig = signatures();
+    let cal = SequentialCalibration::fit(
+        &series(7200, 5, [0.0; P], 0),
+        Some(&sig),
+        &SequentialConfig::default(),
+    )
+    .expect("fits");
+    // a 50 % rear-left fault: change 0.1 on `c`, from block 600 (601 s)
+    let events = cal
+        .monitor()
+        .expect("valid")
+        .scan(&series(1200, 6, [0.0, 0.0, 0.1], 600))
+        .expect("scans");
+    let found = alarms(&events);
+    assert_eq!(found.len(), 1, "{events:?}");
+    let a = found[0];
+    assert!(a.time_s > 601.0 && a.time_s < 606.0, "{a:?}");
+    let (corner, remaining) = a.fault.expect("the GLR names a damper");
+    assert_eq!(corner, Corner::RearLeft);
+    assert!((remaining - 0.5).abs() <= 0.125, "{remaining}");
+    assert!((a.onset_s - 600.0).abs() <= 3.0, "{a:?}");
+}
+
+#[test]
+fn a_standing_alarm_clears_after_the_fault_goes() {
+    let cal = SequentialCalibration::fit(
+        &series(7200, 7, [0.0; P], 0),
+        None,
+        &SequentialConfig {
+            statistic: Statistic::Hotelling,
+            ..SequentialConfig::default()
+        },
+    )
+    .expect("fits");
+    let mut s = series(400, 8, [0.0; P], 0);
+    // a large shift for blocks 100..150 only
+    for r in 100..150 {
+        s.values[r * P] += 1.0;
+    }
+    let events = cal.monitor().expect("valid").scan(&s).expect("scans");
+    let kinds: Vec<&str> = events
+        .iter()
+        .map(|e| match e {
+            SequentialEvent::Alarm(_) => "alarm",
+            SequentialEvent::Cleared { .. } => "cleared",
+            _ => "speed",
+        })
+        .collect();
+    assert_eq!(kinds, vec!["alarm", "cleared"]);
+    assert!((events[0].time_s() - 101.0).abs() < 1e-9);
+    // cleared after the re-arm blocks below the threshold
+    assert!((events[1].time_s() - 152.0).abs() < 1e-9, "{events:?}");
+}
+
+#[test]
+fn speeds_outside_the_calibrated_range_are_reported_and_not_used() {
+    let cal = SequentialCalibration::fit(
+        &series(3600, 9, [0.0; P], 0),
+        None,
+        &SequentialConfig {
+            statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
+            ..SequentialConfig::default()
+        },
+    )
+    .expect("fits");
+    let mut s = series(200, 10, [0.0; P], 0);
+    for r in 50..80 {
+        s.speed_mps[r] = 90.0;
+        s.values[r * P] += 5.0; // would alarm if used
+    }
+    let mut m = cal.monitor().expect("valid");
+    let events = m.scan(&s).expect("scans");
+    assert!(alarms(&events).is_empty(), "{events:?}");
+    assert!(matches!(
+        events[0],
+        SequentialEvent::SpeedOutOfRange { speed_mps, .. } if speed_mps == 90.0
+    ));
+    assert!(matches!(events[1], SequentialEvent::SpeedInRange { .. }));
+    assert_eq!(events.len(), 2);
+    assert_eq!(m.blocks_out_of_range(), 30);
+    assert_eq!(m.blocks_used(), 170);
+}
+
+#[test]
+fn rebasing_moves_the_mean_to_the_vehicles_own() {
+    let cal = SequentialCalibration::fit(
+        &series(3600, 11, [0.0; P], 0),
+        None,
+        &SequentialConfig {
+            statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
+            ..SequentialConfig::default()
+        },
+    )
+    .expect("fits");
+    // a vehicle whose healthy level of `a` is 0.1 higher
+    let own = series(300, 12, [0.1, 0.0, 0.0], 0);
+    let moved = cal.rebased(&own).expect("rebases");
+    let before = cal.schedule.bins()[0].mean[0];
+    let after = moved.schedule.bins()[0].mean[0];
+    assert!((after - before - 0.1).abs() < 0.02, "{before} {after}");
+    // its running raises alarms against the fleet schedule, none against
+    // its own
+    let run = series(600, 13, [0.1, 0.0, 0.0], 0);
+    assert!(!alarms(&cal.monitor().expect("valid").scan(&run).expect("scans")).is_empty());
+    assert!(alarms(&moved.monitor().expect("valid").scan(&run).expect("scans")).is_empty());
+}
+
+#[test]
+fn bad_settings_are_refused_naming_them() {
+    let healthy = series(3600, 14, [0.0; P], 0);
+    let glr_without = SequentialCalibration::fit(&healthy, None, &SequentialConfig::default());
+    assert!(glr_without
+        .expect_err("no signatures")
+        .to_string()
+        .contains("signatures"));
+    let few = series(20, 15, [0.0; P], 0);
+    let e = SequentialCalibration::fit(
+        &few,
+        None,
+        &SequentialConfig {
+            statistic: Statistic::Hotelling,
+            ..SequentialConfig::default()
+        },
+    )
+    .expect_err("too few blocks");
+    assert!(e.to_string().contains("blocks"), "{e}");
+    let mut cal = SequentialCalibration::fit(
+        &healthy,
+        None,
+        &SequentialConfig {
+            statistic: Statistic::Hotelling,
+            ..SequentialConfig::default()
+        },
+    )
+    .expect("fits");
+    cal.threshold = -1.0;
+    assert!(cal
+        .monitor()
+        .expect_err("negative threshold")
+        .to_string()
+        .contains("sequential.threshold"));
+}
+

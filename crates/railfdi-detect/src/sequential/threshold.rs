@@ -1,0 +1,239 @@
+//! Thresholds from the in-control run length, by resampling healthy
+//! blocks.
+//!
+//! The blocks are one detector window apart, so they do not overlap and
+//! are treated as independent: the statistic is run over a long stream of
+//! healthy blocks drawn with replacement (their increments, each computed
+//! against a schedule fitted without that block, see
+//! [`super::SequentialCalibration::fit`]), and the number of excursions
+//! (alarms, counted as the monitor counts them) is counted for a grid of
+//! thresholds. The target count is the target rate times the stream's
+//! duration. Where the stream holds at least [`MIN_COUNT`] excursions at
+//! the target it is interpolated (log-linearly between grid points);
+//! otherwise the tail is extrapolated: for a CUSUM-type statistic the
+//! in-control run length grows exponentially with the threshold (Lorden;
+//! Siegmund's approximation), so `ln N(h)` is fitted by a straight line
+//! over the thresholds with [`MIN_COUNT`] to [`TAIL_MAX_COUNT`] excursions
+//! and solved for the target.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::statistic::{Excursions, Recursion, Statistic};
+use crate::error::DetectError;
+
+/// Fewest excursions a count is trusted with.
+pub const MIN_COUNT: usize = 10;
+/// Most excursions of a grid point used in the tail fit.
+pub const TAIL_MAX_COUNT: usize = 300;
+const GRID: usize = 160;
+
+/// How a threshold was obtained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ThresholdMethod {
+    /// The resampled stream holds the target count: interpolated.
+    Interpolated,
+    /// Extrapolated along the fitted exponential tail
+    /// `N(h) ∝ exp(−h / decay)`.
+    ExponentialTail {
+        /// Threshold increase per factor e fewer excursions.
+        decay: f64,
+    },
+}
+
+impl std::fmt::Display for ThresholdMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ThresholdMethod::Interpolated => f.write_str("interpolated"),
+            ThresholdMethod::ExponentialTail { decay } => write!(f, "exponential-tail:{decay}"),
+        }
+    }
+}
+
+impl std::str::FromStr for ThresholdMethod {
+    type Err = DetectError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || DetectError::UnknownName {
+            what: "threshold method",
+            value: s.to_string(),
+            expected: "interpolated or exponential-tail:DECAY (DECAY > 0)",
+        };
+        match s.trim().split_once(':') {
+            None if s.trim() == "interpolated" => Ok(ThresholdMethod::Interpolated),
+            Some(("exponential-tail", d)) => {
+                let decay: f64 = d.trim().parse().map_err(|_| bad())?;
+                if decay.is_finite() && decay > 0.0 {
+                    Ok(ThresholdMethod::ExponentialTail { decay })
+                } else {
+                    Err(bad())
+                }
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
+/// A fitted threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ThresholdFit {
+    pub(crate) threshold: f64,
+    pub(crate) method: ThresholdMethod,
+}
+
+/// The statistic over a stream of `length` blocks drawn with replacement
+/// from `increments` (`width` values per block).
+pub(crate) fn resampled_stream(
+    statistic: Statistic,
+    increments: &[f64],
+    width: usize,
+    length: usize,
+    seed: u64,
+) -> Vec<f64> {
+    let blocks = increments.len() / width;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut recursion = Recursion::new(statistic, width);
+    (0..length)
+        .map(|k| {
+            let j = rng.random_range(0..blocks);
+            recursion.step(&increments[j * width..(j + 1) * width], k).0
+        })
+        .collect()
+}
+
+/// Excursions of `stream` above `h`, counted as the monitor counts alarms.
+pub(crate) fn excursions(stream: &[f64], h: f64, rearm: usize) -> usize {
+    let mut e = Excursions::new(rearm);
+    stream
+        .iter()
+        .filter(|s| e.step(**s > h) == Some(super::statistic::Edge::Rise))
+        .count()
+}
+
+/// The threshold at which `stream` (blocks of `block_s`) raises
+/// `per_hour` excursions per hour.
+pub(crate) fn fit_threshold(
+    stream: &[f64],
+    block_s: f64,
+    per_hour: f64,
+    rearm: usize,
+) -> Result<ThresholdFit, DetectError> {
+    let hours = stream.len() as f64 * block_s / 3600.0;
+    let target = per_hour * hours;
+    let mut sorted = stream.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let lo = sorted[sorted.len() / 2];
+    let hi = sorted[sorted.len() - 1];
+    if !(hi > lo) {
+        return Err(DetectError::Calibration {
+            reason: "the healthy statistic does not vary; cannot place a threshold".into(),
+        });
+    }
+    let grid: Vec<(f64, usize)> = (0..GRID)
+        .map(|i| {
+            let h = lo + (hi - lo) * i as f64 / (GRID - 1) as f64;
+            (h, excursions(stream, h, rearm))
+        })
+        .collect();
+    if target > grid[0].1 as f64 {
+        return Err(DetectError::Calibration {
+            reason: format!(
+                "a target of {per_hour} false alarms per hour is more than the statistic's median raises ({:.0} per hour)",
+                grid[0].1 as f64 / hours
+            ),
+        });
+    }
+    if target >= MIN_COUNT as f64 {
+        for w in grid.windows(2) {
+            let ((h0, n0), (h1, n1)) = (w[0], w[1]);
+            if n0 as f64 >= target && (n1 as f64) < target {
+                let (l0, l1) = ((n0 as f64).ln(), (n1.max(1) as f64).ln());
+                let t = if l0 > l1 {
+                    (l0 - target.ln()) / (l0 - l1)
+                } else {
+                    0.0
+                };
+                return Ok(ThresholdFit {
+                    threshold: h0 + t * (h1 - h0),
+                    method: ThresholdMethod::Interpolated,
+                });
+            }
+        }
+    }
+    let tail: Vec<(f64, f64)> = grid
+        .iter()
+        .filter(|(_, n)| (MIN_COUNT..=TAIL_MAX_COUNT).contains(n))
+        .map(|(h, n)| (*h, (*n as f64).ln()))
+        .collect();
+    if tail.len() < 3 {
+        return Err(DetectError::Calibration {
+            reason: format!(
+                "the resampled healthy stream has {} thresholds with {MIN_COUNT} to {TAIL_MAX_COUNT} alarms; need 3 for the tail fit (more healthy running or a longer stream)",
+                tail.len()
+            ),
+        });
+    }
+    let m = tail.len() as f64;
+    let (sx, sy) = tail
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / m, sy / m);
+    let sxx: f64 = tail.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = tail.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let slope = sxy / sxx;
+    if !(slope < 0.0 && slope.is_finite()) {
+        return Err(DetectError::Calibration {
+            reason: "the alarm count of the resampled healthy stream does not fall with the threshold".into(),
+        });
+    }
+    Ok(ThresholdFit {
+        threshold: mx + (target.ln() - my) / slope,
+        method: ThresholdMethod::ExponentialTail { decay: -1.0 / slope },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exponential_stream_gets_the_analytic_threshold() {
+        // independent Exp(1) values, no memory: P(x > h) = e^{-h}; with a
+        // re-arm of one block an excursion starts at a block above h after
+        // one below, rate e^{-h}(1 - e^{-h}) per block
+        let mut state = 99u64;
+        let stream: Vec<f64> = (0..400_000)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let u = ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+                -u.ln()
+            })
+            .collect();
+        // blocks of 1 s: 111 h; 36 per hour is e^{-h} ≈ 0.01 per block
+        let fit = fit_threshold(&stream, 1.0, 36.0, 1).expect("fits");
+        assert_eq!(fit.method, ThresholdMethod::Interpolated);
+        let exact = -(0.01f64).ln();
+        assert!((fit.threshold - exact).abs() < 0.08, "{}", fit.threshold);
+        // 0.036 per hour, 1e-5 per block: beyond the stream, extrapolated
+        let fit = fit_threshold(&stream, 1.0, 0.036, 1).expect("fits");
+        let ThresholdMethod::ExponentialTail { decay } = fit.method else {
+            panic!("{:?}", fit.method)
+        };
+        assert!((decay - 1.0).abs() < 0.2, "{decay}");
+        let exact = -(1e-5f64).ln();
+        assert!((fit.threshold - exact).abs() < 0.5, "{}", fit.threshold);
+    }
+
+    #[test]
+    fn methods_parse_and_print() {
+        for m in [
+            ThresholdMethod::Interpolated,
+            ThresholdMethod::ExponentialTail { decay: 1.25 },
+        ] {
+            assert_eq!(m.to_string().parse::<ThresholdMethod>().expect("parses"), m);
+        }
+        assert!("exponential-tail:-1".parse::<ThresholdMethod>().is_err());
+    }
+}
