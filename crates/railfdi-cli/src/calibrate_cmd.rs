@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
+use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
-    CalibratedSignatures, Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
-    DetectorSpec, Rule,
+    CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
+    DetectorKind, DetectorSpec, Rule,
 };
 use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
 use railfdi_track::InputVariant;
@@ -35,10 +36,14 @@ pub(crate) struct Args {
     /// Target false alarms per hour of running.
     #[arg(long, default_value_t = 0.01)]
     false_alarms_per_hour: f64,
-    /// Alarm rule: immediate, persistence:N (N consecutive samples above the
-    /// threshold) or cusum:D (CUSUM with drift D σ).
-    #[arg(long, default_value = "immediate")]
-    rule: Rule,
+    /// Alarm rule. Sequential, on one block per window, the healthy mean
+    /// and covariance scheduled on speed: `glr` (likelihood ratio over the
+    /// fault signatures: detects and names the damper), `chi2-cusum[:K]`
+    /// (CUSUM of Hotelling's T², any change), `hotelling` (T² of each
+    /// block). Per window on the largest |z|: `immediate`,
+    /// `persistence:N` or `cusum:D`.
+    #[arg(long, default_value = "glr")]
+    rule: Decision,
     /// Fault signatures for isolation, simulated at the recording's mean
     /// speed: `identified` (on the track identified from this recording:
     /// its spectrum and cross-level, through the vehicle's own response),
@@ -51,6 +56,27 @@ pub(crate) struct Args {
     /// simulated on; the thesis vehicle without it.
     #[arg(long)]
     vehicle: Option<PathBuf>,
+}
+
+/// A per-window rule or a sequential statistic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Decision {
+    /// A rule of `railfdi_detect::decision`.
+    Window(Rule),
+    /// A statistic of `railfdi_detect::sequential`.
+    Sequential(Statistic),
+}
+
+impl std::str::FromStr for Decision {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match (s.parse::<Statistic>(), s.parse::<Rule>()) {
+            (Ok(st), _) => Ok(Decision::Sequential(st)),
+            (_, Ok(r)) => Ok(Decision::Window(r)),
+            (Err(a), Err(b)) => Err(format!("{a}; or {b}")),
+        }
+    }
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -82,16 +108,24 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             series.gaps[0].1
         );
     }
-    let cal = Calibration::fit(&series, args.rule, args.false_alarms_per_hour)?;
-    println!(
-        "{}: {} s window, threshold {:.2} for {} false alarms/h (largest statistic in the healthy data {:.2}, {:.2} h)",
-        args.detector,
-        args.window_s,
-        cal.threshold,
-        args.false_alarms_per_hour,
-        cal.calibration_max,
-        cal.hours
-    );
+    // the per-window decision: the rule asked for, or the immediate rule
+    // beside a sequential statistic (its baseline serves isolation)
+    let rule = match args.rule {
+        Decision::Window(r) => r,
+        Decision::Sequential(_) => Rule::Immediate,
+    };
+    let cal = Calibration::fit(&series, rule, args.false_alarms_per_hour)?;
+    if let Decision::Window(_) = args.rule {
+        println!(
+            "{}: {} s window, threshold {:.2} for {} false alarms/h (largest statistic in the healthy data {:.2}, {:.2} h)",
+            args.detector,
+            args.window_s,
+            cal.threshold,
+            args.false_alarms_per_hour,
+            cal.calibration_max,
+            cal.hours
+        );
+    }
     let signatures = match args.signatures.as_str() {
         "none" => None,
         kind => {
@@ -145,7 +179,32 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             Some(CalibratedSignatures { signatures, source })
         }
     };
-    let file = DetectorCalibration::new(spec, args.bogie, cal, signatures)?;
+    let sequential = match args.rule {
+        Decision::Window(_) => None,
+        Decision::Sequential(statistic) => {
+            let fitted = SequentialCalibration::fit(
+                &series,
+                signatures.as_ref().map(|s| &s.signatures),
+                &SequentialConfig {
+                    statistic,
+                    false_alarms_per_hour: args.false_alarms_per_hour,
+                    ..SequentialConfig::default()
+                },
+            )
+            .map_err(|e| match e {
+                DetectError::Field { .. } if statistic.needs_signatures() => format!(
+                    "{e}; `--rule chi2-cusum` needs no signatures"
+                ),
+                e => e.to_string(),
+            })?;
+            println!("{}: {} s window, {}", args.detector, args.window_s, fitted.summary());
+            Some(fitted)
+        }
+    };
+    let mut file = DetectorCalibration::new(spec, args.bogie, cal, signatures)?;
+    if let Some(q) = sequential {
+        file = file.with_sequential(q)?;
+    }
     let text = toml::to_string(&file.to_stored())?;
     std::fs::write(&args.out, text).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("calibration written to {}", args.out.display());

@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
+use railfdi_detect::sequential::{SequentialEvent, SequentialMonitor};
 use railfdi_detect::{
-    DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, IndicatorSeries,
+    CalibratedSignatures, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, IndicatorSeries,
     StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
@@ -112,11 +113,96 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             }
             Vec::new()
         }
-        Some(c) => report_alarms(c, &series)?,
+        Some(c) => match c.sequential_monitor() {
+            Some(monitor) => report_events(c, monitor?, &series)?,
+            None => report_alarms(c, &series)?,
+        },
     };
     if let Some(path) = &args.svg {
         write_chart(path, &args.input, spec.kind, &series, alarm_times)?;
         println!("chart written to {}", path.display());
+    }
+    Ok(())
+}
+
+/// Prints the events of the sequential decision, the isolation by
+/// signature distance after the first alarm, and a summary; returns the
+/// alarm times.
+fn report_events(
+    c: &DetectorCalibration,
+    mut monitor: SequentialMonitor,
+    series: &IndicatorSeries,
+) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    let events = monitor.scan(series)?;
+    let q = monitor.calibration();
+    let (lo, hi) = q.schedule.range_mps();
+    let mut alarms = Vec::new();
+    for e in &events {
+        match e {
+            SequentialEvent::Alarm(a) => {
+                let fault = a.fault.map_or(String::new(), |(corner, remaining)| {
+                    format!(
+                        "; most likely the {corner} damper with about {:.0} % damping left",
+                        100.0 * remaining
+                    )
+                });
+                println!(
+                    "alarm at {:.3} s: {} {:.1} (threshold {:.2}) at {:.1} m/s, rising since {:.1} s{fault}",
+                    a.time_s, q.statistic, a.statistic, q.threshold, a.speed_mps, a.onset_s
+                );
+                alarms.push(a.time_s);
+            }
+            SequentialEvent::Cleared {
+                time_s, statistic, ..
+            } => println!(
+                "cleared at {time_s:.3} s: {} back to {statistic:.1}",
+                q.statistic
+            ),
+            SequentialEvent::SpeedOutOfRange {
+                time_s, speed_mps, ..
+            } => println!(
+                "speed {speed_mps:.1} m/s at {time_s:.3} s is outside the calibrated {lo:.1}-{hi:.1} m/s: not monitored until it returns"
+            ),
+            SequentialEvent::SpeedInRange {
+                time_s, speed_mps, ..
+            } => println!("speed back in range at {time_s:.3} s ({speed_mps:.1} m/s)"),
+        }
+    }
+    if let (Some(first), Some(sig)) = (alarms.first(), c.signatures()) {
+        print_isolation(sig, series, *first)?;
+    }
+    println!(
+        "{} alarms; {} blocks of {} s monitored, {} outside the calibrated speeds; {}",
+        alarms.len(),
+        monitor.blocks_used(),
+        q.timing.window_s,
+        monitor.blocks_out_of_range(),
+        q.summary()
+    );
+    Ok(alarms)
+}
+
+/// Prints the isolation by distance to the signature curves from the rows
+/// after `from_s`.
+fn print_isolation(
+    sig: &CalibratedSignatures,
+    series: &IndicatorSeries,
+    from_s: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    match sig.signatures.isolate_after(series, from_s)? {
+        None => println!("isolation: the record ends less than a window after the alarm"),
+        Some(found) => {
+            let iso = found.isolation;
+            println!(
+                "isolated: {} damper, remaining damping about {:.0} % (from {} rows after {:.1} s; distance {:.1} vs next {:.1})",
+                iso.corner,
+                100.0 * iso.remaining,
+                found.rows,
+                found.from_s,
+                iso.distance,
+                iso.runner_up_distance
+            );
+        }
     }
     Ok(())
 }
@@ -139,21 +225,7 @@ fn report_alarms(
         );
     }
     if let (Some(first), Some(sig)) = (alarms.first(), c.signatures()) {
-        match sig.signatures.isolate_after(series, first.time_s)? {
-            None => println!("isolation: the record ends less than a window after the alarm"),
-            Some(found) => {
-                let iso = found.isolation;
-                println!(
-                    "isolated: {} damper, remaining damping about {:.0} % (from {} rows after {:.1} s; distance {:.1} vs next {:.1})",
-                    iso.corner,
-                    100.0 * iso.remaining,
-                    found.rows,
-                    found.from_s,
-                    iso.distance,
-                    iso.runner_up_distance
-                );
-            }
-        }
+        print_isolation(sig, series, first.time_s)?;
     }
     Ok(alarms.iter().map(|a| a.time_s).collect())
 }

@@ -40,6 +40,7 @@ use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
 use crate::detector::Detector;
 use crate::error::{field, DetectError};
 use crate::isolate::Signatures;
+use crate::sequential::{FaultHypothesis, SequentialCalibration, SequentialMonitor, SpeedBin, SpeedSchedule};
 
 /// A checked calibration of one built-in detector on one bogie.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +49,7 @@ pub struct DetectorCalibration {
     bogie: Bogie,
     calibration: Calibration,
     signatures: Option<CalibratedSignatures>,
+    sequential: Option<SequentialCalibration>,
 }
 
 /// Fault signatures with a note of how they were made (e.g. simulated on
@@ -111,7 +113,43 @@ impl DetectorCalibration {
             bogie,
             calibration,
             signatures,
+            sequential: None,
         })
+    }
+
+    /// Adds a sequential decision ([`crate::sequential`]), checked against
+    /// the detector: the same indicator names and timing.
+    pub fn with_sequential(mut self, sequential: SequentialCalibration) -> Result<Self, DetectError> {
+        sequential.validate()?;
+        let names = &self.calibration.baseline.names;
+        if sequential.schedule.names() != names.as_slice() {
+            return Err(field(
+                "sequential.names",
+                format!(
+                    "{:?} are not the detector's indicators ({names:?})",
+                    sequential.schedule.names()
+                ),
+            ));
+        }
+        if sequential.timing != self.calibration.timing {
+            return Err(field(
+                "sequential",
+                "fitted with another timing than the detector's decision",
+            ));
+        }
+        self.sequential = Some(sequential);
+        Ok(self)
+    }
+
+    /// The sequential decision, if calibrated; when present it is the one
+    /// `railfdi detect` alarms on.
+    pub fn sequential(&self) -> Option<&SequentialCalibration> {
+        self.sequential.as_ref()
+    }
+
+    /// A fresh sequential monitor, if a sequential decision is calibrated.
+    pub fn sequential_monitor(&self) -> Option<Result<SequentialMonitor, DetectError>> {
+        self.sequential.as_ref().map(SequentialCalibration::monitor)
     }
 
     /// The detector's kind and configuration.
@@ -182,7 +220,96 @@ impl DetectorCalibration {
                 healthy: s.signatures.healthy().to_vec(),
                 points: s.signatures.points().to_vec(),
             }),
+            sequential: self.sequential.as_ref().map(|q| {
+                let (lowest_mps, highest_mps) = q.schedule.range_mps();
+                StoredSequential {
+                    statistic: q.statistic.to_string(),
+                    threshold: q.threshold,
+                    false_alarms_per_hour: q.false_alarms_per_hour,
+                    method: q.method.to_string(),
+                    blocks: q.blocks,
+                    rearm_blocks: q.rearm_blocks,
+                    lowest_mps,
+                    highest_mps,
+                    margin_mps: q.schedule.margin_mps(),
+                    bins: q
+                        .schedule
+                        .bins()
+                        .iter()
+                        .map(|b| StoredBin {
+                            centre_mps: b.centre_mps,
+                            blocks: b.blocks,
+                            mean: b.mean.clone(),
+                            cov: b.cov.clone(),
+                        })
+                        .collect(),
+                    hypotheses: q
+                        .hypotheses
+                        .iter()
+                        .map(|h| StoredHypothesis {
+                            corner: h.corner.to_string(),
+                            remaining: h.remaining,
+                            change: h.change.clone(),
+                        })
+                        .collect(),
+                }
+            }),
         }
+    }
+}
+
+impl StoredSequential {
+    fn check(self, timing: MonitorTiming, names: &[String]) -> Result<SequentialCalibration, DetectError> {
+        let bins = self
+            .bins
+            .into_iter()
+            .map(|b| SpeedBin {
+                centre_mps: b.centre_mps,
+                blocks: b.blocks,
+                mean: b.mean,
+                cov: b.cov,
+            })
+            .collect();
+        let schedule = SpeedSchedule::new(
+            names.to_vec(),
+            bins,
+            self.lowest_mps,
+            self.highest_mps,
+            self.margin_mps,
+        )?;
+        let hypotheses = self
+            .hypotheses
+            .into_iter()
+            .enumerate()
+            .map(|(i, h)| {
+                Ok(FaultHypothesis {
+                    corner: h.corner.parse().map_err(|e: railfdi_vehicle::VehicleError| {
+                        field(format!("sequential.hypotheses[{i}].corner"), e.to_string())
+                    })?,
+                    remaining: h.remaining,
+                    change: h.change,
+                })
+            })
+            .collect::<Result<_, DetectError>>()?;
+        let calibration = SequentialCalibration {
+            statistic: self
+                .statistic
+                .parse()
+                .map_err(|e: DetectError| field("sequential.statistic", e.to_string()))?,
+            schedule,
+            hypotheses,
+            threshold: self.threshold,
+            false_alarms_per_hour: self.false_alarms_per_hour,
+            method: self
+                .method
+                .parse()
+                .map_err(|e: DetectError| field("sequential.method", e.to_string()))?,
+            blocks: self.blocks,
+            rearm_blocks: self.rearm_blocks,
+            timing,
+        };
+        calibration.validate()?;
+        Ok(calibration)
     }
 }
 
@@ -265,7 +392,13 @@ impl TryFrom<StoredCalibration> for DetectorCalibration {
                 })
             }
         };
-        Self::new(spec, bogie, calibration, signatures)
+        let timing = calibration.timing;
+        let names = calibration.baseline.names.clone();
+        let checked = Self::new(spec, bogie, calibration, signatures)?;
+        match s.sequential {
+            None => Ok(checked),
+            Some(q) => checked.with_sequential(q.check(timing, &names)?),
+        }
     }
 }
 
@@ -289,6 +422,9 @@ pub struct StoredCalibration {
     /// Fault signatures, if calibrated.
     #[cfg_attr(feature = "serde", serde(default))]
     pub signatures: Option<StoredSignatures>,
+    /// The sequential decision, if calibrated.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sequential: Option<StoredSequential>,
 }
 
 /// [`DetectorSpec`] as stored.
@@ -378,4 +514,72 @@ pub struct StoredSignatures {
     pub healthy: Vec<f64>,
     /// `points[corner][level][indicator]`, corners FL, FR, RL, RR.
     pub points: Vec<Vec<Vec<f64>>>,
+}
+
+/// A [`SequentialCalibration`] as stored (names and timing are the
+/// baseline's and the decision's).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredSequential {
+    /// `hotelling`, `chi2-cusum:K` or `glr`.
+    pub statistic: String,
+    /// Threshold on the statistic.
+    pub threshold: f64,
+    /// Target false alarms per hour.
+    pub false_alarms_per_hour: f64,
+    /// `interpolated` or `exponential-tail:DECAY`.
+    pub method: String,
+    /// Healthy blocks fitted on.
+    pub blocks: usize,
+    /// Blocks below the threshold that clear an alarm.
+    pub rearm_blocks: usize,
+    /// Slowest calibration block, m/s.
+    pub lowest_mps: f64,
+    /// Fastest calibration block, m/s.
+    pub highest_mps: f64,
+    /// Margin beyond the range still calibrated, m/s.
+    pub margin_mps: f64,
+    /// Speed bins.
+    pub bins: Vec<StoredBin>,
+    /// The GLR's hypotheses.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub hypotheses: Vec<StoredHypothesis>,
+}
+
+/// A [`SpeedBin`] as stored.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredBin {
+    /// Mean speed of its blocks, m/s.
+    pub centre_mps: f64,
+    /// Blocks.
+    pub blocks: usize,
+    /// Healthy mean.
+    pub mean: Vec<f64>,
+    /// Covariance, row-major.
+    pub cov: Vec<f64>,
+}
+
+/// A [`FaultHypothesis`] as stored.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredHypothesis {
+    /// `FL`, `FR`, `RL` or `RR`.
+    pub corner: String,
+    /// Remaining damping fraction.
+    pub remaining: f64,
+    /// Change of the mean indicator vector.
+    pub change: Vec<f64>,
 }

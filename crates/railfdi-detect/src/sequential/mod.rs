@@ -91,16 +91,20 @@ pub struct SequentialConfig {
     /// Length of the resampled healthy stream the threshold is fitted on,
     /// blocks.
     pub resampled_blocks: usize,
-    /// Folds of the cross-fitting: each block's increment is computed
-    /// against a schedule fitted on the other folds (>= 2).
+    /// Folds of the cross-fitting: the healthy running is cut into this
+    /// many stretches of time, and each block's increment is computed
+    /// against a schedule fitted on the other stretches (>= 2).
     pub folds: usize,
+    /// Consecutive blocks per run of the moving block bootstrap (>= 1).
+    pub bootstrap_run_blocks: usize,
     /// Seed of the resampling.
     pub seed: u64,
 }
 
 impl Default for SequentialConfig {
     /// The GLR at 0.01 false alarms per hour, default speed bins, two
-    /// blocks to clear, 200 000 resampled blocks, five folds.
+    /// blocks to clear, 200 000 resampled blocks in runs of 5, five
+    /// folds.
     fn default() -> Self {
         Self {
             statistic: Statistic::Glr,
@@ -109,6 +113,7 @@ impl Default for SequentialConfig {
             rearm_blocks: 2,
             resampled_blocks: 200_000,
             folds: 5,
+            bootstrap_run_blocks: 5,
             seed: 0,
         }
     }
@@ -240,14 +245,23 @@ impl SequentialCalibration {
             &increments,
             width,
             config.resampled_blocks,
+            config.bootstrap_run_blocks,
             config.seed,
         );
-        let fit = threshold::fit_threshold(
-            &stream,
-            timing.window_s,
-            rate,
-            config.rearm_blocks,
-        )?;
+        let resampled =
+            threshold::fit_threshold(&stream, timing.window_s, rate, config.rearm_blocks);
+        // the GLR whose statistic never rose on the resampled healthy
+        // stream (every hypothesis far from healthy): its likelihood bound
+        let fit = match (config.statistic, resampled) {
+            (_, Ok(fit)) => fit,
+            (Statistic::Glr, Err(_)) => threshold::ThresholdFit {
+                threshold: threshold::likelihood_bound(hypotheses.len(), timing.window_s, rate),
+                method: ThresholdMethod::LikelihoodBound {
+                    hypotheses: hypotheses.len(),
+                },
+            },
+            (_, Err(e)) => return Err(e),
+        };
         let calibration = Self {
             statistic: config.statistic,
             schedule,

@@ -130,12 +130,14 @@ impl Blocks {
         out
     }
 
-    /// The blocks whose index is not `fold` modulo `folds`, and those that
-    /// are.
+    /// Cuts the blocks into `folds` contiguous stretches of time; returns
+    /// all but stretch `fold`, and that stretch.
     pub(crate) fn split_fold(&self, fold: usize, folds: usize, p: usize) -> (Blocks, Blocks) {
+        let n = self.speed_mps.len();
+        let of = |k: usize| k * folds / n.max(1);
         (
-            self.subset(|k| k % folds != fold, p),
-            self.subset(|k| k % folds == fold, p),
+            self.subset(|k| of(k) != fold, p),
+            self.subset(|k| of(k) == fold, p),
         )
     }
 }

@@ -2,9 +2,12 @@
 //! blocks.
 //!
 //! The blocks are one detector window apart, so they do not overlap and
-//! are treated as independent: the statistic is run over a long stream of
-//! healthy blocks drawn with replacement (their increments, each computed
-//! against a schedule fitted without that block, see
+//! their noise is close to independent; what the healthy baseline gets
+//! wrong at a speed is not, when the vehicle holds that speed for a
+//! while. So the statistic is run over a long stream of healthy blocks
+//! resampled in runs of consecutive blocks (the moving block bootstrap of
+//! their increments, each computed against a schedule fitted without the
+//! stretch of time it belongs to, see
 //! [`super::SequentialCalibration::fit`]), and the number of excursions
 //! (alarms, counted as the monitor counts them) is counted for a grid of
 //! thresholds. The target count is the target rate times the stream's
@@ -39,6 +42,26 @@ pub enum ThresholdMethod {
         /// Threshold increase per factor e fewer excursions.
         decay: f64,
     },
+    /// The GLR's likelihood bound, where the resampled statistic rose too
+    /// seldom for a fit (every hypothesis far from healthy): each hypothesis' CUSUM of a
+    /// log-likelihood ratio, started at 0, reaches `h` before returning to
+    /// 0 with probability at most `e^{−h}` when the healthy whitened vector
+    /// is standard normal (Wald's inequality: `e^S` is a non-negative
+    /// martingale), and a new start happens at most once per block, so
+    /// `h = ln(hypotheses · blocks per hour / target)`.
+    LikelihoodBound {
+        /// Hypotheses of the GLR.
+        hypotheses: usize,
+    },
+}
+
+/// The GLR's likelihood bound: the threshold at which `hypotheses` LLR
+/// CUSUMs over blocks of `block_s` raise at most `per_hour` false alarms
+/// per hour under the healthy model.
+pub(crate) fn likelihood_bound(hypotheses: usize, block_s: f64, per_hour: f64) -> f64 {
+    (hypotheses.max(1) as f64 * 3600.0 / block_s / per_hour)
+        .ln()
+        .max(0.0)
 }
 
 impl std::fmt::Display for ThresholdMethod {
@@ -46,6 +69,9 @@ impl std::fmt::Display for ThresholdMethod {
         match self {
             ThresholdMethod::Interpolated => f.write_str("interpolated"),
             ThresholdMethod::ExponentialTail { decay } => write!(f, "exponential-tail:{decay}"),
+            ThresholdMethod::LikelihoodBound { hypotheses } => {
+                write!(f, "likelihood-bound:{hypotheses}")
+            }
         }
     }
 }
@@ -57,10 +83,16 @@ impl std::str::FromStr for ThresholdMethod {
         let bad = || DetectError::UnknownName {
             what: "threshold method",
             value: s.to_string(),
-            expected: "interpolated or exponential-tail:DECAY (DECAY > 0)",
+            expected: "interpolated, exponential-tail:DECAY (DECAY > 0) or likelihood-bound:N (N >= 1)",
         };
         match s.trim().split_once(':') {
             None if s.trim() == "interpolated" => Ok(ThresholdMethod::Interpolated),
+            Some(("likelihood-bound", n)) => match n.trim().parse::<usize>() {
+                Ok(hypotheses) if hypotheses >= 1 => {
+                    Ok(ThresholdMethod::LikelihoodBound { hypotheses })
+                }
+                _ => Err(bad()),
+            },
             Some(("exponential-tail", d)) => {
                 let decay: f64 = d.trim().parse().map_err(|_| bad())?;
                 if decay.is_finite() && decay > 0.0 {
@@ -81,21 +113,30 @@ pub(crate) struct ThresholdFit {
     pub(crate) method: ThresholdMethod,
 }
 
-/// The statistic over a stream of `length` blocks drawn with replacement
-/// from `increments` (`width` values per block).
+/// The statistic over a stream of `length` blocks resampled from
+/// `increments` (`width` values per block, in time order) by the moving
+/// block bootstrap: runs of `run` consecutive blocks starting at random,
+/// so what persists over neighbouring blocks (a baseline error at a speed
+/// the vehicle holds for a while) persists in the stream too.
 pub(crate) fn resampled_stream(
     statistic: Statistic,
     increments: &[f64],
     width: usize,
     length: usize,
+    run: usize,
     seed: u64,
 ) -> Vec<f64> {
     let blocks = increments.len() / width;
+    let run = run.clamp(1, blocks);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut recursion = Recursion::new(statistic, width);
+    let mut start = 0;
     (0..length)
         .map(|k| {
-            let j = rng.random_range(0..blocks);
+            if k % run == 0 {
+                start = rng.random_range(0..=blocks - run);
+            }
+            let j = start + k % run;
             recursion.step(&increments[j * width..(j + 1) * width], k).0
         })
         .collect()
@@ -160,7 +201,14 @@ pub(crate) fn fit_threshold(
             }
         }
     }
-    let tail: Vec<(f64, f64)> = grid
+    // the tail: beyond the threshold with the most excursions (below it,
+    // excursions merge and the count rises with the threshold)
+    let peak = grid
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, (_, n))| *n)
+        .map_or(0, |(i, _)| i);
+    let tail: Vec<(f64, f64)> = grid[peak..]
         .iter()
         .filter(|(_, n)| (MIN_COUNT..=TAIL_MAX_COUNT).contains(n))
         .map(|(h, n)| (*h, (*n as f64).ln()))
@@ -227,10 +275,41 @@ mod tests {
     }
 
     #[test]
+    fn the_likelihood_bound_holds_for_gaussian_llr_cusums() {
+        // one hypothesis with whitened change 2: increments N(-2, 4); the
+        // bound for 3600 alarms per hour of 1 s blocks (1 per block) is 0,
+        // for 0.36 per hour ln(1e4); the measured rate must not exceed it
+        let mut state = 5u64;
+        let mut gauss = || {
+            let mut u = || {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            };
+            let (a, b) = (u(), u());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        };
+        let increments: Vec<f64> = (0..2_000_000).map(|_| -2.0 + 2.0 * gauss()).collect();
+        let mut r = Recursion::new(Statistic::Glr, 1);
+        let stream: Vec<f64> = increments
+            .iter()
+            .enumerate()
+            .map(|(k, x)| r.step(&[*x], k).0)
+            .collect();
+        let h = likelihood_bound(1, 1.0, 36.0);
+        assert!((h - 100f64.ln()).abs() < 1e-12);
+        let n = excursions(&stream, h, 1) as f64;
+        // bound: 2e6 / 100 = 20 000; the true rate is lower (overshoot)
+        assert!(n <= 20_000.0 && n > 2_000.0, "{n}");
+    }
+
+    #[test]
     fn methods_parse_and_print() {
         for m in [
             ThresholdMethod::Interpolated,
             ThresholdMethod::ExponentialTail { decay: 1.25 },
+            ThresholdMethod::LikelihoodBound { hypotheses: 24 },
         ] {
             assert_eq!(m.to_string().parse::<ThresholdMethod>().expect("parses"), m);
         }
