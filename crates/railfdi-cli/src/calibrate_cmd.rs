@@ -40,9 +40,9 @@ pub(crate) struct Args {
     /// and covariance scheduled on speed: `glr` (likelihood ratio over the
     /// fault signatures: detects and names the damper), `chi2-cusum[:K]`
     /// (CUSUM of Hotelling's T², any change), `hotelling` (T² of each
-    /// block). Per window on the largest |z|: `immediate`,
+    /// block). Per window on the largest |z|: `immediate` (the default),
     /// `persistence:N` or `cusum:D`.
-    #[arg(long, default_value = "glr")]
+    #[arg(long, default_value = "immediate")]
     rule: Decision,
     /// Fault signatures for isolation, simulated at the recording's mean
     /// speed: `identified` (on the track identified from this recording:

@@ -618,3 +618,64 @@ fn identification_needs_a_steady_speed_and_says_what_else_to_do() {
     assert!(o.status.success(), "{:?}", text(&o));
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+/// Speeds of a 30 → 70 → 30 m/s triangle every 300 s, as a scenario's
+/// speed table.
+fn triangle_table(duration_s: f64) -> String {
+    let points: Vec<String> = (0..=(duration_s / 150.0) as usize)
+        .map(|k| format!("[{:.1}, {:.1}]", 150.0 * k as f64, if k % 2 == 0 { 30.0 } else { 70.0 }))
+        .collect();
+    format!("[{}]", points.join(", "))
+}
+
+#[test]
+fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_catches_a_fault_on_a_ramp(
+) {
+    // FRA class 4, 2.5 % noise: 30 min of healthy running over 30-70 m/s
+    // to calibrate; 10 min of healthy running at another speed profile and
+    // seed; a front-right 50 % fault from 50 s during a 30 → 70 m/s ramp
+    let d = dir("sequential");
+    let common = "[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let healthy = format!(
+        "duration_s = 1800.0\nseed = 41\n[speed]\ntable = {}\n{common}",
+        triangle_table(1800.0)
+    );
+    let fault = format!(
+        "duration_s = 120.0\nseed = 43\n[speed]\ntable = [[0.0, 30.0], [120.0, 70.0]]\n{common}[[faults]]\nbogie = \"leading\"\ncorner = \"FR\"\nremaining = 0.5\nonset_s = 50.0\n"
+    );
+    let (_, run, cal) = simulate_and_calibrate(
+        &d,
+        &healthy,
+        &fault,
+        &["--rule", "hotelling", "--signatures", "none"],
+    );
+    let stored = std::fs::read_to_string(&cal).expect("read");
+    assert!(stored.contains("[sequential]") && stored.contains("statistic = \"hotelling\""));
+    let other = d.join("other.toml");
+    std::fs::write(
+        &other,
+        format!(
+            "duration_s = 600.0\nseed = 77\n[speed]\ntable = [[0.0, 50.0], [100.0, 30.0], [250.0, 70.0], [400.0, 40.0], [600.0, 65.0]]\n{common}"
+        ),
+    )
+    .expect("written");
+    let other_csv = d.join("other.csv");
+    assert!(railfdi(&["simulate", "--config", p(&other), "--out", p(&other_csv)])
+        .status
+        .success());
+    let o = railfdi(&["detect", "--input", p(&other_csv), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("0 alarms; 299 blocks"), "{out}");
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let alarms: Vec<f64> = out
+        .lines()
+        .filter_map(|l| l.strip_prefix("alarm at "))
+        .filter_map(|l| l.split(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(alarms.len(), 1, "{out}");
+    assert!(alarms[0] > 50.0 && alarms[0] < 80.0, "{out}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

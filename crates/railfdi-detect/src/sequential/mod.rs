@@ -240,16 +240,27 @@ impl SequentialCalibration {
                 }
             }
         }
-        let stream = threshold::resampled_stream(
-            config.statistic,
-            &increments,
-            width,
-            config.resampled_blocks,
-            config.bootstrap_run_blocks,
-            config.seed,
+        let (stream, tail_max) = match config.statistic {
+            Statistic::Hotelling => (increments.clone(), (increments.len() / 10).max(MIN_COUNT)),
+            _ => (
+                threshold::resampled_stream(
+                    config.statistic,
+                    &increments,
+                    width,
+                    config.resampled_blocks,
+                    config.bootstrap_run_blocks,
+                    config.seed,
+                ),
+                TAIL_MAX_COUNT,
+            ),
+        };
+        let resampled = threshold::fit_threshold(
+            &stream,
+            timing.window_s,
+            rate,
+            config.rearm_blocks,
+            tail_max,
         );
-        let resampled =
-            threshold::fit_threshold(&stream, timing.window_s, rate, config.rearm_blocks);
         // the GLR whose statistic never rose on the resampled healthy
         // stream (every hypothesis far from healthy): its likelihood bound
         let fit = match (config.statistic, resampled) {
@@ -368,7 +379,7 @@ impl SequentialCalibration {
     pub fn summary(&self) -> String {
         let (lo, hi) = self.schedule.range_mps();
         format!(
-            "{} threshold {:.2} for {} false alarms/h ({} from {} healthy blocks, resampled), speeds {lo:.1}-{hi:.1} m/s in {} bins",
+            "{} threshold {:.2} for {} false alarms/h ({}, from {} healthy blocks), speeds {lo:.1}-{hi:.1} m/s in {} bins",
             self.statistic,
             self.threshold,
             self.false_alarms_per_hour,

@@ -17,7 +17,10 @@
 //! in-control run length grows exponentially with the threshold (Lorden;
 //! Siegmund's approximation), so `ln N(h)` is fitted by a straight line
 //! over the thresholds with [`MIN_COUNT`] to [`TAIL_MAX_COUNT`] excursions
-//! and solved for the target.
+//! and solved for the target. Hotelling's `T²` has no memory, so
+//! resampling adds nothing to its tail: its threshold is fitted the same
+//! way on the cross-fitted healthy values themselves, over their upper
+//! tenth (the tail of a χ²-like variable is exponential).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -153,11 +156,16 @@ pub(crate) fn excursions(stream: &[f64], h: f64, rearm: usize) -> usize {
 
 /// The threshold at which `stream` (blocks of `block_s`) raises
 /// `per_hour` excursions per hour.
+///
+/// `tail_max`: the most excursions of a grid point used in the tail fit
+/// ([`TAIL_MAX_COUNT`] for a resampled stream; more for a memoryless
+/// statistic's own healthy values, whose tail resampling cannot extend).
 pub(crate) fn fit_threshold(
     stream: &[f64],
     block_s: f64,
     per_hour: f64,
     rearm: usize,
+    tail_max: usize,
 ) -> Result<ThresholdFit, DetectError> {
     let hours = stream.len() as f64 * block_s / 3600.0;
     let target = per_hour * hours;
@@ -210,13 +218,13 @@ pub(crate) fn fit_threshold(
         .map_or(0, |(i, _)| i);
     let tail: Vec<(f64, f64)> = grid[peak..]
         .iter()
-        .filter(|(_, n)| (MIN_COUNT..=TAIL_MAX_COUNT).contains(n))
+        .filter(|(_, n)| (MIN_COUNT..=tail_max.max(MIN_COUNT)).contains(n))
         .map(|(h, n)| (*h, (*n as f64).ln()))
         .collect();
     if tail.len() < 3 {
         return Err(DetectError::Calibration {
             reason: format!(
-                "the resampled healthy stream has {} thresholds with {MIN_COUNT} to {TAIL_MAX_COUNT} alarms; need 3 for the tail fit (more healthy running or a longer stream)",
+                "the healthy statistic has {} thresholds with {MIN_COUNT} to {tail_max} alarms; need 3 for the tail fit (more healthy running)",
                 tail.len()
             ),
         });
@@ -260,12 +268,12 @@ mod tests {
             })
             .collect();
         // blocks of 1 s: 111 h; 36 per hour is e^{-h} ≈ 0.01 per block
-        let fit = fit_threshold(&stream, 1.0, 36.0, 1).expect("fits");
+        let fit = fit_threshold(&stream, 1.0, 36.0, 1, TAIL_MAX_COUNT).expect("fits");
         assert_eq!(fit.method, ThresholdMethod::Interpolated);
         let exact = -(0.01f64).ln();
         assert!((fit.threshold - exact).abs() < 0.08, "{}", fit.threshold);
         // 0.036 per hour, 1e-5 per block: beyond the stream, extrapolated
-        let fit = fit_threshold(&stream, 1.0, 0.036, 1).expect("fits");
+        let fit = fit_threshold(&stream, 1.0, 0.036, 1, TAIL_MAX_COUNT).expect("fits");
         let ThresholdMethod::ExponentialTail { decay } = fit.method else {
             panic!("{:?}", fit.method)
         };
