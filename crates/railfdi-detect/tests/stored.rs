@@ -8,6 +8,7 @@ use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
     DetectorKind, DetectorSpec, Frame, Rule, Signatures, StoredCalibration,
 };
+use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig};
 use railfdi_vehicle::Bogie;
 use toml::Value;
 
@@ -59,6 +60,15 @@ fn valid() -> DetectorCalibration {
         points,
     )
     .expect("valid signatures");
+    let sequential = SequentialCalibration::fit(
+        &series,
+        Some(&signatures),
+        &SequentialConfig {
+            resampled_blocks: 20_000,
+            ..SequentialConfig::default()
+        },
+    )
+    .expect("fits");
     DetectorCalibration::new(
         spec(),
         Bogie::Trailing,
@@ -68,6 +78,8 @@ fn valid() -> DetectorCalibration {
             source: "synthetic".into(),
         }),
     )
+    .expect("consistent")
+    .with_sequential(sequential)
     .expect("consistent")
 }
 
@@ -95,6 +107,12 @@ fn run_file(text: &str, frames: &[Frame]) -> bool {
         sig.signatures
             .isolate_after(&series, first.time_s)
             .expect("same indicators");
+    }
+    if let Some(monitor) = checked.sequential_monitor() {
+        monitor
+            .expect("checked")
+            .scan(&series)
+            .expect("the detector the file names");
     }
     true
 }
@@ -185,6 +203,7 @@ fn a_valid_file_round_trips_with_its_window() {
     let c = valid();
     let text = toml::to_string(&c.to_stored()).expect("serialises");
     assert!(text.contains("window_s = 1.5"), "{text}");
+    assert!(text.contains("[sequential]") && text.contains("statistic = \"glr\""));
     let back: StoredCalibration = toml::from_str(&text).expect("parses");
     assert_eq!(DetectorCalibration::try_from(back).expect("valid"), c);
     assert!(run_file(&text, &frames(2_000)));
