@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use railfdi_detect::sequential::Statistic;
 use railfdi_detect::Rule;
 use railfdi_eval::compare::write_report;
 use railfdi_eval::suite::{
@@ -53,6 +54,14 @@ pub(crate) struct Args {
     /// Alarm rule of every detector: immediate, persistence:N or cusum:D.
     #[arg(long, default_value = "immediate")]
     rule: Rule,
+    /// A sequential statistic that decides instead of --rule: `hotelling`,
+    /// `chi2-cusum[:K]` or `glr` (with the blind signatures), its speed
+    /// schedule and threshold fitted on the same healthy running.
+    #[arg(long)]
+    sequential: Option<Statistic>,
+    /// Length of each run, s (the fault starts at 5 s).
+    #[arg(long, default_value_t = 20.0)]
+    run_seconds: f64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -84,6 +93,8 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         seed: args.seed,
         calibration,
         rule: args.rule,
+        sequential: args.sequential,
+        run_s: args.run_seconds,
         ..SuiteConfig::default()
     };
     config.check()?;

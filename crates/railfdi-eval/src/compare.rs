@@ -297,7 +297,7 @@ fn setup_section(result: &SuiteResult) -> String {
         md,
         "# Detector comparison\n\n{} runs ({} faulty, {} healthy) of {} s over {} conditions: speeds {:?} m/s, spectra {}, dampers {}; \
          faults on either bogie at {:?} remaining from {} s; sensor noise 0-{:.1} % of peak; manufacturing spread ±{:.0} %. \
-         Thresholds for {} false alarms/h from {} s of healthy running per condition; calibration mode: {}; alarm rule: {:?}; isolation from signatures simulated on the nominal vehicle per condition. \
+         Thresholds for {} false alarms/h from {} s of healthy running per condition; calibration mode: {}; alarm rule: {}; isolation from signatures simulated on the nominal vehicle per condition. \
          Consistent track input (SPEC §3).\n",
         result.runs.len(),
         faulty,
@@ -317,7 +317,10 @@ fn setup_section(result: &SuiteResult) -> String {
             CalibrationMode::Fleet => "fleet (one baseline and threshold from many healthy vehicles with their own spread)".to_string(),
             CalibrationMode::Vehicle { healthy_s } => format!("vehicle (each vehicle's own healthy mean from {healthy_s} s of its running; noise scale and threshold of the nominal vehicle)"),
         },
-        c.rule
+        match c.sequential {
+            Some(st) => format!("sequential {st} on one block per window (healthy mean and covariance scheduled on speed, threshold from the resampled in-control run length)"),
+            None => format!("{:?}", c.rule),
+        }
     );
     md
 }

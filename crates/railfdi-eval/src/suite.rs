@@ -22,6 +22,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use railfdi_detect::sequential::{
+    SequentialCalibration, SequentialConfig, SequentialEvent, Statistic,
+};
 use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
     IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
@@ -111,6 +114,11 @@ pub struct SuiteConfig {
     pub calibration: CalibrationMode,
     /// Alarm rule of every detector.
     pub rule: Rule,
+    /// A sequential statistic ([`railfdi_detect::sequential`]) that decides
+    /// instead of the rule: fitted on the same healthy running as the
+    /// rule's threshold (the GLR with the blind signatures), rebased on
+    /// each vehicle's own healthy running in [`CalibrationMode::Vehicle`].
+    pub sequential: Option<Statistic>,
 }
 
 /// How the suite calibrates the detector of each run.
@@ -151,6 +159,7 @@ impl Default for SuiteConfig {
             seed: 1,
             calibration: CalibrationMode::Vehicle { healthy_s: 60.0 },
             rule: Rule::Immediate,
+            sequential: None,
         }
     }
 }
@@ -305,6 +314,10 @@ struct Calibrated {
     /// Simulated on the track identified from the nominal vehicle's
     /// healthy running (what a user has).
     blind: [Signatures; 2],
+    /// The sequential decision, if the suite uses one: from the fleet's
+    /// healthy running in [`CalibrationMode::Fleet`], else the nominal
+    /// vehicle's.
+    sequential: Option<[SequentialCalibration; 2]>,
 }
 
 /// A damper fault of a run.
@@ -558,6 +571,37 @@ fn calibrate(
                 let series = make()?.run(&nominal_run[b]);
                 Calibration::fit(&series, config.rule, config.false_alarms_per_hour)
             };
+            let blind = [
+                blind_runs[0].signatures(&make)?,
+                blind_runs[1].signatures(&make)?,
+            ];
+            let sequential = match config.sequential {
+                None => None,
+                Some(statistic) => {
+                    let fit = |b: usize| -> Result<SequentialCalibration, DetectError> {
+                        let series = match config.calibration {
+                            CalibrationMode::Vehicle { .. } => make()?.run(&nominal_run[b]),
+                            CalibrationMode::Fleet => {
+                                let mut series = make()?.run(&healthy[0][b]);
+                                for piece in &healthy[1..] {
+                                    series.append(&make()?.run(&piece[b]))?;
+                                }
+                                series
+                            }
+                        };
+                        SequentialCalibration::fit(
+                            &series,
+                            Some(&blind[b]),
+                            &SequentialConfig {
+                                statistic,
+                                false_alarms_per_hour: config.false_alarms_per_hour,
+                                ..SequentialConfig::default()
+                            },
+                        )
+                    };
+                    Some([fit(0)?, fit(1)?])
+                }
+            };
             Ok(Calibrated {
                 fleet: [cal(0)?, cal(1)?],
                 nominal: [nominal(0)?, nominal(1)?],
@@ -565,10 +609,8 @@ fn calibrate(
                     sig_runs[0].signatures(&make)?,
                     sig_runs[1].signatures(&make)?,
                 ],
-                blind: [
-                    blind_runs[0].signatures(&make)?,
-                    blind_runs[1].signatures(&make)?,
-                ],
+                blind,
+                sequential,
             })
         })
         .collect()
@@ -641,21 +683,43 @@ struct Scored {
     isolated: Option<CornerLevel>,
 }
 
+/// Alarm times of a series: from the sequential decision if there is one,
+/// else from the per-window rule's monitor (one alarm per excursion either
+/// way).
+fn alarm_times(
+    series: &IndicatorSeries,
+    calibration: &Calibration,
+    sequential: Option<&SequentialCalibration>,
+) -> Result<Vec<f64>, EvalError> {
+    Ok(match sequential {
+        Some(q) => q
+            .monitor()?
+            .scan(series)?
+            .into_iter()
+            .filter_map(|e| match e {
+                SequentialEvent::Alarm(a) => Some(a.time_s),
+                _ => None,
+            })
+            .collect(),
+        None => Monitor::new(calibration.clone())?
+            .scan(series)?
+            .into_iter()
+            .map(|a| a.time_s)
+            .collect(),
+    })
+}
+
 fn score_one(
     config: &SuiteConfig,
     series: &IndicatorSeries,
     calibration: &Calibration,
+    sequential: Option<&SequentialCalibration>,
     signatures: &Signatures,
 ) -> Result<Scored, EvalError> {
-    // one alarm per excursion: the monitor re-arms after a window below
-    // the threshold (the calibration's timing)
-    let alarms = Monitor::new(calibration.clone())?.scan(series)?;
+    let alarms = alarm_times(series, calibration, sequential)?;
     let onset = config.onset_s;
-    let early_alarms = alarms.iter().filter(|a| a.time_s < onset).count();
-    let delay_s = alarms
-        .iter()
-        .find(|a| a.time_s >= onset)
-        .map(|a| a.time_s - onset);
+    let early_alarms = alarms.iter().filter(|t| **t < onset).count();
+    let delay_s = alarms.iter().find(|t| **t >= onset).map(|t| t - onset);
     let from = onset + series.timing.settle_s();
     let mut score = 0.0f64;
     for r in 0..series.len() {
@@ -747,11 +811,19 @@ pub fn run_suite(
                 for (vi, v) in variants.iter().enumerate() {
                     let series = v.build()?.run(&frames[b]);
                     let cal = &calibrated[run.condition][vi];
-                    let calibration = match &own {
+                    let own_series = match &own {
+                        Some(own) => Some(v.build()?.run(&own[b])),
+                        None => None,
+                    };
+                    let sequential = match (&cal.sequential, &own_series) {
+                        (Some(q), Some(own)) => Some(q[b].rebased(own)?),
+                        (Some(q), None) => Some(q[b].clone()),
+                        (None, _) => None,
+                    };
+                    let calibration = match &own_series {
                         Some(own) => {
                             let mut c = cal.nominal[b].clone();
-                            let (mean, rows) =
-                                v.build()?.run(&own[b]).mean_between(0.0, f64::INFINITY);
+                            let (mean, rows) = own.mean_between(0.0, f64::INFINITY);
                             if rows == 0 {
                                 return Err(EvalError::Setting {
                                     field: "calibration",
@@ -764,7 +836,13 @@ pub fn run_suite(
                         }
                         None => cal.fleet[b].clone(),
                     };
-                    let scored = score_one(config, &series, &calibration, &cal.signatures[b])?;
+                    let scored = score_one(
+                        config,
+                        &series,
+                        &calibration,
+                        sequential.as_ref(),
+                        &cal.signatures[b],
+                    )?;
                     let isolated_blind =
                         cal.blind[b]
                             .isolate_after(&series, config.onset_s)?
@@ -775,7 +853,13 @@ pub fn run_suite(
                     let reference = match reference[run.condition] {
                         Some(r) if r != run.condition => {
                             let rc = &calibrated[r][vi];
-                            let s = score_one(config, &series, &rc.fleet[b], &rc.signatures[b])?;
+                            let s = score_one(
+                                config,
+                                &series,
+                                &rc.fleet[b],
+                                None,
+                                &rc.signatures[b],
+                            )?;
                             Some(ReferenceOutcome {
                                 alarms: s.alarms,
                                 early_alarms: s.early_alarms,
@@ -818,6 +902,9 @@ pub fn run_suite(
             per_variant
                 .iter()
                 .map(|c| {
+                    if let Some(q) = &c.sequential {
+                        return [q[0].threshold, q[1].threshold];
+                    }
                     let used = match config.calibration {
                         CalibrationMode::Fleet => &c.fleet,
                         CalibrationMode::Vehicle { .. } => &c.nominal,

@@ -95,7 +95,11 @@ pub struct SequentialConfig {
     /// many stretches of time, and each block's increment is computed
     /// against a schedule fitted on the other stretches (>= 2).
     pub folds: usize,
-    /// Consecutive blocks per run of the moving block bootstrap (>= 1).
+    /// Consecutive blocks per run of the moving block bootstrap (>= 1;
+    /// 1 resamples blocks independently). Longer runs keep what persists
+    /// over neighbouring blocks, but a short healthy record then has few
+    /// distinct runs and the tail of the resampled statistic cannot
+    /// reach beyond them.
     pub bootstrap_run_blocks: usize,
     /// Seed of the resampling.
     pub seed: u64,
@@ -103,7 +107,7 @@ pub struct SequentialConfig {
 
 impl Default for SequentialConfig {
     /// The GLR at 0.01 false alarms per hour, default speed bins, two
-    /// blocks to clear, 200 000 resampled blocks in runs of 5, five
+    /// blocks to clear, 200 000 resampled blocks one at a time, five
     /// folds.
     fn default() -> Self {
         Self {
@@ -113,7 +117,7 @@ impl Default for SequentialConfig {
             rearm_blocks: 2,
             resampled_blocks: 200_000,
             folds: 5,
-            bootstrap_run_blocks: 5,
+            bootstrap_run_blocks: 1,
             seed: 0,
         }
     }
@@ -240,27 +244,29 @@ impl SequentialCalibration {
                 }
             }
         }
-        let (stream, tail_max) = match config.statistic {
-            Statistic::Hotelling => (increments.clone(), (increments.len() / 10).max(MIN_COUNT)),
-            _ => (
-                threshold::resampled_stream(
+        let resampled = match config.statistic {
+            Statistic::Hotelling => threshold::exceedance_threshold(
+                &increments,
+                rate * timing.window_s / 3600.0,
+            ),
+            _ => {
+                let stream = threshold::resampled_stream(
                     config.statistic,
                     &increments,
                     width,
                     config.resampled_blocks,
                     config.bootstrap_run_blocks,
                     config.seed,
-                ),
-                TAIL_MAX_COUNT,
-            ),
+                );
+                threshold::fit_threshold(
+                    &stream,
+                    timing.window_s,
+                    rate,
+                    config.rearm_blocks,
+                    TAIL_MAX_COUNT,
+                )
+            }
         };
-        let resampled = threshold::fit_threshold(
-            &stream,
-            timing.window_s,
-            rate,
-            config.rearm_blocks,
-            tail_max,
-        );
         // the GLR whose statistic never rose on the resampled healthy
         // stream (every hypothesis far from healthy): its likelihood bound
         let fit = match (config.statistic, resampled) {

@@ -153,7 +153,9 @@ fn the_glr_detects_and_isolates_a_persistent_shift_with_one_alarm() {
     let found = alarms(&events);
     assert_eq!(found.len(), 1, "{events:?}");
     let a = found[0];
-    assert!(a.time_s > 601.0 && a.time_s < 606.0, "{a:?}");
+    // the matching hypothesis gains |w|²/2 ≈ 1.7 a block against a
+    // threshold near 13 for 0.01 per hour: about 8 blocks
+    assert!(a.time_s > 601.0 && a.time_s <= 611.0, "{a:?}");
     let (corner, remaining) = a.fault.expect("the GLR names a damper");
     assert_eq!(corner, Corner::RearLeft);
     assert!((remaining - 0.5).abs() <= 0.125, "{remaining}");

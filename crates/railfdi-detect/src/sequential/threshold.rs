@@ -2,13 +2,13 @@
 //! blocks.
 //!
 //! The blocks are one detector window apart, so they do not overlap and
-//! their noise is close to independent; what the healthy baseline gets
-//! wrong at a speed is not, when the vehicle holds that speed for a
-//! while. So the statistic is run over a long stream of healthy blocks
-//! resampled in runs of consecutive blocks (the moving block bootstrap of
-//! their increments, each computed against a schedule fitted without the
-//! stretch of time it belongs to, see
-//! [`super::SequentialCalibration::fit`]), and the number of excursions
+//! their noise is close to independent. The statistic is run over a long
+//! stream of healthy blocks resampled with replacement (their increments,
+//! each computed against a schedule fitted without the stretch of time it
+//! belongs to, see [`super::SequentialCalibration::fit`], so the
+//! baseline's own estimation error is in them; optionally in runs of
+//! consecutive blocks, the moving block bootstrap, to keep what persists
+//! over neighbouring blocks), and the number of excursions
 //! (alarms, counted as the monitor counts them) is counted for a grid of
 //! thresholds. The target count is the target rate times the stream's
 //! duration. Where the stream holds at least [`MIN_COUNT`] excursions at
@@ -18,9 +18,12 @@
 //! Siegmund's approximation), so `ln N(h)` is fitted by a straight line
 //! over the thresholds with [`MIN_COUNT`] to [`TAIL_MAX_COUNT`] excursions
 //! and solved for the target. Hotelling's `T²` has no memory, so
-//! resampling adds nothing to its tail: its threshold is fitted the same
-//! way on the cross-fitted healthy values themselves, over their upper
-//! tenth (the tail of a χ²-like variable is exponential).
+//! resampling adds nothing to its tail: its threshold is the quantile of
+//! the cross-fitted healthy values at the target probability per block,
+//! empirical where at least [`MIN_COUNT`] values lie above it, otherwise
+//! extrapolated along an exponential tail fitted to the upper 30 % of the
+//! values (the tail of a χ²-like variable is exponential)
+//! ([`exceedance_threshold`]).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -109,6 +112,51 @@ impl std::str::FromStr for ThresholdMethod {
     }
 }
 
+/// The threshold exceeded by a share `p` of `values` (independent blocks):
+/// the empirical quantile where at least [`MIN_COUNT`] values lie above it;
+/// otherwise extrapolated along `ln P(x > h) = a − h / decay`, fitted by
+/// least squares to the upper 30 % of the values (at least [`MIN_COUNT`]).
+pub(crate) fn exceedance_threshold(values: &[f64], p: f64) -> Result<ThresholdFit, DetectError> {
+    let n = values.len();
+    if n < 2 * MIN_COUNT {
+        return Err(DetectError::Calibration {
+            reason: format!("{n} healthy blocks; need at least {}", 2 * MIN_COUNT),
+        });
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let above = p * n as f64;
+    if above >= MIN_COUNT as f64 {
+        let k = (above.floor() as usize).min(n - 1);
+        return Ok(ThresholdFit {
+            threshold: sorted[k],
+            method: ThresholdMethod::Interpolated,
+        });
+    }
+    let m = ((0.3 * n as f64) as usize).max(MIN_COUNT).min(n - 1);
+    // rank i (1-based) of the i-th largest: P(x > sorted[i-1]) ≈ (i - 0.5)/n
+    let pts: Vec<(f64, f64)> = (1..=m)
+        .map(|i| (sorted[i - 1], ((i as f64 - 0.5) / n as f64).ln()))
+        .collect();
+    let k = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / k, b + y / k));
+    let sxx: f64 = pts.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let slope = sxy / sxx;
+    if !(slope < 0.0 && slope.is_finite()) {
+        return Err(DetectError::Calibration {
+            reason: "the healthy statistic's upper tail does not fall; cannot place a threshold"
+                .into(),
+        });
+    }
+    Ok(ThresholdFit {
+        threshold: mx + (p.ln() - my) / slope,
+        method: ThresholdMethod::ExponentialTail { decay: -1.0 / slope },
+    })
+}
+
 /// A fitted threshold.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ThresholdFit {
@@ -157,9 +205,7 @@ pub(crate) fn excursions(stream: &[f64], h: f64, rearm: usize) -> usize {
 /// The threshold at which `stream` (blocks of `block_s`) raises
 /// `per_hour` excursions per hour.
 ///
-/// `tail_max`: the most excursions of a grid point used in the tail fit
-/// ([`TAIL_MAX_COUNT`] for a resampled stream; more for a memoryless
-/// statistic's own healthy values, whose tail resampling cannot extend).
+/// `tail_max`: the most excursions of a grid point used in the tail fit.
 pub(crate) fn fit_threshold(
     stream: &[f64],
     block_s: f64,
@@ -310,6 +356,26 @@ mod tests {
         let n = excursions(&stream, h, 1) as f64;
         // bound: 2e6 / 100 = 20 000; the true rate is lower (overshoot)
         assert!(n <= 20_000.0 && n > 2_000.0, "{n}");
+    }
+
+    #[test]
+    fn the_exceedance_tail_of_exponential_values_is_found() {
+        let mut state = 3u64;
+        let values: Vec<f64> = (0..2000)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                -(((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64).ln()
+            })
+            .collect();
+        // 1 % of 2000 is 20 values: empirical
+        let fit = exceedance_threshold(&values, 0.01).expect("fits");
+        assert_eq!(fit.method, ThresholdMethod::Interpolated);
+        assert!((fit.threshold - 100f64.ln()).abs() < 0.3, "{}", fit.threshold);
+        // 1e-6: extrapolated, exact ln(1e6) = 13.8
+        let fit = exceedance_threshold(&values, 1e-6).expect("fits");
+        assert!((fit.threshold - 1e6f64.ln()).abs() < 1.5, "{:?}", fit);
     }
 
     #[test]
