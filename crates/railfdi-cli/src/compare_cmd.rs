@@ -59,9 +59,12 @@ pub(crate) struct Args {
     /// schedule and threshold fitted on the same healthy running.
     #[arg(long)]
     sequential: Option<Statistic>,
-    /// Length of each run, s (the fault starts at 5 s).
+    /// Length of each faulty run, s (the fault starts at 5 s).
     #[arg(long, default_value_t = 20.0)]
     run_seconds: f64,
+    /// Length of each healthy run, s (where false alarms are counted).
+    #[arg(long, default_value_t = 120.0)]
+    healthy_run_seconds: f64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -95,6 +98,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         rule: args.rule,
         sequential: args.sequential,
         run_s: args.run_seconds,
+        healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()
     };
     config.check()?;

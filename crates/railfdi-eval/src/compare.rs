@@ -24,6 +24,10 @@ pub struct LevelScore {
     pub detection_rate: f64,
     /// Mean delay of the detected, s.
     pub mean_delay_s: Option<f64>,
+    /// Median delay of the detected, s.
+    pub median_delay_s: Option<f64>,
+    /// Share detected within 30 s of the onset.
+    pub detected_within_30_s: f64,
     /// Share isolated to the right damper.
     pub isolation_accuracy: f64,
     /// Mean |estimated − true remaining| where isolated right.
@@ -46,6 +50,10 @@ pub struct VariantScore {
     pub false_alarms_per_hour: f64,
     /// Hours of healthy running behind that rate.
     pub healthy_hours: f64,
+    /// False alarms counted in those hours.
+    pub false_alarms: usize,
+    /// 95 % interval of the rate (exact Poisson), per hour.
+    pub false_alarm_interval: (f64, f64),
     /// Per fault level.
     pub levels: Vec<LevelScore>,
     /// 50 % faults: `confusion[true][isolated]`, corners FL, FR, RL, RR.
@@ -94,7 +102,7 @@ fn monitored_hours(result: &SuiteResult, o: &Outcome) -> f64 {
     if o.fault.is_some() {
         (c.onset_s - window).max(0.0) / 3600.0
     } else {
-        (c.run_s - window).max(0.0) / 3600.0
+        (c.healthy_run_s - window).max(0.0) / 3600.0
     }
 }
 
@@ -150,6 +158,21 @@ fn blind_end_to_end(o: &Outcome) -> bool {
         }
 }
 
+/// Median of `x` (`None` when empty).
+fn median(x: &[f64]) -> Option<f64> {
+    if x.is_empty() {
+        return None;
+    }
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
 /// Scores every detector.
 pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
     result
@@ -192,6 +215,9 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                         detection_rate: delays.len() as f64 / n,
                         mean_delay_s: (!delays.is_empty())
                             .then(|| delays.iter().sum::<f64>() / delays.len() as f64),
+                        median_delay_s: median(&delays),
+                        detected_within_30_s: delays.iter().filter(|d| **d <= 30.0).count() as f64
+                            / n,
                         isolation_accuracy: right.len() as f64 / n,
                         severity_mae: (!right.is_empty()).then(|| {
                             right
@@ -217,6 +243,11 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                     f64::NAN
                 },
                 healthy_hours: hours,
+                false_alarms: alarms,
+                false_alarm_interval: {
+                    let (lo, hi) = railfdi_detect::sequential::poisson_interval(alarms, 0.95);
+                    (lo / hours, hi / hours)
+                },
                 levels,
                 confusion,
             }
@@ -295,14 +326,15 @@ fn setup_section(result: &SuiteResult) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Detector comparison\n\n{} runs ({} faulty, {} healthy) of {} s over {} conditions: speeds {:?} m/s, spectra {}, dampers {}; \
+        "# Detector comparison\n\n{} runs ({} faulty of {} s, {} healthy of {} s) over {} conditions: speeds {:?} m/s, spectra {}, dampers {}; \
          faults on either bogie at {:?} remaining from {} s; sensor noise 0-{:.1} % of peak; manufacturing spread ±{:.0} %. \
          Thresholds for {} false alarms/h from {} s of healthy running per condition; calibration mode: {}; alarm rule: {}; isolation from signatures simulated on the nominal vehicle per condition. \
          Consistent track input (SPEC §3).\n",
         result.runs.len(),
         faulty,
-        result.runs.len() - faulty,
         c.run_s,
+        result.runs.len() - faulty,
+        c.healthy_run_s,
         result.conditions.len(),
         c.speeds_mps,
         joined(&c.spectra),
@@ -332,16 +364,25 @@ fn over_levels(s: &VariantScore, f: &dyn Fn(&LevelScore) -> f64) -> f64 {
 }
 
 fn summary_section(scores: &[VariantScore]) -> String {
-    let mut md = String::from("## Summary\n\nIsolation with signatures simulated on each condition's true track is an upper bound; blind signatures are simulated on the track identified from a healthy recording (what a user has); end to end = detected, right damper and remaining damping within 0.15.\n\n| detector | false alarms/h | detection (all levels) | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("## Summary\n\nIsolation with signatures simulated on each condition's true track is an upper bound; blind signatures are simulated on the track identified from a healthy recording (what a user has); end to end = detected, right damper and remaining damping within 0.15.\n\n| detector | false alarms/h (95 % interval; count in hours) | detection (all levels) | 50 %: within 30 s, median delay | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for s in scores {
         let half = s.levels.iter().find(|l| l.level == 0.5);
         let _ = writeln!(
             md,
-            "| {} | {:.2} ({:.1} h) | {} | {} | {} | {} | {} | {} |",
+            "| {} | {:.2} ({:.2}-{:.2}; {} in {:.1} h) | {} | {} | {} | {} | {} | {} | {} |",
             s.name,
             s.false_alarms_per_hour,
+            s.false_alarm_interval.0,
+            s.false_alarm_interval.1,
+            s.false_alarms,
             s.healthy_hours,
             pct(over_levels(s, &|l| l.detection_rate)),
+            half.map_or("–".into(), |l| format!(
+                "{}, {}",
+                pct(l.detected_within_30_s),
+                l.median_delay_s
+                    .map_or("–".into(), |d| format!("{d:.1} s"))
+            )),
             half.map_or("–".into(), |l| pct(l.isolation_accuracy)),
             pct(over_levels(s, &|l| l.isolation_accuracy)),
             half.map_or("–".into(), |l| format!("{:.3}", l.auc)),
@@ -811,4 +852,16 @@ fn failures(result: &SuiteResult, scores: &[VariantScore]) -> String {
         );
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn medians() {
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
+    }
 }

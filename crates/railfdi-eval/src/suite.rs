@@ -100,8 +100,12 @@ pub struct SuiteConfig {
     pub spread: f64,
     /// Healthy running per condition for the thresholds, s.
     pub calibration_s: f64,
-    /// Length of each run, s.
+    /// Length of each faulty run, s.
     pub run_s: f64,
+    /// Length of each healthy run, s (>= `run_s`): healthy running is
+    /// where the false-alarm rate is measured, and longer runs give it more
+    /// hours for little simulation.
+    pub healthy_run_s: f64,
     /// Fault onset, s.
     pub onset_s: f64,
     /// Target false alarms per hour.
@@ -153,6 +157,7 @@ impl Default for SuiteConfig {
             spread: 0.05,
             calibration_s: 300.0,
             run_s: 20.0,
+            healthy_run_s: 120.0,
             onset_s: 5.0,
             false_alarms_per_hour: 0.01,
             reference_speed_mps: 50.0,
@@ -235,6 +240,15 @@ impl SuiteConfig {
                 format!(
                     "the onset {} s must leave more than {settle} s of the {} s run",
                     self.onset_s, self.run_s
+                ),
+            );
+        }
+        if !(self.healthy_run_s.is_finite() && self.healthy_run_s >= self.run_s) {
+            return bad(
+                "healthy_run_s",
+                format!(
+                    "healthy runs of {} s must be at least as long as the {} s runs",
+                    self.healthy_run_s, self.run_s
                 ),
             );
         }
@@ -527,7 +541,7 @@ fn calibrate(
                 stiffness,
                 damping,
             };
-            simulate_run(config, condition, &spec)
+            simulate_for(config, condition, &spec, config.run_s, spec.seed)
         })
         .collect::<Result<_, _>>()?;
     let nominal_run = Scenario {
@@ -641,7 +655,11 @@ fn simulate_run(
     condition: &Condition,
     run: &RunSpec,
 ) -> Result<[Vec<Frame>; 2], EvalError> {
-    simulate_for(config, condition, run, config.run_s, run.seed)
+    let duration_s = match run.fault {
+        Some(_) => config.run_s,
+        None => config.healthy_run_s,
+    };
+    simulate_for(config, condition, run, duration_s, run.seed)
 }
 
 fn simulate_for(

@@ -67,7 +67,7 @@ mod threshold;
 pub use monitor::{SequentialAlarm, SequentialEvent, SequentialMonitor};
 pub use schedule::{Blocks, ScheduleConfig, SpeedBin, SpeedSchedule};
 pub use statistic::{FaultHypothesis, Statistic};
-pub use threshold::{ThresholdMethod, MIN_COUNT, TAIL_MAX_COUNT};
+pub use threshold::{poisson_interval, ThresholdMethod, MIN_COUNT, TAIL_MAX_COUNT};
 
 use statistic::Kernel;
 
@@ -86,14 +86,18 @@ pub struct SequentialConfig {
     /// Speed bins of the baseline.
     pub schedule: ScheduleConfig,
     /// Blocks the statistic must stay at or below the threshold before an
-    /// alarm clears and the next can be raised (>= 1).
+    /// alarm clears and the next can be raised (>= 1): a fault whose
+    /// evidence dips below the threshold now and then (at a speed where it
+    /// shows less) keeps one standing alarm, and false alarms close
+    /// together count as one.
     pub rearm_blocks: usize,
     /// Length of the resampled healthy stream the threshold is fitted on,
     /// blocks.
     pub resampled_blocks: usize,
-    /// Folds of the cross-fitting: the healthy running is cut into this
-    /// many stretches of time, and each block's increment is computed
-    /// against a schedule fitted on the other stretches (>= 2).
+    /// Folds of the cross-fitting: the blocks are dealt into this many
+    /// folds in turn, and each block's increment is computed against a
+    /// schedule fitted on the other folds (>= 2), so the threshold carries
+    /// the schedule's estimation error.
     pub folds: usize,
     /// Consecutive blocks per run of the moving block bootstrap (>= 1;
     /// 1 resamples blocks independently). Longer runs keep what persists
@@ -106,15 +110,15 @@ pub struct SequentialConfig {
 }
 
 impl Default for SequentialConfig {
-    /// The GLR at 0.01 false alarms per hour, default speed bins, two
-    /// blocks to clear, 200 000 resampled blocks one at a time, five
+    /// The GLR at 0.01 false alarms per hour, default speed bins, 30
+    /// blocks (a minute of 2 s windows) to clear, 200 000 resampled blocks one at a time, five
     /// folds.
     fn default() -> Self {
         Self {
             statistic: Statistic::Glr,
             false_alarms_per_hour: 0.01,
             schedule: ScheduleConfig::default(),
-            rearm_blocks: 2,
+            rearm_blocks: 30,
             resampled_blocks: 200_000,
             folds: 5,
             bootstrap_run_blocks: 1,
@@ -245,10 +249,20 @@ impl SequentialCalibration {
             }
         }
         let resampled = match config.statistic {
-            Statistic::Hotelling => threshold::exceedance_threshold(
+            // no memory: resampling adds nothing to the tail; the
+            // excursions of the cross-fitted values in time order (so
+            // exceedances that cluster count once, as the monitor counts
+            // them), else their exceedance tail
+            Statistic::Hotelling => threshold::fit_threshold(
                 &increments,
-                rate * timing.window_s / 3600.0,
-            ),
+                timing.window_s,
+                rate,
+                config.rearm_blocks,
+                (increments.len() / 5).max(3 * MIN_COUNT),
+            )
+            .or_else(|_| {
+                threshold::exceedance_threshold(&increments, rate * timing.window_s / 3600.0)
+            }),
             _ => {
                 let stream = threshold::resampled_stream(
                     config.statistic,

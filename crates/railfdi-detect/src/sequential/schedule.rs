@@ -130,14 +130,13 @@ impl Blocks {
         out
     }
 
-    /// Cuts the blocks into `folds` contiguous stretches of time; returns
-    /// all but stretch `fold`, and that stretch.
+    /// Deals the blocks into `folds` folds in turn (block `k` to fold
+    /// `k mod folds`, so every fold spans the whole record and its speeds);
+    /// returns all but fold `fold`, and that fold.
     pub(crate) fn split_fold(&self, fold: usize, folds: usize, p: usize) -> (Blocks, Blocks) {
-        let n = self.speed_mps.len();
-        let of = |k: usize| k * folds / n.max(1);
         (
-            self.subset(|k| of(k) != fold, p),
-            self.subset(|k| of(k) == fold, p),
+            self.subset(|k| k % folds != fold, p),
+            self.subset(|k| k % folds == fold, p),
         )
     }
 }

@@ -89,9 +89,12 @@ fn the_false_alarm_count_on_independent_data_is_poisson_at_the_target() {
         Statistic::ChiSquareCusum { allowance: 1.0 },
         Statistic::Glr,
     ] {
+        // a re-arm of 2 blocks: a minute's (the default) would merge
+        // alarms a minute apart, the target's own spacing
         let config = SequentialConfig {
             statistic,
             false_alarms_per_hour: 60.0,
+            rearm_blocks: 2,
             ..SequentialConfig::default()
         };
         let cal = SequentialCalibration::fit(&series(36_000, 1, [0.0; P], 0), Some(&sig), &config)
@@ -189,8 +192,8 @@ fn a_standing_alarm_clears_after_the_fault_goes() {
         .collect();
     assert_eq!(kinds, vec!["alarm", "cleared"]);
     assert!((events[0].time_s() - 101.0).abs() < 1e-9);
-    // cleared after the re-arm blocks below the threshold
-    assert!((events[1].time_s() - 152.0).abs() < 1e-9, "{events:?}");
+    // cleared after the 30 re-arm blocks below the threshold
+    assert!((events[1].time_s() - 180.0).abs() < 1e-9, "{events:?}");
 }
 
 #[test]

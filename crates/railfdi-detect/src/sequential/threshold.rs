@@ -4,8 +4,7 @@
 //! The blocks are one detector window apart, so they do not overlap and
 //! their noise is close to independent. The statistic is run over a long
 //! stream of healthy blocks resampled with replacement (their increments,
-//! each computed against a schedule fitted without the stretch of time it
-//! belongs to, see [`super::SequentialCalibration::fit`], so the
+//! each computed against a schedule fitted without its fold, see [`super::SequentialCalibration::fit`], so the
 //! baseline's own estimation error is in them; optionally in runs of
 //! consecutive blocks, the moving block bootstrap, to keep what persists
 //! over neighbouring blocks), and the number of excursions
@@ -18,11 +17,12 @@
 //! Siegmund's approximation), so `ln N(h)` is fitted by a straight line
 //! over the thresholds with [`MIN_COUNT`] to [`TAIL_MAX_COUNT`] excursions
 //! and solved for the target. Hotelling's `T²` has no memory, so
-//! resampling adds nothing to its tail: its threshold is the quantile of
-//! the cross-fitted healthy values at the target probability per block,
-//! empirical where at least [`MIN_COUNT`] values lie above it, otherwise
-//! extrapolated along an exponential tail fitted to the upper 30 % of the
-//! values (the tail of a χ²-like variable is exponential)
+//! resampling adds nothing to its tail: its excursions are counted the
+//! same way on the cross-fitted healthy values in time order (over up to a
+//! fifth of them for the tail), or, where too few are left for the fit,
+//! its threshold is the quantile of those values at the target
+//! probability per block, extrapolated along an exponential tail fitted to
+//! their upper 30 % (the tail of a χ²-like variable is exponential)
 //! ([`exceedance_threshold`]).
 
 use rand::{RngExt, SeedableRng};
@@ -155,6 +155,49 @@ pub(crate) fn exceedance_threshold(values: &[f64], p: f64) -> Result<ThresholdFi
         threshold: mx + (p.ln() - my) / slope,
         method: ThresholdMethod::ExponentialTail { decay: -1.0 / slope },
     })
+}
+
+/// `P(X <= k)` for `X ~ Poisson(lambda)`.
+fn poisson_cdf(k: usize, lambda: f64) -> f64 {
+    if lambda <= 0.0 {
+        return 1.0;
+    }
+    // terms e^{-λ} λ^i / i!, summed in log space
+    let mut log_term = -lambda;
+    let mut sum = log_term.exp();
+    for i in 1..=k {
+        log_term += lambda.ln() - (i as f64).ln();
+        sum += log_term.exp();
+    }
+    sum.min(1.0)
+}
+
+/// Exact (Garwood) interval of a Poisson mean at `confidence` from a count
+/// `k`: the means at which `P(X >= k)` and `P(X <= k)` are each
+/// `(1 − confidence)/2` (the lower limit 0 for `k = 0`).
+pub fn poisson_interval(k: usize, confidence: f64) -> (f64, f64) {
+    let tail = 0.5 * (1.0 - confidence);
+    // the λ at which `rises(λ)` (increasing in λ) reaches `target`
+    let bisect = |rises: &dyn Fn(f64) -> f64, target: f64| {
+        let (mut lo, mut hi) = (0.0f64, 10.0 + 10.0 * k as f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if rises(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    // upper: P(X <= k) = tail; lower: P(X >= k) = tail
+    let upper = bisect(&|l| 1.0 - poisson_cdf(k, l), 1.0 - tail);
+    let lower = if k == 0 {
+        0.0
+    } else {
+        bisect(&|l| 1.0 - poisson_cdf(k - 1, l), tail)
+    };
+    (lower, upper)
 }
 
 /// A fitted threshold.
@@ -376,6 +419,18 @@ mod tests {
         // 1e-6: extrapolated, exact ln(1e6) = 13.8
         let fit = exceedance_threshold(&values, 1e-6).expect("fits");
         assert!((fit.threshold - 1e6f64.ln()).abs() < 1.5, "{:?}", fit);
+    }
+
+    #[test]
+    fn poisson_intervals_match_the_chi_square_values() {
+        // Garwood limits chi2(0.025; 2k)/2 and chi2(0.975; 2k+2)/2: for
+        // k = 0 the upper is -ln(0.025); for k = 10, 4.795389 and 18.390356
+        let (lo, hi) = poisson_interval(0, 0.95);
+        assert_eq!(lo, 0.0);
+        assert!((hi + 0.025f64.ln()).abs() < 1e-9, "{hi}");
+        let (lo, hi) = poisson_interval(10, 0.95);
+        assert!((lo - 4.795_389).abs() < 1e-5, "{lo}");
+        assert!((hi - 18.390_356).abs() < 1e-5, "{hi}");
     }
 
     #[test]
