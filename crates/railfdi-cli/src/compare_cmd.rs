@@ -48,9 +48,11 @@ pub(crate) struct Args {
     /// `fleet` (one baseline and threshold from many healthy vehicles).
     #[arg(long, default_value = "vehicle")]
     calibration: String,
-    /// Healthy running of each vehicle for `--calibration vehicle`, s.
-    #[arg(long, default_value_t = 60.0)]
-    vehicle_seconds: f64,
+    /// Healthy running of each vehicle for `--calibration vehicle`, s
+    /// (default 60, or 600 with --sequential, whose speed schedule and
+    /// threshold each vehicle fits on its own running).
+    #[arg(long)]
+    vehicle_seconds: Option<f64>,
     /// Alarm rule of every detector: immediate, persistence:N or cusum:D.
     #[arg(long, default_value = "immediate")]
     rule: Rule,
@@ -59,12 +61,22 @@ pub(crate) struct Args {
     /// schedule and threshold fitted on the same healthy running.
     #[arg(long)]
     sequential: Option<Statistic>,
+    /// A varying-speed condition per spectrum and damper law, speed
+    /// wandering within LOW:HIGH m/s, or `none`.
+    #[arg(long, default_value = "30:70")]
+    varying_speed: String,
     /// Length of each faulty run, s (the fault starts at 5 s).
     #[arg(long, default_value_t = 20.0)]
     run_seconds: f64,
     /// Length of each healthy run, s (where false alarms are counted).
     #[arg(long, default_value_t = 120.0)]
     healthy_run_seconds: f64,
+    /// Also score the CCF coefficient's decisions (immediate, hotelling,
+    /// chi2-cusum, glr, each fitted on each vehicle's own healthy running)
+    /// at several target rates: the delay/false-alarm trade-off, as a
+    /// table and `tradeoff.svg`.
+    #[arg(long)]
+    tradeoff: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -77,7 +89,13 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let calibration = match args.calibration.as_str() {
         "fleet" => CalibrationMode::Fleet,
         "vehicle" => CalibrationMode::Vehicle {
-            healthy_s: args.vehicle_seconds,
+            healthy_s: args
+                .vehicle_seconds
+                .unwrap_or(if args.sequential.is_some() || args.tradeoff {
+                    600.0
+                } else {
+                    60.0
+                }),
         },
         other => return Err(format!("unknown calibration `{other}`: vehicle or fleet").into()),
     };
@@ -86,7 +104,19 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     } else {
         args.speeds.first().copied().unwrap_or(50.0)
     };
+    let varying_speed_mps = match args.varying_speed.trim() {
+        "none" => None,
+        text => {
+            let parsed = text
+                .split_once(':')
+                .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)));
+            Some(parsed.ok_or_else(|| {
+                format!("--varying-speed `{text}`: expected LOW:HIGH in m/s or `none`")
+            })?)
+        }
+    };
     let config = SuiteConfig {
+        varying_speed_mps,
         speeds_mps: args.speeds.clone(),
         spectra: args.spectra.clone(),
         dampers: args.dampers.clone(),
@@ -97,6 +127,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         calibration,
         rule: args.rule,
         sequential: args.sequential,
+        tradeoff: args.tradeoff,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

@@ -127,6 +127,7 @@ fn half_faults<'a>(
         .filter(|o| {
             let cond = &result.conditions[o.condition];
             o.variant == variant
+                && cond.varying_mps.is_none()
                 && cond.speed_mps == speed
                 && cond.spectrum == *spectrum
                 && o.fault.is_some_and(|x| x.remaining == 0.5)
@@ -291,6 +292,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, E
     let scores = score(result);
     let mut md = setup_section(result);
     md.push_str(&summary_section(&scores));
+    md.push_str(&varying_section(result));
     let summary = md.clone();
     md.push_str(&level_section(result, &scores));
     md.push_str(&condition_section(result, &scores));
@@ -308,6 +310,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, E
         files.push(p);
     }
     md.push_str(&figures(result, &scores, out, &mut files)?);
+    md.push_str(&tradeoff_section(result, out, &mut files)?);
     let p = out.join("compare.md");
     write_file(&p, &md)?;
     files.push(p);
@@ -364,7 +367,127 @@ fn over_levels(s: &VariantScore, f: &dyn Fn(&LevelScore) -> f64) -> f64 {
 }
 
 fn summary_section(scores: &[VariantScore]) -> String {
-    let mut md = String::from("## Summary\n\nIsolation with signatures simulated on each condition's true track is an upper bound; blind signatures are simulated on the track identified from a healthy recording (what a user has); end to end = detected, right damper and remaining damping within 0.15.\n\n| detector | false alarms/h (95 % interval; count in hours) | detection (all levels) | 50 %: within 30 s, median delay | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("## Summary\n\nIsolation with signatures simulated on each condition's true track is an upper bound; blind signatures are simulated on the track identified from a healthy recording (what a user has); end to end = detected, right damper and remaining damping within 0.15.\n\n");
+    md.push_str(&summary_rows(scores));
+    md
+}
+
+/// The runs of the varying-speed conditions alone, as in the summary.
+fn varying_section(result: &SuiteResult) -> String {
+    let Some((lo, hi)) = result.config.varying_speed_mps else {
+        return String::new();
+    };
+    let varying = SuiteResult {
+        outcomes: result
+            .outcomes
+            .iter()
+            .filter(|o| result.conditions[o.condition].varying_mps.is_some())
+            .cloned()
+            .collect(),
+        ..result.clone()
+    };
+    let mut md = format!(
+        "\n## Varying speed\n\nThe runs of the varying-speed conditions alone (every spectrum and damper law; speed wandering within {lo}-{hi} m/s, up to 1 m/s²; signatures simulated and the track identified at a steady {} m/s):\n\n",
+        0.5 * (lo + hi)
+    );
+    md.push_str(&summary_rows(&score(&varying)));
+    md
+}
+
+/// The delay/false-alarm trade-off of the CCF coefficient's decisions,
+/// if the suite scored it: per decision and target rate, the measured
+/// false-alarm rate (95 % interval) on healthy running, and the 50 %
+/// faults detected within 30 s with their median delay; the curves as an
+/// SVG.
+fn tradeoff_section(
+    result: &SuiteResult,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<String, EvalError> {
+    if !result.config.tradeoff {
+        return Ok(String::new());
+    }
+    let with: Vec<&Outcome> = result
+        .outcomes
+        .iter()
+        .filter(|o| !o.tradeoff.is_empty())
+        .collect();
+    let mut md = String::from("\n## Delay against false alarms\n\nThe CCF coefficient with each decision fitted on each vehicle's own healthy running at each target rate: the false alarms measured on healthy running (95 % interval), and the 50 % faults detected within 30 s of the onset with the median delay of those detected.\n\n| decision | target/h | false alarms/h (95 % interval; count in hours) | 50 %: within 30 s | median delay |\n| --- | --- | --- | --- | --- |\n");
+    let mut decisions: Vec<String> = Vec::new();
+    for o in &with {
+        for p in &o.tradeoff {
+            if !decisions.contains(&p.decision) {
+                decisions.push(p.decision.clone());
+            }
+        }
+    }
+    let mut lines = Vec::new();
+    for d in &decisions {
+        let mut points = Vec::new();
+        for target in crate::suite::TRADEOFF_TARGETS {
+            let (mut alarms, mut hours, mut detected, mut half, mut delays) =
+                (0usize, 0.0, 0usize, 0usize, Vec::new());
+            for o in &with {
+                let Some(p) = o
+                    .tradeoff
+                    .iter()
+                    .find(|p| &p.decision == d && p.target_per_hour == target)
+                else {
+                    continue;
+                };
+                hours += monitored_hours(result, o);
+                alarms += if o.fault.is_some() {
+                    p.early_alarms
+                } else {
+                    p.alarms
+                };
+                if o.fault.is_some_and(|f| f.remaining == 0.5) {
+                    half += 1;
+                    if let Some(t) = p.delay_s.filter(|t| *t <= 30.0) {
+                        detected += 1;
+                        delays.push(t);
+                    }
+                }
+            }
+            let (lo, hi) = railfdi_detect::sequential::poisson_interval(alarms, 0.95);
+            let rate = alarms as f64 / hours.max(f64::MIN_POSITIVE);
+            let med = median(&delays);
+            let _ = writeln!(
+                md,
+                "| {d} | {target} | {rate:.2} ({:.2}-{:.2}; {alarms} in {hours:.1} h) | {} | {} |",
+                lo / hours,
+                hi / hours,
+                pct(detected as f64 / half.max(1) as f64),
+                med.map_or("–".into(), |m| format!("{m:.1} s"))
+            );
+            if let Some(m) = med {
+                // a rate of 0 drawn at half an alarm over the hours
+                points.push((rate.max(0.5 / hours).log10(), m));
+            }
+        }
+        lines.push(Line {
+            label: d.clone(),
+            points,
+        });
+    }
+    let p = out.join("tradeoff.svg");
+    Chart {
+        title: "CCF coefficient: median delay of 50 % faults against false alarms".into(),
+        x_label: "log10 false alarms per hour (0 drawn at half an alarm over the healthy hours)"
+            .into(),
+        y_label: "median delay, s".into(),
+        lines,
+        markers: Vec::new(),
+    }
+    .write_svg(&p)?;
+    figure_link(&mut md, &p);
+    files.push(p);
+    Ok(md)
+}
+
+/// The summary table of `scores`.
+fn summary_rows(scores: &[VariantScore]) -> String {
+    let mut md = String::from("| detector | false alarms/h (95 % interval; count in hours) | detection (all levels) | 50 %: within 30 s, median delay | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for s in scores {
         let half = s.levels.iter().find(|l| l.level == 0.5);
         let _ = writeln!(
@@ -589,6 +712,7 @@ fn robustness_cell(
         .filter(|o| {
             let cond = &result.conditions[o.condition];
             o.variant == vi
+                && cond.varying_mps.is_none()
                 && cond.speed_mps == speed
                 && cond.spectrum == *spectrum
                 && o.reference.is_some()
@@ -621,16 +745,18 @@ fn robustness_cell(
 }
 
 fn runs_csv(result: &SuiteResult) -> String {
-    let mut csv = String::from("run,detector,speed_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining,isolated_blind,remaining_blind\n");
+    let mut csv = String::from("run,detector,speed_mps,speed_range_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining,isolated_blind,remaining_blind\n");
     for o in &result.outcomes {
         let cond = &result.conditions[o.condition];
         let run = &result.runs[o.run];
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.4},{},{},{},{},{},{:.3},{},{},{},{}",
             o.run,
             result.variants[o.variant].name,
             cond.speed_mps,
+            cond.varying_mps
+                .map_or(String::new(), |(lo, hi)| format!("{lo}-{hi}")),
             cond.spectrum,
             cond.damper,
             if o.bogie == Bogie::Leading { 1 } else { 2 },
@@ -744,11 +870,14 @@ fn mechanism(result: &SuiteResult, vi: usize) -> String {
     let window = spec.config.window_s;
     let threshold = median_threshold(result, vi);
     let rule = result.config.rule;
-    let threshold_text = match rule {
-        railfdi_detect::Rule::Immediate => format!(
+    let threshold_text = match (result.config.sequential, rule) {
+        (Some(st), _) => format!(
+            "what the {st} statistic, on whitened blocks of one window, needs to cross its threshold within the run"
+        ),
+        (None, railfdi_detect::Rule::Immediate) => format!(
             "the threshold (median {threshold:.1} σ of their fluctuation over the conditions of this run)"
         ),
-        _ => format!(
+        (None, _) => format!(
             "the threshold (median {threshold:.1} on the {rule:?} statistic, in σ units)"
         ),
     };

@@ -84,6 +84,9 @@ pub fn default_variants() -> Vec<Variant> {
 pub struct SuiteConfig {
     /// Constant speeds of the grid, m/s.
     pub speeds_mps: Vec<f64>,
+    /// A varying-speed condition per spectrum and damper law, its speed
+    /// wandering within this range, m/s (`None`: constant speeds only).
+    pub varying_speed_mps: Option<(f64, f64)>,
     /// Track spectra of the grid.
     pub spectra: Vec<TrackSpectrum>,
     /// Damper laws of the grid.
@@ -119,11 +122,25 @@ pub struct SuiteConfig {
     /// Alarm rule of every detector.
     pub rule: Rule,
     /// A sequential statistic ([`railfdi_detect::sequential`]) that decides
-    /// instead of the rule: fitted on the same healthy running as the
-    /// rule's threshold (the GLR with the blind signatures), rebased on
-    /// each vehicle's own healthy running in [`CalibrationMode::Vehicle`].
+    /// instead of the rule (the GLR with the blind signatures): fitted on
+    /// each vehicle's own healthy running in [`CalibrationMode::Vehicle`]
+    /// (which must then be at least [`MIN_SEQUENTIAL_HEALTHY_S`]), on the
+    /// fleet's in [`CalibrationMode::Fleet`].
     pub sequential: Option<Statistic>,
+    /// Length of the resampled healthy stream of each sequential
+    /// threshold, blocks.
+    pub resampled_blocks: usize,
+    /// Also score the CCF coefficient's decisions (the immediate rule and
+    /// the three sequential statistics, each fitted on the vehicle's own
+    /// healthy running) at each of [`TRADEOFF_TARGETS`], for the
+    /// delay/false-alarm trade-off ([`CalibrationMode::Vehicle`] with at
+    /// least [`MIN_SEQUENTIAL_HEALTHY_S`] of own running).
+    pub tradeoff: bool,
 }
+
+/// The shortest own healthy running a vehicle's sequential decision is
+/// fitted on, s (100 blocks of 2 s).
+pub const MIN_SEQUENTIAL_HEALTHY_S: f64 = 200.0;
 
 /// How the suite calibrates the detector of each run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,6 +162,7 @@ impl Default for SuiteConfig {
     fn default() -> Self {
         Self {
             speeds_mps: vec![20.0, 35.0, 50.0, 65.0, 80.0],
+            varying_speed_mps: Some((30.0, 70.0)),
             spectra: railfdi_track::psd::SPECTRUM_NAMES
                 .iter()
                 .filter_map(|s| TrackSpectrum::from_name(s))
@@ -165,6 +183,8 @@ impl Default for SuiteConfig {
             calibration: CalibrationMode::Vehicle { healthy_s: 60.0 },
             rule: Rule::Immediate,
             sequential: None,
+            resampled_blocks: 50_000,
+            tradeoff: false,
         }
     }
 }
@@ -189,6 +209,14 @@ impl SuiteConfig {
                 "speeds_mps",
                 format!("need speeds of at least 10 m/s, got {:?}", self.speeds_mps),
             );
+        }
+        if let Some((lo, hi)) = self.varying_speed_mps {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 10.0 && hi > lo) {
+                return bad(
+                    "varying_speed_mps",
+                    format!("need 10 <= low < high, got {lo}-{hi} m/s"),
+                );
+            }
         }
         if self.spectra.is_empty() {
             return bad("spectra", "no track spectrum".into());
@@ -252,6 +280,24 @@ impl SuiteConfig {
                 ),
             );
         }
+        if let (Some(_), CalibrationMode::Vehicle { healthy_s }) =
+            (self.sequential, self.calibration)
+        {
+            if !(healthy_s >= MIN_SEQUENTIAL_HEALTHY_S) {
+                return bad("calibration", format!("a sequential decision fitted on a vehicle's own healthy running needs at least {MIN_SEQUENTIAL_HEALTHY_S} s of it, got {healthy_s} s"));
+            }
+        }
+        if self.tradeoff
+            && !matches!(self.calibration, CalibrationMode::Vehicle { healthy_s } if healthy_s >= MIN_SEQUENTIAL_HEALTHY_S)
+        {
+            return bad("tradeoff", format!("the trade-off fits each vehicle's decisions on its own healthy running: needs the vehicle calibration mode with at least {MIN_SEQUENTIAL_HEALTHY_S} s"));
+        }
+        if self.resampled_blocks < 10_000 {
+            return bad(
+                "resampled_blocks",
+                format!("need at least 10 000, got {}", self.resampled_blocks),
+            );
+        }
         if let CalibrationMode::Vehicle { healthy_s } = self.calibration {
             if !(healthy_s.is_finite() && healthy_s > settle) {
                 return bad("calibration", format!("a vehicle's own healthy running must exceed one window and its settle time ({settle} s), got {healthy_s} s"));
@@ -280,19 +326,64 @@ impl SuiteConfig {
 /// One operating condition of the grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
-    /// Speed, m/s.
+    /// Speed, m/s: the constant speed, or for a varying speed the middle
+    /// of its range (where its signatures are simulated and its track is
+    /// identified).
     pub speed_mps: f64,
     /// Track spectrum.
     pub spectrum: TrackSpectrum,
     /// Damper law of all eight dampers.
     pub damper: DamperLaw,
+    /// For a varying speed, its range, m/s: each run's speed wanders
+    /// within it ([`Condition::scenario`]).
+    pub varying_mps: Option<(f64, f64)>,
 }
+
+/// Seconds between the points of a varying speed profile.
+pub const VARYING_STEP_S: f64 = 20.0;
+/// Largest speed change between two points of a varying speed profile,
+/// m/s (1 m/s² at most).
+pub const VARYING_MAX_CHANGE_MPS: f64 = 20.0;
 
 impl Condition {
     /// The scenario of this condition (nominal vehicle, healthy): the
-    /// thesis's own time-domain scheme for the thesis spectrum, the
-    /// spectral generator for every other.
+    /// thesis's own time-domain scheme for the thesis spectrum at a
+    /// constant speed, the spectral generator otherwise. A varying speed
+    /// is piecewise linear through points [`VARYING_STEP_S`] apart, the
+    /// first uniform in the range and each next within
+    /// [`VARYING_MAX_CHANGE_MPS`] of the last (clamped to the range), drawn
+    /// from `seed`.
     pub fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
+        let Some((lo, hi)) = self.varying_mps else {
+            return self.steady_scenario(duration_s, seed);
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(7);
+        let mut v = lo + (hi - lo) * rng.random::<f64>();
+        let mut points = Vec::new();
+        let mut t = 0.0;
+        loop {
+            points.push(railfdi_track::SpeedPoint {
+                time_s: t,
+                speed_mps: v,
+            });
+            if t >= duration_s {
+                break;
+            }
+            t += VARYING_STEP_S;
+            v = (v + VARYING_MAX_CHANGE_MPS * (2.0 * rng.random::<f64>() - 1.0)).clamp(lo, hi);
+        }
+        Ok(Scenario {
+            profile: ProfileConfig::new(self.spectrum, Generator::Spectral),
+            speed: SpeedProfile::Table(points),
+            ..self.steady_scenario(duration_s, seed)?
+        })
+    }
+
+    /// The scenario at the constant [`Condition::speed_mps`]: where a
+    /// varying condition's signatures are simulated and its track
+    /// identified (a steady stretch of the vehicle's running).
+    pub fn steady_scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
         let profile = if self.spectrum == TrackSpectrum::thesis_default() {
             ProfileConfig::thesis(self.speed_mps, 1000.0)?
         } else {
@@ -328,9 +419,8 @@ struct Calibrated {
     /// Simulated on the track identified from the nominal vehicle's
     /// healthy running (what a user has).
     blind: [Signatures; 2],
-    /// The sequential decision, if the suite uses one: from the fleet's
-    /// healthy running in [`CalibrationMode::Fleet`], else the nominal
-    /// vehicle's.
+    /// The sequential decision of [`CalibrationMode::Fleet`], from the
+    /// fleet's healthy running.
     sequential: Option<[SequentialCalibration; 2]>,
 }
 
@@ -418,7 +508,28 @@ pub struct Outcome {
     pub isolated_blind: Option<CornerLevel>,
     /// With the calibration and signatures of the reference speed.
     pub reference: Option<ReferenceOutcome>,
+    /// The trade-off points of this run ([`SuiteConfig::tradeoff`]).
+    pub tradeoff: Vec<TradeOffPoint>,
 }
+
+/// What one decision did on one run at one target false-alarm rate, for
+/// the delay/false-alarm trade-off.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TradeOffPoint {
+    /// The decision: `immediate` or a sequential statistic.
+    pub decision: String,
+    /// Target false alarms per hour it was calibrated for.
+    pub target_per_hour: f64,
+    /// Alarms over the run.
+    pub alarms: usize,
+    /// Alarms before the onset.
+    pub early_alarms: usize,
+    /// First alarm after the onset, s after it.
+    pub delay_s: Option<f64>,
+}
+
+/// Target rates of the trade-off, per hour.
+pub const TRADEOFF_TARGETS: [f64; 4] = [0.01, 0.1, 1.0, 10.0];
 
 /// Everything a suite produced.
 #[derive(Debug, Clone)]
@@ -435,7 +546,9 @@ pub struct SuiteResult {
     pub outcomes: Vec<Outcome>,
     /// `thresholds[condition][variant]`: the threshold each bogie's
     /// detector ran with (the fleet's, or the nominal vehicle's when each
-    /// vehicle learns its own mean), on the rule's statistic.
+    /// vehicle learns its own mean), on the rule's statistic; with a
+    /// sequential decision the fleet's, NaN where each vehicle fitted its
+    /// own.
     pub thresholds: Vec<Vec<[f64; 2]>>,
 }
 
@@ -468,6 +581,15 @@ pub fn conditions(config: &SuiteConfig) -> Vec<Condition> {
                     speed_mps: *speed,
                     spectrum: *spectrum,
                     damper: *damper,
+                    varying_mps: None,
+                });
+            }
+            if let Some((lo, hi)) = config.varying_speed_mps {
+                out.push(Condition {
+                    speed_mps: 0.5 * (lo + hi),
+                    spectrum: *spectrum,
+                    damper: *damper,
+                    varying_mps: Some((lo, hi)),
                 });
             }
         }
@@ -541,7 +663,7 @@ fn calibrate(
                 stiffness,
                 damping,
             };
-            simulate_for(config, condition, &spec, config.run_s, spec.seed)
+            simulate_for(config, condition, &spec, config.run_s, spec.seed, 0.0)
         })
         .collect::<Result<_, _>>()?;
     let nominal_run = Scenario {
@@ -553,10 +675,25 @@ fn calibrate(
         ..condition.scenario(config.calibration_s, seed + 5)?
     }
     .simulate()?;
-    let sig_base = condition.scenario(config.run_s, seed + 10)?;
-    // blind: the track as identified from the healthy recording
+    let sig_base = condition.steady_scenario(config.run_s, seed + 10)?;
+    // blind: the track as identified from the healthy recording (at a
+    // varying speed, from a steady stretch of it)
+    let steady_run = match condition.varying_mps {
+        None => None,
+        Some(_) => Some(
+            Scenario {
+                noise: Some(SensorNoise {
+                    level: config.max_noise / 2.0,
+                    scale: NoiseScale::Peak,
+                    seed: 0,
+                }),
+                ..condition.steady_scenario(config.calibration_s, seed + 6)?
+            }
+            .simulate()?,
+        ),
+    };
     let identified = identify_excitation(
-        &nominal_run[0],
+        &steady_run.as_ref().unwrap_or(&nominal_run)[0],
         sig_base.sample_rate_hz,
         &VehicleParams::default().check()?,
         Bogie::Leading,
@@ -589,20 +726,15 @@ fn calibrate(
                 blind_runs[0].signatures(&make)?,
                 blind_runs[1].signatures(&make)?,
             ];
-            let sequential = match config.sequential {
-                None => None,
-                Some(statistic) => {
+            // per condition only for the fleet; each vehicle fits its own
+            let sequential = match (config.sequential, config.calibration) {
+                (None, _) | (_, CalibrationMode::Vehicle { .. }) => None,
+                (Some(statistic), CalibrationMode::Fleet) => {
                     let fit = |b: usize| -> Result<SequentialCalibration, DetectError> {
-                        let series = match config.calibration {
-                            CalibrationMode::Vehicle { .. } => make()?.run(&nominal_run[b]),
-                            CalibrationMode::Fleet => {
-                                let mut series = make()?.run(&healthy[0][b]);
-                                for piece in &healthy[1..] {
-                                    series.append(&make()?.run(&piece[b]))?;
-                                }
-                                series
-                            }
-                        };
+                        let mut series = make()?.run(&healthy[0][b]);
+                        for piece in &healthy[1..] {
+                            series.append(&make()?.run(&piece[b]))?;
+                        }
                         SequentialCalibration::fit(
                             &series,
                             Some(&blind[b]),
@@ -650,24 +782,41 @@ fn signature_runs(
     ])
 }
 
+/// The frames of a run, and in [`CalibrationMode::Vehicle`] the
+/// vehicle's own healthy running before it: one record, so the track goes
+/// on and the sensor noise (scaled on the record's peak) is the same in
+/// both parts.
 fn simulate_run(
     config: &SuiteConfig,
     condition: &Condition,
     run: &RunSpec,
-) -> Result<[Vec<Frame>; 2], EvalError> {
+) -> Result<([Vec<Frame>; 2], Option<[Vec<Frame>; 2]>), EvalError> {
     let duration_s = match run.fault {
         Some(_) => config.run_s,
         None => config.healthy_run_s,
     };
-    simulate_for(config, condition, run, duration_s, run.seed)
+    let lead_s = match config.calibration {
+        CalibrationMode::Vehicle { healthy_s } => healthy_s,
+        CalibrationMode::Fleet => 0.0,
+    };
+    let mut all = simulate_for(config, condition, run, lead_s + duration_s, run.seed, lead_s)?;
+    if lead_s == 0.0 {
+        return Ok((all, None));
+    }
+    let cut = (lead_s * condition.scenario(1.0, 0)?.sample_rate_hz).round() as usize;
+    let run_frames = [all[0].split_off(cut), all[1].split_off(cut)];
+    Ok((run_frames, Some(all)))
 }
 
+/// Simulates `run` for `duration_s` with its fault (if any) at the
+/// suite's onset plus `lead_s`.
 fn simulate_for(
     config: &SuiteConfig,
     condition: &Condition,
     run: &RunSpec,
     duration_s: f64,
     seed: u64,
+    lead_s: f64,
 ) -> Result<[Vec<Frame>; 2], EvalError> {
     let base = condition.scenario(duration_s, seed)?;
     let params = VehicleParams {
@@ -676,7 +825,7 @@ fn simulate_for(
         ..VehicleParams::default()
     };
     let s = match run.fault {
-        Some(f) => base.with_fault(f.bogie, f.corner, f.remaining, config.onset_s)?,
+        Some(f) => base.with_fault(f.bogie, f.corner, f.remaining, lead_s + config.onset_s)?,
         None => base,
     };
     Ok(Scenario {
@@ -760,6 +909,67 @@ fn score_one(
     })
 }
 
+/// The trade-off points of one run: the immediate rule and each
+/// sequential statistic, fitted on the vehicle's own healthy running `own`
+/// at each of [`TRADEOFF_TARGETS`].
+fn tradeoff_points(
+    config: &SuiteConfig,
+    series: &IndicatorSeries,
+    own: &IndicatorSeries,
+    signatures: &Signatures,
+) -> Result<Vec<TradeOffPoint>, EvalError> {
+    let onset = config.onset_s;
+    let mut out = Vec::new();
+    let decisions = [
+        None,
+        Some(Statistic::Hotelling),
+        Some(Statistic::ChiSquareCusum {
+            allowance: Statistic::DEFAULT_ALLOWANCE,
+        }),
+        Some(Statistic::Glr),
+    ];
+    for target in TRADEOFF_TARGETS {
+        for statistic in decisions {
+            let (name, alarms) = match statistic {
+                None => {
+                    let c = Calibration::fit(own, Rule::Immediate, target)?;
+                    ("immediate".to_string(), alarm_times(series, &c, None)?)
+                }
+                Some(st) => {
+                    let q = SequentialCalibration::fit(
+                        own,
+                        Some(signatures),
+                        &SequentialConfig {
+                            statistic: st,
+                            false_alarms_per_hour: target,
+                            resampled_blocks: config.resampled_blocks,
+                            ..SequentialConfig::default()
+                        },
+                    )?;
+                    let times = q
+                        .monitor()?
+                        .scan(series)?
+                        .into_iter()
+                        .filter_map(|e| match e {
+                            SequentialEvent::Alarm(a) => Some(a.time_s),
+                            _ => None,
+                        })
+                        .collect();
+                    (st.to_string(), times)
+                }
+            };
+            out.push(TradeOffPoint {
+                decision: name,
+                target_per_hour: target,
+                alarms: alarms.len(),
+                early_alarms: alarms.iter().filter(|t| **t < onset).count(),
+                delay_s: alarms.iter().find(|t| **t >= onset).map(|t| t - onset),
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// Runs the suite. `progress` is called from worker threads.
 pub fn run_suite(
     config: &SuiteConfig,
@@ -804,21 +1014,8 @@ pub fn run_suite(
     let per_run: Vec<Vec<Outcome>> = runs
         .par_iter()
         .map(|run| -> Result<Vec<Outcome>, EvalError> {
-            let frames = simulate_run(config, &conds[run.condition], run)?;
-            // the vehicle's own healthy running, for its baseline
-            let own = match config.calibration {
-                CalibrationMode::Vehicle { healthy_s } => Some(simulate_for(
-                    config,
-                    &conds[run.condition],
-                    &RunSpec {
-                        fault: None,
-                        ..run.clone()
-                    },
-                    healthy_s,
-                    run.seed + 500_000,
-                )?),
-                CalibrationMode::Fleet => None,
-            };
+            // the run, and the vehicle's own healthy running before it
+            let (frames, own) = simulate_run(config, &conds[run.condition], run)?;
             let bogies: Vec<Bogie> = match run.fault {
                 Some(f) => vec![f.bogie],
                 None => Bogie::ALL.to_vec(),
@@ -833,10 +1030,21 @@ pub fn run_suite(
                         Some(own) => Some(v.build()?.run(&own[b])),
                         None => None,
                     };
-                    let sequential = match (&cal.sequential, &own_series) {
-                        (Some(q), Some(own)) => Some(q[b].rebased(own)?),
-                        (Some(q), None) => Some(q[b].clone()),
-                        (None, _) => None,
+                    // the sequential decision: fitted on the vehicle's own
+                    // healthy running, or the fleet's
+                    let sequential = match (config.sequential, &own_series, &cal.sequential) {
+                        (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
+                            own,
+                            Some(&cal.blind[b]),
+                            &SequentialConfig {
+                                statistic,
+                                false_alarms_per_hour: config.false_alarms_per_hour,
+                                resampled_blocks: config.resampled_blocks,
+                                ..SequentialConfig::default()
+                            },
+                        )?),
+                        (_, None, Some(q)) => Some(q[b].clone()),
+                        _ => None,
                     };
                     let calibration = match &own_series {
                         Some(own) => {
@@ -853,6 +1061,16 @@ pub fn run_suite(
                             c
                         }
                         None => cal.fleet[b].clone(),
+                    };
+                    let tradeoff = match &own_series {
+                        Some(own)
+                            if config.tradeoff
+                                && v.spec.kind == DetectorKind::CcfCoefficient
+                                && v.spec.config.prefilter == Prefilter::ThesisNotch =>
+                        {
+                            tradeoff_points(config, &series, own, &cal.blind[b])?
+                        }
+                        _ => Vec::new(),
                     };
                     let scored = score_one(
                         config,
@@ -903,6 +1121,7 @@ pub fn run_suite(
                         isolated: scored.isolated,
                         isolated_blind,
                         reference,
+                        tradeoff,
                     });
                 }
             }
@@ -922,6 +1141,9 @@ pub fn run_suite(
                 .map(|c| {
                     if let Some(q) = &c.sequential {
                         return [q[0].threshold, q[1].threshold];
+                    }
+                    if config.sequential.is_some() {
+                        return [f64::NAN; 2];
                     }
                     let used = match config.calibration {
                         CalibrationMode::Fleet => &c.fleet,
@@ -968,6 +1190,7 @@ mod tests {
                 .iter()
                 .any(|r| r.fault.is_some_and(|f| f.remaining == *level)));
         }
-        assert_eq!(conditions(&c).len(), 5 * 9 * 2);
+        // five constant speeds and one varying, nine spectra, two damper laws
+        assert_eq!(conditions(&c).len(), 6 * 9 * 2);
     }
 }

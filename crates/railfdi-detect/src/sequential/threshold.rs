@@ -273,16 +273,23 @@ pub(crate) fn fit_threshold(
             (h, excursions(stream, h, rearm))
         })
         .collect();
-    if target > grid[0].1 as f64 {
+    // below the threshold with the most excursions they merge (the count
+    // rises with the threshold); the target is found beyond it
+    let peak = grid
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, (_, n))| *n)
+        .map_or(0, |(i, _)| i);
+    if target > grid[peak].1 as f64 {
         return Err(DetectError::Calibration {
             reason: format!(
-                "a target of {per_hour} false alarms per hour is more than the statistic's median raises ({:.0} per hour)",
-                grid[0].1 as f64 / hours
+                "a target of {per_hour} false alarms per hour is more than the healthy statistic raises at any threshold ({:.1} per hour at most)",
+                grid[peak].1 as f64 / hours
             ),
         });
     }
     if target >= MIN_COUNT as f64 {
-        for w in grid.windows(2) {
+        for w in grid[peak..].windows(2) {
             let ((h0, n0), (h1, n1)) = (w[0], w[1]);
             if n0 as f64 >= target && (n1 as f64) < target {
                 let (l0, l1) = ((n0 as f64).ln(), (n1.max(1) as f64).ln());
@@ -298,13 +305,6 @@ pub(crate) fn fit_threshold(
             }
         }
     }
-    // the tail: beyond the threshold with the most excursions (below it,
-    // excursions merge and the count rises with the threshold)
-    let peak = grid
-        .iter()
-        .enumerate()
-        .max_by_key(|(_, (_, n))| *n)
-        .map_or(0, |(i, _)| i);
     let tail: Vec<(f64, f64)> = grid[peak..]
         .iter()
         .filter(|(_, n)| (MIN_COUNT..=tail_max.max(MIN_COUNT)).contains(n))
