@@ -192,12 +192,17 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 },
             )
             .map_err(|e| match e {
-                DetectError::Field { .. } if statistic.needs_signatures() => format!(
-                    "{e}; `--rule chi2-cusum` needs no signatures"
-                ),
+                DetectError::Field { .. } if statistic.needs_signatures() => {
+                    format!("{e}; `--rule chi2-cusum` needs no signatures")
+                }
                 e => e.to_string(),
             })?;
-            println!("{}: {} s window, {}", args.detector, args.window_s, fitted.summary());
+            println!(
+                "{}: {} s window, {}",
+                args.detector,
+                args.window_s,
+                fitted.summary()
+            );
             Some(fitted)
         }
     };

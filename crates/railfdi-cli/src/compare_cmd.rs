@@ -89,13 +89,13 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let calibration = match args.calibration.as_str() {
         "fleet" => CalibrationMode::Fleet,
         "vehicle" => CalibrationMode::Vehicle {
-            healthy_s: args
-                .vehicle_seconds
-                .unwrap_or(if args.sequential.is_some() || args.tradeoff {
+            healthy_s: args.vehicle_seconds.unwrap_or(
+                if args.sequential.is_some() || args.tradeoff {
                     600.0
                 } else {
                     60.0
-                }),
+                },
+            ),
         },
         other => return Err(format!("unknown calibration `{other}`: vehicle or fleet").into()),
     };

@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use railfdi_detect::sequential::{SequentialEvent, SequentialMonitor};
 use railfdi_detect::{
-    CalibratedSignatures, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, IndicatorSeries,
-    StoredCalibration,
+    CalibratedSignatures, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec,
+    IndicatorSeries, StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_vehicle::Bogie;

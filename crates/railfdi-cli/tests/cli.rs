@@ -623,7 +623,13 @@ fn identification_needs_a_steady_speed_and_says_what_else_to_do() {
 /// speed table.
 fn triangle_table(duration_s: f64) -> String {
     let points: Vec<String> = (0..=(duration_s / 150.0) as usize)
-        .map(|k| format!("[{:.1}, {:.1}]", 150.0 * k as f64, if k % 2 == 0 { 30.0 } else { 70.0 }))
+        .map(|k| {
+            format!(
+                "[{:.1}, {:.1}]",
+                150.0 * k as f64,
+                if k % 2 == 0 { 30.0 } else { 70.0 }
+            )
+        })
         .collect();
     format!("[{}]", points.join(", "))
 }
@@ -660,9 +666,11 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
     )
     .expect("written");
     let other_csv = d.join("other.csv");
-    assert!(railfdi(&["simulate", "--config", p(&other), "--out", p(&other_csv)])
-        .status
-        .success());
+    assert!(
+        railfdi(&["simulate", "--config", p(&other), "--out", p(&other_csv)])
+            .status
+            .success()
+    );
     let o = railfdi(&["detect", "--input", p(&other_csv), "--calibration", p(&cal)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");

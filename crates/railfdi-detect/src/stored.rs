@@ -40,7 +40,9 @@ use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
 use crate::detector::Detector;
 use crate::error::{field, DetectError};
 use crate::isolate::Signatures;
-use crate::sequential::{FaultHypothesis, SequentialCalibration, SequentialMonitor, SpeedBin, SpeedSchedule};
+use crate::sequential::{
+    FaultHypothesis, SequentialCalibration, SequentialMonitor, SpeedBin, SpeedSchedule,
+};
 
 /// A checked calibration of one built-in detector on one bogie.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,7 +121,10 @@ impl DetectorCalibration {
 
     /// Adds a sequential decision ([`crate::sequential`]), checked against
     /// the detector: the same indicator names and timing.
-    pub fn with_sequential(mut self, sequential: SequentialCalibration) -> Result<Self, DetectError> {
+    pub fn with_sequential(
+        mut self,
+        sequential: SequentialCalibration,
+    ) -> Result<Self, DetectError> {
         sequential.validate()?;
         let names = &self.calibration.baseline.names;
         if sequential.schedule.names() != names.as_slice() {
@@ -259,7 +264,11 @@ impl DetectorCalibration {
 }
 
 impl StoredSequential {
-    fn check(self, timing: MonitorTiming, names: &[String]) -> Result<SequentialCalibration, DetectError> {
+    fn check(
+        self,
+        timing: MonitorTiming,
+        names: &[String],
+    ) -> Result<SequentialCalibration, DetectError> {
         let bins = self
             .bins
             .into_iter()
@@ -283,9 +292,12 @@ impl StoredSequential {
             .enumerate()
             .map(|(i, h)| {
                 Ok(FaultHypothesis {
-                    corner: h.corner.parse().map_err(|e: railfdi_vehicle::VehicleError| {
-                        field(format!("sequential.hypotheses[{i}].corner"), e.to_string())
-                    })?,
+                    corner: h
+                        .corner
+                        .parse()
+                        .map_err(|e: railfdi_vehicle::VehicleError| {
+                            field(format!("sequential.hypotheses[{i}].corner"), e.to_string())
+                        })?,
                     remaining: h.remaining,
                     change: h.change,
                 })

@@ -4,11 +4,11 @@
 #![cfg(feature = "serde")]
 
 use proptest::prelude::*;
+use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
     DetectorKind, DetectorSpec, Frame, Rule, Signatures, StoredCalibration,
 };
-use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig};
 use railfdi_vehicle::Bogie;
 use toml::Value;
 

@@ -503,8 +503,7 @@ fn summary_rows(scores: &[VariantScore]) -> String {
             half.map_or("–".into(), |l| format!(
                 "{}, {}",
                 pct(l.detected_within_30_s),
-                l.median_delay_s
-                    .map_or("–".into(), |d| format!("{d:.1} s"))
+                l.median_delay_s.map_or("–".into(), |d| format!("{d:.1} s"))
             )),
             half.map_or("–".into(), |l| pct(l.isolation_accuracy)),
             pct(over_levels(s, &|l| l.isolation_accuracy)),

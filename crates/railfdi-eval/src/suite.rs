@@ -283,7 +283,7 @@ impl SuiteConfig {
         if let (Some(_), CalibrationMode::Vehicle { healthy_s }) =
             (self.sequential, self.calibration)
         {
-            if !(healthy_s >= MIN_SEQUENTIAL_HEALTHY_S) {
+            if healthy_s.is_nan() || healthy_s < MIN_SEQUENTIAL_HEALTHY_S {
                 return bad("calibration", format!("a sequential decision fitted on a vehicle's own healthy running needs at least {MIN_SEQUENTIAL_HEALTHY_S} s of it, got {healthy_s} s"));
             }
         }
@@ -782,6 +782,9 @@ fn signature_runs(
     ])
 }
 
+/// Frames of both bogies.
+type BogieFrames = [Vec<Frame>; 2];
+
 /// The frames of a run, and in [`CalibrationMode::Vehicle`] the
 /// vehicle's own healthy running before it: one record, so the track goes
 /// on and the sensor noise (scaled on the record's peak) is the same in
@@ -790,7 +793,7 @@ fn simulate_run(
     config: &SuiteConfig,
     condition: &Condition,
     run: &RunSpec,
-) -> Result<([Vec<Frame>; 2], Option<[Vec<Frame>; 2]>), EvalError> {
+) -> Result<(BogieFrames, Option<BogieFrames>), EvalError> {
     let duration_s = match run.fault {
         Some(_) => config.run_s,
         None => config.healthy_run_s,
@@ -799,7 +802,14 @@ fn simulate_run(
         CalibrationMode::Vehicle { healthy_s } => healthy_s,
         CalibrationMode::Fleet => 0.0,
     };
-    let mut all = simulate_for(config, condition, run, lead_s + duration_s, run.seed, lead_s)?;
+    let mut all = simulate_for(
+        config,
+        condition,
+        run,
+        lead_s + duration_s,
+        run.seed,
+        lead_s,
+    )?;
     if lead_s == 0.0 {
         return Ok((all, None));
     }
@@ -1089,13 +1099,8 @@ pub fn run_suite(
                     let reference = match reference[run.condition] {
                         Some(r) if r != run.condition => {
                             let rc = &calibrated[r][vi];
-                            let s = score_one(
-                                config,
-                                &series,
-                                &rc.fleet[b],
-                                None,
-                                &rc.signatures[b],
-                            )?;
+                            let s =
+                                score_one(config, &series, &rc.fleet[b], None, &rc.signatures[b])?;
                             Some(ReferenceOutcome {
                                 alarms: s.alarms,
                                 early_alarms: s.early_alarms,

@@ -133,5 +133,3 @@ fn a_fault_on_a_ramp_raises_one_alarm_within_seconds() {
     assert_eq!(alarms.len(), 1, "{alarms:?}");
     assert!(alarms[0] > 40.0 && alarms[0] < 50.0, "{alarms:?}");
 }
-
-

@@ -165,8 +165,10 @@ pub fn blocks_of(series: &IndicatorSeries) -> Blocks {
     for r in 0..series.len() {
         let i = series.index[r];
         if r == 0 || i >= next {
-            out.speed_mps.push(series.speed_mps.get(r).copied().unwrap_or(f64::NAN));
-            out.values.extend_from_slice(&series.values[r * p..(r + 1) * p]);
+            out.speed_mps
+                .push(series.speed_mps.get(r).copied().unwrap_or(f64::NAN));
+            out.values
+                .extend_from_slice(&series.values[r * p..(r + 1) * p]);
             next = i + hop;
         }
     }
@@ -206,10 +208,7 @@ impl SequentialCalibration {
             (Statistic::Glr, Some(s)) => {
                 if s.names() != names.as_slice() {
                     return Err(DetectError::Indicators {
-                        what: format!(
-                            "signatures of {:?}, the series has {names:?}",
-                            s.names()
-                        ),
+                        what: format!("signatures of {:?}, the series has {names:?}", s.names()),
                     });
                 }
                 FaultHypothesis::from_signatures(s)
@@ -378,7 +377,10 @@ impl SequentialCalibration {
         }
         for (name, v) in [
             ("sequential.threshold", self.threshold),
-            ("sequential.false_alarms_per_hour", self.false_alarms_per_hour),
+            (
+                "sequential.false_alarms_per_hour",
+                self.false_alarms_per_hour,
+            ),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(field(name, format!("must be finite and > 0, got {v}")));

@@ -107,11 +107,7 @@ pub struct Blocks {
 impl Blocks {
     /// Number of blocks of vectors of `p` indicators.
     pub fn len(&self, p: usize) -> usize {
-        if p == 0 {
-            0
-        } else {
-            self.values.len() / p
-        }
+        self.values.len().checked_div(p).unwrap_or(0)
     }
 
     /// Block `k` of vectors of `p` indicators.
@@ -265,8 +261,7 @@ impl SpeedSchedule {
         }
         for (b, bin) in bins.iter().enumerate() {
             let at = |what: &str| format!("schedule.bins[{b}].{what}");
-            if !bin.centre_mps.is_finite() || (b > 0 && bin.centre_mps <= bins[b - 1].centre_mps)
-            {
+            if !bin.centre_mps.is_finite() || (b > 0 && bin.centre_mps <= bins[b - 1].centre_mps) {
                 return Err(field(
                     at("centre_mps"),
                     format!(

@@ -40,7 +40,9 @@ impl Statistic {
     /// Checks the allowance.
     pub fn validate(&self) -> Result<(), DetectError> {
         match self {
-            Statistic::ChiSquareCusum { allowance } if !(allowance.is_finite() && *allowance > 0.0) => {
+            Statistic::ChiSquareCusum { allowance }
+                if !(allowance.is_finite() && *allowance > 0.0) =>
+            {
                 Err(field(
                     "statistic",
                     format!("the allowance must be finite and > 0, got {allowance}"),

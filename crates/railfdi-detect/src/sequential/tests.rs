@@ -1,6 +1,6 @@
+use railfdi_vehicle::Corner;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use railfdi_vehicle::Corner;
 
 use super::*;
 use crate::config::Timing;
@@ -284,4 +284,3 @@ fn bad_settings_are_refused_naming_them() {
         .to_string()
         .contains("sequential.threshold"));
 }
-

@@ -89,7 +89,8 @@ impl std::str::FromStr for ThresholdMethod {
         let bad = || DetectError::UnknownName {
             what: "threshold method",
             value: s.to_string(),
-            expected: "interpolated, exponential-tail:DECAY (DECAY > 0) or likelihood-bound:N (N >= 1)",
+            expected:
+                "interpolated, exponential-tail:DECAY (DECAY > 0) or likelihood-bound:N (N >= 1)",
         };
         match s.trim().split_once(':') {
             None if s.trim() == "interpolated" => Ok(ThresholdMethod::Interpolated),
@@ -153,7 +154,9 @@ pub(crate) fn exceedance_threshold(values: &[f64], p: f64) -> Result<ThresholdFi
     }
     Ok(ThresholdFit {
         threshold: mx + (p.ln() - my) / slope,
-        method: ThresholdMethod::ExponentialTail { decay: -1.0 / slope },
+        method: ThresholdMethod::ExponentialTail {
+            decay: -1.0 / slope,
+        },
     })
 }
 
@@ -262,7 +265,7 @@ pub(crate) fn fit_threshold(
     sorted.sort_by(f64::total_cmp);
     let lo = sorted[sorted.len() / 2];
     let hi = sorted[sorted.len() - 1];
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return Err(DetectError::Calibration {
             reason: "the healthy statistic does not vary; cannot place a threshold".into(),
         });
@@ -328,12 +331,16 @@ pub(crate) fn fit_threshold(
     let slope = sxy / sxx;
     if !(slope < 0.0 && slope.is_finite()) {
         return Err(DetectError::Calibration {
-            reason: "the alarm count of the resampled healthy stream does not fall with the threshold".into(),
+            reason:
+                "the alarm count of the resampled healthy stream does not fall with the threshold"
+                    .into(),
         });
     }
     Ok(ThresholdFit {
         threshold: mx + (target.ln() - my) / slope,
-        method: ThresholdMethod::ExponentialTail { decay: -1.0 / slope },
+        method: ThresholdMethod::ExponentialTail {
+            decay: -1.0 / slope,
+        },
     })
 }
 
@@ -415,7 +422,11 @@ mod tests {
         // 1 % of 2000 is 20 values: empirical
         let fit = exceedance_threshold(&values, 0.01).expect("fits");
         assert_eq!(fit.method, ThresholdMethod::Interpolated);
-        assert!((fit.threshold - 100f64.ln()).abs() < 0.3, "{}", fit.threshold);
+        assert!(
+            (fit.threshold - 100f64.ln()).abs() < 0.3,
+            "{}",
+            fit.threshold
+        );
         // 1e-6: extrapolated, exact ln(1e6) = 13.8
         let fit = exceedance_threshold(&values, 1e-6).expect("fits");
         assert!((fit.threshold - 1e6f64.ln()).abs() < 1.5, "{:?}", fit);
