@@ -489,6 +489,35 @@ impl Calibration {
     }
 }
 
+/// Checks that `series` is of the detector a calibration with indicators
+/// `names` and `timing` was fitted on.
+pub(crate) fn check_series(
+    names: &[String],
+    timing: &MonitorTiming,
+    series: &IndicatorSeries,
+) -> Result<(), DetectError> {
+    if series.names != names {
+        return Err(DetectError::Indicators {
+            what: format!(
+                "the series has indicators {:?}, the calibration {names:?}",
+                series.names
+            ),
+        });
+    }
+    if !timing.matches(&series.timing) {
+        return Err(DetectError::Indicators {
+            what: format!(
+                "the series is of a detector at {} Hz with a {} s window, the calibration of one at {} Hz with {} s",
+                series.timing.sample_rate_hz,
+                series.timing.window_s,
+                timing.sample_rate_hz,
+                timing.window_s
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// An alarm raised by a [`Monitor`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlarmEvent {
@@ -575,25 +604,11 @@ impl Monitor {
     /// Every alarm over a series, which must be of the calibrated
     /// detector: the same indicator names and timing.
     pub fn scan(&mut self, series: &IndicatorSeries) -> Result<Vec<AlarmEvent>, DetectError> {
-        if series.names != self.calibration.baseline.names {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "the series has indicators {:?}, the calibration {:?}",
-                    series.names, self.calibration.baseline.names
-                ),
-            });
-        }
-        if !self.calibration.timing.matches(&series.timing) {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "the series is of a detector at {} Hz with a {} s window, the calibration of one at {} Hz with {} s",
-                    series.timing.sample_rate_hz,
-                    series.timing.window_s,
-                    self.calibration.timing.sample_rate_hz,
-                    self.calibration.timing.window_s
-                ),
-            });
-        }
+        check_series(
+            &self.calibration.baseline.names,
+            &self.calibration.timing,
+            series,
+        )?;
         let mut alarms = Vec::new();
         for r in 0..series.len() {
             if let Some(a) = self.update(series.index[r], series.row(r))? {

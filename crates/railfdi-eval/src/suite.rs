@@ -22,9 +22,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use railfdi_detect::sequential::{
-    SequentialCalibration, SequentialConfig, SequentialEvent, Statistic,
-};
+use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
     IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
@@ -869,21 +867,25 @@ fn alarm_times(
     sequential: Option<&SequentialCalibration>,
 ) -> Result<Vec<f64>, EvalError> {
     Ok(match sequential {
-        Some(q) => q
-            .monitor()?
-            .scan(series)?
-            .into_iter()
-            .filter_map(|e| match e {
-                SequentialEvent::Alarm(a) => Some(a.time_s),
-                _ => None,
-            })
-            .collect(),
+        Some(q) => sequential_alarm_times(q, series)?,
         None => Monitor::new(calibration.clone())?
             .scan(series)?
             .into_iter()
             .map(|a| a.time_s)
             .collect(),
     })
+}
+
+/// Alarm times of a sequential decision over a series.
+fn sequential_alarm_times(
+    q: &SequentialCalibration,
+    series: &IndicatorSeries,
+) -> Result<Vec<f64>, EvalError> {
+    Ok(q.monitor()?
+        .scan(series)?
+        .iter()
+        .filter_map(|e| e.as_alarm().map(|a| a.time_s))
+        .collect())
 }
 
 fn score_one(
@@ -956,16 +958,7 @@ fn tradeoff_points(
                             ..SequentialConfig::default()
                         },
                     )?;
-                    let times = q
-                        .monitor()?
-                        .scan(series)?
-                        .into_iter()
-                        .filter_map(|e| match e {
-                            SequentialEvent::Alarm(a) => Some(a.time_s),
-                            _ => None,
-                        })
-                        .collect();
-                    (st.to_string(), times)
+                    (st.to_string(), sequential_alarm_times(&q, series)?)
                 }
             };
             out.push(TradeOffPoint {

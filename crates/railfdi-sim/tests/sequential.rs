@@ -6,7 +6,7 @@
 //! prints the counts.
 
 use railfdi_detect::sequential::{
-    poisson_interval, SequentialCalibration, SequentialConfig, SequentialEvent, Statistic,
+    poisson_interval, SequentialCalibration, SequentialConfig, Statistic,
 };
 use railfdi_detect::{DetectorConfig, DetectorKind, IndicatorSeries};
 use railfdi_sim::Scenario;
@@ -48,11 +48,8 @@ fn alarm_times(cal: &SequentialCalibration, series: &IndicatorSeries) -> Vec<f64
         .expect("valid")
         .scan(series)
         .expect("scans")
-        .into_iter()
-        .filter_map(|e| match e {
-            SequentialEvent::Alarm(a) => Some(a.time_s),
-            _ => None,
-        })
+        .iter()
+        .filter_map(|e| e.as_alarm().map(|a| a.time_s))
         .collect()
 }
 

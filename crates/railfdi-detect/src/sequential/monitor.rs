@@ -62,6 +62,14 @@ pub enum SequentialEvent {
 }
 
 impl SequentialEvent {
+    /// The alarm, if this is one.
+    pub fn as_alarm(&self) -> Option<&SequentialAlarm> {
+        match self {
+            SequentialEvent::Alarm(a) => Some(a),
+            _ => None,
+        }
+    }
+
     /// The event's time, s.
     pub fn time_s(&self) -> f64 {
         match self {
@@ -226,26 +234,11 @@ impl SequentialMonitor {
     /// Every event over a series, which must be of the calibrated
     /// detector (names and timing).
     pub fn scan(&mut self, series: &IndicatorSeries) -> Result<Vec<SequentialEvent>, DetectError> {
-        if series.names != self.calibration.schedule.names() {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "the series has indicators {:?}, the calibration {:?}",
-                    series.names,
-                    self.calibration.schedule.names()
-                ),
-            });
-        }
-        if !self.calibration.timing.matches(&series.timing) {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "the series is of a detector at {} Hz with a {} s window, the calibration of one at {} Hz with {} s",
-                    series.timing.sample_rate_hz,
-                    series.timing.window_s,
-                    self.calibration.timing.sample_rate_hz,
-                    self.calibration.timing.window_s
-                ),
-            });
-        }
+        crate::decision::check_series(
+            self.calibration.schedule.names(),
+            &self.calibration.timing,
+            series,
+        )?;
         let mut events = Vec::new();
         for r in 0..series.len() {
             let speed = series.speed_mps.get(r).copied().unwrap_or(f64::NAN);

@@ -71,10 +71,7 @@ fn signatures() -> Signatures {
 fn alarms(events: &[SequentialEvent]) -> Vec<&SequentialAlarm> {
     events
         .iter()
-        .filter_map(|e| match e {
-            SequentialEvent::Alarm(a) => Some(a),
-            _ => None,
-        })
+        .filter_map(SequentialEvent::as_alarm)
         .collect()
 }
 
