@@ -72,7 +72,10 @@ pub struct SpeedBin {
 /// window) of healthy running: blocks are binned by speed
 /// ([`ScheduleConfig::bin_width_mps`]); a bin with fewer than
 /// [`ScheduleConfig::min_blocks_per_bin`] blocks is merged with its
-/// neighbour. Each bin has its own mean. Its covariance is the bin's
+/// neighbour. Each bin's mean is a local linear regression on speed at
+/// its centre (a triangular kernel two bin widths each side), so a mean
+/// that moves with speed is followed rather than averaged over the bin.
+/// Its covariance is the bin's
 /// sample covariance shrunk towards the pooled within-bin covariance with
 /// the weight of `p + 2` blocks, and the pooled covariance itself is
 /// shrunk towards its diagonal with the Schäfer–Strimmer intensity (the
@@ -174,30 +177,34 @@ impl SpeedSchedule {
             });
         }
         let groups = bin_groups(&blocks.speed_mps, config, need);
-        // means per group, residuals
+        // the mean at each bin's centre by local linear regression (a
+        // triangular kernel two bins wide each side), so a mean that moves
+        // with speed is followed within and between bins; residuals
+        // against the interpolated mean at each block's own speed
+        let centres: Vec<f64> = groups
+            .iter()
+            .map(|g| g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>() / g.len() as f64)
+            .collect();
+        let means: Vec<Vec<f64>> = groups
+            .iter()
+            .zip(&centres)
+            .map(|(g, &c)| local_linear_mean(blocks, p, g, c, 2.0 * config.bin_width_mps, need))
+            .collect();
         let mut residuals = vec![0.0; n * p];
-        let mut means = Vec::with_capacity(groups.len());
-        for g in &groups {
-            let mut m = vec![0.0; p];
-            for &k in g {
-                for (mi, v) in m.iter_mut().zip(blocks.row(k, p)) {
-                    *mi += v;
-                }
+        let mut mean_here = vec![0.0; p];
+        for k in 0..n {
+            interpolate_mean(&centres, &means, blocks.speed_mps[k], &mut mean_here);
+            for i in 0..p {
+                residuals[k * p + i] = blocks.row(k, p)[i] - mean_here[i];
             }
-            m.iter_mut().for_each(|mi| *mi /= g.len() as f64);
-            for &k in g {
-                for i in 0..p {
-                    residuals[k * p + i] = blocks.row(k, p)[i] - m[i];
-                }
-            }
-            means.push(m);
         }
         let pooled = shrunk_pooled_covariance(&residuals, n, p, n - groups.len());
         let prior = (p + 2) as f64;
         let bins = groups
             .iter()
             .zip(means)
-            .map(|(g, mean)| {
+            .zip(centres)
+            .map(|((g, mean), centre_mps)| {
                 let mut cov = vec![0.0; p * p];
                 for &k in g {
                     let r = &residuals[k * p..(k + 1) * p];
@@ -212,8 +219,7 @@ impl SpeedSchedule {
                     *c = (*c + prior * q) / (dof + prior);
                 }
                 SpeedBin {
-                    centre_mps: g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>()
-                        / g.len() as f64,
+                    centre_mps,
                     blocks: g.len(),
                     mean,
                     cov,
@@ -349,19 +355,7 @@ impl SpeedSchedule {
     /// (`p × p`).
     pub(crate) fn at(&self, speed_mps: f64, mean: &mut [f64], cov: &mut [f64]) {
         let bins = &self.bins;
-        let last = bins.len() - 1;
-        // the pair of bins around the speed; beyond the end centres (but
-        // within the calibrated range) the mean follows the end pair's
-        // slope, the covariance holds
-        let k = bins
-            .partition_point(|b| b.centre_mps <= speed_mps)
-            .clamp(1, last.max(1));
-        let (a, b) = (k - 1, k.min(last));
-        let t = if a == b {
-            0.0
-        } else {
-            (speed_mps - bins[a].centre_mps) / (bins[b].centre_mps - bins[a].centre_mps)
-        };
+        let (a, b, t) = bracket(bins.len(), |k| bins[k].centre_mps, speed_mps);
         for (i, m) in mean.iter_mut().enumerate() {
             *m = (1.0 - t) * bins[a].mean[i] + t * bins[b].mean[i];
         }
@@ -370,6 +364,89 @@ impl SpeedSchedule {
             *c = (1.0 - tc) * bins[a].cov[i] + tc * bins[b].cov[i];
         }
     }
+}
+
+/// The pair of centres around `speed_mps` and its position between them:
+/// `(a, b, t)` with the value `(1 − t)·y_a + t·y_b`; beyond the end
+/// centres `t` leaves [0, 1] (the end pair's slope), with one centre
+/// `(0, 0, 0)`.
+fn bracket(len: usize, centre: impl Fn(usize) -> f64, speed_mps: f64) -> (usize, usize, f64) {
+    let last = len - 1;
+    let above = (0..len).find(|&k| centre(k) > speed_mps).unwrap_or(len);
+    let k = above.clamp(1, last.max(1));
+    let (a, b) = (k - 1, k.min(last));
+    if a == b {
+        (a, b, 0.0)
+    } else {
+        (a, b, (speed_mps - centre(a)) / (centre(b) - centre(a)))
+    }
+}
+
+/// The mean at `speed_mps` interpolated between `means` at `centres` (as
+/// [`SpeedSchedule`] does), into `out`.
+fn interpolate_mean(centres: &[f64], means: &[Vec<f64>], speed_mps: f64, out: &mut [f64]) {
+    let (a, b, t) = bracket(centres.len(), |k| centres[k], speed_mps);
+    for (i, m) in out.iter_mut().enumerate() {
+        *m = (1.0 - t) * means[a][i] + t * means[b][i];
+    }
+}
+
+/// Local linear estimate of the mean indicator vector at speed `c`: blocks
+/// weighted by `1 − |v − c| / half_width` (zero beyond), the weighted
+/// regression line on speed evaluated at `c`; the plain mean of `group`
+/// where fewer than `need / 2` blocks carry weight, and the weighted mean
+/// where the speeds do not spread (one speed).
+fn local_linear_mean(
+    blocks: &Blocks,
+    p: usize,
+    group: &[usize],
+    c: f64,
+    half_width: f64,
+    need: usize,
+) -> Vec<f64> {
+    let weights: Vec<f64> = blocks
+        .speed_mps
+        .iter()
+        .map(|v| (1.0 - (v - c).abs() / half_width).max(0.0))
+        .collect();
+    let carrying = weights.iter().filter(|w| **w > 0.0).count();
+    let mut mean = vec![0.0; p];
+    if 2 * carrying < need {
+        for &k in group {
+            for (m, x) in mean.iter_mut().zip(blocks.row(k, p)) {
+                *m += x / group.len() as f64;
+            }
+        }
+        return mean;
+    }
+    let sw: f64 = weights.iter().sum();
+    let vbar = weights
+        .iter()
+        .zip(&blocks.speed_mps)
+        .map(|(w, v)| w * v)
+        .sum::<f64>()
+        / sw;
+    let svv: f64 = weights
+        .iter()
+        .zip(&blocks.speed_mps)
+        .map(|(w, v)| w * (v - vbar).powi(2))
+        .sum();
+    for i in 0..p {
+        let xbar = (0..weights.len())
+            .map(|k| weights[k] * blocks.row(k, p)[i])
+            .sum::<f64>()
+            / sw;
+        let slope = if svv > 1e-12 * sw * (1.0 + vbar * vbar) {
+            (0..weights.len())
+                .map(|k| weights[k] * (blocks.speed_mps[k] - vbar) * (blocks.row(k, p)[i] - xbar))
+                .sum::<f64>()
+                / svv
+        } else {
+            0.0
+        };
+        mean[i] = xbar + slope * (c - vbar);
+    }
+    mean
 }
 
 /// Groups of block indices, by speed bin, each of at least `need` blocks.
