@@ -43,7 +43,9 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for (k, (a, b)) in lead.iter().zip(&trail).enumerate() {
         writeln!(
             w,
-            "{:.4},{:.4},{:e},{:e},{:e},{:e},{:e},{:e}",
+            // times and speeds in their shortest exact form: at 1024 Hz or
+            // 3 kHz a rounded time would make the step look uneven
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
             k as f64 / scenario.sample_rate_hz,
             a.speed_mps,
             a.bounce_mps2,

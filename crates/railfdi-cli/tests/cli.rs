@@ -687,3 +687,19 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
     assert!(alarms[0] > 50.0 && alarms[0] < 80.0, "{out}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn recordings_at_1024_and_3000_hz_round_trip_through_simulate_and_detect() {
+    let d = dir("rates");
+    for rate in [1024.0, 3000.0] {
+        let (t, csv) = (d.join("s.toml"), d.join("s.csv"));
+        std::fs::write(&t, format!("duration_s = 8.0\nsample_rate_hz = {rate}\n")).expect("written");
+        let o = railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)]);
+        assert!(o.status.success(), "{:?}", text(&o));
+        let o = railfdi(&["detect", "--input", p(&csv)]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{rate} Hz: {err}");
+        assert!(out.contains(&format!("at {rate:.0} Hz")), "{out}");
+    }
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
