@@ -693,7 +693,8 @@ fn recordings_at_1024_and_3000_hz_round_trip_through_simulate_and_detect() {
     let d = dir("rates");
     for rate in [1024.0, 3000.0] {
         let (t, csv) = (d.join("s.toml"), d.join("s.csv"));
-        std::fs::write(&t, format!("duration_s = 8.0\nsample_rate_hz = {rate}\n")).expect("written");
+        std::fs::write(&t, format!("duration_s = 8.0\nsample_rate_hz = {rate}\n"))
+            .expect("written");
         let o = railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)]);
         assert!(o.status.success(), "{:?}", text(&o));
         let o = railfdi(&["detect", "--input", p(&csv)]);
