@@ -431,7 +431,7 @@ fn local_linear_mean(
         .zip(&blocks.speed_mps)
         .map(|(w, v)| w * (v - vbar).powi(2))
         .sum();
-    for i in 0..p {
+    for (i, m) in mean.iter_mut().enumerate() {
         let xbar = (0..weights.len())
             .map(|k| weights[k] * blocks.row(k, p)[i])
             .sum::<f64>()
@@ -444,7 +444,7 @@ fn local_linear_mean(
         } else {
             0.0
         };
-        mean[i] = xbar + slope * (c - vbar);
+        *m = xbar + slope * (c - vbar);
     }
     mean
 }
