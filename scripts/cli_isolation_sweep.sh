@@ -6,7 +6,7 @@
 # many of the 8 faults were detected, isolated to the right damper, and
 # isolated with the remaining damping within 0.15.
 #
-#   bash scripts/cli_isolation_sweep.sh [--signatures identified|consistent]
+#   bash scripts/cli_isolation_sweep.sh [calibrate options, e.g. --signatures consistent or --rule hotelling]
 #   SPECS="thesis fra4" bash scripts/cli_isolation_sweep.sh   # some tracks only
 set -euo pipefail
 cd "$(dirname "$0")/.."
