@@ -46,7 +46,25 @@ enum Command {
     Detect(detect_cmd::Args),
 }
 
+/// Restores the default action of SIGPIPE, so that `railfdi detect … |
+/// head -1` ends quietly when the reader closes, as command-line tools
+/// do, instead of panicking in `println!` (the Rust runtime ignores
+/// SIGPIPE, turning a closed pipe into a write error).
+#[cfg(unix)]
+fn quiet_on_closed_pipe() {
+    // SAFETY: called once at the start of `main`, before any thread is
+    // spawned; setting a signal's disposition to its default has no other
+    // precondition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn quiet_on_closed_pipe() {}
+
 fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Compare(a) => compare_cmd::run(a),

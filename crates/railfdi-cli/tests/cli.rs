@@ -704,3 +704,33 @@ fn recordings_at_1024_and_3000_hz_round_trip_through_simulate_and_detect() {
     }
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+#[cfg(unix)]
+fn a_reader_that_closes_early_ends_the_output_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    // as `railfdi detect … | head -0`: the reader is gone before the first
+    // line (the command reads its 30 000 rows first), so every write hits a
+    // closed pipe; the command must end as command-line tools do, by
+    // SIGPIPE, not with a panic and a backtrace
+    let d = dir("pipe");
+    let t = d.join("s.toml");
+    std::fs::write(&t, "duration_s = 30.0\n").expect("written");
+    let csv = d.join("s.csv");
+    assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
+        .status
+        .success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_railfdi"))
+        .args(["detect", "--input", p(&csv)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("ends");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(13), "{:?}: {err}", out.status);
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
