@@ -678,6 +678,9 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
     let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
+    for line in out.lines().filter(|l| l.starts_with("alarm at ")) {
+        println!("{line}");
+    }
     let alarms: Vec<f64> = out
         .lines()
         .filter_map(|l| l.strip_prefix("alarm at "))

@@ -290,10 +290,14 @@ impl SuiteConfig {
         {
             return bad("tradeoff", format!("the trade-off fits each vehicle's decisions on its own healthy running: needs the vehicle calibration mode with at least {MIN_SEQUENTIAL_HEALTHY_S} s"));
         }
-        if self.resampled_blocks < 10_000 {
+        if self.resampled_blocks < railfdi_detect::sequential::MIN_RESAMPLED_BLOCKS {
             return bad(
                 "resampled_blocks",
-                format!("need at least 10 000, got {}", self.resampled_blocks),
+                format!(
+                    "need at least {}, got {}",
+                    railfdi_detect::sequential::MIN_RESAMPLED_BLOCKS,
+                    self.resampled_blocks
+                ),
             );
         }
         if let CalibrationMode::Vehicle { healthy_s } = self.calibration {
@@ -336,6 +340,9 @@ pub struct Condition {
     /// within it ([`Condition::scenario`]).
     pub varying_mps: Option<(f64, f64)>,
 }
+
+/// Sample rate of every simulated record of the suite, Hz.
+pub const SAMPLE_RATE_HZ: f64 = 1000.0;
 
 /// Seconds between the points of a varying speed profile.
 pub const VARYING_STEP_S: f64 = 20.0;
@@ -383,7 +390,7 @@ impl Condition {
     /// identified (a steady stretch of the vehicle's running).
     pub fn steady_scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
         let profile = if self.spectrum == TrackSpectrum::thesis_default() {
-            ProfileConfig::thesis(self.speed_mps, 1000.0)?
+            ProfileConfig::thesis(self.speed_mps, SAMPLE_RATE_HZ)?
         } else {
             ProfileConfig::new(self.spectrum, Generator::Spectral)
         };
@@ -399,7 +406,7 @@ impl Condition {
             },
             noise: None,
             duration_s,
-            sample_rate_hz: 1000.0,
+            sample_rate_hz: SAMPLE_RATE_HZ,
             seed,
         })
     }
@@ -811,7 +818,7 @@ fn simulate_run(
     if lead_s == 0.0 {
         return Ok((all, None));
     }
-    let cut = (lead_s * condition.scenario(1.0, 0)?.sample_rate_hz).round() as usize;
+    let cut = (lead_s * SAMPLE_RATE_HZ).round() as usize;
     let run_frames = [all[0].split_off(cut), all[1].split_off(cut)];
     Ok((run_frames, Some(all)))
 }

@@ -76,6 +76,9 @@ use crate::detector::IndicatorSeries;
 use crate::error::{field, positive, DetectError};
 use crate::isolate::Signatures;
 
+/// The shortest resampled healthy stream a threshold is fitted on, blocks.
+pub const MIN_RESAMPLED_BLOCKS: usize = 10_000;
+
 /// How a [`SequentialCalibration`] is fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SequentialConfig {
@@ -185,11 +188,14 @@ impl SequentialCalibration {
     ) -> Result<Self, DetectError> {
         config.statistic.validate()?;
         let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
-        if config.folds < 2 || config.rearm_blocks == 0 || config.resampled_blocks < 10_000 {
+        if config.folds < 2
+            || config.rearm_blocks == 0
+            || config.resampled_blocks < MIN_RESAMPLED_BLOCKS
+        {
             return Err(field(
                 "sequential",
                 format!(
-                    "need at least 2 folds, 1 re-arm block and 10 000 resampled blocks, got {}, {} and {}",
+                    "need at least 2 folds, 1 re-arm block and {MIN_RESAMPLED_BLOCKS} resampled blocks, got {}, {} and {}",
                     config.folds, config.rearm_blocks, config.resampled_blocks
                 ),
             ));
@@ -414,3 +420,12 @@ impl SequentialCalibration {
 
 #[cfg(test)]
 mod tests;
+
+/// Reproducible noise for the unit tests: a 64-bit LCG.
+#[cfg(test)]
+pub(crate) fn test_unit(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6_364_136_223_846_793_005)
+        .wrapping_add(1_442_695_040_888_963_407);
+    ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+}

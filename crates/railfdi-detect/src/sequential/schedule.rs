@@ -668,12 +668,7 @@ mod tests {
         // correlated pair: x1 = 0.9 x0 + small noise, many blocks, one bin
         let mut blocks = Blocks::default();
         let mut state = 12345u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = || crate::sequential::test_unit(&mut state) - 0.5;
         for _ in 0..4000 {
             let a = uniform() + uniform() + uniform();
             let b = 0.9 * a + 0.3 * (uniform() + uniform() + uniform());

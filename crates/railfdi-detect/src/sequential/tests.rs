@@ -68,6 +68,24 @@ fn signatures() -> Signatures {
     Signatures::new(names(), healthy, vec![0.05; P], levels, points).expect("valid")
 }
 
+/// `statistic` with the default configuration, fitted on `healthy`
+/// (without signatures).
+fn fit(
+    healthy: &IndicatorSeries,
+    statistic: Statistic,
+) -> Result<SequentialCalibration, DetectError> {
+    SequentialCalibration::fit(
+        healthy,
+        None,
+        &SequentialConfig {
+            statistic,
+            ..SequentialConfig::default()
+        },
+    )
+}
+
+const CHI2: Statistic = Statistic::ChiSquareCusum { allowance: 1.0 };
+
 fn alarms(events: &[SequentialEvent]) -> Vec<&SequentialAlarm> {
     events
         .iter()
@@ -164,15 +182,7 @@ fn the_glr_detects_and_isolates_a_persistent_shift_with_one_alarm() {
 
 #[test]
 fn a_standing_alarm_clears_after_the_fault_goes() {
-    let cal = SequentialCalibration::fit(
-        &series(7200, 7, [0.0; P], 0),
-        None,
-        &SequentialConfig {
-            statistic: Statistic::Hotelling,
-            ..SequentialConfig::default()
-        },
-    )
-    .expect("fits");
+    let cal = fit(&series(7200, 7, [0.0; P], 0), Statistic::Hotelling).expect("fits");
     let mut s = series(400, 8, [0.0; P], 0);
     // a large shift for blocks 100..150 only
     for r in 100..150 {
@@ -195,15 +205,7 @@ fn a_standing_alarm_clears_after_the_fault_goes() {
 
 #[test]
 fn speeds_outside_the_calibrated_range_are_reported_and_not_used() {
-    let cal = SequentialCalibration::fit(
-        &series(3600, 9, [0.0; P], 0),
-        None,
-        &SequentialConfig {
-            statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
-            ..SequentialConfig::default()
-        },
-    )
-    .expect("fits");
+    let cal = fit(&series(3600, 9, [0.0; P], 0), CHI2).expect("fits");
     let mut s = series(200, 10, [0.0; P], 0);
     for r in 50..80 {
         s.speed_mps[r] = 90.0;
@@ -224,15 +226,7 @@ fn speeds_outside_the_calibrated_range_are_reported_and_not_used() {
 
 #[test]
 fn rebasing_moves_the_mean_to_the_vehicles_own() {
-    let cal = SequentialCalibration::fit(
-        &series(3600, 11, [0.0; P], 0),
-        None,
-        &SequentialConfig {
-            statistic: Statistic::ChiSquareCusum { allowance: 1.0 },
-            ..SequentialConfig::default()
-        },
-    )
-    .expect("fits");
+    let cal = fit(&series(3600, 11, [0.0; P], 0), CHI2).expect("fits");
     // a vehicle whose healthy level of `a` is 0.1 higher
     let own = series(300, 12, [0.1, 0.0, 0.0], 0);
     let moved = cal.rebased(&own).expect("rebases");
@@ -255,25 +249,9 @@ fn bad_settings_are_refused_naming_them() {
         .to_string()
         .contains("signatures"));
     let few = series(20, 15, [0.0; P], 0);
-    let e = SequentialCalibration::fit(
-        &few,
-        None,
-        &SequentialConfig {
-            statistic: Statistic::Hotelling,
-            ..SequentialConfig::default()
-        },
-    )
-    .expect_err("too few blocks");
+    let e = fit(&few, Statistic::Hotelling).expect_err("too few blocks");
     assert!(e.to_string().contains("blocks"), "{e}");
-    let mut cal = SequentialCalibration::fit(
-        &healthy,
-        None,
-        &SequentialConfig {
-            statistic: Statistic::Hotelling,
-            ..SequentialConfig::default()
-        },
-    )
-    .expect("fits");
+    let mut cal = fit(&healthy, Statistic::Hotelling).expect("fits");
     cal.threshold = -1.0;
     assert!(cal
         .monitor()

@@ -261,10 +261,10 @@ pub(crate) fn fit_threshold(
 ) -> Result<ThresholdFit, DetectError> {
     let hours = stream.len() as f64 * block_s / 3600.0;
     let target = per_hour * hours;
-    let mut sorted = stream.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let lo = sorted[sorted.len() / 2];
-    let hi = sorted[sorted.len() - 1];
+    let mut copy = stream.to_vec();
+    let middle = copy.len() / 2;
+    let lo = *copy.select_nth_unstable_by(middle, f64::total_cmp).1;
+    let hi = stream.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return Err(DetectError::Calibration {
             reason: "the healthy statistic does not vary; cannot place a threshold".into(),
@@ -347,6 +347,7 @@ pub(crate) fn fit_threshold(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sequential::test_unit;
 
     #[test]
     fn an_exponential_stream_gets_the_analytic_threshold() {
@@ -354,15 +355,7 @@ mod tests {
         // re-arm of one block an excursion starts at a block above h after
         // one below, rate e^{-h}(1 - e^{-h}) per block
         let mut state = 99u64;
-        let stream: Vec<f64> = (0..400_000)
-            .map(|_| {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                let u = ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-                -u.ln()
-            })
-            .collect();
+        let stream: Vec<f64> = (0..400_000).map(|_| -test_unit(&mut state).ln()).collect();
         // blocks of 1 s: 111 h; 36 per hour is e^{-h} ≈ 0.01 per block
         let fit = fit_threshold(&stream, 1.0, 36.0, 1, TAIL_MAX_COUNT).expect("fits");
         assert_eq!(fit.method, ThresholdMethod::Interpolated);
@@ -385,13 +378,7 @@ mod tests {
         // for 0.36 per hour ln(1e4); the measured rate must not exceed it
         let mut state = 5u64;
         let mut gauss = || {
-            let mut u = || {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-            };
-            let (a, b) = (u(), u());
+            let (a, b) = (test_unit(&mut state), test_unit(&mut state));
             (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
         };
         let increments: Vec<f64> = (0..2_000_000).map(|_| -2.0 + 2.0 * gauss()).collect();
@@ -411,14 +398,7 @@ mod tests {
     #[test]
     fn the_exceedance_tail_of_exponential_values_is_found() {
         let mut state = 3u64;
-        let values: Vec<f64> = (0..2000)
-            .map(|_| {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                -(((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64).ln()
-            })
-            .collect();
+        let values: Vec<f64> = (0..2000).map(|_| -test_unit(&mut state).ln()).collect();
         // 1 % of 2000 is 20 values: empirical
         let fit = exceedance_threshold(&values, 0.01).expect("fits");
         assert_eq!(fit.method, ThresholdMethod::Interpolated);
