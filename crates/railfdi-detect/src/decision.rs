@@ -371,6 +371,29 @@ pub struct Calibration {
     pub timing: MonitorTiming,
 }
 
+/// The smallest of the last `n` values pushed, in amortised constant time
+/// per value (a deque of the candidates, increasing from front to back:
+/// a value hides every earlier one that is not smaller).
+#[derive(Debug, Default)]
+struct SlidingMin {
+    candidates: std::collections::VecDeque<(usize, f64)>,
+}
+
+impl SlidingMin {
+    /// Pushes value `x` at position `i` (increasing by one per call) and
+    /// returns the smallest of the values at `i + 1 − n ..= i`.
+    fn push(&mut self, i: usize, x: f64, n: usize) -> f64 {
+        while self.candidates.back().is_some_and(|&(_, y)| y >= x) {
+            self.candidates.pop_back();
+        }
+        self.candidates.push_back((i, x));
+        while self.candidates.front().is_some_and(|&(j, _)| j + n <= i) {
+            self.candidates.pop_front();
+        }
+        self.candidates.front().map_or(x, |&(_, y)| y)
+    }
+}
+
 impl Calibration {
     /// Calibrates on a healthy series; the block length of the
     /// extreme-value fit and the monitor's timing come from the series'
@@ -407,17 +430,11 @@ impl Calibration {
         // last n values of d, which exceeds h exactly when n in a row do)
         let mut stat = Vec::with_capacity(healthy.len());
         let mut state = RuleState::new(rule)?;
-        let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+        let mut recent = SlidingMin::default();
         for r in 0..healthy.len() {
             let (d, _) = baseline.deviation(healthy.row(r));
             let s = match (&mut state, rule) {
-                (_, Rule::Persistence { samples }) => {
-                    recent.push_back(d);
-                    if recent.len() > samples {
-                        recent.pop_front();
-                    }
-                    recent.iter().copied().fold(f64::INFINITY, f64::min)
-                }
+                (_, Rule::Persistence { samples }) => recent.push(r, d, samples),
                 (st, _) => st.step(d, f64::INFINITY),
             };
             stat.push(s);
@@ -439,6 +456,20 @@ impl Calibration {
         let n = maxima.len() as f64;
         let mean = maxima.iter().sum::<f64>() / n;
         let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        if !(sd > 0.0) {
+            // every block's maximum the same: a CUSUM whose drift is above
+            // every healthy value stays at 0, and no extreme-value fit can
+            // say how rarely it leaves it
+            return Err(DetectError::Calibration {
+                reason: format!(
+                    "the {rule} statistic is {mean} in every block of the healthy data, so its tail cannot be fitted{}",
+                    match rule {
+                        Rule::Cusum { .. } => "; the drift is above every healthy value: choose a smaller one",
+                        _ => "",
+                    }
+                ),
+            });
+        }
         // Gumbel by moments: β = sd √6 / π, u = mean − γ β
         let beta = sd * 6f64.sqrt() / std::f64::consts::PI;
         let u = mean - 0.577_215_664_901_532_9 * beta;
@@ -623,5 +654,62 @@ impl Monitor {
         self.state.reset();
         self.active = false;
         self.below = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Calibration, Rule, SlidingMin};
+    use crate::config::Timing;
+    use crate::detector::IndicatorSeries;
+    use crate::DetectError;
+    use proptest::prelude::*;
+
+    /// 600 s at 10 Hz of two indicators, a deterministic wobble of ±1.
+    fn wobble() -> IndicatorSeries {
+        let timing = Timing {
+            sample_rate_hz: 10.0,
+            window_s: 1.0,
+        };
+        let mut s = IndicatorSeries::new(vec!["a".into(), "b".into()], timing);
+        for k in 0..6000 {
+            let t = k as f64;
+            s.push_row(k, 50.0, &[(0.37 * t).sin(), (0.23 * t).cos()]);
+        }
+        s.frames = 6000;
+        s
+    }
+
+    #[test]
+    fn a_cusum_that_never_leaves_zero_is_refused_not_given_a_zero_threshold() {
+        // |z| of a ±1 wobble stays below 2 σ: a drift of 5 keeps the CUSUM
+        // at 0 in every block
+        match Calibration::fit(&wobble(), Rule::Cusum { drift: 5.0 }, 0.01) {
+            Err(DetectError::Calibration { reason }) => {
+                assert!(reason.contains("choose a smaller one"), "{reason}")
+            }
+            other => panic!("{other:?}"),
+        }
+        // with a drift inside the healthy range it fits
+        let c = Calibration::fit(&wobble(), Rule::Cusum { drift: 1.0 }, 0.01).expect("fits");
+        assert!(c.threshold > 0.0 && c.threshold.is_finite());
+    }
+
+    proptest! {
+        /// The deque agrees with the minimum taken over the window itself.
+        #[test]
+        fn sliding_min_is_the_minimum_of_the_last_n(
+            xs in proptest::collection::vec(-1e3f64..1e3, 1..200),
+            n in 1usize..40,
+        ) {
+            let mut m = SlidingMin::default();
+            for (i, &x) in xs.iter().enumerate() {
+                let want = xs[(i + 1).saturating_sub(n)..=i]
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min);
+                prop_assert_eq!(m.push(i, x, n), want);
+            }
+        }
     }
 }

@@ -28,6 +28,9 @@ pub struct LevelScore {
     pub median_delay_s: Option<f64>,
     /// Share detected within 30 s of the onset.
     pub detected_within_30_s: f64,
+    /// Share detected within 60 s of the onset (within the run if it ends
+    /// sooner).
+    pub detected_within_60_s: f64,
     /// Share isolated to the right damper.
     pub isolation_accuracy: f64,
     /// Mean |estimated − true remaining| where isolated right.
@@ -218,6 +221,8 @@ pub fn score(result: &SuiteResult) -> Vec<VariantScore> {
                             .then(|| delays.iter().sum::<f64>() / delays.len() as f64),
                         median_delay_s: median(&delays),
                         detected_within_30_s: delays.iter().filter(|d| **d <= 30.0).count() as f64
+                            / n,
+                        detected_within_60_s: delays.iter().filter(|d| **d <= 60.0).count() as f64
                             / n,
                         isolation_accuracy: right.len() as f64 / n,
                         severity_mae: (!right.is_empty()).then(|| {
@@ -412,7 +417,7 @@ fn tradeoff_section(
         .iter()
         .filter(|o| !o.tradeoff.is_empty())
         .collect();
-    let mut md = String::from("\n## Delay against false alarms\n\nThe CCF coefficient with each decision fitted on each vehicle's own healthy running at each target rate: the false alarms measured on healthy running (95 % interval), and the 50 % faults detected within 30 s of the onset with the median delay of those detected.\n\n| decision | target/h | false alarms/h (95 % interval; count in hours) | 50 %: within 30 s | median delay |\n| --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("\n## Delay against false alarms\n\nThe CCF coefficient with each decision fitted on each vehicle's own healthy running at each target rate: the false alarms measured on healthy running (95 % interval), the 50 % faults detected within 30 s of the onset with the median delay of those detected, and the 75 % faults detected within 60 s. `immediate`, `persistence:N` (N samples in a row) and `cusum:D` judge each window's largest |z| against a block-maxima threshold; `hotelling`, `chi2-cusum:K` and `glr` are the sequential statistics on one block per window.\n\n| decision | target/h | false alarms/h (95 % interval; count in hours) | 50 %: within 30 s | median delay | 75 %: within 60 s |\n| --- | --- | --- | --- | --- | --- |\n");
     let mut decisions: Vec<String> = Vec::new();
     for o in &with {
         for p in &o.tradeoff {
@@ -427,6 +432,7 @@ fn tradeoff_section(
         for target in crate::suite::TRADEOFF_TARGETS {
             let (mut alarms, mut hours, mut detected, mut half, mut delays) =
                 (0usize, 0.0, 0usize, 0usize, Vec::new());
+            let (mut mild, mut mild_detected) = (0usize, 0usize);
             for o in &with {
                 let Some(p) = o
                     .tradeoff
@@ -441,6 +447,10 @@ fn tradeoff_section(
                 } else {
                     p.alarms
                 };
+                if o.fault.is_some_and(|f| f.remaining == 0.75) {
+                    mild += 1;
+                    mild_detected += usize::from(p.delay_s.is_some_and(|t| t <= 60.0));
+                }
                 if o.fault.is_some_and(|f| f.remaining == 0.5) {
                     half += 1;
                     if let Some(t) = p.delay_s.filter(|t| *t <= 30.0) {
@@ -454,11 +464,12 @@ fn tradeoff_section(
             let med = median(&delays);
             let _ = writeln!(
                 md,
-                "| {d} | {target} | {rate:.2} ({:.2}-{:.2}; {alarms} in {hours:.1} h) | {} | {} |",
+                "| {d} | {target} | {rate:.2} ({:.2}-{:.2}; {alarms} in {hours:.1} h) | {} | {} | {} |",
                 lo / hours,
                 hi / hours,
                 pct(detected as f64 / half.max(1) as f64),
-                med.map_or("–".into(), |m| format!("{m:.1} s"))
+                med.map_or("–".into(), |m| format!("{m:.1} s")),
+                pct(mild_detected as f64 / mild.max(1) as f64)
             );
             if let Some(m) = med {
                 // a rate of 0 drawn at half an alarm over the hours
@@ -487,12 +498,13 @@ fn tradeoff_section(
 
 /// The summary table of `scores`.
 fn summary_rows(scores: &[VariantScore]) -> String {
-    let mut md = String::from("| detector | false alarms/h (95 % interval; count in hours) | detection (all levels) | 50 %: within 30 s, median delay | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("| detector | false alarms/h (95 % interval; count in hours) | detection (all levels) | 50 %: within 30 s, median delay | 75 %: within 60 s | isolation, 50 % faults | isolation (all levels) | AUC 50 % | blind isolation, 50 % | blind end to end, 50 % |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for s in scores {
         let half = s.levels.iter().find(|l| l.level == 0.5);
+        let mild = s.levels.iter().find(|l| l.level == 0.75);
         let _ = writeln!(
             md,
-            "| {} | {:.2} ({:.2}-{:.2}; {} in {:.1} h) | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {:.2} ({:.2}-{:.2}; {} in {:.1} h) | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.name,
             s.false_alarms_per_hour,
             s.false_alarm_interval.0,
@@ -505,6 +517,7 @@ fn summary_rows(scores: &[VariantScore]) -> String {
                 pct(l.detected_within_30_s),
                 l.median_delay_s.map_or("–".into(), |d| format!("{d:.1} s"))
             )),
+            mild.map_or("–".into(), |l| pct(l.detected_within_60_s)),
             half.map_or("–".into(), |l| pct(l.isolation_accuracy)),
             pct(over_levels(s, &|l| l.isolation_accuracy)),
             half.map_or("–".into(), |l| format!("{:.3}", l.auc)),

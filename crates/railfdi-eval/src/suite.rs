@@ -128,9 +128,10 @@ pub struct SuiteConfig {
     /// Length of the resampled healthy stream of each sequential
     /// threshold, blocks.
     pub resampled_blocks: usize,
-    /// Also score the CCF coefficient's decisions (the immediate rule and
-    /// the three sequential statistics, each fitted on the vehicle's own
-    /// healthy running) at each of [`TRADEOFF_TARGETS`], for the
+    /// Also score the CCF coefficient's decisions (the immediate,
+    /// persistence and CUSUM rules and the three sequential statistics,
+    /// each fitted on the vehicle's own healthy running) at each of
+    /// [`TRADEOFF_TARGETS`], for the
     /// delay/false-alarm trade-off ([`CalibrationMode::Vehicle`] with at
     /// least [`MIN_SEQUENTIAL_HEALTHY_S`] of own running).
     pub tradeoff: bool,
@@ -536,6 +537,18 @@ pub struct TradeOffPoint {
 /// Target rates of the trade-off, per hour.
 pub const TRADEOFF_TARGETS: [f64; 4] = [0.01, 0.1, 1.0, 10.0];
 
+/// How long the trade-off's persistence rule wants the statistic above its
+/// threshold, s (a quarter of the default window).
+pub const TRADEOFF_PERSISTENCE_S: f64 = 0.5;
+
+/// The drift of the trade-off's per-window CUSUM rule, σ: at the top of the
+/// healthy largest |z| of nine correlated indicators (mostly 1.5-2.5), so
+/// the CUSUM leaves 0 now and then on healthy running and its block maxima
+/// can be fitted, and well below a 50 % fault's (a drift inside the healthy
+/// range makes the CUSUM grow without bound on healthy running, a drift
+/// above every healthy value leaves nothing to fit).
+pub const TRADEOFF_CUSUM_DRIFT: f64 = 2.5;
+
 /// Everything a suite produced.
 #[derive(Debug, Clone)]
 pub struct SuiteResult {
@@ -928,9 +941,38 @@ fn score_one(
     })
 }
 
-/// The trade-off points of one run: the immediate rule and each
-/// sequential statistic, fitted on the vehicle's own healthy running `own`
-/// at each of [`TRADEOFF_TARGETS`].
+/// The decisions of the trade-off: the per-window rules, with the
+/// persistence of [`TRADEOFF_PERSISTENCE_S`] and the CUSUM drift of
+/// [`TRADEOFF_CUSUM_DRIFT`], and each sequential statistic.
+fn tradeoff_decisions(sample_rate_hz: f64) -> [Decision; 6] {
+    [
+        Decision::Window(Rule::Immediate),
+        Decision::Window(Rule::Persistence {
+            samples: (TRADEOFF_PERSISTENCE_S * sample_rate_hz).round().max(1.0) as usize,
+        }),
+        Decision::Window(Rule::Cusum {
+            drift: TRADEOFF_CUSUM_DRIFT,
+        }),
+        Decision::Sequential(Statistic::Hotelling),
+        Decision::Sequential(Statistic::ChiSquareCusum {
+            allowance: Statistic::DEFAULT_ALLOWANCE,
+        }),
+        Decision::Sequential(Statistic::Glr),
+    ]
+}
+
+/// A decision of the trade-off.
+#[derive(Debug, Clone, Copy)]
+enum Decision {
+    /// A rule on each window's largest |z|.
+    Window(Rule),
+    /// A sequential statistic on one block per window.
+    Sequential(Statistic),
+}
+
+/// The trade-off points of one run: the per-window rules and each
+/// sequential statistic ([`tradeoff_decisions`]), fitted on the vehicle's
+/// own healthy running `own` at each of [`TRADEOFF_TARGETS`].
 fn tradeoff_points(
     config: &SuiteConfig,
     series: &IndicatorSeries,
@@ -939,22 +981,18 @@ fn tradeoff_points(
 ) -> Result<Vec<TradeOffPoint>, EvalError> {
     let onset = config.onset_s;
     let mut out = Vec::new();
-    let decisions = [
-        None,
-        Some(Statistic::Hotelling),
-        Some(Statistic::ChiSquareCusum {
-            allowance: Statistic::DEFAULT_ALLOWANCE,
-        }),
-        Some(Statistic::Glr),
-    ];
     for target in TRADEOFF_TARGETS {
-        for statistic in decisions {
-            let (name, alarms) = match statistic {
-                None => {
-                    let c = Calibration::fit(own, Rule::Immediate, target)?;
-                    ("immediate".to_string(), alarm_times(series, &c, None)?)
-                }
-                Some(st) => {
+        for decision in tradeoff_decisions(own.timing.sample_rate_hz) {
+            let (name, alarms) = match decision {
+                Decision::Window(rule) => match Calibration::fit(own, rule, target) {
+                    Ok(c) => (rule.to_string(), alarm_times(series, &c, None)?),
+                    // a CUSUM that never left 0 on this vehicle's running
+                    // has no fitted threshold: the run is left out of the
+                    // rule's row, whose hours say so
+                    Err(DetectError::Calibration { .. }) => continue,
+                    Err(e) => return Err(e.into()),
+                },
+                Decision::Sequential(st) => {
                     let q = SequentialCalibration::fit(
                         own,
                         Some(signatures),

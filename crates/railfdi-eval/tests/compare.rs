@@ -134,3 +134,85 @@ fn suite_rules_are_the_suite_s_own() {
     assert!(small().check().is_ok());
     assert!(SuiteConfig::default().check().is_ok());
 }
+
+#[test]
+fn the_trade_off_scores_every_decision_at_every_target_on_the_same_runs() {
+    use railfdi_detect::sequential::Statistic;
+    use railfdi_eval::suite::{CalibrationMode, TRADEOFF_TARGETS};
+    let config = SuiteConfig {
+        speeds_mps: vec![50.0],
+        varying_speed_mps: None,
+        spectra: vec!["fra4".parse().expect("a catalogue name")],
+        runs: 6,
+        run_s: 30.0,
+        healthy_run_s: 60.0,
+        calibration: CalibrationMode::Vehicle { healthy_s: 240.0 },
+        sequential: Some(Statistic::Hotelling),
+        resampled_blocks: 10_000,
+        tradeoff: true,
+        ..small()
+    };
+    let variants: Vec<_> = default_variants()
+        .into_iter()
+        .filter(|v| v.name == "ccf_coefficient" || v.name == "rms")
+        .collect();
+    let result = run_suite(&config, &variants, &|_| {}).expect("runs");
+    let decisions = [
+        "immediate",
+        "persistence:500",
+        "cusum:2.5",
+        "hotelling",
+        "chi2-cusum:1",
+        "glr",
+    ];
+    for o in &result.outcomes {
+        let name = &result.variants[o.variant].name;
+        if name != "ccf_coefficient" {
+            assert!(o.tradeoff.is_empty(), "{name} has trade-off points");
+            continue;
+        }
+        // six decisions at four targets, each once
+        assert_eq!(o.tradeoff.len(), decisions.len() * TRADEOFF_TARGETS.len());
+        for d in decisions {
+            for t in TRADEOFF_TARGETS {
+                let n = o
+                    .tradeoff
+                    .iter()
+                    .filter(|p| p.decision == d && p.target_per_hour == t)
+                    .count();
+                assert_eq!(n, 1, "{d} at {t}/h");
+            }
+        }
+        // a looser target never alarms later: the same statistic with a
+        // lower threshold crosses it no later
+        for d in decisions {
+            let at = |t: f64| {
+                o.tradeoff
+                    .iter()
+                    .find(|p| p.decision == d && p.target_per_hour == t)
+                    .expect("scored")
+            };
+            let (tight, loose) = (at(0.01), at(10.0));
+            // until its first alarm a statistic does not depend on its
+            // threshold, so the lower one is crossed first
+            assert!(tight.alarms == 0 || loose.alarms > 0, "{d}");
+            if let (Some(a), Some(b)) = (tight.delay_s, loose.delay_s) {
+                assert!(
+                    b <= a + 1e-9 || loose.early_alarms > 0,
+                    "{d}: {b} after {a}"
+                );
+            }
+        }
+    }
+    let out = std::env::temp_dir().join(format!("railfdi-tradeoff-{}", std::process::id()));
+    let report = write_report(&result, &out).expect("writes");
+    assert!(out.join("tradeoff.svg").is_file());
+    assert!(report.markdown.contains("## Delay against false alarms"));
+    for d in decisions {
+        assert!(
+            report.markdown.contains(&format!("| {d} | 0.01 |")),
+            "{d} missing from the table"
+        );
+    }
+    std::fs::remove_dir_all(&out).expect("cleaned");
+}
