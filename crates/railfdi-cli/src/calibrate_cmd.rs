@@ -1,13 +1,16 @@
 //! `railfdi calibrate --input healthy.csv --out calibration.toml`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
     DetectorKind, DetectorSpec, Rule,
 };
-use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
+use railfdi_eval::plot::{Chart, Line};
+use railfdi_sim::{
+    calibrate_signatures, identify_excitation, IdentifiedExcitation, IdentifyConfig, Scenario,
+};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams};
 
@@ -56,6 +59,11 @@ pub(crate) struct Args {
     /// simulated on; the thesis vehicle without it.
     #[arg(long)]
     vehicle: Option<PathBuf>,
+    /// Also write an SVG of the identified excitation: the recording's
+    /// bounce, pitch and roll spectra against the model's prediction from
+    /// the identified track (the recording must be at a steady speed).
+    #[arg(long)]
+    svg: Option<PathBuf>,
 }
 
 /// A per-window rule or a sequential statistic.
@@ -126,6 +134,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             cal.hours
         );
     }
+    if let (Some(path), false) = (&args.svg, args.signatures == "identified") {
+        let id = identify(&rec, &vehicle, args.bogie)?;
+        println!("identified excitation: {}", id.summary());
+        write_excitation_svg(path, &id)?;
+    }
     let signatures = match args.signatures.as_str() {
         "none" => None,
         kind => {
@@ -138,19 +151,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the vehicle of {}", p.display())
                 });
             let (base, track) = if kind == "identified" {
-                let id = identify_excitation(
-                    &rec.frames,
-                    rec.sample_rate_hz,
-                    &vehicle,
-                    args.bogie,
-                    &IdentifyConfig::default(),
-                )
-                .map_err(|e| {
-                    format!(
-                        "{e}; `--signatures consistent` simulates them on the thesis track model instead, `--signatures none` skips them"
-                    )
-                })?;
+                let id = identify(&rec, &vehicle, args.bogie)?;
                 println!("identified excitation: {}", id.summary());
+                if let Some(path) = &args.svg {
+                    write_excitation_svg(path, &id)?;
+                }
                 let profile = id.profile_config();
                 (
                     Scenario {
@@ -213,5 +218,65 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let text = toml::to_string(&file.to_stored())?;
     std::fs::write(&args.out, text).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("calibration written to {}", args.out.display());
+    Ok(())
+}
+
+/// The excitation identified from a healthy recording, with the way out
+/// named when it cannot be.
+fn identify(
+    rec: &recording::Recording,
+    vehicle: &CheckedParams,
+    bogie: Bogie,
+) -> Result<IdentifiedExcitation, String> {
+    identify_excitation(
+        &rec.frames,
+        rec.sample_rate_hz,
+        vehicle,
+        bogie,
+        &IdentifyConfig::default(),
+    )
+    .map_err(|e| {
+        format!(
+            "{e}; `--signatures consistent` simulates them on the thesis track model instead, `--signatures none` skips them"
+        )
+    })
+}
+
+/// Writes the recording's acceleration spectra against the model's
+/// prediction from the identified excitation, log10 of each density.
+fn write_excitation_svg(path: &Path, id: &IdentifiedExcitation) -> Result<(), String> {
+    let mut lines = Vec::new();
+    for (k, channel) in ["bounce", "pitch", "roll"].iter().enumerate() {
+        for (what, predicted) in [("recording", false), ("model", true)] {
+            lines.push(Line {
+                label: format!("{channel}, {what}"),
+                points: id
+                    .acceleration
+                    .iter()
+                    .map(|b| {
+                        let d = if predicted {
+                            b.predicted[k]
+                        } else {
+                            b.measured[k]
+                        };
+                        (b.frequency_hz, d.max(1e-300).log10())
+                    })
+                    .collect(),
+            });
+        }
+    }
+    Chart {
+        title: format!(
+            "Identified excitation at {:.1} m/s: recording against the model on the identified track",
+            id.speed_mps
+        ),
+        x_label: "frequency, Hz".into(),
+        y_label: "log10 density per Hz (each channel in its units)".into(),
+        lines,
+        markers: Vec::new(),
+    }
+    .write_svg(path)
+    .map_err(|e| e.to_string())?;
+    println!("excitation plot written to {}", path.display());
     Ok(())
 }

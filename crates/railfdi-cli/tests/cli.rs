@@ -529,6 +529,7 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     )
     .expect("written");
     let (healthy, cal) = (d.join("healthy.csv"), d.join("cal.toml"));
+    let excitation = d.join("excitation.svg");
     for args in [
         vec![
             "simulate",
@@ -537,11 +538,24 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
             "--out",
             p(&healthy),
         ],
-        vec!["calibrate", "--input", p(&healthy), "--out", p(&cal)],
+        vec![
+            "calibrate",
+            "--input",
+            p(&healthy),
+            "--out",
+            p(&cal),
+            "--svg",
+            p(&excitation),
+        ],
     ] {
         let o = railfdi(&args);
         assert!(o.status.success(), "{args:?}: {:?}", text(&o));
         println!("{}", text(&o).0);
+    }
+    // the identified excitation's plot: recording and model per channel
+    let svg = std::fs::read_to_string(&excitation).expect("plot written");
+    for label in ["bounce, recording", "bounce, model", "roll, model"] {
+        assert!(svg.contains(label), "{label} missing from the plot");
     }
     let mut right = 0;
     for (bogie, flag) in [("leading", "1"), ("trailing", "2")] {
@@ -688,6 +702,40 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
         .collect();
     assert_eq!(alarms.len(), 1, "{out}");
     assert!(alarms[0] > 50.0 && alarms[0] < 80.0, "{out}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn the_excitation_plot_is_drawn_without_signatures_too() {
+    let d = dir("excitation");
+    let (t, csv, cal, svg) = (
+        d.join("s.toml"),
+        d.join("s.csv"),
+        d.join("cal.toml"),
+        d.join("e.svg"),
+    );
+    let calibrate = [
+        "calibrate",
+        "--input",
+        p(&csv),
+        "--out",
+        p(&cal),
+        "--signatures",
+        "none",
+        "--svg",
+        p(&svg),
+    ];
+    std::fs::write(&t, "duration_s = 100.0\n").expect("written");
+    assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
+        .status
+        .success());
+    let o = railfdi(&calibrate);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("identified excitation: at 50.0 m/s"), "{out}");
+    assert!(std::fs::read_to_string(&svg)
+        .expect("plot written")
+        .contains("pitch, recording"));
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 

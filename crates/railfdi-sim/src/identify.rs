@@ -69,6 +69,20 @@ pub struct BandEstimate {
     pub cross_level: f64,
 }
 
+/// One Welch bin of the recording beside the model's prediction from the
+/// identified excitation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccelerationBin {
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Measured densities of bounce, pitch and roll, per Hz (the
+    /// recording's units squared).
+    pub measured: [f64; 3],
+    /// The same predicted through the model's transfer functions from the
+    /// fitted vertical spectrum and the identified cross-level ratio.
+    pub predicted: [f64; 3],
+}
+
 /// The identified excitation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IdentifiedExcitation {
@@ -86,6 +100,9 @@ pub struct IdentifiedExcitation {
     /// band (the thesis's rails, right = left + 10 % of an independent
     /// track, give 0.01).
     pub cross_level_ratio: f64,
+    /// The recording's acceleration spectra against the model's, per
+    /// Welch bin of the band: what `railfdi calibrate --svg` draws.
+    pub acceleration: Vec<AccelerationBin>,
 }
 
 impl IdentifiedExcitation {
@@ -190,11 +207,13 @@ pub fn identify_excitation(
     // cross-level estimates; a band divides the sums, so the bins near a
     // response zero (where the delay cancels the wheelsets) weigh little
     let mut per_bin = Vec::with_capacity(bins.len());
+    let mut gains = Vec::with_capacity(bins.len());
     for &i in &bins {
         let f = psd[0].frequency_hz[i];
         let mean = model.track_response(&ss, &outputs, RailPattern::Mean, v, f)?;
         let cross = model.track_response(&ss, &outputs, RailPattern::CrossLevel, v, f)?;
         let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
+        gains.push((i, [hb, hp, hr]));
         per_bin.push((
             2.0 * std::f64::consts::PI * f / v,
             psd[0].density[i] / vb + psd[1].density[i] / vp,
@@ -244,13 +263,33 @@ pub fn identify_excitation(
         2.0 * std::f64::consts::PI * config.low_hz / v,
         2.0 * std::f64::consts::PI * config.high_hz / v,
     );
+    let cross_level_ratio = ratios[ratios.len() / 2];
+    let mut acceleration = Vec::with_capacity(gains.len());
+    for (i, h) in gains {
+        let f = psd[0].frequency_hz[i];
+        // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
+        let vertical = spectrum
+            .density_distance(2.0 * std::f64::consts::PI * f / v)
+            .map_err(|e| bad(e.to_string()))?
+            / to_distance;
+        acceleration.push(AccelerationBin {
+            frequency_hz: f,
+            measured: [psd[0].density[i], psd[1].density[i], psd[2].density[i]],
+            predicted: [
+                h[0] * vertical,
+                h[1] * vertical,
+                h[2] * vertical * cross_level_ratio,
+            ],
+        });
+    }
     Ok(IdentifiedExcitation {
         speed_mps: v,
         band_rad_per_m: band,
         bands,
         spectrum,
         fit_rms_db,
-        cross_level_ratio: ratios[ratios.len() / 2],
+        cross_level_ratio,
+        acceleration,
     })
 }
 

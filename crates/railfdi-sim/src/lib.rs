@@ -29,5 +29,7 @@ pub mod identify;
 pub mod scenario;
 
 pub use error::SimError;
-pub use identify::{identify_excitation, BandEstimate, IdentifiedExcitation, IdentifyConfig};
+pub use identify::{
+    identify_excitation, AccelerationBin, BandEstimate, IdentifiedExcitation, IdentifyConfig,
+};
 pub use scenario::{calibrate_signatures, Scenario, SignatureRuns, MIN_PROFILE_NYQUIST_HZ};

@@ -190,3 +190,66 @@ fn a_varying_speed_or_a_short_record_is_refused() {
     let e = identify_excitation(&ramp, 1000.0, &params, Bogie::Leading, &cfg).expect_err("ramp");
     assert!(e.to_string().contains("steady speed"), "{e}");
 }
+
+#[test]
+fn the_model_s_acceleration_spectra_from_the_identified_track_match_the_recording() {
+    // the bins `calibrate --svg` draws: with linear dampers and no noise the
+    // model is the one that made the record, so the prediction from the
+    // fitted spectrum lies on the measured density in every channel, bin by
+    // bin to within the Welch estimate's own scatter
+    for name in ["thesis", "fra4"] {
+        let truth: TrackSpectrum = name.parse().expect("catalogue");
+        let scenario = Scenario {
+            profile: ProfileConfig::new(truth, Generator::Spectral),
+            duration_s: 240.0,
+            damper_law: DamperLaw::Linear,
+            seed: 5,
+            ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+        };
+        let [lead, _] = scenario.simulate().expect("simulates");
+        let id = identify_excitation(
+            &lead,
+            1000.0,
+            &CheckedParams::default(),
+            Bogie::Leading,
+            &IdentifyConfig::default(),
+        )
+        .expect("identifies");
+        // 2-40 Hz in 0.25 Hz bins
+        assert_eq!(id.acceleration.len(), 153, "{name}");
+        for (k, channel) in ["bounce", "pitch", "roll"].iter().enumerate() {
+            let db: Vec<f64> = id
+                .acceleration
+                .iter()
+                .map(|b| 10.0 * (b.measured[k] / b.predicted[k]).log10())
+                .collect();
+            let median = {
+                let mut s: Vec<f64> = db.iter().map(|d| d.abs()).collect();
+                s.sort_by(f64::total_cmp);
+                s[s.len() / 2]
+            };
+            let far: Vec<f64> = id
+                .acceleration
+                .iter()
+                .zip(&db)
+                .filter(|(_, d)| d.abs() > 3.0)
+                .map(|(b, _)| b.frequency_hz)
+                .collect();
+            println!("{name} {channel}: median |dev| {median:.2} dB, off by > 3 dB at {far:?} Hz");
+            assert!(median < 0.5, "{name} {channel}: {median}");
+            // the only bins off are the wheelbase's zeros, where the
+            // prediction goes to 0 and the Welch bin leaks from its
+            // neighbours: bounce and roll where the wheelsets are in
+            // antiphase (odd multiples of V / 2L), pitch in phase (V / L)
+            let wheelbase_m = 2.0 * CheckedParams::default().semi_wheelbase_m;
+            let step = id.speed_mps / wheelbase_m;
+            for f in &far {
+                let at = if k == 1 { f / step } else { f / step - 0.5 };
+                assert!(
+                    (at - at.round()).abs() * step <= 0.3,
+                    "{name} {channel}: {f} Hz is no wheelbase zero"
+                );
+            }
+        }
+    }
+}
