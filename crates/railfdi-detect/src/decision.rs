@@ -456,7 +456,7 @@ impl Calibration {
         let n = maxima.len() as f64;
         let mean = maxima.iter().sum::<f64>() / n;
         let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        if !(sd > 0.0) {
+        if sd.is_nan() || sd <= 0.0 {
             // every block's maximum the same: a CUSUM whose drift is above
             // every healthy value stays at 0, and no extreme-value fit can
             // say how rarely it leaves it
