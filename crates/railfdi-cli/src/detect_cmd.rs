@@ -101,6 +101,18 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for (i, e) in series.gaps.iter().take(5) {
         println!("  gap at row {}: {e}", i + 2);
     }
+    if series.is_empty() {
+        return Err(format!(
+            "no indicator row from {} frames ({} of them gaps): the {} detector needs {:.1} s of consecutive usable frames (speed >= {} m/s, accelerations finite and within ±{:e}) before its first indicator",
+            rec.frames.len(),
+            series.gaps.len(),
+            spec.kind,
+            series.timing.settle_s(),
+            spec.config.min_speed_mps,
+            railfdi_detect::MAX_ACCELERATION
+        )
+        .into());
+    }
     let alarm_times = match &calibration {
         None => {
             let (mean, _) = series.mean_between(0.0, f64::INFINITY);

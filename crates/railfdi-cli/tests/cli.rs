@@ -785,3 +785,82 @@ fn a_reader_that_closes_early_ends_the_output_quietly() {
     assert_eq!(out.status.signal(), Some(13), "{:?}: {err}", out.status);
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn a_record_with_no_indicator_row_or_an_absurd_sample_is_an_error_not_zeros_or_nan() {
+    let d = dir("degenerate");
+    let write = |name: &str, rows: &mut dyn Iterator<Item = String>| {
+        let path = d.join(name);
+        let mut text = String::from("time_s,speed_mps,bounce,pitch,roll\n");
+        for r in rows {
+            text.push_str(&r);
+            text.push('\n');
+        }
+        std::fs::write(&path, text).expect("written");
+        path
+    };
+    let wave = |i: usize| {
+        let t = i as f64 * 0.01;
+        (t.sin(), (1.3 * t).cos(), (0.7 * t).sin())
+    };
+    // shorter than a window; all at standstill
+    let short = write(
+        "short.csv",
+        &mut (0..3).map(|i| {
+            format!(
+                "{},50,{},{},{}",
+                i as f64 / 1000.0,
+                wave(i).0,
+                wave(i).1,
+                wave(i).2
+            )
+        }),
+    );
+    let still = write(
+        "still.csv",
+        &mut (0..5000).map(|i| {
+            format!(
+                "{:.3},0,{},{},{}",
+                i as f64 / 1000.0,
+                wave(i).0,
+                wave(i).1,
+                wave(i).2
+            )
+        }),
+    );
+    for (path, gaps) in [(&short, "0 of them gaps"), (&still, "5000 of them gaps")] {
+        let o = railfdi(&["detect", "--input", p(path)]);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{out}{err}");
+        assert!(
+            err.contains("no indicator row") && err.contains(gaps),
+            "{err}"
+        );
+        assert!(
+            err.contains("needs 2.2 s of consecutive usable frames"),
+            "{err}"
+        );
+        assert!(!out.contains("= 0.0000"), "{out}");
+    }
+    // one sample of 1e300 is a gap named by row, channel and value; the
+    // indicators after it are finite
+    let huge = write(
+        "huge.csv",
+        &mut (0..5000).map(|i| {
+            let (b, p, r) = wave(i);
+            let b = if i == 2500 { 1e300 } else { b };
+            format!("{:.3},50,{b},{p},{r}", i as f64 / 1000.0)
+        }),
+    );
+    let o = railfdi(&["detect", "--input", p(&huge)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains(
+            "gap at row 2502: frame 2500: bounce = 1e300 is outside the physical range ±1e6"
+        ),
+        "{out}"
+    );
+    assert!(!out.contains("NaN"), "{out}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

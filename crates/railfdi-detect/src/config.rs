@@ -216,6 +216,14 @@ impl DetectorConfig {
 /// (each channel's window is kept in memory).
 pub const MAX_WINDOW_SAMPLES: usize = 10_000_000;
 
+/// Largest acceleration magnitude a frame may carry, m/s² for bounce and
+/// rad/s² for pitch and roll: 10⁶, some 10⁵ g, far beyond any
+/// accelerometer's range yet small enough that a window's sums of squares
+/// stay exact to the last bits of the others. A larger value (a corrupted
+/// sample, a unit slip) makes its frame a gap, reported as
+/// [`DetectError::OutOfRange`], instead of turning the indicators to NaN.
+pub const MAX_ACCELERATION: f64 = 1e6;
+
 /// Time a detector's indicators need after a change before they show only
 /// the new state, beyond one window: the notch's ring-down (its slowest
 /// pole decays by e⁻⁵ in about 0.1 s at 1 kHz) and the wheelbase lag at the
@@ -347,6 +355,16 @@ impl InputStage {
                     index,
                     channel,
                     value,
+                });
+            }
+            if value.abs() > MAX_ACCELERATION {
+                self.rejected += 1;
+                self.reset();
+                return Err(DetectError::OutOfRange {
+                    index,
+                    channel,
+                    value,
+                    limit: MAX_ACCELERATION,
                 });
             }
         }

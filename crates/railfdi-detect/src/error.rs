@@ -59,6 +59,20 @@ pub enum DetectError {
         /// The value.
         value: f64,
     },
+    /// A frame with an acceleration beyond [`crate::MAX_ACCELERATION`]: no
+    /// sensor measures it, and its square over a window would swamp or
+    /// overflow the sums. The detector treats the frame as a gap.
+    #[error("frame {index}: {channel} = {value:e} is outside the physical range ±{limit:e}")]
+    OutOfRange {
+        /// Index of the frame among all offered.
+        index: u64,
+        /// `bounce`, `pitch` or `roll`.
+        channel: &'static str,
+        /// The value.
+        value: f64,
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
     /// Calibration data that cannot support a calibration.
     #[error("calibration: {reason}")]
     Calibration {

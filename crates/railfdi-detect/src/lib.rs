@@ -21,8 +21,9 @@
 //! This crate does not simulate: `railfdi-sim` turns scenarios into frames
 //! and signature runs.
 //!
-//! Bad frames (a non-finite value, speed not finite or below the minimum)
-//! return an error naming the frame and are gaps: the detector restarts
+//! Bad frames (a non-finite value, one beyond [`MAX_ACCELERATION`], speed
+//! not finite or below the minimum) return an error naming the frame and
+//! are gaps: the detector restarts
 //! its windows, so indicators reappear one window later.
 //!
 //! ```
@@ -49,7 +50,10 @@ pub use builtin::{
     CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,
     RmsDetector, VarianceDetector,
 };
-pub use config::{DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing, SETTLE_MARGIN_S};
+pub use config::{
+    DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing, MAX_ACCELERATION,
+    SETTLE_MARGIN_S,
+};
 pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
 pub use detector::{Detector, IndicatorSeries};
 pub use error::DetectError;

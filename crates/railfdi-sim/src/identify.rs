@@ -171,6 +171,16 @@ pub fn identify_excitation(
     {
         return Err(bad(format!("a frame is not finite: {f:?}")));
     }
+    if let Some((i, f)) = frames.iter().enumerate().find(|(_, f)| {
+        f.bpr()
+            .iter()
+            .any(|x| x.abs() > railfdi_detect::MAX_ACCELERATION)
+    }) {
+        return Err(bad(format!(
+            "frame {i} carries an acceleration beyond the physical range ±{}: {f:?}",
+            railfdi_detect::MAX_ACCELERATION
+        )));
+    }
     let speeds = frames.iter().map(|f| f.speed_mps);
     let v = speeds.clone().sum::<f64>() / frames.len() as f64;
     let (lo, hi) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), s| (a.min(s), b.max(s)));
