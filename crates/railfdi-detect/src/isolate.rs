@@ -335,3 +335,134 @@ pub fn lowest_rv_rule(rv: &[f64; 4]) -> Corner {
     }
     Corner::ALL[best]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two indicators; each corner's curve a straight line from the healthy
+    /// origin along its own direction, the change proportional to the lost
+    /// damping (2 units at 0 % remaining), scales 1 and 0.5.
+    fn signatures() -> Signatures {
+        let dir = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+        let levels = vec![0.75, 0.5, 0.25, 0.0];
+        let points = std::array::from_fn(|c| {
+            levels
+                .iter()
+                .map(|l| dir[c].iter().map(|d| 2.0 * d * (1.0 - l)).collect())
+                .collect()
+        });
+        Signatures::new(
+            vec!["a".into(), "b".into()],
+            vec![0.0, 0.0],
+            vec![1.0, 0.5],
+            levels,
+            points,
+        )
+        .expect("valid")
+    }
+
+    #[test]
+    fn halfway_between_two_levels_is_their_midpoint() {
+        let s = signatures();
+        // FR's 50 % point is (0, 1), its 25 % point (0, 1.5)
+        let iso = s.isolate(&[0.0, 1.25]).expect("isolates");
+        assert_eq!(iso.corner, Corner::FrontRight);
+        assert!((iso.remaining - 0.375).abs() < 1e-12, "{}", iso.remaining);
+        assert!(iso.distance.abs() < 1e-12);
+        // RL's curve at its 75 % point, 0.2 off the curve in scaled units
+        // (0.1 in the second indicator, whose scale is 0.5)
+        let iso = s.isolate(&[-0.5, 0.1]).expect("isolates");
+        assert_eq!(iso.corner, Corner::RearLeft);
+        assert!((iso.remaining - 0.75).abs() < 1e-12, "{}", iso.remaining);
+        assert!((iso.distance - 0.2).abs() < 1e-12, "{}", iso.distance);
+        // the other curves: FL's and RR's nearest point is the healthy
+        // origin, FR's (0, 0.2) on its line
+        let off = (0.5f64.powi(2) + 0.2f64.powi(2)).sqrt();
+        for (got, want) in iso.distances.iter().zip([off, 0.5, 0.2, off]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", iso.distances);
+        }
+        assert!((iso.runner_up_distance - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_healthy_point_and_beyond_the_last_level_clamp() {
+        let s = signatures();
+        let iso = s.isolate(&[0.0, 0.0]).expect("isolates");
+        assert_eq!(iso.remaining, 1.0);
+        assert_eq!(iso.distance, 0.0);
+        // twice as far as the 0 % point: clamped at 0 %, distance from it
+        let iso = s.isolate(&[0.0, -4.0]).expect("isolates");
+        assert_eq!(iso.corner, Corner::RearRight);
+        assert_eq!(iso.remaining, 0.0);
+        assert!((iso.distance - 4.0).abs() < 1e-12, "{}", iso.distance);
+        assert!(iso.runner_up_distance > iso.distance);
+    }
+
+    #[test]
+    fn mismatched_or_unchecked_parts_are_refused_by_name() {
+        let s = signatures();
+        assert!(matches!(
+            s.isolate(&[0.0]),
+            Err(DetectError::Indicators { .. })
+        ));
+        let pts = || std::array::from_fn(|_| vec![vec![0.0, 0.0]]);
+        let named = |r: Result<Signatures, DetectError>| match r {
+            Err(DetectError::Field { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let names = || vec!["a".to_string(), "b".to_string()];
+        assert_eq!(
+            named(Signatures::new(
+                names(),
+                vec![0.0],
+                vec![1.0, 1.0],
+                vec![0.5],
+                pts()
+            )),
+            "signatures.healthy"
+        );
+        assert_eq!(
+            named(Signatures::new(
+                names(),
+                vec![0.0; 2],
+                vec![1.0, 0.0],
+                vec![0.5],
+                pts()
+            )),
+            "signatures.scale[1]"
+        );
+        assert_eq!(
+            named(Signatures::new(
+                names(),
+                vec![0.0; 2],
+                vec![1.0; 2],
+                vec![0.5, 0.5],
+                pts()
+            )),
+            "signatures.levels"
+        );
+        assert_eq!(
+            named(Signatures::new(
+                names(),
+                vec![f64::NAN, 0.0],
+                vec![1.0; 2],
+                vec![0.5],
+                pts()
+            )),
+            "signatures.healthy[0]"
+        );
+        let mut bad = pts();
+        bad[2][0] = vec![0.0, f64::INFINITY];
+        assert_eq!(
+            named(Signatures::new(
+                names(),
+                vec![0.0; 2],
+                vec![1.0; 2],
+                vec![0.5],
+                bad
+            )),
+            "signatures.points[RL][0]"
+        );
+    }
+}
