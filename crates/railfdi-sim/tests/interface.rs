@@ -1,5 +1,6 @@
 //! The `Detector` interface: configuration checks, the gap policy for bad
-//! frames, streaming equals batch, names, speed changes, calibration errors.
+//! frames (a detector after a gap is a fresh one), RMS and variance against
+//! a direct recomputation, names, speed changes, calibration errors.
 
 use railfdi_detect::{
     Baseline, Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries,
@@ -53,36 +54,78 @@ fn names_and_kinds() {
 }
 
 #[test]
-fn streaming_equals_batch_for_every_detector() {
-    let f = frames(3.0, 4);
+fn after_a_gap_every_detector_is_a_fresh_one() {
+    // no state crosses a gap: the rows after a bad frame are, bit for bit,
+    // those of a new detector started on the frames after it (prefilter,
+    // windows and lags all restart)
+    let f = frames(6.0, 4);
+    let gap = 2700;
+    let mut bad = f.clone();
+    bad[gap].bounce_mps2 = f64::INFINITY;
     for kind in DetectorKind::ALL {
-        let mut a = kind
-            .build_default(DetectorConfig::default())
-            .expect("valid");
-        let mut b = kind
-            .build_default(DetectorConfig::default())
-            .expect("valid");
-        let series = a.run(&f);
-        let mut rows = Vec::new();
-        for (i, fr) in f.iter().enumerate() {
-            if let Some(v) = b.push(fr).expect("good frame") {
-                rows.push((i, v.to_vec()));
-            }
+        let build = || {
+            kind.build_default(DetectorConfig::default())
+                .expect("valid")
+        };
+        let whole = build().run(&bad);
+        let fresh = build().run(&f[gap + 1..]);
+        let after: Vec<usize> = (0..whole.len()).filter(|&r| whole.index[r] > gap).collect();
+        assert_eq!(after.len(), fresh.len(), "{}", kind.name());
+        assert!(!fresh.is_empty(), "{}", kind.name());
+        for (k, &r) in after.iter().enumerate() {
+            assert_eq!(whole.index[r], fresh.index[k] + gap + 1, "{}", kind.name());
+            assert_eq!(whole.row(r), fresh.row(k), "{} row {r}", kind.name());
         }
-        assert_eq!(series.len(), rows.len(), "{}", kind.name());
+        // and before the gap the rows are those of the clean record
+        let clean = build().run(&f);
+        for r in (0..whole.len()).filter(|&r| whole.index[r] < gap) {
+            assert_eq!(whole.row(r), clean.row(r), "{}", kind.name());
+        }
         // first output once the window (and the longest lag) is full
         assert!(
-            series.index[0] >= 1999,
+            clean.index[0] >= 1999,
             "{}: {}",
             kind.name(),
-            series.index[0]
+            clean.index[0]
         );
-        for (r, (i, v)) in rows.iter().enumerate() {
-            assert_eq!(series.index[r], *i);
-            assert_eq!(series.row(r), &v[..]);
+        assert_eq!(whole.gaps.len(), 1);
+        assert_eq!(whole.frames, f.len());
+    }
+}
+
+#[test]
+fn rms_and_variance_equal_a_direct_recomputation_from_the_frames() {
+    // without a prefilter each row is the RMS or population variance of the
+    // last 2000 corner accelerations, the corners from eq 5.1-5.4
+    let f = frames(4.0, 6);
+    let cfg = DetectorConfig {
+        prefilter: Prefilter::None,
+        ..DetectorConfig::default()
+    };
+    let n = cfg.window_samples();
+    let corners: Vec<[f64; 4]> = f
+        .iter()
+        .map(|fr| cfg.geometry.to_corners(fr.bpr()))
+        .collect();
+    for kind in [DetectorKind::Rms, DetectorKind::Variance] {
+        let series = kind.build(cfg).expect("valid").run(&f);
+        assert_eq!(series.index[0], n - 1);
+        let mut worst = 0.0f64;
+        for r in (0..series.len()).step_by(97) {
+            let i = series.index[r];
+            for c in 0..4 {
+                let w: Vec<f64> = corners[i + 1 - n..=i].iter().map(|x| x[c]).collect();
+                let mean = w.iter().sum::<f64>() / n as f64;
+                let want = match kind {
+                    DetectorKind::Rms => (w.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt(),
+                    _ => w.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64,
+                };
+                worst = worst.max(((series.row(r)[c] - want) / want).abs());
+            }
         }
-        assert!(series.gaps.is_empty());
-        assert_eq!(series.frames, f.len());
+        println!("{}: worst relative deviation {worst:.1e}", kind.name());
+        // measured 6e-15
+        assert!(worst < 1e-13, "{}: {worst}", kind.name());
     }
 }
 
