@@ -36,12 +36,16 @@ fn linear_simulator_matches_scipy_lsim() {
     let ours = [
         &b1.bounce, &b1.pitch, &b1.roll, &b2.bounce, &b2.pitch, &b2.roll,
     ];
+    let mut worst = 0.0f64;
     for (ch, series) in ours.iter().enumerate() {
         let peak = rows.iter().fold(0.0_f64, |m, row| m.max(row[ch].abs()));
         let err = rows
             .iter()
             .zip(series.iter())
             .fold(0.0_f64, |m, (row, y)| m.max((row[ch] - y).abs()));
-        assert!(err / peak < 1e-9, "channel {ch}: {:e}", err / peak);
+        worst = worst.max(err / peak);
+        // measured 4.9e-13 of peak
+        assert!(err / peak < 2e-12, "channel {ch}: {:e}", err / peak);
     }
+    println!("worst deviation from lsim: {worst:.1e} of peak");
 }

@@ -77,7 +77,8 @@ fn filtered_signal_matches_scipy_lfilter() {
             .map(|(g, w)| rel(*g, *w, scale))
             .fold(0.0, f64::max);
         println!("column {col}: worst error {worst:.2e} of peak");
-        assert!(worst < 1e-10, "column {col}: {worst}");
+        // measured 2.9e-14 (notch) and 4.2e-15 (band-pass)
+        assert!(worst < 1e-13, "column {col}: {worst}");
     }
 }
 

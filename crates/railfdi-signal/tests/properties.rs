@@ -190,8 +190,9 @@ fn non_finite_samples_are_rejected_without_poisoning_the_window() {
 }
 
 /// Sliding variance and coefficient after `n` samples against an exact
-/// two-pass recompute over the final window: worst relative differences.
-fn drift(n: usize) -> (f64, f64) {
+/// two-pass recompute over the final window: worst relative differences,
+/// and that of a plain add/subtract running sum of squares.
+fn drift(n: usize) -> (f64, f64, f64) {
     let window = 2000;
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut moments = SlidingMoments::new(window).expect("valid");
@@ -240,23 +241,27 @@ fn drift(n: usize) -> (f64, f64) {
         let exact = coefficient_direct(&xs, &ys, window, *m, len - 1).expect("defined");
         dc = dc.max((ccf.coefficient(0, l).expect("ready") - exact).abs() / exact.abs());
     }
-    (dv, dc)
+    (dv, dc, naive_err)
 }
 
 #[test]
 fn no_drift_over_ten_million_samples() {
-    let (dv, dc) = drift(10_000_000);
+    let (dv, dc, naive) = drift(10_000_000);
     println!("10^7 samples: variance {dv:.2e}, coefficient {dc:.2e} relative");
-    assert!(dv < 1e-9 && dc < 1e-9, "{dv} {dc}");
+    // measured 4.4e-16 and 1.4e-15; the plain running sum, 2.2e-8, fails
+    // the same bound by five orders, so the signal tells the two apart
+    assert!(dv < 1e-13 && dc < 1e-13, "{dv} {dc}");
+    assert!(naive > 1e-10, "{naive}");
 }
 
 /// `cargo test --release -p railfdi-signal --test properties -- --ignored --nocapture`
 #[test]
 #[ignore = "10^8 samples, about 5 s in release; run by hand, result in BENCHMARKS.md"]
 fn no_drift_over_a_hundred_million_samples() {
-    let (dv, dc) = drift(100_000_000);
+    let (dv, dc, naive) = drift(100_000_000);
     println!("10^8 samples: variance {dv:.2e}, coefficient {dc:.2e} relative");
-    assert!(dv < 1e-9 && dc < 1e-9, "{dv} {dc}");
+    assert!(dv < 1e-13 && dc < 1e-13, "{dv} {dc}");
+    assert!(naive > 1e-10, "{naive}");
 }
 
 proptest! {

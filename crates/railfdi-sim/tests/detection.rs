@@ -1,11 +1,13 @@
 //! What the detectors must show on the thesis vehicle (bilinear dampers,
-//! 50 m/s, the thesis track): detection within 2.5 s, isolation of every
-//! damper of both bogies, remaining damping within 0.15, no false alarm in
-//! 10 minutes of healthy running, and what each detector does where it
-//! cannot.
+//! 50 m/s, the thesis track): detection within 0.5 s (CCF coefficient) or
+//! 1.2 s (relative variance), isolation of every damper of both bogies,
+//! remaining damping within 0.07 (CCF) or 0.12 (RV), no false alarm in 10
+//! minutes of healthy running, and what each detector does where it
+//! cannot. Each bound sits a little above the figure measured, written
+//! beside it.
 //!
-//! `cargo test -p railfdi-detect --test detection -- --nocapture` prints
-//! every case.
+//! `cargo test --release -p railfdi-sim --test detection -- --nocapture`
+//! prints every case.
 
 use railfdi_detect::{
     lowest_rv_rule, thesis_ccf_rule, Calibration, Detector, DetectorConfig, DetectorKind,
@@ -97,11 +99,14 @@ fn run_fault(
     }
 }
 
-/// Every damper of both bogies at 50 % and 25 %: detected within 2.5 s,
-/// isolated, severity within 0.15. Returns the thesis rule's verdicts.
+/// Every damper of both bogies at 50 % and 25 %: detected within
+/// `max_delay_s`, isolated, severity within `max_error`. Returns the
+/// thesis rule's verdicts.
 fn detect_and_isolate_all(
     kind: DetectorKind,
     variant: InputVariant,
+    max_delay_s: f64,
+    max_error: f64,
 ) -> Vec<(Corner, Option<Corner>)> {
     let cal = calibration(kind, variant);
     println!(
@@ -132,10 +137,13 @@ fn detect_and_isolate_all(
                 let delay = o
                     .delay_s
                     .unwrap_or_else(|| panic!("{bogie:?} {corner} {level}: not detected"));
-                assert!(delay <= 2.5, "{bogie:?} {corner} {level}: {delay} s");
+                assert!(
+                    delay <= max_delay_s,
+                    "{bogie:?} {corner} {level}: {delay} s"
+                );
                 assert_eq!(iso.corner, corner, "{bogie:?} {corner} {level}");
                 assert!(
-                    (iso.remaining - level).abs() <= 0.15,
+                    (iso.remaining - level).abs() <= max_error,
                     "{bogie:?} {corner} {level}: {}",
                     iso.remaining
                 );
@@ -158,20 +166,38 @@ fn detect_and_isolate_all(
 
 #[test]
 fn ccf_coefficient_detects_and_isolates_every_damper_with_the_consistent_input() {
-    let rule = detect_and_isolate_all(DetectorKind::CcfCoefficient, InputVariant::Consistent);
+    // measured: delays up to 0.37 s, severity within 0.05
+    let rule = detect_and_isolate_all(
+        DetectorKind::CcfCoefficient,
+        InputVariant::Consistent,
+        0.5,
+        0.07,
+    );
     // the thesis's sign logic holds here too
     assert!(rule.iter().all(|(c, r)| Some(*c) == *r), "{rule:?}");
 }
 
 #[test]
 fn ccf_coefficient_detects_and_isolates_every_damper_with_the_thesis_input() {
-    let rule = detect_and_isolate_all(DetectorKind::CcfCoefficient, InputVariant::Thesis);
+    // measured: delays up to 0.37 s, severity within 0.05
+    let rule = detect_and_isolate_all(
+        DetectorKind::CcfCoefficient,
+        InputVariant::Thesis,
+        0.5,
+        0.07,
+    );
     assert!(rule.iter().all(|(c, r)| Some(*c) == *r), "{rule:?}");
 }
 
 #[test]
 fn relative_variance_detects_and_isolates_every_damper_with_the_thesis_input() {
-    let rule = detect_and_isolate_all(DetectorKind::RelativeVariance, InputVariant::Thesis);
+    // measured: delays up to 0.96 s, severity within 0.09
+    let rule = detect_and_isolate_all(
+        DetectorKind::RelativeVariance,
+        InputVariant::Thesis,
+        1.2,
+        0.12,
+    );
     // with the thesis input the faulty corner also has the lowest RV
     assert!(rule.iter().all(|(c, r)| Some(*c) == *r), "{rule:?}");
 }
@@ -229,9 +255,10 @@ fn complete_failure() {
                 iso.corner,
                 iso.remaining
             );
+            // measured: remaining at most 0.04, delays up to 0.69 s
             assert_eq!(iso.corner, corner);
-            assert!(iso.remaining <= 0.15);
-            assert!(o.delay_s.is_some_and(|d| d <= 2.5), "{:?}", o.delay_s);
+            assert!(iso.remaining <= 0.06, "{}", iso.remaining);
+            assert!(o.delay_s.is_some_and(|d| d <= 1.0), "{:?}", o.delay_s);
         }
     }
     // the non-monotonic front RV, from the signatures
@@ -288,7 +315,7 @@ fn no_false_alarm_in_ten_minutes_of_healthy_running() {
 /// and 0.98 at 25 m/s, four times its 2 s standard deviation), so a
 /// threshold set on 50 m/s data alone raises alarms at 25 m/s. Calibrating
 /// on healthy running at both speeds removes them and still detects a
-/// 50 % fault within 2.5 s.
+/// 50 % fault within 2 s.
 #[test]
 fn relative_variance_across_speeds_needs_a_calibration_that_covers_them() {
     let kind = DetectorKind::RelativeVariance;
@@ -313,8 +340,13 @@ fn relative_variance_across_speeds_needs_a_calibration_that_covers_them() {
     assert_eq!((at50, at25), (0, 0));
     for corner in Corner::ALL {
         let o = run_fault(kind, variant, &both, Bogie::Leading, corner, 0.5);
+        println!(
+            "{corner} 50 % with the pooled calibration: delay {:?} s",
+            o.delay_s
+        );
+        // measured: up to 1.45 s (the pooled threshold is higher)
         assert!(
-            o.delay_s.is_some_and(|d| d <= 2.5),
+            o.delay_s.is_some_and(|d| d <= 2.0),
             "{corner}: {:?}",
             o.delay_s
         );

@@ -297,16 +297,26 @@ mod tests {
     fn reproduces_table_2_2() {
         let a = analysis();
         assert_eq!(a.modes.len(), 9);
+        let (mut worst_f, mut worst_zeta) = (0.0f64, 0.0f64);
         for (label, f, zeta) in THESIS_TABLE_2_2 {
             let m = a.mode(label).unwrap_or_else(|| panic!("{label} missing"));
             let rel = (m.frequency_hz - f).abs() / f;
-            assert!(rel < 0.01, "{label}: {} Hz vs {f} Hz", m.frequency_hz);
+            // SPEC: within 0.2 % (measured 0.19 %)
+            assert!(rel < 0.002, "{label}: {} Hz vs {f} Hz", m.frequency_hz);
+            // the table gives ζ to two decimals, so ±0.005 is its own
+            // rounding (measured 0.004)
             assert!(
-                (m.damping_ratio - zeta).abs() < 0.015,
+                (m.damping_ratio - zeta).abs() <= 0.005,
                 "{label}: ζ {} vs {zeta}",
                 m.damping_ratio
             );
+            worst_f = worst_f.max(rel);
+            worst_zeta = worst_zeta.max((m.damping_ratio - zeta).abs());
         }
+        println!(
+            "worst frequency {:.3} %, worst ζ {worst_zeta:.4}",
+            100.0 * worst_f
+        );
     }
 
     #[test]
@@ -341,6 +351,6 @@ mod tests {
         // Losing a damper lowers the leading bogie's damping only.
         assert!(lead.participation[1][0] > 0.9);
         assert!(lead.damping_ratio < trail.damping_ratio - 0.03);
-        assert!((trail.damping_ratio - 0.23).abs() < 0.015);
+        assert!((trail.damping_ratio - 0.23).abs() <= 0.005);
     }
 }
