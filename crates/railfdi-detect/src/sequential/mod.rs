@@ -227,10 +227,13 @@ impl SequentialCalibration {
         // cross-fitted increments: each block against a schedule that has
         // not seen it, so the threshold carries the estimation error
         let width = Kernel::width(config.statistic, hypotheses.len());
-        let mut increments = Vec::with_capacity(n * width);
         let folds = config.folds.min(n / (p + 2)).max(2);
         let mut kernel = Kernel::new(config.statistic, p);
         let mut out = vec![0.0; width];
+        // each block's increments at its place in time (block `k` is the
+        // `k / folds`-th of fold `k mod folds`), so what persists over
+        // neighbouring blocks stays neighbouring for the threshold
+        let mut in_time: Vec<Option<Vec<f64>>> = vec![None; n];
         for fold in 0..folds {
             let (train, test) = blocks.split_fold(fold, folds, p);
             let fitted = SpeedSchedule::fit(
@@ -249,10 +252,11 @@ impl SequentialCalibration {
                     test.row(k, p),
                     &mut out,
                 ) {
-                    increments.extend_from_slice(&out);
+                    in_time[fold + k * folds] = Some(out.clone());
                 }
             }
         }
+        let increments: Vec<f64> = in_time.into_iter().flatten().flatten().collect();
         let resampled = match config.statistic {
             // no memory: resampling adds nothing to the tail; the
             // excursions of the cross-fitted values in time order (so
