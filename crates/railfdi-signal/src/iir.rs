@@ -9,8 +9,10 @@
 //! (four state values, five multiplies per sample, no allocation): only one
 //! multiply and one subtract sit on the feedback path, which measured 1.3x
 //! faster than the transposed direct form II of `scipy.signal.lfilter`
-//! (`cargo bench --bench signal`); the two agree with SciPy to 1e-14 of
-//! the peak on the fixtures.
+//! (`cargo bench --bench signal`, where that form is the baseline). It
+//! agrees with `lfilter` to 2.9e-14 of the peak on the notch fixture and
+//! 4.2e-15 on the band-pass one
+//! (`cargo test -p railfdi-signal --test fixtures -- --nocapture`).
 //!
 //! ```
 //! use railfdi_signal::iir::Biquad;
