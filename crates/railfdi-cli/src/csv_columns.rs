@@ -16,6 +16,9 @@ pub(crate) fn read_increasing<const N: usize>(
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
+        // rows of any length reach the checks below, which name the
+        // missing column rather than only the count of fields
+        .flexible(true)
         .from_path(path)
         .map_err(|e| format!("{name}: {e}"))?;
     let headers = reader
@@ -27,12 +30,20 @@ pub(crate) fn read_increasing<const N: usize>(
     }
     let mut cols = [0usize; N];
     for (c, w) in cols.iter_mut().zip(wanted) {
-        *c = headers.iter().position(|h| h == w).ok_or_else(|| {
+        let mut at = headers.iter().enumerate().filter(|(_, h)| h == w);
+        *c = at.next().map(|(i, _)| i).ok_or_else(|| {
             format!(
                 "{name}: line 1: no column `{w}` (header: {})",
                 headers.iter().collect::<Vec<_>>().join(",")
             )
         })?;
+        if let Some((again, _)) = at.next() {
+            return Err(format!(
+                "{name}: line 1: column `{w}` appears twice (columns {} and {}); which one to read is not clear",
+                *c + 1,
+                again + 1
+            ));
+        }
     }
     let mut rows: Vec<[f64; N]> = Vec::new();
     for record in reader.records() {

@@ -57,7 +57,25 @@ pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
             "{name}: the time column spans {span} s; cannot infer a sample rate"
         ));
     }
-    // uniform sampling within 1 %
+    // uniform sampling within 1 %: first the step that departs from the
+    // usual (median) one, so a gap is named where it is, then against the
+    // mean step the rate comes from
+    let usual = {
+        let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        let mid = steps.len() / 2;
+        *steps.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    if let Some((i, step)) = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .enumerate()
+        .find(|(_, step)| (step - usual).abs() > 0.01 * usual)
+    {
+        return Err(format!(
+            "{name}: line {}: time step {step} s differs from the record's usual step {usual} s (samples must be uniform: a gap in the record? split it there)",
+            i + 3
+        ));
+    }
     let dt = 1.0 / sample_rate_hz;
     for (i, w) in times.windows(2).enumerate() {
         let step = w[1] - w[0];

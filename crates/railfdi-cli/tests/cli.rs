@@ -145,7 +145,28 @@ fn malformed_recordings_name_the_line_and_column() {
         (
             "short_row",
             format!("{header}0.000,50,0.1,0.2,0.3\n0.001,50,0.1\n"),
-            "line 3",
+            "line 3: missing column `pitch` (column 4)",
+        ),
+        (
+            "gap",
+            format!("{header}0.000,50,0.1,0.2,0.3\n0.001,50,0.1,0.2,0.3\n0.003,50,0.1,0.2,0.3\n0.004,50,0.1,0.2,0.3\n"),
+            "line 4: time step 0.002 s differs from the record's usual step 0.001 s",
+        ),
+        (
+            "one_row",
+            format!("{header}0.000,50,0.1,0.2,0.3\n"),
+            "1 data rows; need at least 2",
+        ),
+        ("header_only", header.to_string(), "0 data rows; need at least 2"),
+        (
+            "infinite",
+            format!("{header}0.000,50,0.1,0.2,0.3\n0.001,50,0.1,-inf,0.3\n"),
+            "line 3, column 4 (`pitch`): -inf is not finite",
+        ),
+        (
+            "duplicate",
+            "time_s,speed_mps,bounce,pitch,roll,pitch\n0.000,50,0.1,0.2,0.3,1\n".into(),
+            "line 1: column `pitch` appears twice (columns 4 and 6)",
         ),
     ];
     for (name, content, want) in cases {
@@ -173,6 +194,30 @@ fn malformed_recordings_name_the_line_and_column() {
     // bogie 2 columns missing
     let o = railfdi(&["detect", "--input", p(&f), "--bogie", "2"]);
     assert!(text(&o).1.contains("no column `bounce2`"));
+    // a bogie that is not there is refused by the argument parser
+    let o = railfdi(&["detect", "--input", p(&f), "--bogie", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o)
+            .1
+            .contains("unknown bogie `3`; expected leading (1) or trailing (2)"),
+        "{:?}",
+        text(&o)
+    );
+    // a byte-order mark and CRLF line ends are read as plain CSV
+    let bom = d.join("bom.csv");
+    std::fs::write(
+        &bom,
+        format!(
+            "\u{feff}{}",
+            format!("{header}{good_rows}").replace('\n', "\r\n")
+        ),
+    )
+    .expect("written");
+    let o = railfdi(&["detect", "--input", p(&bom)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("read 3000 rows"), "{out}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 
@@ -188,6 +233,26 @@ fn bad_scenario_files_are_named() {
             "corner `XX`",
         ),
         ("[track]\nspectrum = \"fra9\"\n", "spectrum `fra9`"),
+        (
+            "[speed]\nconstant_mps = 50.0\ntable = [[0.0, 30.0], [10.0, 60.0]]\n",
+            "[speed]: give constant_mps or table, not both",
+        ),
+        (
+            "[track]\ngenerator = \"magic\"\n",
+            "[track] generator `magic`: thesis, shaping or spectral",
+        ),
+        (
+            "input = \"sideways\"\n",
+            "input `sideways`: consistent or thesis",
+        ),
+        (
+            "[[faults]]\nbogie = \"middle\"\ncorner = \"FL\"\nremaining = 0.5\nonset_s = 1.0\n",
+            "[[faults]]: unknown bogie `middle`",
+        ),
+        (
+            "[track]\nspectrum = \"fra4\"\ngenerator = \"thesis\"\n",
+            "the thesis generator cannot realise fra4 (it makes the thesis spectrum only",
+        ),
     ] {
         let f = d.join("s.toml");
         std::fs::write(&f, content).expect("written");
@@ -862,5 +927,81 @@ fn a_record_with_no_indicator_row_or_an_absurd_sample_is_an_error_not_zeros_or_n
         "{out}"
     );
     assert!(!out.contains("NaN"), "{out}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn the_example_files_are_what_the_commands_read() {
+    // examples/scenario.toml as the README runs it, and the vehicle file
+    let d = dir("examples");
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
+    let out = d.join("run.csv");
+    let o = railfdi(&[
+        "simulate",
+        "--config",
+        &format!("{root}/scenario.toml"),
+        "--out",
+        p(&out),
+        "--vehicle",
+        &format!("{root}/vehicle.toml"),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let csv = std::fs::read_to_string(&out).expect("written");
+    // 20 s at 1000 Hz and a header
+    assert_eq!(csv.lines().count(), 20_001);
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn detect_refuses_a_calibration_of_another_detector_or_sample_rate() {
+    let d = dir("mismatch");
+    let (t, csv, cal) = (d.join("s.toml"), d.join("s.csv"), d.join("cal.toml"));
+    std::fs::write(&t, "duration_s = 100.0\n").expect("written");
+    for args in [
+        vec!["simulate", "--config", p(&t), "--out", p(&csv)],
+        vec![
+            "calibrate",
+            "--input",
+            p(&csv),
+            "--out",
+            p(&cal),
+            "--signatures",
+            "none",
+        ],
+    ] {
+        let o = railfdi(&args);
+        assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+    }
+    let o = railfdi(&[
+        "detect",
+        "--input",
+        p(&csv),
+        "--calibration",
+        p(&cal),
+        "--detector",
+        "rms",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o)
+            .1
+            .contains("--detector rms but the calibration is for ccf_coefficient"),
+        "{:?}",
+        text(&o)
+    );
+    let fast = d.join("fast.csv");
+    std::fs::write(&t, "duration_s = 10.0\nsample_rate_hz = 1024.0\n").expect("written");
+    assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&fast)])
+        .status
+        .success());
+    let o = railfdi(&["detect", "--input", p(&fast), "--calibration", p(&cal)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o)
+            .1
+            .contains("the recording is sampled at 1024.0 Hz, the calibration at 1000.0 Hz"),
+        "{:?}",
+        text(&o)
+    );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

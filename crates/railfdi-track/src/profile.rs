@@ -285,7 +285,10 @@ impl ProfileConfig {
                 }
                 _ => Err(TrackError::Unsupported {
                     generator: Generator::Thesis.name(),
-                    spectrum: format!("{spectrum:?}"),
+                    spectrum: format!(
+                        "{} (it makes the thesis spectrum only; the shaping and spectral generators make any)",
+                        spectrum.catalogue_name().map_or_else(|| format!("{spectrum:?}"), str::to_string)
+                    ),
                 }),
             },
             Generator::ShapingFilter => {
