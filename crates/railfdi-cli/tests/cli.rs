@@ -1005,3 +1005,75 @@ fn detect_refuses_a_calibration_of_another_detector_or_sample_rate() {
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn simulate_and_compare_are_byte_for_byte_reproducible() {
+    let d = dir("determinism");
+    // simulate: the same seed gives the same file, another seed another
+    let t = d.join("s.toml");
+    let file = |seed: u64, name: &str| {
+        std::fs::write(
+            &t,
+            format!("duration_s = 5.0\nseed = {seed}\n[noise]\nlevel = 0.02\n"),
+        )
+        .expect("written");
+        let out = d.join(name);
+        assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&out)])
+            .status
+            .success());
+        std::fs::read(&out).expect("written")
+    };
+    let (a, b, c) = (file(7, "a.csv"), file(7, "b.csv"), file(8, "c.csv"));
+    assert!(a == b, "the same seed gave different files");
+    assert!(a != c, "another seed gave the same file");
+    // compare: every file of the report is the same with 1, 2 and 4 threads
+    let report = |jobs: &str| {
+        let out = d.join(format!("compare-{jobs}"));
+        let o = railfdi(&[
+            "compare",
+            "--runs",
+            "4",
+            "--speeds",
+            "50",
+            "--spectra",
+            "thesis",
+            "--dampers",
+            "linear",
+            "--varying-speed",
+            "none",
+            "--calibration-seconds",
+            "100",
+            "--quiet",
+            "--jobs",
+            jobs,
+            "--out",
+            p(&out),
+        ]);
+        assert!(o.status.success(), "{:?}", text(&o));
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&out)
+            .expect("written")
+            .map(|e| {
+                let e = e.expect("entry");
+                (
+                    e.file_name().to_string_lossy().to_string(),
+                    std::fs::read(e.path()).expect("read"),
+                )
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    let one = report("1");
+    assert!(one.iter().any(|(n, _)| n == "compare.md"));
+    for jobs in ["2", "4"] {
+        let other = report(jobs);
+        assert_eq!(
+            one.iter().map(|f| &f.0).collect::<Vec<_>>(),
+            other.iter().map(|f| &f.0).collect::<Vec<_>>()
+        );
+        for ((name, x), (_, y)) in one.iter().zip(&other) {
+            assert!(x == y, "{name} differs between 1 and {jobs} threads");
+        }
+    }
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
