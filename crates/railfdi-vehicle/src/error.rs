@@ -25,6 +25,16 @@ pub enum VehicleError {
         /// The rejected value.
         value: f64,
     },
+    /// The vehicle's discretisation at the sample rate is not finite: its
+    /// parameters put modes so far beyond the step (or so large a gain)
+    /// that the matrix exponential or the output map overflows.
+    #[error("the vehicle cannot be simulated at {sample_rate_hz} Hz: {what} are not finite (are its masses, stiffnesses and dampings physical?)")]
+    NotDiscretisable {
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// What overflowed.
+        what: &'static str,
+    },
     /// The sample rate is not finite and positive.
     #[error("sample rate must be finite and > 0 Hz, got {0} Hz")]
     SampleRate(f64),

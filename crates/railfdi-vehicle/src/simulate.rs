@@ -409,6 +409,30 @@ impl Simulator {
             event_steps.push((step, parts));
         }
 
+        // a vehicle whose modes lie far beyond the step (a stiffness or
+        // damping of 1e300, a mass of 1e-300) has a discretisation that
+        // overflows; refuse it here rather than write NaN accelerations
+        let finite = |cols: &[[f64; P]]| cols.iter().flatten().all(|v| v.is_finite());
+        let matrices_finite = mats.iter().all(|m| {
+            finite(&m.x)
+                && finite(&m.w0)
+                && finite(&m.u1)
+                && finite(&m.f1)
+                && m.kink.iter().flatten().flatten().all(|v| v.is_finite())
+        });
+        let outputs_finite = segments
+            .iter()
+            .all(|s| s.out.iter().flatten().all(|v| v.is_finite()));
+        if !(matrices_finite && outputs_finite) {
+            return Err(VehicleError::NotDiscretisable {
+                sample_rate_hz: fs,
+                what: if matrices_finite {
+                    "its output map"
+                } else {
+                    "its step matrices"
+                },
+            });
+        }
         Ok(Self {
             dt_s: dt,
             iterations: config.corrector_iterations,
@@ -727,6 +751,42 @@ mod tests {
     use crate::excitation::WhiteVelocityTrack;
     use crate::geometry::DamperId;
     use crate::params::VehicleParams;
+
+    #[test]
+    fn a_vehicle_whose_discretisation_overflows_is_refused_not_run_into_nan() {
+        for p in [
+            VehicleParams {
+                primary_stiffness_n_per_m: 1e300,
+                ..VehicleParams::default()
+            },
+            VehicleParams {
+                air_spring_mass_kg: 1e-300,
+                ..VehicleParams::default()
+            },
+        ] {
+            let m = VehicleModel::new(p).expect("positive parameters");
+            assert!(matches!(
+                Simulator::new(&m, SimConfig::default()),
+                Err(VehicleError::NotDiscretisable {
+                    what: "its step matrices",
+                    ..
+                })
+            ));
+        }
+        // heavy but representable: simulated, and finite
+        let m = VehicleModel::new(VehicleParams {
+            bogie_mass_kg: 1e300,
+            ..VehicleParams::default()
+        })
+        .expect("positive parameters");
+        let inputs = WhiteVelocityTrack::default()
+            .generate(m.params(), 200)
+            .expect("valid");
+        let r = Simulator::new(&m, SimConfig::default())
+            .and_then(|mut s| s.run(&inputs))
+            .expect("simulates");
+        assert!(r.bogies[0].bounce.iter().all(|x| x.is_finite()));
+    }
 
     fn model() -> VehicleModel {
         VehicleModel::new(VehicleParams::default()).expect("valid parameters")
