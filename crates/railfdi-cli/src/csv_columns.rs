@@ -34,7 +34,7 @@ pub(crate) fn read_increasing<const N: usize>(
         *c = at.next().map(|(i, _)| i).ok_or_else(|| {
             format!(
                 "{name}: line 1: no column `{w}` (header: {})",
-                headers.iter().collect::<Vec<_>>().join(",")
+                header_summary(&headers)
             )
         })?;
         if let Some((again, _)) = at.next() {
@@ -88,4 +88,71 @@ pub(crate) fn read_increasing<const N: usize>(
         rows.push(v);
     }
     Ok(rows)
+}
+
+/// The header as the errors quote it: the first eight names (each cut at 40
+/// characters), then how many more, so a huge or binary header does not
+/// flood the message.
+fn header_summary(headers: &csv::StringRecord) -> String {
+    let mut shown: Vec<String> = headers
+        .iter()
+        .take(8)
+        .map(|h| {
+            if h.chars().count() > 40 {
+                format!("{}…", h.chars().take(40).collect::<String>())
+            } else {
+                h.to_string()
+            }
+        })
+        .collect();
+    if headers.len() > 8 {
+        shown.push(format!("… {} columns in all", headers.len()));
+    }
+    shown.join(",")
+}
+
+/// The first step of `x` (increasing) that departs from the usual (median)
+/// step by more than `tolerance` of it: `(i, step, usual)` for the step from
+/// `x[i]` to `x[i + 1]`, so a gap is named where it is.
+pub(crate) fn first_irregular_step(x: &[f64], tolerance: f64) -> Option<(usize, f64, f64)> {
+    if x.len() < 2 {
+        return None;
+    }
+    let mut steps: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = steps.len() / 2;
+    let usual = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    x.windows(2)
+        .map(|w| w[1] - w[0])
+        .enumerate()
+        .find(|(_, step)| (step - usual).abs() > tolerance * usual)
+        .map(|(i, step)| (i, step, usual))
+}
+
+/// `x` to nine decimals without trailing zeros, for messages (a difference
+/// of printed times is 0.001, not 0.0010000000000000009).
+pub(crate) fn short(x: f64) -> String {
+    let s = format!("{x:.9}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_irregular_step_is_found_where_it_is() {
+        let x = [0.0, 1.0, 2.0, 4.0, 5.0];
+        assert_eq!(first_irregular_step(&x, 0.01), Some((2, 2.0, 1.0)));
+        assert_eq!(first_irregular_step(&[0.0, 1.0, 2.0], 0.01), None);
+        assert_eq!(first_irregular_step(&[0.0], 0.01), None);
+        assert_eq!(short(0.002 - 0.001), "0.001");
+        assert_eq!(short(2.5), "2.5");
+        assert_eq!(short(3.0), "3");
+        assert_eq!(short(1.0 / 3000.0), "0.000333333");
+    }
 }

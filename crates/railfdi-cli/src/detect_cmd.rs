@@ -37,10 +37,9 @@ pub(crate) struct Args {
 /// Reads and checks a calibration file against the detector it names.
 pub(crate) fn load_calibration(path: &Path) -> Result<DetectorCalibration, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let stored: StoredCalibration = toml::from_str(&text).map_err(|e| {
+    let stored: StoredCalibration = crate::toml_text::parse(path, &text).map_err(|e| {
         format!(
-            "{}: {e}(expected a calibration written by `railfdi calibrate` of this version, with [detector], [decision] and [baseline] sections)",
-            path.display()
+            "{e} (expected a calibration written by `railfdi calibrate` of this version, with [detector], [decision] and [baseline] sections)"
         )
     })?;
     DetectorCalibration::try_from(stored).map_err(|e| format!("{}: {e}", path.display()))

@@ -19,6 +19,7 @@ mod recording;
 mod reproduce_cmd;
 mod scenario;
 mod simulate_cmd;
+mod toml_text;
 mod vehicle_file;
 
 #[derive(Debug, Parser)]

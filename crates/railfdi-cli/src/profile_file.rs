@@ -6,7 +6,7 @@ use std::path::Path;
 
 use railfdi_track::Profile;
 
-use crate::csv_columns::read_increasing;
+use crate::csv_columns::{first_irregular_step, read_increasing, short};
 
 /// Spacing may differ from the mean by this share of it (printed distances
 /// are rounded).
@@ -30,12 +30,22 @@ pub(crate) fn read(path: &Path) -> Result<Profile, String> {
     }
     let n = distance.len();
     let spacing = (distance[n - 1] - distance[0]) / (n - 1) as f64;
+    if let Some((i, step, usual)) = first_irregular_step(&distance, SPACING_TOLERANCE) {
+        return Err(format!(
+            "{name}: line {}: distance step {} m differs from the profile's usual spacing {} m (the profile must be uniformly spaced)",
+            i + 3,
+            short(step),
+            short(usual)
+        ));
+    }
     for (i, w) in distance.windows(2).enumerate() {
         let step = w[1] - w[0];
         if (step - spacing).abs() > SPACING_TOLERANCE * spacing {
             return Err(format!(
-                "{name}: line {}: distance step {step} m differs from the mean spacing {spacing} m (the profile must be uniformly spaced)",
-                i + 3
+                "{name}: line {}: distance step {} m differs from the mean spacing {} m (the profile must be uniformly spaced)",
+                i + 3,
+                short(step),
+                short(spacing)
             ));
         }
     }

@@ -8,7 +8,7 @@ use std::path::Path;
 use railfdi_detect::Frame;
 use railfdi_vehicle::Bogie;
 
-use crate::csv_columns::read_increasing;
+use crate::csv_columns::{first_irregular_step, read_increasing, short};
 
 /// A recording of one bogie.
 #[derive(Debug, Clone)]
@@ -60,20 +60,12 @@ pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
     // uniform sampling within 1 %: first the step that departs from the
     // usual (median) one, so a gap is named where it is, then against the
     // mean step the rate comes from
-    let usual = {
-        let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        let mid = steps.len() / 2;
-        *steps.select_nth_unstable_by(mid, f64::total_cmp).1
-    };
-    if let Some((i, step)) = times
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .enumerate()
-        .find(|(_, step)| (step - usual).abs() > 0.01 * usual)
-    {
+    if let Some((i, step, usual)) = first_irregular_step(&times, 0.01) {
         return Err(format!(
-            "{name}: line {}: time step {step} s differs from the record's usual step {usual} s (samples must be uniform: a gap in the record? split it there)",
-            i + 3
+            "{name}: line {}: time step {} s differs from the record's usual step {} s (samples must be uniform: a gap in the record? split it there)",
+            i + 3,
+            short(step),
+            short(usual)
         ));
     }
     let dt = 1.0 / sample_rate_hz;
@@ -81,8 +73,10 @@ pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
         let step = w[1] - w[0];
         if (step - dt).abs() > 0.01 * dt {
             return Err(format!(
-                "{name}: line {}: time step {step} s differs from the mean step {dt} s (samples must be uniform)",
-                i + 3
+                "{name}: line {}: time step {} s differs from the mean step {} s (samples must be uniform)",
+                i + 3,
+                short(step),
+                short(dt)
             ));
         }
     }

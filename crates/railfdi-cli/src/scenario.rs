@@ -98,8 +98,9 @@ pub(crate) fn parse_input(s: &str) -> Result<InputVariant, String> {
 }
 
 impl ScenarioFile {
-    pub(crate) fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    /// Reads the scenario file `path` whose contents are `text`.
+    pub(crate) fn from_toml(path: &std::path::Path, text: &str) -> Result<Self, String> {
+        crate::toml_text::parse(path, text)
     }
 
     /// The scenario; `dir` is the scenario file's folder, against which a

@@ -23,8 +23,7 @@ pub(crate) struct Args {
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let text = std::fs::read_to_string(&args.config)
         .map_err(|e| format!("{}: {e}", args.config.display()))?;
-    let file =
-        ScenarioFile::from_toml(&text).map_err(|e| format!("{}: {e}", args.config.display()))?;
+    let file = ScenarioFile::from_toml(&args.config, &text)?;
     let dir = args.config.parent().map_or_else(
         || std::path::PathBuf::from("."),
         std::path::Path::to_path_buf,

@@ -11,8 +11,7 @@ use railfdi_vehicle::{CheckedParams, VehicleParams};
 /// the field and its bad value.
 pub(crate) fn load(path: &Path) -> Result<CheckedParams, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let params: VehicleParams =
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let params: VehicleParams = crate::toml_text::parse(path, &text)?;
     params
         .check()
         .map_err(|e| format!("{}: {e}", path.display()))

@@ -552,7 +552,7 @@ fn a_measured_profile_round_trips_through_simulate_calibrate_detect() {
         (
             "uneven",
             "distance_m,left_m,right_m\n0,0,0\n0.1,0,0\n0.3,0,0\n0.4,0,0\n0.5,0,0\n".to_string(),
-            "differs from the mean spacing",
+            "line 4: distance step 0.2 m differs from the profile's usual spacing 0.1 m",
         ),
         (
             "coarse",

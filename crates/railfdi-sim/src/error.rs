@@ -34,6 +34,18 @@ pub enum SimError {
         /// The largest spacing that would do, m.
         max_spacing_m: f64,
     },
+    /// A run of more samples than a scenario simulates at once.
+    #[error("a run of {duration_s:e} s at {sample_rate_hz} Hz is more than the {max} samples a scenario simulates at once ({max_s:.0} s); split it into shorter runs")]
+    TooLong {
+        /// The duration asked for, s.
+        duration_s: f64,
+        /// The sample rate, Hz.
+        sample_rate_hz: f64,
+        /// The largest run, samples.
+        max: usize,
+        /// The largest run at that rate, s.
+        max_s: f64,
+    },
     /// A recording the excitation cannot be identified from.
     #[error("identification: {reason}")]
     Identify {

@@ -32,4 +32,6 @@ pub use error::SimError;
 pub use identify::{
     identify_excitation, AccelerationBin, BandEstimate, IdentifiedExcitation, IdentifyConfig,
 };
-pub use scenario::{calibrate_signatures, Scenario, SignatureRuns, MIN_PROFILE_NYQUIST_HZ};
+pub use scenario::{
+    calibrate_signatures, Scenario, SignatureRuns, MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ,
+};

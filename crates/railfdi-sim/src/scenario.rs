@@ -53,6 +53,10 @@ pub struct Scenario {
     pub seed: u64,
 }
 
+/// Longest run a scenario simulates at once, samples: 2²⁷ (37 h at 1 kHz;
+/// both bogies' frames, 64 bytes a sample, take 8.6 GB).
+pub const MAX_RUN_SAMPLES: usize = 1 << 27;
+
 impl Scenario {
     /// The thesis's set-up at constant speed: Table 2.1 vehicle, bilinear
     /// dampers, the thesis track (80 Hz white velocity, right rail + 10 %),
@@ -96,7 +100,16 @@ impl Scenario {
     /// bogie.
     pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
         let fs = positive("sample_rate_hz", self.sample_rate_hz)?;
-        let samples = (positive("duration_s", self.duration_s)? * fs).round() as usize;
+        let duration_s = positive("duration_s", self.duration_s)?;
+        if duration_s * fs > MAX_RUN_SAMPLES as f64 {
+            return Err(SimError::TooLong {
+                duration_s,
+                sample_rate_hz: fs,
+                max: MAX_RUN_SAMPLES,
+                max_s: MAX_RUN_SAMPLES as f64 / fs,
+            });
+        }
+        let samples = (duration_s * fs).round() as usize;
         // checked once: the track's wheel positions and the model use them
         let params = self.params.clone().check()?;
         let (inputs, speed_mps) = match &self.measured {
