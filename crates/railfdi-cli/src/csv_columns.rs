@@ -2,25 +2,23 @@
 //! by its line and column: the shared reader of recordings and measured
 //! profiles.
 
-use std::path::Path;
-
 /// The rows of the columns `wanted` (by header name, any order, extra
 /// columns ignored): each value finite, the first column increasing
-/// (`quantity` names it in the error, e.g. `time`).
-pub(crate) fn read_increasing<const N: usize>(
-    path: &Path,
+/// (`quantity` names it in the error, e.g. `time`), from any reader;
+/// `name` names it in errors.
+pub(crate) fn read_increasing<R: std::io::Read, const N: usize>(
+    input: R,
+    name: &str,
     wanted: &[String; N],
     quantity: &str,
 ) -> Result<Vec<[f64; N]>, String> {
-    let name = path.display();
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
         // rows of any length reach the checks below, which name the
         // missing column rather than only the count of fields
         .flexible(true)
-        .from_path(path)
-        .map_err(|e| format!("{name}: {e}"))?;
+        .from_reader(input);
     let headers = reader
         .headers()
         .map_err(|e| format!("{name}: header: {e}"))?

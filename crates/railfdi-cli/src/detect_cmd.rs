@@ -37,7 +37,12 @@ pub(crate) struct Args {
 /// Reads and checks a calibration file against the detector it names.
 pub(crate) fn load_calibration(path: &Path) -> Result<DetectorCalibration, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let stored: StoredCalibration = crate::toml_text::parse(path, &text).map_err(|e| {
+    parse_calibration(path, &text)
+}
+
+/// Checks the calibration file `path` whose contents are `text`.
+pub(crate) fn parse_calibration(path: &Path, text: &str) -> Result<DetectorCalibration, String> {
+    let stored: StoredCalibration = crate::toml_text::parse(path, text).map_err(|e| {
         format!(
             "{e} (expected a calibration written by `railfdi calibrate` of this version, with [detector], [decision] and [baseline] sections)"
         )

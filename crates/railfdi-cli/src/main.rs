@@ -14,6 +14,8 @@ mod calibrate_cmd;
 mod compare_cmd;
 mod csv_columns;
 mod detect_cmd;
+#[cfg(test)]
+mod fuzz;
 mod profile_file;
 mod recording;
 mod reproduce_cmd;

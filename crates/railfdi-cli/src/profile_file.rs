@@ -15,9 +15,15 @@ const SPACING_TOLERANCE: f64 = 1e-3;
 /// Reads a measured profile: distance must increase in uniform steps,
 /// elevations (m) must be finite.
 pub(crate) fn read(path: &Path) -> Result<Profile, String> {
-    let name = path.display();
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
+    parse(file, &name)
+}
+
+/// As [`read`], from any reader; `name` names it in errors.
+pub(crate) fn parse<R: std::io::Read>(input: R, name: &str) -> Result<Profile, String> {
     let wanted = ["distance_m", "left_m", "right_m"].map(String::from);
-    let rows = read_increasing(path, &wanted, "distance")?;
+    let rows = read_increasing(input, name, &wanted, "distance")?;
     let distance: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let left: Vec<f64> = rows.iter().map(|r| r[1]).collect();
     let right: Vec<f64> = rows.iter().map(|r| r[2]).collect();

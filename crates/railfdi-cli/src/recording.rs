@@ -20,7 +20,17 @@ pub(crate) struct Recording {
 /// Reads the recording of one bogie: the leading bogie's columns are
 /// `bounce,pitch,roll`, the trailing one's `bounce2,pitch2,roll2`.
 pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
-    let name = path.display();
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
+    parse(file, &name, bogie)
+}
+
+/// As [`read`], from any reader; `name` names it in errors.
+pub(crate) fn parse<R: std::io::Read>(
+    input: R,
+    name: &str,
+    bogie: Bogie,
+) -> Result<Recording, String> {
     let suffix = match bogie {
         Bogie::Leading => "",
         Bogie::Trailing => "2",
@@ -32,7 +42,7 @@ pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
         format!("pitch{suffix}"),
         format!("roll{suffix}"),
     ];
-    let rows = read_increasing(path, &wanted, "time")?;
+    let rows = read_increasing(input, name, &wanted, "time")?;
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let frames: Vec<Frame> = rows
         .iter()

@@ -175,7 +175,7 @@ impl ScenarioFile {
             }
             Some(file) => Some(std::sync::Arc::new(crate::profile_file::read(&dir.join(file))?)),
         };
-        Ok(Scenario {
+        let scenario = Scenario {
             params: VehicleParams::default(),
             measured,
             damper_law,
@@ -191,6 +191,8 @@ impl ScenarioFile {
             duration_s: self.duration_s,
             sample_rate_hz: self.sample_rate_hz,
             seed: self.seed,
-        })
+        };
+        scenario.validate().map_err(|e| e.to_string())?;
+        Ok(scenario)
     }
 }

@@ -11,7 +11,12 @@ use railfdi_vehicle::{CheckedParams, VehicleParams};
 /// the field and its bad value.
 pub(crate) fn load(path: &Path) -> Result<CheckedParams, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let params: VehicleParams = crate::toml_text::parse(path, &text)?;
+    parse(path, &text)
+}
+
+/// Checks the vehicle file `path` whose contents are `text`.
+pub(crate) fn parse(path: &Path, text: &str) -> Result<CheckedParams, String> {
+    let params: VehicleParams = crate::toml_text::parse(path, text)?;
     params
         .check()
         .map_err(|e| format!("{}: {e}", path.display()))

@@ -96,9 +96,17 @@ impl Scenario {
         })
     }
 
-    /// Simulates the run: frames of the leading (`[0]`) and trailing (`[1]`)
-    /// bogie.
-    pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
+    /// Checks what can be checked without simulating: the sample rate and
+    /// duration (at most [`MAX_RUN_SAMPLES`]) and the vehicle's
+    /// parameters. [`Scenario::simulate`] checks the same first.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.samples()?;
+        self.params.validate()?;
+        Ok(())
+    }
+
+    /// Samples of the run, checked.
+    fn samples(&self) -> Result<usize, SimError> {
         let fs = positive("sample_rate_hz", self.sample_rate_hz)?;
         let duration_s = positive("duration_s", self.duration_s)?;
         if duration_s * fs > MAX_RUN_SAMPLES as f64 {
@@ -109,7 +117,14 @@ impl Scenario {
                 max_s: MAX_RUN_SAMPLES as f64 / fs,
             });
         }
-        let samples = (duration_s * fs).round() as usize;
+        Ok((duration_s * fs).round() as usize)
+    }
+
+    /// Simulates the run: frames of the leading (`[0]`) and trailing (`[1]`)
+    /// bogie.
+    pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
+        let samples = self.samples()?;
+        let fs = self.sample_rate_hz;
         // checked once: the track's wheel positions and the model use them
         let params = self.params.clone().check()?;
         let (inputs, speed_mps) = match &self.measured {
