@@ -140,7 +140,7 @@ fn long_run(frames: u64, every: u64) -> LongRun {
     let calibration_frames = 600_000u64;
     let mut healthy = IndicatorSeries::new(detector.indicator_names().to_vec(), detector.timing());
     let mut monitor: Option<Monitor> = None;
-    let mut last = vec![0.0; 9];
+    let mut last = [0.0; 9];
     let (mut alarms, mut worst, mut checkpoints) = (0usize, 0.0f64, 0usize);
     let mut heap: Option<(isize, isize)> = None;
     let mut k = 0u64;
@@ -171,7 +171,7 @@ fn long_run(frames: u64, every: u64) -> LongRun {
                 monitor = Some(Monitor::new(c).expect("valid"));
                 healthy = IndicatorSeries::new(Vec::new(), detector.timing());
             }
-            if k > calibration_frames && k % every == 0 {
+            if k > calibration_frames && k.is_multiple_of(every) {
                 // a fresh detector on the last 4 s, in time order
                 let mut fresh = build();
                 let mut recomputed = None;
