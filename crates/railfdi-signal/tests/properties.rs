@@ -363,3 +363,120 @@ proptest! {
         prop_assert!(ccf.push([0.0; 3], max_lag as f64 + 0.5).is_err());
     }
 }
+
+/// The nine speed-aligned coefficients of frame `t` computed from their
+/// definition: over the last `window` frames `s`, the delayed sample is
+/// `x(s − ⌊L(s)⌋)` moved the fraction of `L(s)` towards the one before, and
+/// each coefficient is its window sum over the root energies of the
+/// samples it pairs.
+fn speed_aligned_direct(x: &[[f64; 3]], lags: &[f64], window: usize, t: usize) -> [f64; 9] {
+    let (mut r, mut e0, mut el) = ([0.0f64; 9], [0.0f64; 3], [0.0f64; 3]);
+    for s in t + 1 - window..=t {
+        let whole = lags[s].floor() as usize;
+        let frac = lags[s] - lags[s].floor();
+        let at = |k: usize| if k <= s { x[s - k] } else { [0.0; 3] };
+        let (a, b) = (at(whole), at(whole + 1));
+        let d: Vec<f64> = (0..3).map(|c| a[c] + frac * (b[c] - a[c])).collect();
+        let h = x[s];
+        for (p, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+            r[3 * p] += d[i] * h[j];
+            r[3 * p + 1] += h[i] * h[j];
+            r[3 * p + 2] += h[i] * d[j];
+        }
+        for c in 0..3 {
+            e0[c] += h[c] * h[c];
+            el[c] += d[c] * d[c];
+        }
+    }
+    let mut c = [0.0; 9];
+    for (p, (i, j)) in [(0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
+        c[3 * p] = r[3 * p] / (el[i] * e0[j]).sqrt();
+        c[3 * p + 1] = r[3 * p + 1] / (e0[i] * e0[j]).sqrt();
+        c[3 * p + 2] = r[3 * p + 2] / (e0[i] * el[j]).sqrt();
+    }
+    c
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Fractional lags that change at every frame, against the definition.
+    #[test]
+    fn speed_aligned_coefficients_equal_their_definition(
+        seed in 0u64..1000,
+        start in 0.0f64..12.0,
+        steps in proptest::collection::vec(-0.3f64..0.3, 400),
+    ) {
+        use railfdi_signal::ccf::SpeedAlignedCcf;
+        let (window, max_lag) = (60usize, 12usize);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<[f64; 3]> = (0..400)
+            .map(|_| [0; 3].map(|_| StandardNormal.sample(&mut rng)))
+            .collect();
+        let mut lag = start;
+        let lags: Vec<f64> = steps
+            .iter()
+            .map(|s| {
+                lag = (lag + s).clamp(0.0, max_lag as f64);
+                lag
+            })
+            .collect();
+        let mut ccf = SpeedAlignedCcf::new(window, max_lag).expect("valid");
+        let mut worst = 0.0f64;
+        for t in 0..x.len() {
+            ccf.push(x[t], lags[t]).expect("finite");
+            if let Some(got) = ccf.coefficients() {
+                let want = speed_aligned_direct(&x, &lags, window, t);
+                for (g, w) in got.iter().zip(&want) {
+                    worst = worst.max((g - w).abs());
+                }
+            }
+        }
+        prop_assert!(worst < 1e-12, "worst {}", worst);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The front/rear alignment against the module's formula: at sample
+    /// `k` the front variances are those of the window ending `m` samples
+    /// earlier, the rear ones of the window ending at `k`, over one shared
+    /// denominator (population variances).
+    #[test]
+    fn relative_variance_aligns_front_and_rear_as_its_formula_says(
+        seed in 0u64..1000,
+        window in 4usize..40,
+        m in 0usize..15,
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<[f64; 4]> = (0..200)
+            .map(|k| {
+                let level = 1.0 + (k as f64 * 0.05).sin().abs();
+                [0; 4].map(|_| {
+                    let g: f64 = StandardNormal.sample(&mut rng);
+                    level * g
+                })
+            })
+            .collect();
+        let var = |c: usize, end: usize| {
+            let w: Vec<f64> = x[end + 1 - window..=end].iter().map(|f| f[c]).collect();
+            two_pass_variance(&w).1
+        };
+        let out = relative_variance(&x, window, m).expect("valid");
+        let mut checked = 0;
+        for (k, r) in out.iter().enumerate() {
+            let Some(r) = r else {
+                prop_assert!(k + 1 < window + m, "no output at {}", k);
+                continue;
+            };
+            let v = [var(0, k - m), var(1, k - m), var(2, k), var(3, k)];
+            let d: f64 = v.iter().sum();
+            for c in 0..4 {
+                prop_assert!((r[c] - 4.0 * v[c] / d).abs() < 1e-12, "k {} corner {}: {} vs {}", k, c, r[c], 4.0 * v[c] / d);
+            }
+            checked += 1;
+        }
+        prop_assert_eq!(checked, 200 - (window + m - 1));
+    }
+}
