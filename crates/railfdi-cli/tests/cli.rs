@@ -837,17 +837,40 @@ fn a_reader_that_closes_early_ends_the_output_quietly() {
     assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
         .status
         .success());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_railfdi"))
-        .args(["detect", "--input", p(&csv)])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("runs");
-    drop(child.stdout.take());
-    let out = child.wait_with_output().expect("ends");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(out.status.signal(), Some(13), "{:?}: {err}", out.status);
+    let cal = d.join("c.toml");
+    let other = d.join("o.csv");
+    // every subcommand that reads before it writes (so the reader is gone
+    // by the first line; a short `--help` may fit the pipe's buffer first)
+    for args in [
+        vec!["detect", "--input", p(&csv)],
+        vec!["simulate", "--config", p(&t), "--out", p(&other)],
+        vec![
+            "calibrate",
+            "--input",
+            p(&csv),
+            "--out",
+            p(&cal),
+            "--signatures",
+            "none",
+        ],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_railfdi"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("runs");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("ends");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(
+            out.status.signal(),
+            Some(13),
+            "{args:?}: {:?}: {err}",
+            out.status
+        );
+    }
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 
