@@ -130,6 +130,83 @@ fn rms_and_variance_equal_a_direct_recomputation_from_the_frames() {
 }
 
 #[test]
+fn ccf_and_relative_variance_detectors_equal_a_direct_recomputation_from_the_frames() {
+    // without a prefilter, at 50 m/s the wheelbase delay is 2.5 m / 50 m/s
+    // = 50 samples: each row is the window sum over the last 2000 frames of
+    // the products of a channel 50 samples back with one now (eq 3.13,
+    // 3.42-3.44), and the relative variances of eq 5.20-5.23 with the
+    // front 50 samples back
+    let f = frames(4.0, 7);
+    let cfg = DetectorConfig {
+        prefilter: Prefilter::None,
+        ..DetectorConfig::default()
+    };
+    let (n, lag) = (cfg.window_samples(), 50usize);
+    assert_eq!(cfg.lag_samples(50.0), 50.0);
+    let x: Vec<[f64; 3]> = f.iter().map(Frame::bpr).collect();
+    let pairs = [(0, 1), (0, 2), (1, 2)];
+    let ccf_at = |i: usize, coefficient: bool| {
+        let (mut r, mut e0, mut el) = ([0.0f64; 9], [0.0f64; 3], [0.0f64; 3]);
+        for s in i + 1 - n..=i {
+            let (d, h) = (x[s - lag], x[s]);
+            for (p, (a, b)) in pairs.into_iter().enumerate() {
+                r[3 * p] += d[a] * h[b];
+                r[3 * p + 1] += h[a] * h[b];
+                r[3 * p + 2] += h[a] * d[b];
+            }
+            for c in 0..3 {
+                e0[c] += h[c] * h[c];
+                el[c] += d[c] * d[c];
+            }
+        }
+        if coefficient {
+            for (p, (a, b)) in pairs.into_iter().enumerate() {
+                r[3 * p] /= (el[a] * e0[b]).sqrt();
+                r[3 * p + 1] /= (e0[a] * e0[b]).sqrt();
+                r[3 * p + 2] /= (e0[a] * el[b]).sqrt();
+            }
+        }
+        r
+    };
+    let corners: Vec<[f64; 4]> = f
+        .iter()
+        .map(|fr| cfg.geometry.to_corners(fr.bpr()))
+        .collect();
+    let var = |c: usize, end: usize| {
+        let w: Vec<f64> = corners[end + 1 - n..=end].iter().map(|x| x[c]).collect();
+        let m = w.iter().sum::<f64>() / n as f64;
+        w.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n as f64
+    };
+    for kind in [
+        DetectorKind::CcfValue,
+        DetectorKind::CcfCoefficient,
+        DetectorKind::RelativeVariance,
+    ] {
+        let series = kind.build(cfg).expect("valid").run(&f);
+        assert!(!series.is_empty(), "{}", kind.name());
+        let mut worst = 0.0f64;
+        for r in (0..series.len()).step_by(53) {
+            let i = series.index[r];
+            let want: Vec<f64> = match kind {
+                DetectorKind::CcfValue => ccf_at(i, false).to_vec(),
+                DetectorKind::CcfCoefficient => ccf_at(i, true).to_vec(),
+                _ => {
+                    let v = [var(0, i - lag), var(1, i - lag), var(2, i), var(3, i)];
+                    let d: f64 = v.iter().sum();
+                    v.iter().map(|x| 4.0 * x / d).collect()
+                }
+            };
+            for (g, w) in series.row(r).iter().zip(&want) {
+                worst = worst.max((g - w).abs() / w.abs().max(1e-3));
+            }
+        }
+        println!("{}: worst relative deviation {worst:.1e}", kind.name());
+        // measured 9.4e-14 (CCF) and 8.1e-15 (RV)
+        assert!(worst < 1e-12, "{}: {worst}", kind.name());
+    }
+}
+
+#[test]
 fn a_bad_frame_is_a_gap() {
     let f = frames(6.0, 5);
     for kind in DetectorKind::ALL {
