@@ -61,7 +61,7 @@ pub(crate) struct Args {
     vehicle: Option<PathBuf>,
     /// Also write an SVG of the identified excitation: the recording's
     /// bounce, pitch and roll spectra against the model's prediction from
-    /// the identified track (the recording must be at a steady speed).
+    /// the identified track (each 4 s segment at its own speed).
     #[arg(long)]
     svg: Option<PathBuf>,
 }

@@ -669,21 +669,45 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
 }
 
 #[test]
-fn identification_needs_a_steady_speed_and_says_what_else_to_do() {
+fn identification_follows_a_varying_speed_and_says_what_else_to_do_when_it_cannot() {
     let d = dir("ramp");
     let t = d.join("ramp.toml");
+    let (csv, cal) = (d.join("ramp.csv"), d.join("cal.toml"));
+    // a 30 -> 60 m/s ramp: identified segment by segment
     std::fs::write(
         &t,
         "duration_s = 100.0\n[speed]\ntable = [[0.0, 30.0], [100.0, 60.0]]\n",
     )
     .expect("written");
-    let (csv, cal) = (d.join("ramp.csv"), d.join("cal.toml"));
     assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
         .status
         .success());
-    let o = railfdi(&["calibrate", "--input", p(&csv), "--out", p(&cal)]);
+    let calibrate = ["calibrate", "--input", p(&csv), "--out", p(&cal)];
+    let o = railfdi(&calibrate);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("identified excitation: at 30.") && out.contains("(mean 45.0)"),
+        "{out}"
+    );
+    // a speed that swings by 24 m/s every 2 s: no segment to identify from
+    let swing: Vec<String> = (0..=50)
+        .map(|k| format!("[{}.0, {}.0]", 2 * k, if k % 2 == 0 { 38 } else { 62 }))
+        .collect();
+    std::fs::write(
+        &t,
+        format!(
+            "duration_s = 100.0\n[speed]\ntable = [{}]\n",
+            swing.join(", ")
+        ),
+    )
+    .expect("written");
+    assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&csv)])
+        .status
+        .success());
+    let o = railfdi(&calibrate);
     let (_, err) = text(&o);
-    assert!(!o.status.success() && err.contains("steady speed"), "{err}");
+    assert!(!o.status.success() && err.contains("within them"), "{err}");
     assert!(err.contains("--signatures consistent"), "{err}");
     let o = railfdi(&[
         "calibrate",

@@ -27,8 +27,15 @@
 //! beside it, so a track the shape does not fit shows in
 //! [`IdentifiedExcitation::fit_rms_db`].
 //!
-//! The model is linear with the nominal dampers (the mean of a bilinear
-//! law); the recording must be at a steady speed (within 5 %).
+//! The speed may vary: each half-overlapping Welch segment (4 s by
+//! default) is taken at its own mean speed, its bins are placed at their
+//! own wavenumbers and weighted by their own responses, and the bands sum
+//! over every segment, so a recording at 30-70 m/s sees the track over a
+//! wider band of wavenumbers than one at a steady speed. A segment whose
+//! speed changes by more than [`MAX_SEGMENT_SPEED_CHANGE`] within it, or
+//! runs below [`MIN_SPEED_MPS`], is left out. At a steady speed this is
+//! Welch's average exactly. The model is linear with the nominal dampers
+//! (the mean of a bilinear law).
 
 use railfdi_detect::Frame;
 use railfdi_signal::welch::{welch, WelchConfig};
@@ -36,6 +43,16 @@ use railfdi_track::{Generator, ProfileConfig, RailPair, TrackSpectrum};
 use railfdi_vehicle::{Bogie, CheckedParams, Dof, Output, RailPattern, VehicleModel};
 
 use crate::error::SimError;
+
+/// Slowest segment speed the identification uses, m/s (the detectors'
+/// minimum).
+pub const MIN_SPEED_MPS: f64 = 10.0;
+
+/// Largest speed change within one analysis segment, as a fraction of its
+/// mean speed: within it the response is taken at the mean speed (at 10 %
+/// the wavenumber of a bin moves by ±5 %, under a third of a sixth-octave
+/// band).
+pub const MAX_SEGMENT_SPEED_CHANGE: f64 = 0.1;
 
 /// Settings of an identification.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,8 +103,10 @@ pub struct AccelerationBin {
 /// The identified excitation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IdentifiedExcitation {
-    /// Speed of the recording, m/s.
+    /// Mean speed of the recording, m/s.
     pub speed_mps: f64,
+    /// Slowest and fastest mean speed of the segments used, m/s.
+    pub speed_range_mps: (f64, f64),
     /// Band of the estimate, rad/m.
     pub band_rad_per_m: (f64, f64),
     /// The banded nonparametric estimate.
@@ -119,7 +138,8 @@ impl IdentifiedExcitation {
         }
     }
 
-    /// One line: speed, band, the fit and its deviation, the cross-level.
+    /// One line: speed (its range if it varied), band, the fit and its
+    /// deviation, the cross-level.
     pub fn summary(&self) -> String {
         let (a, c) = match self.spectrum {
             TrackSpectrum::ThesisCritical {
@@ -128,9 +148,15 @@ impl IdentifiedExcitation {
             } => (roughness_m2_rad_per_m, critical_rad_per_m),
             _ => (f64::NAN, f64::NAN),
         };
+        let (lo, hi) = self.speed_range_mps;
+        let speed = if hi - lo > 0.05 * self.speed_mps {
+            format!("at {lo:.1}-{hi:.1} m/s (mean {:.1})", self.speed_mps)
+        } else {
+            format!("at {:.1} m/s", self.speed_mps)
+        };
         format!(
-            "at {:.1} m/s over {:.2}-{:.2} rad/m: S = 2π A Ω_c² / (Ω² (Ω² + Ω_c²)) with A = {a:.3e} m²·rad/m, Ω_c = {c:.3} rad/m (bands within {:.2} dB rms of it); cross-level {:.4} of the vertical density",
-            self.speed_mps, self.band_rad_per_m.0, self.band_rad_per_m.1, self.fit_rms_db, self.cross_level_ratio
+            "{speed} over {:.2}-{:.2} rad/m: S = 2π A Ω_c² / (Ω² (Ω² + Ω_c²)) with A = {a:.3e} m²·rad/m, Ω_c = {c:.3} rad/m (bands within {:.2} dB rms of it); cross-level {:.4} of the vertical density",
+            self.band_rad_per_m.0, self.band_rad_per_m.1, self.fit_rms_db, self.cross_level_ratio
         )
     }
 }
@@ -181,20 +207,6 @@ pub fn identify_excitation(
             railfdi_detect::MAX_ACCELERATION
         )));
     }
-    let speeds = frames.iter().map(|f| f.speed_mps);
-    let v = speeds.clone().sum::<f64>() / frames.len() as f64;
-    let (lo, hi) = speeds.fold((f64::INFINITY, 0.0f64), |(a, b), s| (a.min(s), b.max(s)));
-    if v.is_nan() || v <= 0.0 || hi - lo > 0.05 * v {
-        return Err(bad(format!(
-            "speed from {lo} to {hi} m/s; the identification needs a steady speed (within 5 %)"
-        )));
-    }
-    let channel = |k: usize| -> Vec<f64> { frames.iter().map(|f| f.bpr()[k]).collect() };
-    let wc = WelchConfig::new(fs, segment);
-    let psd: Vec<_> = (0..3)
-        .map(|k| welch(&channel(k), &wc))
-        .collect::<Result<_, _>>()
-        .map_err(|e| bad(e.to_string()))?;
     let model = VehicleModel::from_checked(params.clone());
     let ss = model.state_space(&model.healthy_damping());
     let outputs = [
@@ -202,45 +214,104 @@ pub fn identify_excitation(
         Output::Dof(Dof::BogiePitch(bogie)),
         Output::Dof(Dof::BogieRoll(bogie)),
     ];
-    let bins: Vec<usize> = (0..psd[0].frequency_hz.len())
-        .filter(|&i| (config.low_hz..=config.high_hz).contains(&psd[0].frequency_hz[i]))
+    // half-overlapping analysis segments (Welch's), each at its own mean
+    // speed; a segment whose speed changes by more than 10 % is skipped
+    let step = segment - segment / 2;
+    let mut usable: Vec<(usize, f64)> = Vec::new();
+    let mut start = 0;
+    while start + segment <= frames.len() {
+        let part = &frames[start..start + segment];
+        let v = part.iter().map(|f| f.speed_mps).sum::<f64>() / segment as f64;
+        let (lo, hi) = part.iter().fold((f64::INFINITY, 0.0f64), |(a, b), f| {
+            (a.min(f.speed_mps), b.max(f.speed_mps))
+        });
+        if v >= MIN_SPEED_MPS && hi - lo <= MAX_SEGMENT_SPEED_CHANGE * v {
+            usable.push((start, v));
+        }
+        start += step;
+    }
+    if usable.len() < 8 {
+        return Err(bad(format!(
+            "{} of the record's {} s segments have a speed of at least {MIN_SPEED_MPS} m/s that changes by at most {:.0} % within them; need at least 8",
+            usable.len(),
+            config.segment_s,
+            100.0 * MAX_SEGMENT_SPEED_CHANGE
+        )));
+    }
+    let wc = WelchConfig::new(fs, segment);
+    let psd_of = |k: usize, at: usize| {
+        let x: Vec<f64> = frames[at..at + segment]
+            .iter()
+            .map(|f| f.bpr()[k])
+            .collect();
+        welch(&x, &wc).map_err(|e| bad(e.to_string()))
+    };
+    let first = psd_of(0, usable[0].0)?;
+    let bins: Vec<usize> = (0..first.frequency_hz.len())
+        .filter(|&i| (config.low_hz..=config.high_hz).contains(&first.frequency_hz[i]))
         .collect();
+    // per segment: its speed and its periodograms over the band
+    let mut periodograms: Vec<(f64, [Vec<f64>; 3])> = Vec::with_capacity(usable.len());
+    for &(at, v) in &usable {
+        let mut p: [Vec<f64>; 3] = Default::default();
+        for (k, pk) in p.iter_mut().enumerate() {
+            let psd = psd_of(k, at)?;
+            *pk = bins.iter().map(|&i| psd.density[i]).collect();
+        }
+        periodograms.push((v, p));
+    }
+    let n_seg = periodograms.len() as f64;
+    // each channel's variance over the band (mean periodogram), so the
+    // units cancel when bounce and pitch are combined
     let var = |k: usize| {
-        bins.iter()
-            .map(|&i| psd[k].density[i])
+        (periodograms
+            .iter()
+            .map(|(_, p)| p[k].iter().sum::<f64>())
             .sum::<f64>()
+            / n_seg)
             .max(1e-300)
     };
     let (vb, vp) = (var(0), var(1));
-    let to_distance = v / (2.0 * std::f64::consts::PI);
-    // per bin: Ω, then the numerators and denominators of the vertical and
-    // cross-level estimates; a band divides the sums, so the bins near a
-    // response zero (where the delay cancels the wheelsets) weigh little
-    let mut per_bin = Vec::with_capacity(bins.len());
-    let mut gains = Vec::with_capacity(bins.len());
-    for &i in &bins {
-        let f = psd[0].frequency_hz[i];
-        let mean = model.track_response(&ss, &outputs, RailPattern::Mean, v, f)?;
-        let cross = model.track_response(&ss, &outputs, RailPattern::CrossLevel, v, f)?;
-        let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
-        gains.push((i, [hb, hp, hr]));
-        per_bin.push((
-            2.0 * std::f64::consts::PI * f / v,
-            psd[0].density[i] / vb + psd[1].density[i] / vp,
-            hb / vb + hp / vp,
-            psd[2].density[i],
-            hr,
-        ));
+    // per segment and bin: Ω, then the numerators and denominators of the
+    // vertical and cross-level estimates (each numerator carries its
+    // segment's V / 2π into the distance domain); a band divides the sums,
+    // so the bins near a response zero (where the delay cancels the
+    // wheelsets) weigh little
+    let mut per_bin = Vec::with_capacity(bins.len() * periodograms.len());
+    let mut gains: Vec<Vec<[f64; 3]>> = Vec::with_capacity(periodograms.len());
+    for (v, p) in &periodograms {
+        let to_distance = v / (2.0 * std::f64::consts::PI);
+        let mut g = Vec::with_capacity(bins.len());
+        for (j, &i) in bins.iter().enumerate() {
+            let f = first.frequency_hz[i];
+            let mean = model.track_response(&ss, &outputs, RailPattern::Mean, *v, f)?;
+            let cross = model.track_response(&ss, &outputs, RailPattern::CrossLevel, *v, f)?;
+            let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
+            g.push([hb, hp, hr]);
+            per_bin.push((
+                2.0 * std::f64::consts::PI * f / v,
+                (p[0][j] / vb + p[1][j] / vp) * to_distance,
+                hb / vb + hp / vp,
+                p[2][j] * to_distance,
+                hr,
+            ));
+        }
+        gains.push(g);
     }
-    // sixth-octave bands
+    let (v_lo, v_hi) = usable
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), (_, v)| {
+            (a.min(*v), b.max(*v))
+        });
+    let band = (
+        2.0 * std::f64::consts::PI * config.low_hz / v_hi,
+        2.0 * std::f64::consts::PI * config.high_hz / v_lo,
+    );
+    // sixth-octave bands in wavenumber
     let mut bands = Vec::new();
-    let mut edge = config.low_hz;
-    while edge < config.high_hz {
-        let next = (edge * 2f64.powf(1.0 / 6.0)).min(config.high_hz);
-        let (w_lo, w_hi) = (
-            2.0 * std::f64::consts::PI * edge / v,
-            2.0 * std::f64::consts::PI * next / v,
-        );
+    let mut w_lo = band.0;
+    while w_lo < band.1 * (1.0 - 1e-12) {
+        let w_hi = (w_lo * 2f64.powf(1.0 / 6.0)).min(band.1);
         let inside: Vec<_> = per_bin
             .iter()
             .filter(|b| b.0 >= w_lo && b.0 < w_hi)
@@ -252,11 +323,11 @@ pub fn identify_excitation(
         if !inside.is_empty() && vd > 0.0 && cd > 0.0 {
             bands.push(BandEstimate {
                 omega_rad_per_m: (w_lo * w_hi).sqrt(),
-                vertical: vn / vd * to_distance,
-                cross_level: cn / cd * to_distance,
+                vertical: vn / vd,
+                cross_level: cn / cd,
             });
         }
-        edge = next;
+        w_lo = w_hi;
     }
     if bands.len() < 3 {
         return Err(bad(format!(
@@ -269,31 +340,35 @@ pub fn identify_excitation(
     let (spectrum, fit_rms_db) = fit_fra_shape(&bands);
     let mut ratios: Vec<f64> = bands.iter().map(|b| b.cross_level / b.vertical).collect();
     ratios.sort_by(f64::total_cmp);
-    let band = (
-        2.0 * std::f64::consts::PI * config.low_hz / v,
-        2.0 * std::f64::consts::PI * config.high_hz / v,
-    );
     let cross_level_ratio = ratios[ratios.len() / 2];
-    let mut acceleration = Vec::with_capacity(gains.len());
-    for (i, h) in gains {
-        let f = psd[0].frequency_hz[i];
-        // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
-        let vertical = spectrum
-            .density_distance(2.0 * std::f64::consts::PI * f / v)
-            .map_err(|e| bad(e.to_string()))?
-            / to_distance;
+    // the recording's mean periodogram against the model's, each segment
+    // predicted at its own speed
+    let mut acceleration = Vec::with_capacity(bins.len());
+    for (j, &i) in bins.iter().enumerate() {
+        let f = first.frequency_hz[i];
+        let (mut measured, mut predicted) = ([0.0; 3], [0.0; 3]);
+        for ((v, p), g) in periodograms.iter().zip(&gains) {
+            // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
+            let vertical = spectrum
+                .density_distance(2.0 * std::f64::consts::PI * f / v)
+                .map_err(|e| bad(e.to_string()))?
+                * (2.0 * std::f64::consts::PI / v);
+            for k in 0..3 {
+                measured[k] += p[k][j] / n_seg;
+            }
+            predicted[0] += g[j][0] * vertical / n_seg;
+            predicted[1] += g[j][1] * vertical / n_seg;
+            predicted[2] += g[j][2] * vertical * cross_level_ratio / n_seg;
+        }
         acceleration.push(AccelerationBin {
             frequency_hz: f,
-            measured: [psd[0].density[i], psd[1].density[i], psd[2].density[i]],
-            predicted: [
-                h[0] * vertical,
-                h[1] * vertical,
-                h[2] * vertical * cross_level_ratio,
-            ],
+            measured,
+            predicted,
         });
     }
     Ok(IdentifiedExcitation {
-        speed_mps: v,
+        speed_mps: frames.iter().map(|f| f.speed_mps).sum::<f64>() / frames.len() as f64,
+        speed_range_mps: (v_lo, v_hi),
         band_rad_per_m: band,
         bands,
         spectrum,

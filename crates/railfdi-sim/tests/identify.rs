@@ -161,7 +161,53 @@ fn bilinear_dampers_and_sensor_noise_move_the_estimate_little() {
 }
 
 #[test]
-fn a_varying_speed_or_a_short_record_is_refused() {
+fn a_varying_speed_is_identified_segment_by_segment() {
+    // each 4 s segment at its own speed: a 30 -> 70 m/s ramp over 240 s
+    // (0.17 m/s², 1.3 % a segment) sees the true spectrum as well as a
+    // steady run does, and over a wider band of wavenumbers
+    let params = CheckedParams::default();
+    for name in ["thesis", "fra4", "erri-high"] {
+        let truth: TrackSpectrum = name.parse().expect("catalogue");
+        let [ramp, _] = Scenario {
+            profile: ProfileConfig::new(truth, Generator::Spectral),
+            duration_s: 240.0,
+            damper_law: DamperLaw::Linear,
+            seed: 8,
+            speed: railfdi_track::SpeedProfile::Ramp {
+                initial_mps: 30.0,
+                final_mps: 70.0,
+                start_s: 0.0,
+                duration_s: 240.0,
+            },
+            ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+        }
+        .simulate()
+        .expect("simulates");
+        let id = identify_excitation(
+            &ramp,
+            1000.0,
+            &params,
+            Bogie::Leading,
+            &IdentifyConfig::default(),
+        )
+        .expect("identifies");
+        let err = true_db_error(&id, &truth);
+        let (lo, hi) = id.speed_range_mps;
+        println!(
+            "{name} on a 30-70 m/s ramp: segments at {lo:.1}-{hi:.1} m/s, band {:.2}-{:.2} rad/m, worst {err:.2} dB, cross-level {:.4}",
+            id.band_rad_per_m.0, id.band_rad_per_m.1, id.cross_level_ratio
+        );
+        assert!(lo < 32.0 && hi > 68.0, "{lo} {hi}");
+        // a steady 50 m/s run sees 0.25-5.0 rad/m
+        assert!(id.band_rad_per_m.0 < 0.19 && id.band_rad_per_m.1 > 8.0);
+        // measured 0.08-0.31 dB (steady runs: 0.19 dB)
+        assert!(err <= 0.6, "{name}: {err} dB");
+        assert!((id.cross_level_ratio - 0.01).abs() < 0.002);
+    }
+}
+
+#[test]
+fn a_short_record_or_one_whose_speed_never_settles_is_refused() {
     let params = CheckedParams::default();
     let base = Scenario::thesis(50.0, InputVariant::Consistent).expect("valid");
     let [short, _] = Scenario {
@@ -171,24 +217,28 @@ fn a_varying_speed_or_a_short_record_is_refused() {
     .simulate()
     .expect("simulates");
     let cfg = IdentifyConfig::default();
-    assert!(matches!(
-        identify_excitation(&short, 1000.0, &params, Bogie::Leading, &cfg),
-        Err(railfdi_sim::SimError::Identify { .. })
-    ));
-    let [ramp, _] = Scenario {
+    let e = identify_excitation(&short, 1000.0, &params, Bogie::Leading, &cfg).expect_err("short");
+    assert!(e.to_string().contains("need at least 8 segments"), "{e}");
+    // a speed that swings by 24 m/s every 4 s: no segment within 10 %
+    let table: Vec<railfdi_track::SpeedPoint> = (0..=20)
+        .map(|k| railfdi_track::SpeedPoint {
+            time_s: 2.0 * k as f64,
+            speed_mps: if k % 2 == 0 { 38.0 } else { 62.0 },
+        })
+        .collect();
+    let [swing, _] = Scenario {
         duration_s: 40.0,
-        speed: railfdi_track::SpeedProfile::Ramp {
-            initial_mps: 30.0,
-            final_mps: 60.0,
-            start_s: 0.0,
-            duration_s: 40.0,
-        },
+        speed: railfdi_track::SpeedProfile::Table(table),
         ..base
     }
     .simulate()
     .expect("simulates");
-    let e = identify_excitation(&ramp, 1000.0, &params, Bogie::Leading, &cfg).expect_err("ramp");
-    assert!(e.to_string().contains("steady speed"), "{e}");
+    let e = identify_excitation(&swing, 1000.0, &params, Bogie::Leading, &cfg).expect_err("swing");
+    assert!(
+        e.to_string()
+            .contains("changes by at most 10 % within them"),
+        "{e}"
+    );
 }
 
 #[test]
