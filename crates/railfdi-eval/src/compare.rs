@@ -392,7 +392,7 @@ fn varying_section(result: &SuiteResult) -> String {
         ..result.clone()
     };
     let mut md = format!(
-        "\n## Varying speed\n\nThe runs of the varying-speed conditions alone (every spectrum and damper law; speed wandering within {lo}-{hi} m/s, up to 1 m/s²; signatures simulated and the track identified at a steady {} m/s):\n\n",
+        "\n## Varying speed\n\nThe runs of the varying-speed conditions alone (every spectrum and damper law; speed wandering within {lo}-{hi} m/s, up to 1 m/s²; the track identified from the healthy running at those varying speeds, signatures simulated on it at a steady {} m/s):\n\n",
         0.5 * (lo + hi)
     );
     md.push_str(&summary_rows(&score(&varying)));

@@ -694,24 +694,11 @@ fn calibrate(
     }
     .simulate()?;
     let sig_base = condition.steady_scenario(config.run_s, seed + 10)?;
-    // blind: the track as identified from the healthy recording (at a
-    // varying speed, from a steady stretch of it)
-    let steady_run = match condition.varying_mps {
-        None => None,
-        Some(_) => Some(
-            Scenario {
-                noise: Some(SensorNoise {
-                    level: config.max_noise / 2.0,
-                    scale: NoiseScale::Peak,
-                    seed: 0,
-                }),
-                ..condition.steady_scenario(config.calibration_s, seed + 6)?
-            }
-            .simulate()?,
-        ),
-    };
+    // blind: the track as identified from the nominal vehicle's healthy
+    // recording at the condition's own speeds (at a varying speed, each
+    // 4 s segment at its own speed)
     let identified = identify_excitation(
-        &steady_run.as_ref().unwrap_or(&nominal_run)[0],
+        &nominal_run[0],
         sig_base.sample_rate_hz,
         &VehicleParams::default().check()?,
         Bogie::Leading,
