@@ -18,6 +18,13 @@ fn text(o: &Output) -> (String, String) {
     )
 }
 
+/// Asserts that `o` exited with `code` and its standard error says `want`.
+fn refused(o: &Output, code: i32, want: &str) {
+    let (out, err) = text(o);
+    assert_eq!(o.status.code(), Some(code), "{out}{err}");
+    assert!(err.contains(want), "{err}");
+}
+
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("railfdi-cli-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).expect("temp dir");
@@ -196,13 +203,10 @@ fn malformed_recordings_name_the_line_and_column() {
     assert!(text(&o).1.contains("no column `bounce2`"));
     // a bogie that is not there is refused by the argument parser
     let o = railfdi(&["detect", "--input", p(&f), "--bogie", "3"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o)
-            .1
-            .contains("unknown bogie `3`; expected leading (1) or trailing (2)"),
-        "{:?}",
-        text(&o)
+    refused(
+        &o,
+        2,
+        "unknown bogie `3`; expected leading (1) or trailing (2)",
     );
     // a byte-order mark and CRLF line ends are read as plain CSV
     let bom = d.join("bom.csv");
@@ -1028,13 +1032,10 @@ fn detect_refuses_a_calibration_of_another_detector_or_sample_rate() {
         "--detector",
         "rms",
     ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        text(&o)
-            .1
-            .contains("--detector rms but the calibration is for ccf_coefficient"),
-        "{:?}",
-        text(&o)
+    refused(
+        &o,
+        1,
+        "--detector rms but the calibration is for ccf_coefficient",
     );
     let fast = d.join("fast.csv");
     std::fs::write(&t, "duration_s = 10.0\nsample_rate_hz = 1024.0\n").expect("written");
@@ -1042,13 +1043,10 @@ fn detect_refuses_a_calibration_of_another_detector_or_sample_rate() {
         .status
         .success());
     let o = railfdi(&["detect", "--input", p(&fast), "--calibration", p(&cal)]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        text(&o)
-            .1
-            .contains("the recording is sampled at 1024.0 Hz, the calibration at 1000.0 Hz"),
-        "{:?}",
-        text(&o)
+    refused(
+        &o,
+        1,
+        "the recording is sampled at 1024.0 Hz, the calibration at 1000.0 Hz",
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
