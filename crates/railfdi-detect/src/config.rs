@@ -340,27 +340,20 @@ impl InputStage {
         self.rejected
     }
 
-    /// Checks and filters one frame. On a bad frame returns the error
-    /// (naming the frame's index among all offered) and resets the
-    /// prefilter; the caller resets its windows, so the frame is a gap.
+    /// What is wrong with frame `index`, if anything: a non-finite or
+    /// out-of-range acceleration, or an unusable speed.
     #[inline]
-    pub fn prepare(&mut self, frame: &Frame) -> Result<Prepared, DetectError> {
-        self.offered += 1;
-        let index = self.offered - 1;
+    fn fault_of(&self, frame: &Frame, index: u64) -> Option<DetectError> {
         for (channel, value) in ["bounce", "pitch", "roll"].into_iter().zip(frame.bpr()) {
             if !value.is_finite() {
-                self.rejected += 1;
-                self.reset();
-                return Err(DetectError::NonFinite {
+                return Some(DetectError::NonFinite {
                     index,
                     channel,
                     value,
                 });
             }
             if value.abs() > MAX_ACCELERATION {
-                self.rejected += 1;
-                self.reset();
-                return Err(DetectError::OutOfRange {
+                return Some(DetectError::OutOfRange {
                     index,
                     channel,
                     value,
@@ -369,14 +362,23 @@ impl InputStage {
             }
         }
         let v = frame.speed_mps;
-        if !(v.is_finite() && v >= self.config.min_speed_mps) {
+        (!(v.is_finite() && v >= self.config.min_speed_mps)).then_some(DetectError::Speed {
+            index,
+            speed_mps: v,
+            min_speed_mps: self.config.min_speed_mps,
+        })
+    }
+
+    /// Checks and filters one frame. On a bad frame returns the error
+    /// (naming the frame's index among all offered) and resets the
+    /// prefilter; the caller resets its windows, so the frame is a gap.
+    #[inline]
+    pub fn prepare(&mut self, frame: &Frame) -> Result<Prepared, DetectError> {
+        self.offered += 1;
+        if let Some(e) = self.fault_of(frame, self.offered - 1) {
             self.rejected += 1;
             self.reset();
-            return Err(DetectError::Speed {
-                index,
-                speed_mps: v,
-                min_speed_mps: self.config.min_speed_mps,
-            });
+            return Err(e);
         }
         let mut bpr = frame.bpr();
         if let Some(f) = &mut self.filters {
@@ -386,7 +388,7 @@ impl InputStage {
         }
         Ok(Prepared {
             bpr,
-            lag_samples: self.config.lag_samples(v),
+            lag_samples: self.config.lag_samples(frame.speed_mps),
         })
     }
 

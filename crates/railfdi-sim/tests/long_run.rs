@@ -15,7 +15,7 @@ use railfdi_detect::{
 };
 use railfdi_vehicle::excitation::WhiteVelocityTrack;
 use railfdi_vehicle::simulate::{Accelerations, SimConfig, Simulator, WheelInput};
-use railfdi_vehicle::{Bogie, Corner, DamperId, VehicleModel, VehicleParams};
+use railfdi_vehicle::{Bogie, DamperId, VehicleModel, VehicleParams};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -93,13 +93,7 @@ impl StreamTrack {
         self.history[self.next % n] = [zl, vl, zl + self.fraction * ze, vl + self.fraction * ve];
         let mut w = WheelInput::default();
         for id in DamperId::ALL {
-            let wheelset = match (id.bogie, id.corner) {
-                (Bogie::Leading, Corner::FrontLeft | Corner::FrontRight) => 0,
-                (Bogie::Leading, _) => 1,
-                (Bogie::Trailing, Corner::FrontLeft | Corner::FrontRight) => 2,
-                (Bogie::Trailing, _) => 3,
-            };
-            let h = self.history[(self.next + n - self.delays[wheelset]) % n];
+            let h = self.history[(self.next + n - self.delays[id.wheelset()]) % n];
             let (z, v) = if id.corner.y_sign() > 0.0 {
                 (h[0], h[1])
             } else {

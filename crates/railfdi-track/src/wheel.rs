@@ -21,7 +21,7 @@
 //! ```
 
 pub use railfdi_vehicle::excitation::InputVariant;
-use railfdi_vehicle::{Bogie, CheckedParams, Corner, DamperId, VehicleParams, WheelInput};
+use railfdi_vehicle::{CheckedParams, DamperId, VehicleParams, WheelInput};
 
 use crate::error::{positive, TrackError};
 use crate::profile::{Profile, ProfileConfig, Rail};
@@ -38,13 +38,7 @@ pub fn wheelset_offsets_m(p: &VehicleParams) -> [f64; 4] {
 /// [`DamperId::ALL`] order.
 pub fn contact_layout() -> [(usize, Rail); 8] {
     DamperId::ALL.map(|id| {
-        let front = matches!(id.corner, Corner::FrontLeft | Corner::FrontRight);
-        let wheelset = match (id.bogie, front) {
-            (Bogie::Leading, true) => 0,
-            (Bogie::Leading, false) => 1,
-            (Bogie::Trailing, true) => 2,
-            (Bogie::Trailing, false) => 3,
-        };
+        let wheelset = id.wheelset();
         let rail = if id.corner.y_sign() > 0.0 {
             Rail::Left
         } else {

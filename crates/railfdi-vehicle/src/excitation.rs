@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::error::{non_negative, positive, VehicleError};
-use crate::geometry::{Bogie, Corner, DamperId};
+use crate::geometry::DamperId;
 use crate::params::VehicleParams;
 use crate::simulate::WheelInput;
 
@@ -105,12 +105,7 @@ impl WhiteVelocityTrack {
         let mut out = vec![WheelInput::default(); n];
         for (i, w) in out.iter_mut().enumerate() {
             for id in DamperId::ALL {
-                let wheelset = match (id.bogie, id.corner) {
-                    (Bogie::Leading, Corner::FrontLeft | Corner::FrontRight) => 0,
-                    (Bogie::Leading, _) => 1,
-                    (Bogie::Trailing, Corner::FrontLeft | Corner::FrontRight) => 2,
-                    (Bogie::Trailing, _) => 3,
-                };
+                let wheelset = id.wheelset();
                 let rail = if id.corner.y_sign() > 0.0 {
                     &left
                 } else {
@@ -166,6 +161,7 @@ fn zip_add(a: &[f64], b: &[f64], k: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::{Bogie, Corner};
 
     #[test]
     fn rear_wheelset_repeats_front_after_the_delay() {

@@ -210,6 +210,17 @@ impl DamperId {
     pub const fn index(self) -> usize {
         self.bogie.index() * 4 + self.corner.index()
     }
+
+    /// The wheelset the damper sits over, counted from the front of the
+    /// vehicle: leading front 0, leading rear 1, trailing front 2,
+    /// trailing rear 3.
+    pub const fn wheelset(self) -> usize {
+        let rear = match self.corner {
+            Corner::FrontLeft | Corner::FrontRight => 0,
+            Corner::RearLeft | Corner::RearRight => 1,
+        };
+        self.bogie.index() * 2 + rear
+    }
 }
 
 impl fmt::Display for DamperId {
