@@ -362,7 +362,10 @@ impl InputStage {
             }
         }
         let v = frame.speed_mps;
-        (!(v.is_finite() && v >= self.config.min_speed_mps)).then_some(DetectError::Speed {
+        if v.is_finite() && v >= self.config.min_speed_mps {
+            return None;
+        }
+        Some(DetectError::Speed {
             index,
             speed_mps: v,
             min_speed_mps: self.config.min_speed_mps,
