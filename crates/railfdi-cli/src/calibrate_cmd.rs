@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
-    DetectorKind, DetectorSpec, Rule,
+    DetectorKind, DetectorSpec, IndicatorSeries, Rule,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
@@ -20,7 +20,8 @@ use crate::scenario::parse_input;
 /// Options of `calibrate`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
-    /// Healthy recording (CSV: time_s,speed_mps,bounce,pitch,roll[,bounce2,pitch2,roll2]).
+    /// Healthy recording (CSV: time_s,speed_mps,bounce,pitch,roll[,bounce2,pitch2,roll2]),
+    /// or `-` for standard input. Dropouts restart the windows.
     #[arg(long)]
     input: PathBuf,
     /// Calibration file to write (TOML).
@@ -95,6 +96,15 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         args.input.display(),
         rec.sample_rate_hz
     );
+    if let Some((_, first)) = rec.gaps.first() {
+        println!(
+            "{} dropouts (the first from {} s to {} s): windows restart after each; the excitation is identified on the longest stretch without one ({:.1} s)",
+            rec.gaps.len(),
+            first.from_s,
+            first.to_s,
+            rec.longest_stretch().len() as f64 / rec.sample_rate_hz
+        );
+    }
     let vehicle = match &args.vehicle {
         Some(path) => crate::vehicle_file::load(path)?,
         None => CheckedParams::default(),
@@ -108,7 +118,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         },
     );
     let make = || spec.build();
-    let series = make()?.run(&rec.frames);
+    let series = run_stretches(&make, &rec)?;
     if !series.gaps.is_empty() {
         println!(
             "{} frames were gaps (first: {})",
@@ -221,6 +231,21 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// The indicators over every stretch of the recording, the detector
+/// restarted after each dropout.
+fn run_stretches(
+    make: &dyn Fn() -> Result<Box<dyn railfdi_detect::Detector>, DetectError>,
+    rec: &recording::Recording,
+) -> Result<IndicatorSeries, DetectError> {
+    let mut detector = make()?;
+    let mut series = IndicatorSeries::new(detector.indicator_names().to_vec(), detector.timing());
+    for stretch in rec.stretches() {
+        detector.reset();
+        series.append(&detector.run(&rec.frames[stretch]))?;
+    }
+    Ok(series)
+}
+
 /// The excitation identified from a healthy recording, with the way out
 /// named when it cannot be.
 fn identify(
@@ -229,7 +254,7 @@ fn identify(
     bogie: Bogie,
 ) -> Result<IdentifiedExcitation, String> {
     identify_excitation(
-        &rec.frames,
+        rec.longest_stretch(),
         rec.sample_rate_hz,
         vehicle,
         bogie,

@@ -2,57 +2,94 @@
 //! by its line and column: the shared reader of recordings and measured
 //! profiles.
 
-/// The rows of the columns `wanted` (by header name, any order, extra
-/// columns ignored): each value finite, the first column increasing
-/// (`quantity` names it in the error, e.g. `time`), from any reader;
-/// `name` names it in errors.
-pub(crate) fn read_increasing<R: std::io::Read, const N: usize>(
-    input: R,
-    name: &str,
-    wanted: &[String; N],
-    quantity: &str,
-) -> Result<Vec<[f64; N]>, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        // rows of any length reach the checks below, which name the
-        // missing column rather than only the count of fields
-        .flexible(true)
-        .from_reader(input);
-    let headers = reader
-        .headers()
-        .map_err(|e| format!("{name}: header: {e}"))?
-        .clone();
-    if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
-        return Err(format!("{name}: empty file (no header line)"));
+/// Rows of the numeric columns `wanted` (by header name, any order, extra
+/// columns ignored), read one at a time: each value finite, every problem
+/// named by line and column. Memory does not grow with the file.
+pub(crate) struct ColumnReader<R: std::io::Read, const N: usize> {
+    reader: csv::Reader<R>,
+    record: csv::StringRecord,
+    cols: [usize; N],
+    wanted: [String; N],
+    name: String,
+}
+
+impl<R: std::io::Read, const N: usize> std::fmt::Debug for ColumnReader<R, N> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ColumnReader")
+            .field("name", &self.name)
+            .field("wanted", &self.wanted)
+            .finish_non_exhaustive()
     }
-    let mut cols = [0usize; N];
-    for (c, w) in cols.iter_mut().zip(wanted) {
-        let mut at = headers.iter().enumerate().filter(|(_, h)| h == w);
-        *c = at.next().map(|(i, _)| i).ok_or_else(|| {
-            format!(
-                "{name}: line 1: no column `{w}` (header: {})",
-                header_summary(&headers)
-            )
-        })?;
-        if let Some((again, _)) = at.next() {
-            return Err(format!(
-                "{name}: line 1: column `{w}` appears twice (columns {} and {}); which one to read is not clear",
-                *c + 1,
-                again + 1
-            ));
+}
+
+impl<R: std::io::Read, const N: usize> ColumnReader<R, N> {
+    /// Reads the header of `input` and finds the columns; `name` names the
+    /// input in errors.
+    pub(crate) fn new(input: R, name: &str, wanted: [String; N]) -> Result<Self, String> {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            // rows of any length reach the checks below, which name the
+            // missing column rather than only the count of fields
+            .flexible(true)
+            .from_reader(input);
+        let headers = reader
+            .headers()
+            .map_err(|e| format!("{name}: header: {e}"))?
+            .clone();
+        if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
+            return Err(format!("{name}: empty file (no header line)"));
         }
+        let mut cols = [0usize; N];
+        for (c, w) in cols.iter_mut().zip(&wanted) {
+            let mut at = headers.iter().enumerate().filter(|(_, h)| h == w);
+            *c = at.next().map(|(i, _)| i).ok_or_else(|| {
+                format!(
+                    "{name}: line 1: no column `{w}` (header: {})",
+                    header_summary(&headers)
+                )
+            })?;
+            if let Some((again, _)) = at.next() {
+                return Err(format!(
+                    "{name}: line 1: column `{w}` appears twice (columns {} and {}); which one to read is not clear",
+                    *c + 1,
+                    again + 1
+                ));
+            }
+        }
+        Ok(Self {
+            reader,
+            record: csv::StringRecord::new(),
+            cols,
+            wanted,
+            name: name.to_string(),
+        })
     }
-    let mut rows: Vec<[f64; N]> = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|e| {
+
+    /// The name the input goes by in errors.
+    pub(crate) fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The wanted column `k`'s header name and its 1-based column number.
+    pub(crate) fn column(&self, k: usize) -> (&str, usize) {
+        (&self.wanted[k], self.cols[k] + 1)
+    }
+
+    /// The next row: its line and the wanted values; `None` at the end.
+    pub(crate) fn next_row(&mut self) -> Result<Option<(u64, [f64; N])>, String> {
+        let name = &self.name;
+        let more = self.reader.read_record(&mut self.record).map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
             format!("{name}: line {line}: {e}")
         })?;
-        let line = record.position().map_or(0, |p| p.line());
+        if !more {
+            return Ok(None);
+        }
+        let line = self.record.position().map_or(0, |p| p.line());
         let mut v = [0.0f64; N];
-        for (k, (c, w)) in cols.iter().zip(wanted).enumerate() {
-            let cell = record.get(*c).ok_or_else(|| {
+        for (k, (c, w)) in self.cols.iter().zip(&self.wanted).enumerate() {
+            let cell = self.record.get(*c).ok_or_else(|| {
                 format!(
                     "{name}: line {line}: missing column `{w}` (column {})",
                     c + 1
@@ -72,14 +109,27 @@ pub(crate) fn read_increasing<R: std::io::Read, const N: usize>(
             }
             v[k] = x;
         }
+        Ok(Some((line, v)))
+    }
+}
+
+/// The rows of the columns `wanted` ([`ColumnReader`]), the first column
+/// increasing (`quantity` names it in the error, e.g. `distance`).
+pub(crate) fn read_increasing<R: std::io::Read, const N: usize>(
+    input: R,
+    name: &str,
+    wanted: &[String; N],
+    quantity: &str,
+) -> Result<Vec<[f64; N]>, String> {
+    let mut reader = ColumnReader::new(input, name, wanted.clone())?;
+    let mut rows: Vec<[f64; N]> = Vec::new();
+    while let Some((line, v)) = reader.next_row()? {
         if let Some(last) = rows.last() {
             if v[0] <= last[0] {
+                let (w, c) = reader.column(0);
                 return Err(format!(
-                    "{name}: line {line}, column {} (`{}`): {quantity} {} does not increase (previous {})",
-                    cols[0] + 1,
-                    wanted[0],
-                    v[0],
-                    last[0]
+                    "{name}: line {line}, column {c} (`{w}`): {quantity} {} does not increase (previous {})",
+                    v[0], last[0]
                 ));
             }
         }

@@ -2,96 +2,314 @@
 //! `speed_mps`, `bounce`, `pitch`, `roll` (or `bounce2`, `pitch2`, `roll2`
 //! for the trailing bogie); extra columns are ignored. Every problem is
 //! reported with its line and column.
+//!
+//! A recording is read one row at a time ([`Samples`]), so memory does not
+//! grow with its length. The timestamps go through a
+//! [`Timeline`](railfdi_detect::timeline::Timeline): jitter within half a
+//! step is accepted (samples used as they are), a longer step is a gap
+//! that restarts the detector's windows and is reported, and nothing after
+//! it is lost. The nominal rate is the calibration's, or else the one the
+//! first [`RATE_PREFIX_ROWS`] rows imply.
 
+use std::io::Read;
 use std::path::Path;
 
+use railfdi_detect::timeline::{Gap, Placed, Timeline};
 use railfdi_detect::Frame;
 use railfdi_vehicle::Bogie;
 
-use crate::csv_columns::{first_irregular_step, read_increasing, short};
+use crate::csv_columns::ColumnReader;
 
-/// A recording of one bogie.
-#[derive(Debug, Clone)]
-pub(crate) struct Recording {
-    pub(crate) frames: Vec<Frame>,
-    pub(crate) sample_rate_hz: f64,
+/// Rows read ahead to infer the sample rate when no calibration gives it.
+pub(crate) const RATE_PREFIX_ROWS: usize = 1001;
+
+/// One sample of a recording, placed on the frame grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sample {
+    /// Line of the file it came from.
+    pub(crate) line: u64,
+    /// Its timestamp, s.
+    pub(crate) time_s: f64,
+    /// Its frame index ([`Placed::frame`]).
+    pub(crate) index: usize,
+    /// The dropout before it, if any.
+    pub(crate) gap: Option<Gap>,
+    /// Speed and accelerations.
+    pub(crate) frame: Frame,
 }
 
-/// Reads the recording of one bogie: the leading bogie's columns are
-/// `bounce,pitch,roll`, the trailing one's `bounce2,pitch2,roll2`.
-pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
+/// The rows of a recording as placed samples, read one at a time.
+#[derive(Debug)]
+pub(crate) struct Samples<R: Read> {
+    rows: ColumnReader<R, 5>,
+    /// Rows read ahead for the rate, not yet given out.
+    ahead: std::collections::VecDeque<(u64, [f64; 5])>,
+    timeline: Timeline,
+    inferred_rate_hz: f64,
+    rows_read: u64,
+}
+
+/// Opens a recording for reading: a file, or standard input for `-`.
+pub(crate) fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, String> {
+    if path.as_os_str() == "-" {
+        return Samples::new(Box::new(std::io::stdin().lock()), "standard input", bogie);
+    }
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
-    parse(file, &name, bogie)
+    Samples::new(Box::new(std::io::BufReader::new(file)), &name, bogie)
+}
+
+impl<R: Read> Samples<R> {
+    /// Reads the header and the first rows of `input` (`name` names it in
+    /// errors) and infers the sample rate from them.
+    pub(crate) fn new(input: R, name: &str, bogie: Bogie) -> Result<Self, String> {
+        let suffix = match bogie {
+            Bogie::Leading => "",
+            Bogie::Trailing => "2",
+        };
+        let wanted = [
+            "time_s".to_string(),
+            "speed_mps".to_string(),
+            format!("bounce{suffix}"),
+            format!("pitch{suffix}"),
+            format!("roll{suffix}"),
+        ];
+        let mut rows = ColumnReader::new(input, name, wanted)?;
+        let mut ahead = std::collections::VecDeque::with_capacity(RATE_PREFIX_ROWS);
+        while ahead.len() < RATE_PREFIX_ROWS {
+            match rows.next_row()? {
+                Some(row) => ahead.push_back(row),
+                None => break,
+            }
+        }
+        if ahead.len() < 2 {
+            return Err(format!(
+                "{name}: {} data rows; need at least 2",
+                ahead.len()
+            ));
+        }
+        let times: Vec<f64> = ahead.iter().map(|(_, v)| v[0]).collect();
+        let inferred_rate_hz = infer_rate(&times).ok_or_else(|| {
+            // a time that does not increase is the likelier fault: name it
+            if let Some(((line, v), (_, before))) = ahead
+                .iter()
+                .skip(1)
+                .zip(&ahead)
+                .find(|((_, v), (_, before))| v[0] <= before[0])
+            {
+                let (w, c) = rows.column(0);
+                let e = railfdi_detect::timeline::TimelineError::NotIncreasing {
+                    time_s: v[0],
+                    previous_s: before[0],
+                };
+                return format!("{name}: line {line}, column {c} (`{w}`): {e}");
+            }
+            format!(
+                "{name}: the time column's first {} rows run from {} s to {} s; cannot infer a sample rate",
+                times.len(),
+                times[0],
+                times[times.len() - 1]
+            )
+        })?;
+        let timeline = Timeline::new(inferred_rate_hz).map_err(|e| format!("{name}: {e}"))?;
+        Ok(Self {
+            rows,
+            ahead,
+            timeline,
+            inferred_rate_hz,
+            rows_read: 0,
+        })
+    }
+
+    /// The name the input goes by.
+    pub(crate) fn name(&self) -> &str {
+        self.rows.name()
+    }
+
+    /// The nominal rate samples are placed at, Hz.
+    pub(crate) fn sample_rate_hz(&self) -> f64 {
+        self.timeline.sample_rate_hz()
+    }
+
+    /// Places samples at `sample_rate_hz` (a calibration's) instead of the
+    /// inferred rate, which must agree with it within 1 %.
+    pub(crate) fn at_rate(mut self, sample_rate_hz: f64) -> Result<Self, String> {
+        if (sample_rate_hz / self.inferred_rate_hz - 1.0).abs() > 0.01 {
+            return Err(format!(
+                "the recording is sampled at {:.1} Hz, the calibration at {sample_rate_hz:.1} Hz",
+                self.inferred_rate_hz
+            ));
+        }
+        self.timeline =
+            Timeline::new(sample_rate_hz).map_err(|e| format!("{}: {e}", self.name()))?;
+        Ok(self)
+    }
+
+    /// The timeline (gaps so far, start and end times).
+    pub(crate) fn timeline(&self) -> &Timeline {
+        &self.timeline
+    }
+
+    /// Rows given out so far.
+    pub(crate) fn rows_read(&self) -> u64 {
+        self.rows_read
+    }
+
+    /// The next sample; `None` at the end of the recording.
+    pub(crate) fn next_sample(&mut self) -> Result<Option<Sample>, String> {
+        let row = match self.ahead.pop_front() {
+            Some(row) => row,
+            None => match self.rows.next_row()? {
+                Some(row) => row,
+                None => return Ok(None),
+            },
+        };
+        let (line, v) = row;
+        let placed = self.timeline.place(v[0]).map_err(|e| {
+            let (w, c) = self.rows.column(0);
+            format!("{}: line {line}, column {c} (`{w}`): {e}", self.rows.name())
+        })?;
+        self.rows_read += 1;
+        Ok(Some(Sample {
+            line,
+            time_s: v[0],
+            index: placed.frame(),
+            gap: match placed {
+                Placed::AfterGap { gap, .. } => Some(gap),
+                Placed::Next { .. } => None,
+            },
+            frame: Frame {
+                speed_mps: v[1],
+                bounce_mps2: v[2],
+                pitch_radps2: v[3],
+                roll_radps2: v[4],
+            },
+        }))
+    }
+}
+
+/// The sample rate of uniformly sampled times with possible jitter and
+/// gaps: the mean of the steps within half a step of the median one; an
+/// integer rate when within 0.05 % of one (acquisition rates are), else to
+/// a microhertz. `None` without a positive step.
+fn infer_rate(times: &[f64]) -> Option<f64> {
+    let mut steps: Vec<f64> = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|s| *s > 0.0)
+        .collect();
+    if steps.is_empty() {
+        return None;
+    }
+    let mid = steps.len() / 2;
+    let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let usual: Vec<f64> = steps
+        .iter()
+        .copied()
+        .filter(|s| (s - median).abs() <= 0.5 * median)
+        .collect();
+    let mean = usual.iter().sum::<f64>() / usual.len() as f64;
+    let rate = 1.0 / mean;
+    if !(rate.is_finite() && rate > 0.0) {
+        return None;
+    }
+    let whole = rate.round();
+    Some(if whole > 0.0 && (rate / whole - 1.0).abs() < 5e-4 {
+        whole
+    } else {
+        (rate * 1e6).round() / 1e6
+    })
+}
+
+/// A whole recording of one bogie, in memory (what a calibration fits on).
+#[derive(Debug, Clone)]
+pub(crate) struct Recording {
+    /// Every sample's frame, in order (gaps are not filled).
+    pub(crate) frames: Vec<Frame>,
+    /// The nominal sample rate, Hz.
+    pub(crate) sample_rate_hz: f64,
+    /// `(position in frames, gap)` of each dropout: the frame at that
+    /// position is the first after it.
+    pub(crate) gaps: Vec<(usize, Gap)>,
+}
+
+impl Recording {
+    /// The longest stretch without dropouts.
+    pub(crate) fn longest_stretch(&self) -> &[Frame] {
+        let r = self
+            .stretches()
+            .into_iter()
+            .max_by_key(|r| r.len())
+            .unwrap_or(0..0);
+        &self.frames[r]
+    }
+
+    /// The stretches without dropouts, as ranges of `frames`.
+    pub(crate) fn stretches(&self) -> Vec<std::ops::Range<usize>> {
+        let mut starts: Vec<usize> = std::iter::once(0)
+            .chain(self.gaps.iter().map(|(i, _)| *i))
+            .collect();
+        starts.push(self.frames.len());
+        starts.windows(2).map(|w| w[0]..w[1]).collect()
+    }
+}
+
+/// Reads the recording of one bogie whole: the leading bogie's columns are
+/// `bounce,pitch,roll`, the trailing one's `bounce2,pitch2,roll2`.
+pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
+    collect(open(path, bogie)?)
 }
 
 /// As [`read`], from any reader; `name` names it in errors.
-pub(crate) fn parse<R: std::io::Read>(
-    input: R,
-    name: &str,
-    bogie: Bogie,
-) -> Result<Recording, String> {
-    let suffix = match bogie {
-        Bogie::Leading => "",
-        Bogie::Trailing => "2",
-    };
-    let wanted = [
-        "time_s".to_string(),
-        "speed_mps".to_string(),
-        format!("bounce{suffix}"),
-        format!("pitch{suffix}"),
-        format!("roll{suffix}"),
-    ];
-    let rows = read_increasing(input, name, &wanted, "time")?;
-    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-    let frames: Vec<Frame> = rows
-        .iter()
-        .map(|v| Frame {
-            speed_mps: v[1],
-            bounce_mps2: v[2],
-            pitch_radps2: v[3],
-            roll_radps2: v[4],
-        })
-        .collect();
-    if frames.len() < 2 {
-        return Err(format!(
-            "{name}: {} data rows; need at least 2",
-            frames.len()
-        ));
-    }
-    let span = times[times.len() - 1] - times[0];
-    // the rate the time column implies, to a microhertz (printed times are rounded)
-    let sample_rate_hz = ((times.len() - 1) as f64 / span * 1e6).round() / 1e6;
-    if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
-        return Err(format!(
-            "{name}: the time column spans {span} s; cannot infer a sample rate"
-        ));
-    }
-    // uniform sampling within 1 %: first the step that departs from the
-    // usual (median) one, so a gap is named where it is, then against the
-    // mean step the rate comes from
-    if let Some((i, step, usual)) = first_irregular_step(&times, 0.01) {
-        return Err(format!(
-            "{name}: line {}: time step {} s differs from the record's usual step {} s (samples must be uniform: a gap in the record? split it there)",
-            i + 3,
-            short(step),
-            short(usual)
-        ));
-    }
-    let dt = 1.0 / sample_rate_hz;
-    for (i, w) in times.windows(2).enumerate() {
-        let step = w[1] - w[0];
-        if (step - dt).abs() > 0.01 * dt {
-            return Err(format!(
-                "{name}: line {}: time step {} s differs from the mean step {} s (samples must be uniform)",
-                i + 3,
-                short(step),
-                short(dt)
-            ));
+#[cfg(test)]
+pub(crate) fn parse<R: Read>(input: R, name: &str, bogie: Bogie) -> Result<Recording, String> {
+    collect(Samples::new(input, name, bogie)?)
+}
+
+fn collect<R: Read>(mut samples: Samples<R>) -> Result<Recording, String> {
+    let mut frames = Vec::new();
+    let mut gaps = Vec::new();
+    while let Some(s) = samples.next_sample()? {
+        if let Some(gap) = s.gap {
+            gaps.push((frames.len(), gap));
         }
+        frames.push(s.frame);
     }
     Ok(Recording {
         frames,
-        sample_rate_hz,
+        sample_rate_hz: samples.sample_rate_hz(),
+        gaps,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rate_is_inferred_through_jitter_and_gaps() {
+        let jittered: Vec<f64> = (0..1001)
+            .map(|k| k as f64 * 1e-3 + if k % 7 == 3 { 2e-4 } else { 0.0 })
+            .collect();
+        assert_eq!(infer_rate(&jittered), Some(1000.0));
+        let mut gapped: Vec<f64> = (0..500).map(|k| k as f64 / 512.0).collect();
+        gapped.extend((1000..1500).map(|k| k as f64 / 512.0));
+        assert_eq!(infer_rate(&gapped), Some(512.0));
+        assert_eq!(infer_rate(&[1.0, 1.0]), None);
+        let odd = infer_rate(&[0.0, 0.3, 0.6]).expect("a rate");
+        assert!((odd - 1.0 / 0.3).abs() < 1e-6, "{odd}");
+    }
+
+    #[test]
+    fn a_dropout_splits_the_record_into_stretches() {
+        let mut text = String::from("time_s,speed_mps,bounce,pitch,roll\n");
+        for k in (0..100).chain(150..200) {
+            text.push_str(&format!("{},50,0.1,0.2,0.3\n", k as f64 * 0.01));
+        }
+        let rec = parse(text.as_bytes(), "t.csv", Bogie::Leading).expect("read");
+        assert_eq!(rec.frames.len(), 150);
+        assert_eq!(rec.sample_rate_hz, 100.0);
+        assert_eq!(rec.stretches(), vec![0..100, 100..150]);
+        assert_eq!(rec.gaps[0].1.missing, 50);
+    }
 }

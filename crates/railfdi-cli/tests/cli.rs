@@ -146,7 +146,7 @@ fn malformed_recordings_name_the_line_and_column() {
         (
             "backwards",
             format!("{header}0.000,50,0.1,0.2,0.3\n0.002,50,0.1,0.2,0.3\n0.001,50,0.1,0.2,0.3\n"),
-            "line 4, column 1 (`time_s`): time 0.001 does not increase",
+            "line 4, column 1 (`time_s`): time 0.001 s does not increase (previous 0.002 s)",
         ),
         ("empty", String::new(), "empty file"),
         (
@@ -155,16 +155,25 @@ fn malformed_recordings_name_the_line_and_column() {
             "line 3: missing column `pitch` (column 4)",
         ),
         (
-            "gap",
-            format!("{header}0.000,50,0.1,0.2,0.3\n0.001,50,0.1,0.2,0.3\n0.003,50,0.1,0.2,0.3\n0.004,50,0.1,0.2,0.3\n"),
-            "line 4: time step 0.002 s differs from the record's usual step 0.001 s",
+            "too_close",
+            format!(
+                "{header}{}0.0102,50,0.1,0.2,0.3\n",
+                (0..=10)
+                    .map(|k| format!("{:.3},50,0.1,0.2,0.3\n", k as f64 / 1000.0))
+                    .collect::<String>()
+            ),
+            "line 13, column 1 (`time_s`): time step 0.0002 s is shorter than 0.0005 s",
         ),
         (
             "one_row",
             format!("{header}0.000,50,0.1,0.2,0.3\n"),
             "1 data rows; need at least 2",
         ),
-        ("header_only", header.to_string(), "0 data rows; need at least 2"),
+        (
+            "header_only",
+            header.to_string(),
+            "0 data rows; need at least 2",
+        ),
         (
             "infinite",
             format!("{header}0.000,50,0.1,0.2,0.3\n0.001,50,0.1,-inf,0.3\n"),
@@ -973,7 +982,7 @@ fn a_record_with_no_indicator_row_or_an_absurd_sample_is_an_error_not_zeros_or_n
     assert!(o.status.success(), "{err}");
     assert!(
         out.contains(
-            "gap at row 2502: frame 2500: bounce = 1e300 is outside the physical range ±1e6"
+            "gap at line 2502: frame 2500: bounce = 1e300 is outside the physical range ±1e6"
         ),
         "{out}"
     );
@@ -1119,6 +1128,97 @@ fn simulate_and_compare_are_byte_for_byte_reproducible() {
         for ((name, x), (_, y)) in one.iter().zip(&other) {
             assert!(x == y, "{name} differs between 1 and {jobs} threads");
         }
+    }
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+/// `(time, rest of the line)` of each event `detect` printed: alarms,
+/// clearances, speed-range changes.
+fn events(out: &str) -> Vec<(f64, String)> {
+    out.lines()
+        .filter(|l| {
+            ["alarm at ", "cleared at ", "speed "]
+                .iter()
+                .any(|p| l.starts_with(p))
+        })
+        .filter_map(|l| {
+            let at = l.find(" at ")? + 4;
+            let t: f64 = l[at..].split(' ').next()?.parse().ok()?;
+            Some((t, l.to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn a_dropout_and_timestamp_jitter_change_no_event_outside_the_gap() {
+    let d = dir("dropout");
+    let fault = "duration_s = 120.0\nseed = 3\n[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.5\nonset_s = 60.0\n";
+    let (healthy, run, cal) = simulate_and_calibrate(
+        &d,
+        "duration_s = 300.0\nseed = 42\n",
+        fault,
+        &["--rule", "hotelling", "--signatures", "none"],
+    );
+    let cal_window = d.join("cal_window.toml");
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&healthy),
+        "--out",
+        p(&cal_window),
+        "--signatures",
+        "none",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    // the same run with every timestamp moved by up to ±0.2 ms and no
+    // samples in [30, 31) s
+    let clean = std::fs::read_to_string(&run).expect("written");
+    let mut lines = clean.lines();
+    let mut damaged = format!("{}\n", lines.next().expect("a header"));
+    for (k, l) in lines.enumerate() {
+        let (t, rest) = l.split_once(',').expect("a row");
+        let t: f64 = t.parse().expect("a time");
+        if (30.0..31.0).contains(&t) {
+            continue;
+        }
+        let jitter = 2e-4 * (1.7 * k as f64).sin();
+        damaged.push_str(&format!("{:.6},{rest}\n", t + jitter));
+    }
+    let gapped = d.join("gapped.csv");
+    std::fs::write(&gapped, damaged).expect("written");
+    // windows touching the gap: from a window and the settle margin before
+    // it to the settle time and a block after it
+    let touches = |t: f64| (30.0 - 2.2..31.0 + 2.2 + 2.0).contains(&t);
+    for calibration in [&cal, &cal_window] {
+        let detect = |input: &Path| {
+            let o = railfdi(&[
+                "detect",
+                "--input",
+                p(input),
+                "--calibration",
+                p(calibration),
+            ]);
+            let (out, err) = text(&o);
+            assert!(o.status.success(), "{err}");
+            out
+        };
+        let (a, b) = (detect(&run), detect(&gapped));
+        println!("clean:\n{a}\nwith the dropout and jitter:\n{b}");
+        assert!(
+            b.contains("dropout at line 30002: no samples from 29.99"),
+            "{b}"
+        );
+        assert!(b.contains("1 dropouts (1000 frames missing)"), "{b}");
+        assert!(b.contains(&format!("read {} rows", 120_000 - 1000)), "{b}");
+        let outside = |e: Vec<(f64, String)>| -> Vec<String> {
+            e.into_iter()
+                .filter(|(t, _)| !touches(*t))
+                .map(|(_, l)| l)
+                .collect()
+        };
+        let (ea, eb) = (outside(events(&a)), outside(events(&b)));
+        assert!(!ea.is_empty(), "the fault raises an alarm: {a}");
+        assert_eq!(ea, eb);
     }
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

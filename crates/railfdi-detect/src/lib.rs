@@ -17,6 +17,8 @@
 //!   rules as special cases.
 //! * [`stored`]: a calibration as a file holds it, checked on load against
 //!   the detector it names (serde with the `serde` feature).
+//! * [`timeline`]: a recording's timestamps placed on the frame grid:
+//!   jitter accepted within a tolerance, dropouts as gaps.
 //!
 //! This crate does not simulate: `railfdi-sim` turns scenarios into frames
 //! and signature runs.
@@ -45,6 +47,7 @@ mod error;
 pub mod isolate;
 pub mod sequential;
 pub mod stored;
+pub mod timeline;
 
 pub use builtin::{
     CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,

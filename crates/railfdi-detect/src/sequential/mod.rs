@@ -9,7 +9,7 @@
 //! cross an extreme-value threshold. Here:
 //!
 //! * **Blocks.** One indicator row per detector window (the rows a window
-//!   apart, [`block_rows`]): successive blocks do not overlap, so their
+//!   apart on one grid, [`BlockGrid`], also across gaps): successive blocks do not overlap, so their
 //!   values are close to independent and evidence can be summed.
 //! * **Baseline.** The healthy mean and covariance as functions of speed
 //!   ([`SpeedSchedule`]); each block is whitened at its own speed,
@@ -158,24 +158,60 @@ pub fn block_rows(timing: &MonitorTiming) -> usize {
     (timing.window_s * timing.sample_rate_hz).round().max(1.0) as usize
 }
 
-/// The blocks of a series: its first row, then each first row at least
-/// one window (in frames) after the previous block.
+/// The blocks of a series: its first row, then the rows on the grid of one
+/// window (in frames) from it ([`BlockGrid`]).
 pub fn blocks_of(series: &IndicatorSeries) -> Blocks {
-    let hop = series.timing.window_samples().max(1);
+    let mut grid = BlockGrid::new(series.timing.window_samples());
     let p = series.names.len();
     let mut out = Blocks::default();
-    let mut next = 0usize;
     for r in 0..series.len() {
-        let i = series.index[r];
-        if r == 0 || i >= next {
+        if grid.take(series.index[r]) {
             out.speed_mps
                 .push(series.speed_mps.get(r).copied().unwrap_or(f64::NAN));
             out.values
                 .extend_from_slice(&series.values[r * p..(r + 1) * p]);
-            next = i + hop;
         }
     }
     out
+}
+
+/// Which indicator rows are blocks: the first row offered, then every row
+/// whose frame lies a whole number of windows after it. After a gap the
+/// blocks stay on the same grid, so a record with a dropout has the very
+/// blocks of the clean record outside the windows that touch the dropout.
+/// (Detectors give a row at every frame once their window is full, so a
+/// grid frame always comes within a window of a restart.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockGrid {
+    hop: usize,
+    anchor: Option<usize>,
+}
+
+impl BlockGrid {
+    /// A grid of `hop` frames (at least 1).
+    pub fn new(hop: usize) -> Self {
+        Self {
+            hop: hop.max(1),
+            anchor: None,
+        }
+    }
+
+    /// Whether the row of `frame` is a block; frames come in increasing
+    /// order.
+    pub fn take(&mut self, frame: usize) -> bool {
+        match self.anchor {
+            None => {
+                self.anchor = Some(frame);
+                true
+            }
+            Some(a) => frame >= a && (frame - a).is_multiple_of(self.hop),
+        }
+    }
+
+    /// Forgets the anchor.
+    pub fn reset(&mut self) {
+        self.anchor = None;
+    }
 }
 
 impl SequentialCalibration {

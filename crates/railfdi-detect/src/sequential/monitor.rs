@@ -3,7 +3,7 @@
 use railfdi_vehicle::Corner;
 
 use super::statistic::{Edge, Excursions, Kernel, Recursion};
-use super::{block_rows, SequentialCalibration};
+use super::{block_rows, BlockGrid, SequentialCalibration};
 use crate::detector::IndicatorSeries;
 use crate::error::DetectError;
 
@@ -91,7 +91,7 @@ pub struct SequentialMonitor {
     excursions: Excursions,
     increments: Vec<f64>,
     hop: usize,
-    next_frame: Option<usize>,
+    grid: BlockGrid,
     out_of_range: bool,
     blocks_used: usize,
     blocks_out_of_range: usize,
@@ -111,7 +111,7 @@ impl SequentialMonitor {
             excursions: Excursions::new(calibration.rearm_blocks),
             increments: vec![0.0; width],
             hop: block_rows(&calibration.timing),
-            next_frame: None,
+            grid: BlockGrid::new(block_rows(&calibration.timing)),
             out_of_range: false,
             blocks_used: 0,
             blocks_out_of_range: 0,
@@ -147,8 +147,9 @@ impl SequentialMonitor {
 
     /// Feeds one indicator row of frame `frame` at `speed_mps`; the
     /// events it causes are appended to `events` (at most two: a return
-    /// into the speed range and an alarm). Rows less than a window after
-    /// the last block are skipped. A row of another length than the
+    /// into the speed range and an alarm). Rows off the grid of blocks
+    /// ([`BlockGrid`]: a whole number of windows after the first) are
+    /// skipped. A row of another length than the
     /// calibration's is an error.
     pub fn update(
         &mut self,
@@ -163,10 +164,9 @@ impl SequentialMonitor {
                 what: format!("{} indicator values, the calibration has {p}", values.len()),
             });
         }
-        if self.next_frame.is_some_and(|next| frame < next) {
+        if !self.grid.take(frame) {
             return Ok(());
         }
-        self.next_frame = Some(frame + self.hop);
         let time_s = frame as f64 / self.calibration.timing.sample_rate_hz;
         if !(speed_mps.is_finite() && self.calibration.schedule.covers(speed_mps)) {
             self.blocks_out_of_range += 1;
@@ -251,7 +251,7 @@ impl SequentialMonitor {
     pub fn reset(&mut self) {
         self.recursion.reset();
         self.excursions.reset();
-        self.next_frame = None;
+        self.grid.reset();
         self.out_of_range = false;
         self.statistic = 0.0;
     }

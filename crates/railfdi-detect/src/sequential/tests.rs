@@ -259,3 +259,42 @@ fn bad_settings_are_refused_naming_them() {
         .to_string()
         .contains("sequential.threshold"));
 }
+
+#[test]
+fn blocks_after_a_gap_stay_on_the_clean_records_grid() {
+    // rows at every frame (as a detector gives them), the value the frame
+    // index; a dropout of frames 503..=731 and the window refilling after it
+    let row_frames = |with_gap: bool| -> IndicatorSeries {
+        let mut s = IndicatorSeries::new(names(), TIMING);
+        for f in 7..2000usize {
+            if with_gap && (503..742).contains(&f) {
+                continue;
+            }
+            s.push_row(f, 50.0, &[f as f64, 0.0, 0.0]);
+        }
+        s
+    };
+    let frames = |s: &IndicatorSeries| -> Vec<usize> {
+        blocks_of(s)
+            .values
+            .chunks(P)
+            .map(|r| r[0] as usize)
+            .collect()
+    };
+    let clean = frames(&row_frames(false));
+    let gapped = frames(&row_frames(true));
+    assert!(clean.windows(2).all(|w| w[1] - w[0] == 10), "{clean:?}");
+    let expected: Vec<usize> = clean
+        .iter()
+        .copied()
+        .filter(|f| !(503..742).contains(f))
+        .collect();
+    assert_eq!(gapped, expected);
+    // the monitor takes the same rows
+    let mut grid = BlockGrid::new(10);
+    let taken: Vec<usize> = (7..2000)
+        .filter(|f| !(503..742).contains(f))
+        .filter(|&f| grid.take(f))
+        .collect();
+    assert_eq!(taken, expected);
+}
