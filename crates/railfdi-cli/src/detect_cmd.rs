@@ -2,10 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use railfdi_detect::sequential::{SequentialCalibration, SequentialEvent, SequentialMonitor};
+use railfdi_detect::pipeline::{Event, Pipeline};
 use railfdi_detect::{
-    CalibratedSignatures, DetectError, DetectorCalibration, DetectorConfig, DetectorKind,
-    DetectorSpec, Monitor, StoredCalibration,
+    DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_vehicle::Bogie;
@@ -74,26 +73,21 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .or(calibration.as_ref().map(DetectorCalibration::bogie))
         .unwrap_or(Bogie::Leading);
     let mut samples = recording::open(&args.input, bogie)?;
-    let spec = match &calibration {
+    let (spec, mut run) = match &calibration {
         Some(c) => {
             samples = samples.at_rate(c.spec().config.sample_rate_hz)?;
-            *c.spec()
+            (*c.spec(), Pipeline::new(c)?)
         }
-        None => DetectorSpec::with_default_prefilter(
-            args.detector.unwrap_or(DetectorKind::CcfCoefficient),
-            DetectorConfig {
-                sample_rate_hz: samples.sample_rate_hz(),
-                ..DetectorConfig::default()
-            },
-        ),
-    };
-    let mut detector = spec.build()?;
-    let mut decide = match &calibration {
-        None => Decide::Levels,
-        Some(c) => match c.sequential_monitor() {
-            Some(monitor) => Decide::Sequential(Box::new(monitor?), Vec::new()),
-            None => Decide::Window(c.monitor()?),
-        },
+        None => {
+            let spec = DetectorSpec::with_default_prefilter(
+                args.detector.unwrap_or(DetectorKind::CcfCoefficient),
+                DetectorConfig {
+                    sample_rate_hz: samples.sample_rate_hz(),
+                    ..DetectorConfig::default()
+                },
+            );
+            (spec, Pipeline::uncalibrated(spec)?)
+        }
     };
     println!(
         "reading {} ({bogie} bogie, {:.0} Hz); {} detector, {} s window",
@@ -102,111 +96,106 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         spec.kind,
         spec.config.window_s
     );
-    let names = detector.indicator_names().to_vec();
-    let timing = detector.timing();
-    let mut all_rows = RunningMean::new(names.len());
-    // the rows after the first alarm and a settle time, for isolation
-    let mut after_alarm: Option<(f64, RunningMean)> = None;
     let mut chart = args.svg.as_ref().map(|_| Decimated::new(CHART_POINTS));
     let mut alarm_times = Vec::new();
-    let (mut rows, mut gap_frames, mut dropouts) = (0usize, 0usize, 0usize);
-    let mut t0 = None;
+    let mut events = Vec::new();
     while let Some(s) = samples.next_sample()? {
-        let t0 = *t0.get_or_insert(s.time_s);
-        if let Some(gap) = s.gap {
-            detector.reset();
-            dropouts += 1;
-            println!(
-                "dropout at line {}: no samples from {} s to {} s ({} frames missing); windows restart",
-                s.line, gap.from_s, gap.to_s, gap.missing
-            );
+        events.clear();
+        let row = run
+            .push(s.time_s, &s.frame, &mut events)
+            .map_err(|e| match e {
+                DetectError::Timeline(e) => samples.time_error(s.line, e),
+                e => e.to_string(),
+            })?;
+        for e in &events {
+            if let Event::Alarm(a) = e {
+                alarm_times.push(a.time_s);
+            }
+            print_event(&run, e, s.line);
         }
-        match detector.push(&s.frame) {
-            Ok(Some(v)) => {
-                rows += 1;
-                all_rows.add(v);
-                let time_s = s.index as f64 / timing.sample_rate_hz;
-                if let Some((from_s, m)) = &mut after_alarm {
-                    if time_s >= *from_s {
-                        m.add(v);
-                    }
-                }
-                if let Some(c) = &mut chart {
-                    c.push(t0 + time_s, v);
-                }
-                if let Some(alarm_s) = decide.update(s.index, s.frame.speed_mps, v, t0)? {
-                    alarm_times.push(t0 + alarm_s);
-                    after_alarm.get_or_insert((
-                        alarm_s + timing.settle_s(),
-                        RunningMean::new(names.len()),
-                    ));
-                }
-            }
-            Ok(None) => {}
-            Err(e) => {
-                gap_frames += 1;
-                if gap_frames <= 5 {
-                    println!("gap at line {}: {e}", s.line);
-                }
-            }
+        if let (true, Some(c)) = (row, &mut chart) {
+            let (t, v) = run.last_row();
+            c.push(t, v);
         }
     }
-    let frames = samples.rows_read();
-    let (start, end) = (
-        samples.timeline().start_s().unwrap_or(0.0),
-        samples.timeline().end_s().unwrap_or(0.0),
-    );
+    let summary = run.summary();
+    let (start, end) = summary.span_s.unwrap_or((0.0, 0.0));
     println!(
-        "read {frames} rows from {} ({:.1} s at {:.0} Hz, {bogie} bogie); {} indicator rows; {gap_frames} gap frames; {dropouts} dropouts ({} frames missing)",
+        "read {} rows from {} ({:.1} s at {:.0} Hz, {bogie} bogie); {} indicator rows; {} gap frames; {} dropouts ({} frames missing)",
+        summary.samples,
         samples.name(),
         end - start,
         samples.sample_rate_hz(),
-        rows,
-        samples.timeline().missing_frames()
+        summary.rows,
+        summary.rejected,
+        summary.dropouts,
+        summary.missing_frames
     );
-    if rows == 0 {
+    if summary.rows == 0 {
         return Err(format!(
-            "no indicator row from {frames} frames ({gap_frames} of them gaps, {dropouts} dropouts): the {} detector needs {:.1} s of consecutive usable frames (speed >= {} m/s, accelerations finite and within ±{:e}) before its first indicator",
+            "no indicator row from {} frames ({} of them gaps, {} dropouts): the {} detector needs {:.1} s of consecutive usable frames (speed >= {} m/s, accelerations finite and within ±{:e}) before its first indicator",
+            summary.samples,
+            summary.rejected,
+            summary.dropouts,
             spec.kind,
-            timing.settle_s(),
+            run.settle_s(),
             spec.config.min_speed_mps,
             railfdi_detect::MAX_ACCELERATION
         )
         .into());
     }
-    match (&calibration, &decide) {
-        (None, _) => {
+    if let Some(monitor) = run.sequential() {
+        let q = monitor.calibration();
+        println!(
+            "{} alarms; {} blocks of {} s monitored, {} outside the calibrated speeds; {}",
+            summary.alarms,
+            monitor.blocks_used(),
+            q.timing.window_s,
+            monitor.blocks_out_of_range(),
+            q.summary()
+        );
+    } else if let Some(monitor) = run.window_monitor() {
+        if summary.alarms == 0 {
             println!(
-                "{} (no calibration: indicator means over the record)",
-                spec.kind
-            );
-            for (n, m) in names.iter().zip(all_rows.mean()) {
-                println!("  {n} = {m:.4}");
-            }
-        }
-        (Some(c), Decide::Window(_)) if alarm_times.is_empty() => {
-            println!("no alarm (threshold {:.2})", c.calibration().threshold);
-        }
-        (Some(_), Decide::Sequential(monitor, _)) => {
-            let q = monitor.calibration();
-            println!(
-                "{} alarms; {} blocks of {} s monitored, {} outside the calibrated speeds; {}",
-                alarm_times.len(),
-                monitor.blocks_used(),
-                q.timing.window_s,
-                monitor.blocks_out_of_range(),
-                q.summary()
+                "no alarm (threshold {:.2})",
+                monitor.calibration().threshold
             );
         }
-        _ => {}
+    } else {
+        println!(
+            "{} (no calibration: indicator means over the record)",
+            spec.kind
+        );
+        for (n, m) in run.indicator_names().iter().zip(&summary.means) {
+            println!("  {n} = {m:.4}");
+        }
     }
-    if let (Some(c), Some((from_s, m))) = (&calibration, &after_alarm) {
-        if let Some(sig) = c.signatures() {
-            print_isolation(sig, m, *from_s + t0.unwrap_or(0.0))?;
+    if summary.first_alarm_s.is_some() && run.has_signatures() {
+        match summary.isolation {
+            None => println!("isolation: the record ends less than a window after the alarm"),
+            Some(found) => {
+                let iso = found.isolation;
+                println!(
+                    "isolated: {} damper, remaining damping about {:.0} % (from {} rows after {:.1} s; distance {:.1} vs next {:.1})",
+                    iso.corner,
+                    100.0 * iso.remaining,
+                    found.rows,
+                    found.from_s,
+                    iso.distance,
+                    iso.runner_up_distance
+                );
+            }
         }
     }
     if let (Some(path), Some(c)) = (&args.svg, chart) {
-        write_chart(path, samples.name(), spec.kind, &names, c, alarm_times)?;
+        write_chart(
+            path,
+            samples.name(),
+            spec.kind,
+            run.indicator_names(),
+            c,
+            alarm_times,
+        )?;
         println!("chart written to {}", path.display());
     }
     Ok(())
@@ -215,125 +204,65 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
 /// Points of the chart at most: beyond, every other one is dropped.
 const CHART_POINTS: usize = 4096;
 
-/// What the indicator rows go to.
-enum Decide {
-    /// No calibration: only the means.
-    Levels,
-    /// A per-window rule.
-    Window(Monitor),
-    /// A sequential statistic, with its event buffer.
-    Sequential(Box<SequentialMonitor>, Vec<SequentialEvent>),
-}
+/// Gap frames named one by one; the rest are counted in the summary.
+const GAPS_NAMED: usize = 5;
 
-impl Decide {
-    /// Feeds one row, prints what it raises (times shifted by the record's
-    /// start `t0`); returns an alarm's time (unshifted).
-    fn update(
-        &mut self,
-        frame: usize,
-        speed_mps: f64,
-        values: &[f64],
-        t0: f64,
-    ) -> Result<Option<f64>, DetectError> {
-        match self {
-            Decide::Levels => Ok(None),
-            Decide::Window(monitor) => {
-                let Some(a) = monitor.update(frame, values)? else {
-                    return Ok(None);
-                };
-                let cal = monitor.calibration();
-                println!(
-                    "alarm at {:.3} s: largest deviation on {}, statistic {:.1} (threshold {:.2}, rule {})",
-                    t0 + a.time_s,
-                    a.indicator,
-                    a.statistic,
-                    cal.threshold,
-                    cal.rule
-                );
-                Ok(Some(a.time_s))
-            }
-            Decide::Sequential(monitor, events) => {
-                events.clear();
-                monitor.update(frame, speed_mps, values, events)?;
-                let q = monitor.calibration();
-                let mut alarm = None;
-                for e in events.iter() {
-                    print_event(q, e, t0);
-                    if let SequentialEvent::Alarm(a) = e {
-                        alarm = Some(a.time_s);
-                    }
-                }
-                Ok(alarm)
+/// Prints one event of the sample on `line`.
+fn print_event(run: &Pipeline, e: &Event, line: u64) {
+    match e {
+        Event::Dropout { gap } => println!(
+            "dropout at line {line}: no samples from {} s to {} s ({} frames missing); windows restart",
+            gap.from_s, gap.to_s, gap.missing
+        ),
+        Event::Rejected { error } => {
+            if run.rejected() <= GAPS_NAMED {
+                println!("gap at line {line}: {error}");
             }
         }
-    }
-}
-
-/// Prints one event of the sequential decision.
-fn print_event(q: &SequentialCalibration, e: &SequentialEvent, t0: f64) {
-    let (lo, hi) = q.schedule.range_mps();
-    match e {
-        SequentialEvent::Alarm(a) => {
-            let fault = a.fault.map_or(String::new(), |(corner, remaining)| {
-                format!(
-                    "; most likely the {corner} damper with about {:.0} % damping left",
-                    100.0 * remaining
-                )
-            });
-            println!(
-                "alarm at {:.3} s: {} {:.1} (threshold {:.2}) at {:.1} m/s, rising since {:.1} s{fault}",
-                t0 + a.time_s,
-                q.statistic,
+        Event::Alarm(a) => match (&a.indicator, run.window_monitor(), run.sequential()) {
+            (Some(indicator), Some(m), _) => println!(
+                "alarm at {:.3} s: largest deviation on {indicator}, statistic {:.1} (threshold {:.2}, rule {})",
+                a.time_s,
                 a.statistic,
-                q.threshold,
-                a.speed_mps,
-                t0 + a.onset_s
+                a.threshold,
+                m.calibration().rule
+            ),
+            (_, _, Some(m)) => {
+                let fault = a.fault.map_or(String::new(), |(corner, remaining)| {
+                    format!(
+                        "; most likely the {corner} damper with about {:.0} % damping left",
+                        100.0 * remaining
+                    )
+                });
+                println!(
+                    "alarm at {:.3} s: {} {:.1} (threshold {:.2}) at {:.1} m/s, rising since {:.1} s{fault}",
+                    a.time_s,
+                    m.calibration().statistic,
+                    a.statistic,
+                    a.threshold,
+                    a.speed_mps,
+                    a.onset_s.unwrap_or(a.time_s)
+                );
+            }
+            _ => println!("alarm at {:.3} s: statistic {:.1}", a.time_s, a.statistic),
+        },
+        Event::Cleared { time_s, statistic } => {
+            let name = run
+                .sequential()
+                .map_or(String::new(), |m| m.calibration().statistic.to_string());
+            println!("cleared at {time_s:.3} s: {name} back to {statistic:.1}");
+        }
+        Event::SpeedOutOfRange { time_s, speed_mps } => {
+            let (lo, hi) = run
+                .sequential()
+                .map_or((0.0, 0.0), |m| m.calibration().schedule.range_mps());
+            println!(
+                "speed {speed_mps:.1} m/s at {time_s:.3} s is outside the calibrated {lo:.1}-{hi:.1} m/s: not monitored until it returns"
             );
         }
-        SequentialEvent::Cleared {
-            time_s, statistic, ..
-        } => println!(
-            "cleared at {:.3} s: {} back to {statistic:.1}",
-            t0 + time_s,
-            q.statistic
-        ),
-        SequentialEvent::SpeedOutOfRange {
-            time_s, speed_mps, ..
-        } => println!(
-            "speed {speed_mps:.1} m/s at {:.3} s is outside the calibrated {lo:.1}-{hi:.1} m/s: not monitored until it returns",
-            t0 + time_s
-        ),
-        SequentialEvent::SpeedInRange {
-            time_s, speed_mps, ..
-        } => println!(
-            "speed back in range at {:.3} s ({speed_mps:.1} m/s)",
-            t0 + time_s
-        ),
-    }
-}
-
-/// The running mean of indicator rows.
-struct RunningMean {
-    sum: Vec<f64>,
-    rows: usize,
-}
-
-impl RunningMean {
-    fn new(n: usize) -> Self {
-        Self {
-            sum: vec![0.0; n],
-            rows: 0,
+        Event::SpeedInRange { time_s, speed_mps } => {
+            println!("speed back in range at {time_s:.3} s ({speed_mps:.1} m/s)")
         }
-    }
-
-    fn add(&mut self, v: &[f64]) {
-        self.sum.iter_mut().zip(v).for_each(|(s, x)| *s += x);
-        self.rows += 1;
-    }
-
-    fn mean(&self) -> Vec<f64> {
-        let n = self.rows.max(1) as f64;
-        self.sum.iter().map(|s| s / n).collect()
     }
 }
 
@@ -381,29 +310,6 @@ impl Decimated {
         }
         self.seen += 1;
     }
-}
-
-/// Prints the isolation by distance to the signature curves from the mean
-/// of the rows after `from_s`.
-fn print_isolation(
-    sig: &CalibratedSignatures,
-    after: &RunningMean,
-    from_s: f64,
-) -> Result<(), Box<dyn std::error::Error>> {
-    if after.rows == 0 {
-        println!("isolation: the record ends less than a window after the alarm");
-        return Ok(());
-    }
-    let iso = sig.signatures.isolate(&after.mean())?;
-    println!(
-        "isolated: {} damper, remaining damping about {:.0} % (from {} rows after {from_s:.1} s; distance {:.1} vs next {:.1})",
-        iso.corner,
-        100.0 * iso.remaining,
-        after.rows,
-        iso.distance,
-        iso.runner_up_distance
-    );
-    Ok(())
 }
 
 fn write_chart(

@@ -23,30 +23,27 @@ use crate::csv_columns::ColumnReader;
 /// Rows read ahead to infer the sample rate when no calibration gives it.
 pub(crate) const RATE_PREFIX_ROWS: usize = 1001;
 
-/// One sample of a recording, placed on the frame grid.
+/// One sample of a recording.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Sample {
     /// Line of the file it came from.
     pub(crate) line: u64,
     /// Its timestamp, s.
     pub(crate) time_s: f64,
-    /// Its frame index ([`Placed::frame`]).
-    pub(crate) index: usize,
-    /// The dropout before it, if any.
-    pub(crate) gap: Option<Gap>,
     /// Speed and accelerations.
     pub(crate) frame: Frame,
 }
 
-/// The rows of a recording as placed samples, read one at a time.
+/// The rows of a recording as samples, read one at a time; placing them
+/// on the frame grid is the caller's (a [`Timeline`], or the
+/// [`Pipeline`](railfdi_detect::pipeline::Pipeline) that holds one).
 #[derive(Debug)]
 pub(crate) struct Samples<R: Read> {
     rows: ColumnReader<R, 5>,
     /// Rows read ahead for the rate, not yet given out.
     ahead: std::collections::VecDeque<(u64, [f64; 5])>,
-    timeline: Timeline,
+    sample_rate_hz: f64,
     inferred_rate_hz: f64,
-    rows_read: u64,
 }
 
 /// Opens a recording for reading: a file, or standard input for `-`.
@@ -111,13 +108,11 @@ impl<R: Read> Samples<R> {
                 times[times.len() - 1]
             )
         })?;
-        let timeline = Timeline::new(inferred_rate_hz).map_err(|e| format!("{name}: {e}"))?;
         Ok(Self {
             rows,
             ahead,
-            timeline,
+            sample_rate_hz: inferred_rate_hz,
             inferred_rate_hz,
-            rows_read: 0,
         })
     }
 
@@ -126,9 +121,10 @@ impl<R: Read> Samples<R> {
         self.rows.name()
     }
 
-    /// The nominal rate samples are placed at, Hz.
+    /// The nominal rate, Hz: the inferred one or the one given to
+    /// [`Samples::at_rate`].
     pub(crate) fn sample_rate_hz(&self) -> f64 {
-        self.timeline.sample_rate_hz()
+        self.sample_rate_hz
     }
 
     /// Places samples at `sample_rate_hz` (a calibration's) instead of the
@@ -140,19 +136,14 @@ impl<R: Read> Samples<R> {
                 self.inferred_rate_hz
             ));
         }
-        self.timeline =
-            Timeline::new(sample_rate_hz).map_err(|e| format!("{}: {e}", self.name()))?;
+        self.sample_rate_hz = sample_rate_hz;
         Ok(self)
     }
 
-    /// The timeline (gaps so far, start and end times).
-    pub(crate) fn timeline(&self) -> &Timeline {
-        &self.timeline
-    }
-
-    /// Rows given out so far.
-    pub(crate) fn rows_read(&self) -> u64 {
-        self.rows_read
+    /// The error of a timestamp refused on `line`, named by line and column.
+    pub(crate) fn time_error(&self, line: u64, e: impl std::fmt::Display) -> String {
+        let (w, c) = self.rows.column(0);
+        format!("{}: line {line}, column {c} (`{w}`): {e}", self.rows.name())
     }
 
     /// The next sample; `None` at the end of the recording.
@@ -165,19 +156,9 @@ impl<R: Read> Samples<R> {
             },
         };
         let (line, v) = row;
-        let placed = self.timeline.place(v[0]).map_err(|e| {
-            let (w, c) = self.rows.column(0);
-            format!("{}: line {line}, column {c} (`{w}`): {e}", self.rows.name())
-        })?;
-        self.rows_read += 1;
         Ok(Some(Sample {
             line,
             time_s: v[0],
-            index: placed.frame(),
-            gap: match placed {
-                Placed::AfterGap { gap, .. } => Some(gap),
-                Placed::Next { .. } => None,
-            },
             frame: Frame {
                 speed_mps: v[1],
                 bounce_mps2: v[2],
@@ -267,11 +248,15 @@ pub(crate) fn parse<R: Read>(input: R, name: &str, bogie: Bogie) -> Result<Recor
 }
 
 fn collect<R: Read>(mut samples: Samples<R>) -> Result<Recording, String> {
+    let mut timeline =
+        Timeline::new(samples.sample_rate_hz()).map_err(|e| format!("{}: {e}", samples.name()))?;
     let mut frames = Vec::new();
     let mut gaps = Vec::new();
     while let Some(s) = samples.next_sample()? {
-        if let Some(gap) = s.gap {
-            gaps.push((frames.len(), gap));
+        match timeline.place(s.time_s) {
+            Ok(Placed::AfterGap { gap, .. }) => gaps.push((frames.len(), gap)),
+            Ok(Placed::Next { .. }) => {}
+            Err(e) => return Err(samples.time_error(s.line, e)),
         }
         frames.push(s.frame);
     }

@@ -91,6 +91,9 @@ pub enum DetectError {
     /// From the vehicle crate.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),
+    /// A timestamp the record's timeline refuses.
+    #[error(transparent)]
+    Timeline(#[from] crate::timeline::TimelineError),
     /// A name that is not one of a closed set (a detector, a rule, a
     /// prefilter).
     #[error("unknown {what} `{value}`; expected {expected}")]

@@ -17,6 +17,9 @@
 //!   rules as special cases.
 //! * [`stored`]: a calibration as a file holds it, checked on load against
 //!   the detector it names (serde with the `serde` feature).
+//! * [`pipeline`]: samples in, events out: timeline, detector, decision
+//!   and isolation in one streaming object, as the CLI and the fleet job
+//!   run them.
 //! * [`timeline`]: a recording's timestamps placed on the frame grid:
 //!   jitter accepted within a tolerance, dropouts as gaps.
 //!
@@ -45,6 +48,7 @@ pub mod decision;
 pub mod detector;
 mod error;
 pub mod isolate;
+pub mod pipeline;
 pub mod sequential;
 pub mod stored;
 pub mod timeline;

@@ -1,0 +1,1 @@
+//! railfdi on a fleet's archive.
