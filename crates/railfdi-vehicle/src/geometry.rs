@@ -41,6 +41,21 @@ impl Bogie {
         }
     }
 
+    /// The sensor box's number: 1 for the leading bogie, 2 for the
+    /// trailing one (as recordings and fleet tables name them).
+    pub const fn number(self) -> u8 {
+        self.index() as u8 + 1
+    }
+
+    /// The bogie numbered `n` (1 or 2).
+    pub const fn from_number(n: i64) -> Option<Bogie> {
+        match n {
+            1 => Some(Bogie::Leading),
+            2 => Some(Bogie::Trailing),
+            _ => None,
+        }
+    }
+
     /// `+1` for the leading bogie (at `+L_bdx`), `-1` for the trailing one.
     pub const fn x_sign(self) -> f64 {
         match self {

@@ -1,0 +1,110 @@
+//! Errors of the fleet crate.
+
+use std::path::PathBuf;
+
+/// Errors of this crate. Each names the file, column, vehicle or row.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FleetError {
+    /// A file that cannot be opened, read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file that is not Parquet, or that the Parquet reader refuses.
+    #[error("{path}: {reason}")]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// The reader's message.
+        reason: String,
+    },
+    /// A required column is missing.
+    #[error("{path}: no column `{column}` (columns: {found}); a recording needs {needed}")]
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// The missing column.
+        column: String,
+        /// The columns the file has.
+        found: String,
+        /// The columns a recording needs.
+        needed: &'static str,
+    },
+    /// A column of the wrong type.
+    #[error("{path}: column `{column}` is {found}; expected {expected}")]
+    ColumnType {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: String,
+        /// Its type.
+        found: String,
+        /// What it should be.
+        expected: &'static str,
+    },
+    /// A bad value in a row.
+    #[error("{path}: row {row}, column `{column}`: {reason}")]
+    Value {
+        /// The file (or the fleet table).
+        path: PathBuf,
+        /// Row, 1-based.
+        row: u64,
+        /// The column.
+        column: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No files match the recordings' path.
+    #[error("{pattern}: no Parquet recordings there")]
+    NoRecordings {
+        /// The directory, file or pattern.
+        pattern: String,
+    },
+    /// A vehicle's bogie without a calibration.
+    #[error("vehicle `{vehicle_id}` bogie {bogie}: no calibration in the calibrations table (it has {known})")]
+    MissingCalibration {
+        /// The vehicle.
+        vehicle_id: String,
+        /// The bogie, 1 or 2.
+        bogie: i64,
+        /// The pairs it has, for the message.
+        known: String,
+    },
+    /// A calibration that does not fit its row of the table.
+    #[error("vehicle `{vehicle_id}` bogie {bogie}: {reason}")]
+    Calibration {
+        /// The vehicle.
+        vehicle_id: String,
+        /// The bogie.
+        bogie: i64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// From the detectors crate, with the vehicle it concerns.
+    #[error("vehicle `{vehicle_id}` bogie {bogie}, time {time_s} s: {source}")]
+    Detect {
+        /// The vehicle.
+        vehicle_id: String,
+        /// The bogie.
+        bogie: i64,
+        /// The sample's time, s.
+        time_s: f64,
+        /// The error.
+        source: railfdi_detect::DetectError,
+    },
+    /// From the query engine.
+    #[error("query engine: {0}")]
+    Engine(String),
+}
+
+impl From<datafusion::error::DataFusionError> for FleetError {
+    fn from(e: datafusion::error::DataFusionError) -> Self {
+        // an error raised inside the window function comes back wrapped;
+        // its own text is what names the vehicle
+        FleetError::Engine(e.strip_backtrace())
+    }
+}

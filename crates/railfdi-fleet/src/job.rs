@@ -1,0 +1,430 @@
+//! The fleet job: a directory or glob of long-form Parquet recordings and
+//! the fleet's calibrations in; every bogie's events and a summary per
+//! bogie out, computed by DataFusion.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use datafusion::arrow::array::{
+    Array, ArrayRef, AsArray, Float64Array, Int64Array, RecordBatch, StringArray, StructArray,
+};
+use datafusion::arrow::compute::cast;
+use datafusion::arrow::datatypes::{DataType, Field, Schema};
+use datafusion::logical_expr::WindowUDF;
+use datafusion::prelude::{ParquetReadOptions, SessionConfig, SessionContext};
+
+use crate::error::FleetError;
+use crate::parquet_io::{check_long_schema, file_schema};
+use crate::udwf::{Calibrations, EventsFunction, NAME};
+
+/// The query the job runs over the `recordings` table: the events of each
+/// (vehicle, bogie) in time order, rows without events dropped.
+pub const EVENTS_SQL: &str =
+    "SELECT CAST(vehicle_id AS VARCHAR) AS vehicle_id, CAST(bogie AS BIGINT) AS bogie, events \
+FROM (SELECT vehicle_id, bogie, \
+railfdi_events(vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll) \
+OVER (PARTITION BY vehicle_id, bogie ORDER BY time_s) AS events FROM recordings) \
+WHERE events IS NOT NULL";
+
+/// The recordings `pattern` names: a Parquet file, a directory (its
+/// `*.parquet` files), or a glob whose last component has `*` (e.g.
+/// `archive/2026-*.parquet`). Sorted by path.
+pub fn find_recordings(pattern: &str) -> Result<Vec<PathBuf>, FleetError> {
+    let path = Path::new(pattern);
+    let io = |source| FleetError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    // the directory to list and the file-name pattern
+    let (dir, name) = if path.is_dir() {
+        (path.to_path_buf(), "*.parquet".to_string())
+    } else if path.is_file() {
+        return Ok(vec![path.to_path_buf()]);
+    } else {
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default()
+            .to_string();
+        if !name.contains('*') {
+            return Err(FleetError::NoRecordings {
+                pattern: pattern.to_string(),
+            });
+        }
+        let parent = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        (parent.to_path_buf(), name)
+    };
+    let wanted = |n: &str| wildcard(&name, n);
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(&dir).map_err(io)? {
+        let entry = entry.map_err(io)?;
+        let p = entry.path();
+        if p.is_file() && p.file_name().and_then(|n| n.to_str()).is_some_and(&wanted) {
+            files.push(p);
+        }
+    }
+    files.sort();
+    if files.is_empty() {
+        return Err(FleetError::NoRecordings {
+            pattern: pattern.to_string(),
+        });
+    }
+    Ok(files)
+}
+
+/// Whether `name` matches `pattern`, whose `*` match any run of characters.
+fn wildcard(pattern: &str, name: &str) -> bool {
+    let parts: Vec<&str> = pattern.split('*').collect();
+    let (first, last) = (parts[0], parts[parts.len() - 1]);
+    if !name.starts_with(first) || name.len() < first.len() + last.len() || !name.ends_with(last) {
+        return false;
+    }
+    let mut rest = &name[first.len()..name.len() - last.len()];
+    for part in &parts[1..parts.len() - 1] {
+        match rest.find(part) {
+            Some(i) => rest = &rest[i + part.len()..],
+            None => return false,
+        }
+    }
+    true
+}
+
+/// What the job is given.
+#[derive(Debug, Clone)]
+pub struct FleetJob {
+    /// Long-form Parquet recordings ([`find_recordings`]).
+    pub recordings: Vec<PathBuf>,
+    /// Each bogie's calibration.
+    pub calibrations: Arc<Calibrations>,
+    /// Partitions the engine runs in parallel (its threads); at least 1.
+    pub partitions: usize,
+}
+
+/// One event of one bogie.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetEvent {
+    /// The vehicle.
+    pub vehicle_id: String,
+    /// The bogie, 1 or 2.
+    pub bogie: i64,
+    /// `alarm`, `cleared`, `dropout`, `rejected`, `speed_out_of_range`,
+    /// `speed_in_range`.
+    pub kind: String,
+    /// Time, s.
+    pub time_s: f64,
+    /// Alarms and clearances: the statistic.
+    pub statistic: Option<f64>,
+    /// Alarms: the threshold.
+    pub threshold: Option<f64>,
+    /// Alarms and speed events: the speed, m/s.
+    pub speed_mps: Option<f64>,
+    /// Per-window alarms: the indicator with the largest deviation.
+    pub indicator: Option<String>,
+    /// Sequential alarms: the estimated onset, s.
+    pub onset_s: Option<f64>,
+    /// GLR alarms: the most likely damper.
+    pub damper: Option<String>,
+    /// GLR alarms: its remaining damping fraction.
+    pub remaining: Option<f64>,
+    /// Dropouts and rejected samples: what happened.
+    pub detail: Option<String>,
+}
+
+/// What one bogie's recording gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BogieSummary {
+    /// The vehicle.
+    pub vehicle_id: String,
+    /// The bogie, 1 or 2.
+    pub bogie: i64,
+    /// Samples read.
+    pub samples: i64,
+    /// Indicator rows.
+    pub rows: i64,
+    /// Hours of recording (last time less first).
+    pub hours: f64,
+    /// Alarms raised.
+    pub alarms: i64,
+    /// Time of the first alarm, s.
+    pub first_alarm_s: Option<f64>,
+    /// Dropouts in the timestamps.
+    pub dropouts: i64,
+    /// Samples the detector rejected.
+    pub rejected: i64,
+    /// The damper isolated after the first alarm.
+    pub damper: Option<String>,
+    /// Its remaining damping fraction.
+    pub remaining: Option<f64>,
+    /// How the damper was found.
+    pub detail: Option<String>,
+}
+
+impl BogieSummary {
+    /// What to do: `change the <damper> damper (about N % left)`,
+    /// `inspect` (an alarm without isolation) or `ok`.
+    pub fn verdict(&self) -> String {
+        match (self.alarms, &self.damper, self.remaining) {
+            (0, _, _) => "ok".into(),
+            (_, Some(d), Some(r)) => {
+                format!("change the {d} damper (about {:.0} % left)", 100.0 * r)
+            }
+            _ => "inspect (alarm without isolation)".into(),
+        }
+    }
+}
+
+/// The job's result.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FleetReport {
+    /// Every event, by vehicle, bogie and time.
+    pub events: Vec<FleetEvent>,
+    /// One summary per bogie, by vehicle and bogie.
+    pub summaries: Vec<BogieSummary>,
+}
+
+/// Runs the job on an embedded DataFusion engine.
+pub fn run(job: &FleetJob) -> Result<FleetReport, FleetError> {
+    for path in &job.recordings {
+        check_long_schema(path, &*file_schema(path)?)?;
+    }
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(job.partitions.max(1))
+        .build()
+        .map_err(|source| FleetError::Io {
+            path: PathBuf::from("(engine runtime)"),
+            source,
+        })?;
+    runtime.block_on(run_async(job))
+}
+
+/// As [`run`], inside the caller's async runtime.
+pub async fn run_async(job: &FleetJob) -> Result<FleetReport, FleetError> {
+    let config = SessionConfig::new().with_target_partitions(job.partitions.max(1));
+    let ctx = SessionContext::new_with_config(config);
+    ctx.register_udwf(WindowUDF::from(EventsFunction::new(
+        job.calibrations.clone(),
+    )));
+    let paths: Vec<String> = job
+        .recordings
+        .iter()
+        .map(|p| {
+            std::path::absolute(p)
+                .unwrap_or_else(|_| p.clone())
+                .display()
+                .to_string()
+        })
+        .collect();
+    let frame = ctx
+        .read_parquet(paths, ParquetReadOptions::default())
+        .await?;
+    ctx.register_table("recordings", frame.into_view())?;
+    let batches = ctx.sql(EVENTS_SQL).await?.collect().await?;
+    debug_assert!(EVENTS_SQL.contains(NAME));
+    let mut report = FleetReport::default();
+    for batch in &batches {
+        collect(batch, &mut report)?;
+    }
+    report.events.sort_by(|a, b| {
+        (&a.vehicle_id, a.bogie)
+            .cmp(&(&b.vehicle_id, b.bogie))
+            .then(a.time_s.total_cmp(&b.time_s))
+    });
+    report
+        .summaries
+        .sort_by(|a, b| (&a.vehicle_id, a.bogie).cmp(&(&b.vehicle_id, b.bogie)));
+    Ok(report)
+}
+
+fn engine(e: impl std::fmt::Display) -> FleetError {
+    FleetError::Engine(e.to_string())
+}
+
+/// Unpacks one result batch into events and summaries.
+fn collect(batch: &RecordBatch, report: &mut FleetReport) -> Result<(), FleetError> {
+    let column = |name: &str| {
+        batch
+            .column_by_name(name)
+            .ok_or_else(|| engine(format!("the result has no column `{name}`")))
+    };
+    let vehicles = cast(column("vehicle_id")?, &DataType::Utf8).map_err(engine)?;
+    let vehicles: &StringArray = vehicles.as_string();
+    let bogies = cast(column("bogie")?, &DataType::Int64).map_err(engine)?;
+    let bogies: &Int64Array = bogies.as_primitive();
+    let lists = column("events")?.as_list::<i32>();
+    for r in 0..batch.num_rows() {
+        if lists.is_null(r) {
+            continue;
+        }
+        let items = lists.value(r);
+        let items: &StructArray = items.as_struct();
+        let f = |name: &str| -> Result<&Float64Array, FleetError> {
+            items
+                .column_by_name(name)
+                .map(|c| c.as_primitive())
+                .ok_or_else(|| engine(format!("an event without `{name}`")))
+        };
+        let s = |name: &str| -> Result<&StringArray, FleetError> {
+            items
+                .column_by_name(name)
+                .map(|c| c.as_string())
+                .ok_or_else(|| engine(format!("an event without `{name}`")))
+        };
+        let i = |name: &str| -> Result<&Int64Array, FleetError> {
+            items
+                .column_by_name(name)
+                .map(|c| c.as_primitive())
+                .ok_or_else(|| engine(format!("an event without `{name}`")))
+        };
+        let opt_f = |a: &Float64Array, k: usize| (!a.is_null(k)).then(|| a.value(k));
+        let opt_s = |a: &StringArray, k: usize| (!a.is_null(k)).then(|| a.value(k).to_string());
+        let opt_i = |a: &Int64Array, k: usize| (!a.is_null(k)).then(|| a.value(k));
+        let (kind, time_s, damper, remaining, detail) = (
+            s("kind")?,
+            f("time_s")?,
+            s("damper")?,
+            f("remaining")?,
+            s("detail")?,
+        );
+        for k in 0..items.len() {
+            let vehicle_id = vehicles.value(r).to_string();
+            let bogie = bogies.value(r);
+            if kind.value(k) == "summary" {
+                let (start, end) = (opt_f(f("start_s")?, k), opt_f(f("end_s")?, k));
+                report.summaries.push(BogieSummary {
+                    vehicle_id,
+                    bogie,
+                    samples: opt_i(i("samples")?, k).unwrap_or(0),
+                    rows: opt_i(i("rows")?, k).unwrap_or(0),
+                    hours: match (start, end) {
+                        (Some(a), Some(b)) => (b - a) / 3600.0,
+                        _ => 0.0,
+                    },
+                    alarms: opt_i(i("alarms")?, k).unwrap_or(0),
+                    first_alarm_s: opt_f(f("first_alarm_s")?, k),
+                    dropouts: opt_i(i("dropouts")?, k).unwrap_or(0),
+                    rejected: opt_i(i("rejected")?, k).unwrap_or(0),
+                    damper: opt_s(damper, k),
+                    remaining: opt_f(remaining, k),
+                    detail: opt_s(detail, k),
+                });
+            } else {
+                report.events.push(FleetEvent {
+                    vehicle_id,
+                    bogie,
+                    kind: kind.value(k).to_string(),
+                    time_s: time_s.value(k),
+                    statistic: opt_f(f("statistic")?, k),
+                    threshold: opt_f(f("threshold")?, k),
+                    speed_mps: opt_f(f("speed_mps")?, k),
+                    indicator: opt_s(s("indicator")?, k),
+                    onset_s: opt_f(f("onset_s")?, k),
+                    damper: opt_s(damper, k),
+                    remaining: opt_f(remaining, k),
+                    detail: opt_s(detail, k),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+impl FleetReport {
+    /// The events as a table (the columns of [`FleetEvent`]).
+    pub fn events_batch(&self) -> Result<RecordBatch, FleetError> {
+        let e = &self.events;
+        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
+        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
+        let columns: Vec<(&str, ArrayRef)> = vec![
+            (
+                "vehicle_id",
+                strs(e.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
+            ),
+            (
+                "bogie",
+                Arc::new(Int64Array::from(
+                    e.iter().map(|x| x.bogie).collect::<Vec<_>>(),
+                )),
+            ),
+            (
+                "event",
+                strs(e.iter().map(|x| Some(x.kind.clone())).collect()),
+            ),
+            ("time_s", f64s(e.iter().map(|x| Some(x.time_s)).collect())),
+            ("statistic", f64s(e.iter().map(|x| x.statistic).collect())),
+            ("threshold", f64s(e.iter().map(|x| x.threshold).collect())),
+            ("speed_mps", f64s(e.iter().map(|x| x.speed_mps).collect())),
+            (
+                "indicator",
+                strs(e.iter().map(|x| x.indicator.clone()).collect()),
+            ),
+            ("onset_s", f64s(e.iter().map(|x| x.onset_s).collect())),
+            ("damper", strs(e.iter().map(|x| x.damper.clone()).collect())),
+            ("remaining", f64s(e.iter().map(|x| x.remaining).collect())),
+            ("detail", strs(e.iter().map(|x| x.detail.clone()).collect())),
+        ];
+        table(columns)
+    }
+
+    /// The summaries as a table (the columns of [`BogieSummary`] and the
+    /// verdict).
+    pub fn summary_batch(&self) -> Result<RecordBatch, FleetError> {
+        let s = &self.summaries;
+        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
+        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
+        let i64s = |v: Vec<i64>| Arc::new(Int64Array::from(v)) as ArrayRef;
+        let columns: Vec<(&str, ArrayRef)> = vec![
+            (
+                "vehicle_id",
+                strs(s.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
+            ),
+            ("bogie", i64s(s.iter().map(|x| x.bogie).collect())),
+            ("samples", i64s(s.iter().map(|x| x.samples).collect())),
+            ("rows", i64s(s.iter().map(|x| x.rows).collect())),
+            ("hours", f64s(s.iter().map(|x| Some(x.hours)).collect())),
+            ("alarms", i64s(s.iter().map(|x| x.alarms).collect())),
+            (
+                "first_alarm_s",
+                f64s(s.iter().map(|x| x.first_alarm_s).collect()),
+            ),
+            ("dropouts", i64s(s.iter().map(|x| x.dropouts).collect())),
+            ("rejected", i64s(s.iter().map(|x| x.rejected).collect())),
+            ("damper", strs(s.iter().map(|x| x.damper.clone()).collect())),
+            ("remaining", f64s(s.iter().map(|x| x.remaining).collect())),
+            (
+                "verdict",
+                strs(s.iter().map(|x| Some(x.verdict())).collect()),
+            ),
+        ];
+        table(columns)
+    }
+}
+
+fn table(columns: Vec<(&str, ArrayRef)>) -> Result<RecordBatch, FleetError> {
+    let fields: Vec<Field> = columns
+        .iter()
+        .map(|(n, a)| Field::new(*n, a.data_type().clone(), true))
+        .collect();
+    RecordBatch::try_new(
+        Arc::new(Schema::new(fields)),
+        columns.into_iter().map(|(_, a)| a).collect(),
+    )
+    .map_err(engine)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wildcard;
+
+    #[test]
+    fn wildcards_match_runs_of_characters() {
+        assert!(wildcard("*.parquet", "a.parquet"));
+        assert!(wildcard("2026-*-v*.parquet", "2026-12-v17.parquet"));
+        assert!(!wildcard("2026-*-v*.parquet", "2025-12-v17.parquet"));
+        assert!(!wildcard("a*a", "a"));
+        assert!(wildcard("a*a", "aa"));
+        assert!(!wildcard("*.parquet", "a.csv"));
+    }
+}

@@ -1,0 +1,425 @@
+//! Recordings and tables as Parquet (the Apache Arrow `parquet` crate),
+//! with the column names of the CSV forms.
+//!
+//! A recording is in one of two forms:
+//! * **wide**, as `railfdi simulate` writes CSV: `time_s, speed_mps,
+//!   bounce, pitch, roll` and, for a trailing bogie, `bounce2, pitch2,
+//!   roll2`;
+//! * **long**, as a fleet archive keeps it: `vehicle_id, bogie, time_s,
+//!   speed_mps, bounce, pitch, roll`, one row per bogie and sample.
+//!
+//! Numbers may be `Float64` or `Float32`, the bogie any integer type, the
+//! vehicle a string. Files are read a batch at a time.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use datafusion::arrow::array::{
+    Array, ArrayRef, AsArray, Float64Array, Int64Array, RecordBatch, StringArray,
+};
+use datafusion::arrow::compute::cast;
+use datafusion::arrow::datatypes::{DataType, Field, Schema, SchemaRef};
+use datafusion::parquet::arrow::arrow_reader::{
+    ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder,
+};
+use datafusion::parquet::arrow::ArrowWriter;
+use railfdi_detect::Frame;
+use railfdi_vehicle::Bogie;
+
+use crate::error::FleetError;
+
+/// The columns of a long-form recording, in order.
+pub const LONG_COLUMNS: [&str; 7] = [
+    "vehicle_id",
+    "bogie",
+    "time_s",
+    "speed_mps",
+    "bounce",
+    "pitch",
+    "roll",
+];
+
+const LONG_NEEDED: &str = "vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
+const WIDE_NEEDED: &str = "time_s, speed_mps, bounce, pitch, roll (bounce2, pitch2, roll2 for bogie 2), or the long form vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
+
+/// Rows per batch read.
+pub const BATCH_ROWS: usize = 8192;
+
+fn parquet_err(path: &Path, e: impl std::fmt::Display) -> FleetError {
+    FleetError::Parquet {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
+}
+
+/// The Arrow schema of a Parquet file (its footer only).
+pub fn file_schema(path: &Path) -> Result<SchemaRef, FleetError> {
+    let file = File::open(path).map_err(|source| FleetError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| parquet_err(path, e))?;
+    Ok(builder.schema().clone())
+}
+
+/// What a column must be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Text,
+    Integer,
+    Number,
+}
+
+impl Kind {
+    fn accepts(self, t: &DataType) -> bool {
+        match self {
+            Kind::Text => matches!(t, DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View),
+            Kind::Integer => t.is_integer(),
+            Kind::Number => matches!(t, DataType::Float64 | DataType::Float32),
+        }
+    }
+
+    fn expected(self) -> &'static str {
+        match self {
+            Kind::Text => "a string",
+            Kind::Integer => "an integer (1 or 2)",
+            Kind::Number => "Float64 or Float32",
+        }
+    }
+}
+
+fn column_names(schema: &Schema) -> String {
+    let names: Vec<&str> = schema
+        .fields()
+        .iter()
+        .map(|f| f.name().as_str())
+        .take(12)
+        .collect();
+    let more = schema.fields().len().saturating_sub(names.len());
+    if more > 0 {
+        format!("{}, … {} more", names.join(", "), more)
+    } else {
+        names.join(", ")
+    }
+}
+
+/// Checks `columns` of `schema` (of the file `path`) against their kinds.
+fn check_columns(
+    path: &Path,
+    schema: &Schema,
+    columns: &[(&str, Kind)],
+    needed: &'static str,
+) -> Result<(), FleetError> {
+    for (name, kind) in columns {
+        let field = schema
+            .field_with_name(name)
+            .map_err(|_| FleetError::MissingColumn {
+                path: path.to_path_buf(),
+                column: name.to_string(),
+                found: column_names(schema),
+                needed,
+            })?;
+        if !kind.accepts(field.data_type()) {
+            return Err(FleetError::ColumnType {
+                path: path.to_path_buf(),
+                column: name.to_string(),
+                found: field.data_type().to_string(),
+                expected: kind.expected(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that the file `path` is a long-form recording.
+pub fn check_long_schema(path: &Path, schema: &Schema) -> Result<(), FleetError> {
+    let kinds = [
+        Kind::Text,
+        Kind::Integer,
+        Kind::Number,
+        Kind::Number,
+        Kind::Number,
+        Kind::Number,
+        Kind::Number,
+    ];
+    let columns: Vec<(&str, Kind)> = LONG_COLUMNS.iter().copied().zip(kinds).collect();
+    check_columns(path, schema, &columns, LONG_NEEDED)
+}
+
+/// The samples of one bogie in a Parquet recording (wide or long form),
+/// a batch at a time.
+pub struct ParquetSamples {
+    path: PathBuf,
+    reader: ParquetRecordBatchReader,
+    /// Long form: the bogie's number, whose rows are kept.
+    long_bogie: Option<i64>,
+    columns: [String; 5],
+    /// The current batch as columns: time, speed, bounce, pitch, roll.
+    batch: Vec<Float64Array>,
+    /// Long form: the bogie of each row of the batch.
+    bogies: Option<Int64Array>,
+    vehicle: Option<String>,
+    at: usize,
+    row: u64,
+}
+
+impl std::fmt::Debug for ParquetSamples {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParquetSamples")
+            .field("path", &self.path)
+            .field("long_bogie", &self.long_bogie)
+            .field("row", &self.row)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One sample: its row in the file (1-based), time and frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowSample {
+    /// Row of the file, 1-based.
+    pub row: u64,
+    /// Timestamp, s.
+    pub time_s: f64,
+    /// Speed and accelerations.
+    pub frame: Frame,
+}
+
+impl ParquetSamples {
+    /// Opens the recording `path` for `bogie`: the wide form's columns of
+    /// that bogie, or the long form's rows of it (the file must then hold
+    /// one vehicle).
+    pub fn open(path: &Path, bogie: Bogie) -> Result<Self, FleetError> {
+        let file = File::open(path).map_err(|source| FleetError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| parquet_err(path, e))?
+            .with_batch_size(BATCH_ROWS);
+        let schema = builder.schema().clone();
+        let long = schema.field_with_name("bogie").is_ok();
+        let columns: [String; 5] = if long {
+            check_long_schema(path, &schema)?;
+            ["time_s", "speed_mps", "bounce", "pitch", "roll"].map(String::from)
+        } else {
+            let s = match bogie {
+                Bogie::Leading => "",
+                Bogie::Trailing => "2",
+            };
+            let c = [
+                "time_s".to_string(),
+                "speed_mps".to_string(),
+                format!("bounce{s}"),
+                format!("pitch{s}"),
+                format!("roll{s}"),
+            ];
+            let kinds: Vec<(&str, Kind)> = c.iter().map(|n| (n.as_str(), Kind::Number)).collect();
+            check_columns(path, &schema, &kinds, WIDE_NEEDED)?;
+            c
+        };
+        let reader = builder.build().map_err(|e| parquet_err(path, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            reader,
+            long_bogie: long.then_some(bogie.number() as i64),
+            columns,
+            batch: Vec::new(),
+            bogies: None,
+            vehicle: None,
+            at: 0,
+            row: 0,
+        })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The vehicle of a long-form file (after its first row).
+    pub fn vehicle_id(&self) -> Option<&str> {
+        self.vehicle.as_deref()
+    }
+
+    fn next_batch(&mut self) -> Result<bool, FleetError> {
+        let Some(batch) = self.reader.next() else {
+            return Ok(false);
+        };
+        let batch = batch.map_err(|e| parquet_err(&self.path, e))?;
+        self.batch.clear();
+        for name in &self.columns {
+            let col = batch
+                .column_by_name(name)
+                .ok_or_else(|| parquet_err(&self.path, format!("column `{name}` vanished")))?;
+            let col = cast(col, &DataType::Float64).map_err(|e| parquet_err(&self.path, e))?;
+            self.batch.push(col.as_primitive().clone());
+        }
+        if self.long_bogie.is_some() {
+            let b = batch
+                .column_by_name("bogie")
+                .ok_or_else(|| parquet_err(&self.path, "column `bogie` vanished"))?;
+            let b = cast(b, &DataType::Int64).map_err(|e| parquet_err(&self.path, e))?;
+            self.bogies = Some(b.as_primitive().clone());
+            let v = batch
+                .column_by_name("vehicle_id")
+                .ok_or_else(|| parquet_err(&self.path, "column `vehicle_id` vanished"))?;
+            let v = cast(v, &DataType::Utf8).map_err(|e| parquet_err(&self.path, e))?;
+            let v: &StringArray = v.as_string();
+            for i in 0..v.len() {
+                let id = if v.is_null(i) { None } else { Some(v.value(i)) };
+                let Some(id) = id else {
+                    return Err(self.value_error(self.row + i as u64 + 1, "vehicle_id", "null"));
+                };
+                match &self.vehicle {
+                    None => self.vehicle = Some(id.to_string()),
+                    Some(known) if known != id => {
+                        return Err(self.value_error(
+                            self.row + i as u64 + 1,
+                            "vehicle_id",
+                            format!("vehicle `{id}` after `{known}`: the file holds more than one vehicle; `railfdi fleet` runs a fleet"),
+                        ));
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        self.at = 0;
+        Ok(true)
+    }
+
+    fn value_error(&self, row: u64, column: &str, reason: impl Into<String>) -> FleetError {
+        FleetError::Value {
+            path: self.path.clone(),
+            row,
+            column: column.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The next sample of the bogie; `None` at the end of the file.
+    pub fn next_sample(&mut self) -> Result<Option<RowSample>, FleetError> {
+        loop {
+            if self.batch.is_empty() || self.at >= self.batch[0].len() {
+                if !self.next_batch()? {
+                    return Ok(None);
+                }
+                continue;
+            }
+            let i = self.at;
+            self.at += 1;
+            self.row += 1;
+            if let (Some(want), Some(b)) = (self.long_bogie, &self.bogies) {
+                if b.is_null(i) {
+                    return Err(self.value_error(self.row, "bogie", "null"));
+                }
+                if b.value(i) != want {
+                    continue;
+                }
+            }
+            let mut v = [0.0; 5];
+            for (k, col) in self.batch.iter().enumerate() {
+                if col.is_null(i) {
+                    return Err(self.value_error(self.row, &self.columns[k], "null"));
+                }
+                let x = col.value(i);
+                if !x.is_finite() {
+                    return Err(self.value_error(
+                        self.row,
+                        &self.columns[k],
+                        format!("{x} is not finite"),
+                    ));
+                }
+                v[k] = x;
+            }
+            return Ok(Some(RowSample {
+                row: self.row,
+                time_s: v[0],
+                frame: Frame {
+                    speed_mps: v[1],
+                    bounce_mps2: v[2],
+                    pitch_radps2: v[3],
+                    roll_radps2: v[4],
+                },
+            }));
+        }
+    }
+}
+
+/// Writes `batch` to `path`: Parquet for a `.parquet` name, else CSV with
+/// a header.
+pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), FleetError> {
+    let io = |source| FleetError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = File::create(path).map_err(io)?;
+    if path.extension().is_some_and(|e| e == "parquet") {
+        let mut w =
+            ArrowWriter::try_new(file, batch.schema(), None).map_err(|e| parquet_err(path, e))?;
+        w.write(batch).map_err(|e| parquet_err(path, e))?;
+        w.close().map_err(|e| parquet_err(path, e))?;
+    } else {
+        let mut w = datafusion::arrow::csv::WriterBuilder::new()
+            .with_header(true)
+            .build(std::io::BufWriter::new(file));
+        w.write(batch).map_err(|e| parquet_err(path, e))?;
+    }
+    Ok(())
+}
+
+/// One bogie's samples for [`long_batch`]: times and frames.
+#[derive(Debug, Clone, Copy)]
+pub struct BogieRecord<'a> {
+    /// Bogie.
+    pub bogie: Bogie,
+    /// Sample times, s.
+    pub time_s: &'a [f64],
+    /// Frames, as long as the times.
+    pub frames: &'a [Frame],
+}
+
+/// A long-form recording of one vehicle as a batch (both bogies' rows, the
+/// first bogie's first).
+pub fn long_batch(vehicle_id: &str, bogies: &[BogieRecord<'_>]) -> Result<RecordBatch, FleetError> {
+    let n: usize = bogies.iter().map(|b| b.frames.len()).sum();
+    let mut bogie = Vec::with_capacity(n);
+    let mut cols: [Vec<f64>; 5] = std::array::from_fn(|_| Vec::with_capacity(n));
+    for b in bogies {
+        for (t, f) in b.time_s.iter().zip(b.frames) {
+            bogie.push(b.bogie.number() as i64);
+            for (c, x) in cols.iter_mut().zip([
+                *t,
+                f.speed_mps,
+                f.bounce_mps2,
+                f.pitch_radps2,
+                f.roll_radps2,
+            ]) {
+                c.push(x);
+            }
+        }
+    }
+    let mut arrays: Vec<ArrayRef> = vec![
+        Arc::new(StringArray::from(vec![vehicle_id; bogie.len()])),
+        Arc::new(Int64Array::from(bogie)),
+    ];
+    arrays.extend(
+        cols.into_iter()
+            .map(|c| Arc::new(Float64Array::from(c)) as ArrayRef),
+    );
+    let fields: Vec<Field> = LONG_COLUMNS
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let t = match i {
+                0 => DataType::Utf8,
+                1 => DataType::Int64,
+                _ => DataType::Float64,
+            };
+            Field::new(*name, t, false)
+        })
+        .collect();
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|e| FleetError::Engine(e.to_string()))
+}

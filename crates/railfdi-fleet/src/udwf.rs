@@ -1,0 +1,423 @@
+//! `railfdi_events`, the detector and its decision as a DataFusion
+//! user-defined window function.
+//!
+//! ```sql
+//! railfdi_events(vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll)
+//!     OVER (PARTITION BY vehicle_id, bogie ORDER BY time_s)
+//! ```
+//!
+//! The engine sorts each (vehicle, bogie) partition by time and hands it
+//! to one evaluator, which looks up that bogie's calibration and runs a
+//! [`Pipeline`] over the rows in order. The value at a row is the list of
+//! events the row caused (NULL for none); the partition's last row also
+//! carries a `summary` event (samples, rows, alarms, dropouts and the
+//! isolation after the first alarm).
+
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
+
+use datafusion::arrow::array::{
+    Array, ArrayRef, AsArray, Float64Array, Int64Array, ListArray, StringArray, StructArray,
+};
+use datafusion::arrow::buffer::{NullBuffer, OffsetBuffer};
+use datafusion::arrow::compute::cast;
+use datafusion::arrow::datatypes::{DataType, Field, FieldRef, Fields};
+use datafusion::error::{DataFusionError, Result};
+use datafusion::logical_expr::function::{PartitionEvaluatorArgs, WindowUDFFieldArgs};
+use datafusion::logical_expr::{PartitionEvaluator, Signature, Volatility, WindowUDFImpl};
+use railfdi_detect::pipeline::{Event, Pipeline};
+use railfdi_detect::{DetectError, DetectorCalibration, Frame};
+use railfdi_vehicle::Bogie;
+
+use crate::error::FleetError;
+
+/// Calibrations by `(vehicle_id, bogie number)`.
+pub type Calibrations = HashMap<(String, i64), Arc<DetectorCalibration>>;
+
+/// The name of the function in SQL.
+pub const NAME: &str = "railfdi_events";
+
+/// The fields of one event, in order: `kind, time_s, statistic,
+/// threshold, speed_mps, indicator, onset_s, damper, remaining, detail`,
+/// then the summary's counts `samples, rows, alarms, dropouts, rejected,
+/// missing_frames` and times `first_alarm_s, start_s, end_s`.
+pub fn event_fields() -> Fields {
+    let f = |n: &str, t: DataType| Field::new(n, t, n != "kind");
+    Fields::from(vec![
+        f("kind", DataType::Utf8),
+        f("time_s", DataType::Float64),
+        f("statistic", DataType::Float64),
+        f("threshold", DataType::Float64),
+        f("speed_mps", DataType::Float64),
+        f("indicator", DataType::Utf8),
+        f("onset_s", DataType::Float64),
+        f("damper", DataType::Utf8),
+        f("remaining", DataType::Float64),
+        f("detail", DataType::Utf8),
+        f("samples", DataType::Int64),
+        f("rows", DataType::Int64),
+        f("alarms", DataType::Int64),
+        f("dropouts", DataType::Int64),
+        f("rejected", DataType::Int64),
+        f("missing_frames", DataType::Int64),
+        f("first_alarm_s", DataType::Float64),
+        f("start_s", DataType::Float64),
+        f("end_s", DataType::Float64),
+    ])
+}
+
+/// The type of the function's value: a list of event structs.
+pub fn events_type() -> DataType {
+    DataType::List(Arc::new(Field::new(
+        "item",
+        DataType::Struct(event_fields()),
+        true,
+    )))
+}
+
+/// The window function, holding the fleet's calibrations.
+#[derive(Debug)]
+pub struct EventsFunction {
+    signature: Signature,
+    calibrations: Arc<Calibrations>,
+}
+
+impl EventsFunction {
+    /// The function with these calibrations.
+    pub fn new(calibrations: Arc<Calibrations>) -> Self {
+        Self {
+            signature: Signature::any(7, Volatility::Immutable),
+            calibrations,
+        }
+    }
+}
+
+impl PartialEq for EventsFunction {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.calibrations, &other.calibrations)
+    }
+}
+
+impl Eq for EventsFunction {}
+
+impl Hash for EventsFunction {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        NAME.hash(state);
+        (Arc::as_ptr(&self.calibrations) as usize).hash(state);
+    }
+}
+
+impl WindowUDFImpl for EventsFunction {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn signature(&self) -> &Signature {
+        &self.signature
+    }
+
+    fn partition_evaluator(
+        &self,
+        _args: PartitionEvaluatorArgs,
+    ) -> Result<Box<dyn PartitionEvaluator>> {
+        Ok(Box::new(EventsEvaluator {
+            calibrations: self.calibrations.clone(),
+        }))
+    }
+
+    fn field(&self, field_args: WindowUDFFieldArgs) -> Result<FieldRef> {
+        Ok(Arc::new(Field::new(field_args.name(), events_type(), true)))
+    }
+}
+
+/// One partition's evaluator.
+#[derive(Debug)]
+struct EventsEvaluator {
+    calibrations: Arc<Calibrations>,
+}
+
+fn exec(e: FleetError) -> DataFusionError {
+    DataFusionError::Execution(e.to_string())
+}
+
+/// Columns of the events being built.
+#[derive(Debug, Default)]
+struct Columns {
+    kind: Vec<&'static str>,
+    time_s: Vec<Option<f64>>,
+    statistic: Vec<Option<f64>>,
+    threshold: Vec<Option<f64>>,
+    speed_mps: Vec<Option<f64>>,
+    indicator: Vec<Option<String>>,
+    onset_s: Vec<Option<f64>>,
+    damper: Vec<Option<String>>,
+    remaining: Vec<Option<f64>>,
+    detail: Vec<Option<String>>,
+    counts: [Vec<Option<i64>>; 6],
+    times: [Vec<Option<f64>>; 3],
+}
+
+impl Columns {
+    /// Appends a row of nulls of kind `kind` at `time_s`; returns its index.
+    fn open(&mut self, kind: &'static str, time_s: f64) -> usize {
+        self.kind.push(kind);
+        self.time_s.push(Some(time_s));
+        for v in [
+            &mut self.statistic,
+            &mut self.threshold,
+            &mut self.speed_mps,
+            &mut self.onset_s,
+            &mut self.remaining,
+        ] {
+            v.push(None);
+        }
+        self.indicator.push(None);
+        self.damper.push(None);
+        self.detail.push(None);
+        self.counts.iter_mut().for_each(|c| c.push(None));
+        self.times.iter_mut().for_each(|c| c.push(None));
+        self.kind.len() - 1
+    }
+
+    fn push(&mut self, e: &Event, time_s: f64) {
+        let i = self.open(e.kind(), time_s);
+        match e {
+            Event::Dropout { gap } => {
+                self.time_s[i] = Some(gap.to_s);
+                self.detail[i] = Some(format!(
+                    "no samples from {} s to {} s ({} frames missing)",
+                    gap.from_s, gap.to_s, gap.missing
+                ));
+            }
+            Event::Rejected { error } => self.detail[i] = Some(error.to_string()),
+            Event::Alarm(a) => {
+                self.time_s[i] = Some(a.time_s);
+                self.statistic[i] = Some(a.statistic);
+                self.threshold[i] = Some(a.threshold);
+                self.speed_mps[i] = Some(a.speed_mps);
+                self.indicator[i] = a.indicator.clone();
+                self.onset_s[i] = a.onset_s;
+                if let Some((corner, remaining)) = a.fault {
+                    self.damper[i] = Some(corner.to_string());
+                    self.remaining[i] = Some(remaining);
+                }
+            }
+            Event::Cleared { time_s, statistic } => {
+                self.time_s[i] = Some(*time_s);
+                self.statistic[i] = Some(*statistic);
+            }
+            Event::SpeedOutOfRange { time_s, speed_mps }
+            | Event::SpeedInRange { time_s, speed_mps } => {
+                self.time_s[i] = Some(*time_s);
+                self.speed_mps[i] = Some(*speed_mps);
+            }
+        }
+    }
+
+    fn summary(&mut self, run: &Pipeline, time_s: f64, glr_fault: Option<(String, f64)>) {
+        let s = run.summary();
+        let i = self.open("summary", time_s);
+        let counts = [
+            s.samples as i64,
+            s.rows as i64,
+            s.alarms as i64,
+            s.dropouts as i64,
+            s.rejected as i64,
+            s.missing_frames as i64,
+        ];
+        for (c, v) in self.counts.iter_mut().zip(counts) {
+            c[i] = Some(v);
+        }
+        self.times[0][i] = s.first_alarm_s;
+        self.times[1][i] = s.span_s.map(|(a, _)| a);
+        self.times[2][i] = s.span_s.map(|(_, b)| b);
+        // the damper: isolation by the signatures after the first alarm,
+        // else the GLR's naming at it
+        if let Some(iso) = s.isolation {
+            self.damper[i] = Some(iso.isolation.corner.to_string());
+            self.remaining[i] = Some(iso.isolation.remaining);
+            self.detail[i] = Some(format!(
+                "isolated from {} rows after {:.1} s",
+                iso.rows, iso.from_s
+            ));
+        } else if let Some((corner, remaining)) = glr_fault {
+            self.damper[i] = Some(corner);
+            self.remaining[i] = Some(remaining);
+            self.detail[i] = Some("named by the GLR at the first alarm".into());
+        }
+    }
+
+    fn into_struct(self) -> Result<StructArray> {
+        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
+        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
+        let [c0, c1, c2, c3, c4, c5] = self.counts;
+        let [t0, t1, t2] = self.times;
+        let arrays: Vec<ArrayRef> = vec![
+            Arc::new(StringArray::from(self.kind)),
+            f64s(self.time_s),
+            f64s(self.statistic),
+            f64s(self.threshold),
+            f64s(self.speed_mps),
+            strs(self.indicator),
+            f64s(self.onset_s),
+            strs(self.damper),
+            f64s(self.remaining),
+            strs(self.detail),
+            Arc::new(Int64Array::from(c0)),
+            Arc::new(Int64Array::from(c1)),
+            Arc::new(Int64Array::from(c2)),
+            Arc::new(Int64Array::from(c3)),
+            Arc::new(Int64Array::from(c4)),
+            Arc::new(Int64Array::from(c5)),
+            f64s(t0),
+            f64s(t1),
+            f64s(t2),
+        ];
+        Ok(StructArray::try_new(event_fields(), arrays, None)?)
+    }
+}
+
+fn float_column(values: &[ArrayRef], k: usize) -> Result<Float64Array> {
+    Ok(cast(&values[k], &DataType::Float64)?.as_primitive().clone())
+}
+
+impl PartitionEvaluator for EventsEvaluator {
+    fn evaluate_all(&mut self, values: &[ArrayRef], num_rows: usize) -> Result<ArrayRef> {
+        if values.len() != 7 {
+            return Err(DataFusionError::Plan(format!(
+                "{NAME} takes 7 arguments (vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll), got {}",
+                values.len()
+            )));
+        }
+        let mut offsets = vec![0i32];
+        let mut valid = Vec::with_capacity(num_rows);
+        let mut columns = Columns::default();
+        if num_rows == 0 {
+            let list = ListArray::try_new(
+                Arc::new(Field::new("item", DataType::Struct(event_fields()), true)),
+                OffsetBuffer::new(offsets.into()),
+                Arc::new(columns.into_struct()?),
+                None,
+            )?;
+            return Ok(Arc::new(list));
+        }
+        let vehicles = cast(&values[0], &DataType::Utf8)?;
+        let vehicles: &StringArray = vehicles.as_string();
+        let bogies = cast(&values[1], &DataType::Int64)?;
+        let bogies: &Int64Array = bogies.as_primitive();
+        if vehicles.is_null(0) || bogies.is_null(0) {
+            return Err(DataFusionError::Execution(
+                "a recording row without vehicle_id or bogie".into(),
+            ));
+        }
+        let vehicle_id = vehicles.value(0).to_string();
+        let bogie = bogies.value(0);
+        let calibration = self
+            .calibrations
+            .get(&(vehicle_id.clone(), bogie))
+            .ok_or_else(|| {
+                let mut known: Vec<String> = self
+                    .calibrations
+                    .keys()
+                    .take(6)
+                    .map(|(v, b)| format!("`{v}` {b}"))
+                    .collect();
+                known.sort();
+                if self.calibrations.len() > 6 {
+                    known.push(format!("… {} in all", self.calibrations.len()));
+                }
+                exec(FleetError::MissingCalibration {
+                    vehicle_id: vehicle_id.clone(),
+                    bogie,
+                    known: if known.is_empty() {
+                        "none".into()
+                    } else {
+                        known.join(", ")
+                    },
+                })
+            })?;
+        if Bogie::from_number(bogie) != Some(calibration.bogie()) {
+            return Err(exec(FleetError::Calibration {
+                vehicle_id,
+                bogie,
+                reason: format!("its calibration is for the {} bogie", calibration.bogie()),
+            }));
+        }
+        let detect_err = |time_s: f64, source: DetectError| {
+            exec(FleetError::Detect {
+                vehicle_id: vehicle_id.clone(),
+                bogie,
+                time_s,
+                source,
+            })
+        };
+        let mut run = Pipeline::new(calibration).map_err(|e| detect_err(f64::NAN, e))?;
+        let cols: Vec<Float64Array> = (2..7)
+            .map(|k| float_column(values, k))
+            .collect::<Result<_>>()?;
+        let mut events = Vec::new();
+        let mut glr_fault = None;
+        let mut rejecting = false;
+        for r in 0..num_rows {
+            let mut v = [f64::NAN; 5];
+            for (k, c) in cols.iter().enumerate() {
+                if !c.is_null(r) {
+                    v[k] = c.value(r);
+                }
+            }
+            if !v[0].is_finite() {
+                return Err(DataFusionError::Execution(format!(
+                    "vehicle `{vehicle_id}` bogie {bogie}: a row with {} time_s (after {} rows)",
+                    if cols[0].is_null(r) {
+                        "a null"
+                    } else {
+                        "a non-finite"
+                    },
+                    r
+                )));
+            }
+            let frame = Frame {
+                speed_mps: v[1],
+                bounce_mps2: v[2],
+                pitch_radps2: v[3],
+                roll_radps2: v[4],
+            };
+            events.clear();
+            run.push(v[0], &frame, &mut events)
+                .map_err(|e| detect_err(v[0], e))?;
+            let before = columns.kind.len();
+            let mut rejected_now = false;
+            for e in &events {
+                match e {
+                    // one event per stretch of rejected samples; all counted
+                    Event::Rejected { .. } => {
+                        rejected_now = true;
+                        if rejecting {
+                            continue;
+                        }
+                    }
+                    Event::Alarm(a) if glr_fault.is_none() => {
+                        glr_fault = a.fault.map(|(c, rem)| (c.to_string(), rem));
+                    }
+                    _ => {}
+                }
+                columns.push(e, v[0]);
+            }
+            rejecting = rejected_now;
+            if r + 1 == num_rows {
+                columns.summary(&run, v[0], glr_fault.clone());
+            }
+            let added = columns.kind.len() - before;
+            valid.push(added > 0);
+            offsets.push(columns.kind.len() as i32);
+        }
+        let list = ListArray::try_new(
+            Arc::new(Field::new("item", DataType::Struct(event_fields()), true)),
+            OffsetBuffer::new(offsets.into()),
+            Arc::new(columns.into_struct()?),
+            Some(NullBuffer::from(valid)),
+        )?;
+        Ok(Arc::new(list))
+    }
+}
