@@ -7,6 +7,8 @@ use railfdi_detect::{
     DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
+use railfdi_fleet::parquet_io::{write_table, NumberTableWriter};
+use railfdi_fleet::{EventRecorder, FleetReport};
 use railfdi_vehicle::Bogie;
 
 use crate::recording;
@@ -35,6 +37,23 @@ pub(crate) struct Args {
     /// Write the indicators over time as an SVG chart.
     #[arg(long)]
     svg: Option<PathBuf>,
+    /// Write the events (alarms, clearances, dropouts, rejected stretches,
+    /// speed-range changes) as a table: Parquet for a `.parquet` name,
+    /// else CSV; the columns of `railfdi fleet --events`.
+    #[arg(long)]
+    events: Option<PathBuf>,
+    /// Write the record's summary row (the columns of `railfdi fleet
+    /// --summary`).
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Write every indicator row (time_s, speed_mps, then the indicators),
+    /// streamed: Parquet for a `.parquet` name, else CSV.
+    #[arg(long)]
+    indicators: Option<PathBuf>,
+    /// The vehicle_id in the tables (default: the long-form file's, else
+    /// the file's name without extension).
+    #[arg(long)]
+    vehicle_id: Option<String>,
 }
 
 /// Reads and checks a calibration file against the detector it names.
@@ -97,6 +116,25 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         spec.config.window_s
     );
     let mut chart = args.svg.as_ref().map(|_| Decimated::new(CHART_POINTS));
+    let mut indicators = args
+        .indicators
+        .as_deref()
+        .map(|path| {
+            let mut names = vec!["time_s".to_string(), "speed_mps".to_string()];
+            names.extend_from_slice(run.indicator_names());
+            NumberTableWriter::create(path, &names)
+        })
+        .transpose()?;
+    let mut line = Vec::new();
+    let vehicle_id = args.vehicle_id.clone().unwrap_or_else(|| {
+        samples.vehicle_id().unwrap_or_else(|| {
+            args.input
+                .file_stem()
+                .map_or("-".into(), |s| s.to_string_lossy().into_owned())
+        })
+    });
+    let mut recorder = EventRecorder::new(&vehicle_id, i64::from(bogie.number()));
+    let mut table = Vec::new();
     let mut alarm_times = Vec::new();
     let mut events = Vec::new();
     while let Some(s) = samples.next_sample()? {
@@ -113,12 +151,38 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             }
             print_event(&run, e, s.line);
         }
-        if let (true, Some(c)) = (row, &mut chart) {
+        if args.events.is_some() {
+            recorder.record(&events, s.time_s, |e| table.push(e));
+        }
+        if row {
             let (t, v) = run.last_row();
-            c.push(t, v);
+            if let Some(c) = &mut chart {
+                c.push(t, v);
+            }
+            if let Some(w) = &mut indicators {
+                line.clear();
+                line.extend_from_slice(&[t, s.frame.speed_mps]);
+                line.extend_from_slice(v);
+                w.push(&line)?;
+            }
         }
     }
+    if let Some(w) = indicators {
+        w.finish()?;
+    }
     let summary = run.summary();
+    let tables = FleetReport {
+        events: table,
+        summaries: vec![recorder.summary(&summary)],
+    };
+    if let Some(path) = &args.events {
+        write_table(path, &tables.events_batch()?)?;
+        println!("events written to {}", path.display());
+    }
+    if let Some(path) = &args.summary {
+        write_table(path, &tables.summary_batch()?)?;
+        println!("summary written to {}", path.display());
+    }
     let (start, end) = summary.span_s.unwrap_or((0.0, 0.0));
     println!(
         "read {} rows from {} ({:.1} s at {:.0} Hz, {bogie} bogie); {} indicator rows; {} gap frames; {} dropouts ({} frames missing)",

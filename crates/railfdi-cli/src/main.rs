@@ -5,6 +5,7 @@
 //! * `railfdi simulate --config scenario.toml --out run.csv`: a scenario to a recording.
 //! * `railfdi calibrate --input healthy.csv --out calibration.toml`: thresholds and fault signatures.
 //! * `railfdi detect --input run.csv --calibration calibration.toml`: alarms and isolation.
+//! * `railfdi fleet --recordings DIR --calibrations table.csv`: a fleet's Parquet archive on DataFusion.
 
 use std::process::ExitCode;
 
@@ -14,6 +15,7 @@ mod calibrate_cmd;
 mod compare_cmd;
 mod csv_columns;
 mod detect_cmd;
+mod fleet_cmd;
 #[cfg(test)]
 mod fuzz;
 mod profile_file;
@@ -47,6 +49,8 @@ enum Command {
     Calibrate(calibrate_cmd::Args),
     /// Run a detector on a recording: alarms and isolation.
     Detect(detect_cmd::Args),
+    /// Run every vehicle of a fleet's Parquet archive on DataFusion.
+    Fleet(fleet_cmd::Args),
 }
 
 /// Restores the default action of SIGPIPE, so that `railfdi detect … |
@@ -75,6 +79,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate_cmd::run(a),
         Command::Calibrate(a) => calibrate_cmd::run(a),
         Command::Detect(a) => detect_cmd::run(a),
+        Command::Fleet(a) => fleet_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

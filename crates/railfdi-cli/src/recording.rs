@@ -18,6 +18,8 @@ use railfdi_detect::timeline::{Gap, Placed, Timeline};
 use railfdi_detect::Frame;
 use railfdi_vehicle::Bogie;
 
+use railfdi_fleet::parquet_io::ParquetSamples;
+
 use crate::csv_columns::ColumnReader;
 
 /// Rows read ahead to infer the sample rate when no calibration gives it.
@@ -39,17 +41,69 @@ pub(crate) struct Sample {
 /// [`Pipeline`](railfdi_detect::pipeline::Pipeline) that holds one).
 #[derive(Debug)]
 pub(crate) struct Samples<R: Read> {
-    rows: ColumnReader<R, 5>,
+    rows: Rows<R>,
     /// Rows read ahead for the rate, not yet given out.
     ahead: std::collections::VecDeque<(u64, [f64; 5])>,
     sample_rate_hz: f64,
     inferred_rate_hz: f64,
 }
 
-/// Opens a recording for reading: a file, or standard input for `-`.
+/// Where rows come from: CSV (any reader) or a Parquet file.
+#[derive(Debug)]
+enum Rows<R: Read> {
+    Csv(Box<ColumnReader<R, 5>>),
+    Parquet(Box<ParquetSamples>, String),
+}
+
+impl<R: Read> Rows<R> {
+    fn next_row(&mut self) -> Result<Option<(u64, [f64; 5])>, String> {
+        match self {
+            Rows::Csv(r) => r.next_row(),
+            Rows::Parquet(r, _) => Ok(r.next_sample().map_err(|e| e.to_string())?.map(|s| {
+                let f = s.frame;
+                (
+                    s.row,
+                    [
+                        s.time_s,
+                        f.speed_mps,
+                        f.bounce_mps2,
+                        f.pitch_radps2,
+                        f.roll_radps2,
+                    ],
+                )
+            })),
+        }
+    }
+
+    fn name(&self) -> &str {
+        match self {
+            Rows::Csv(r) => r.name(),
+            Rows::Parquet(_, name) => name,
+        }
+    }
+
+    /// Where row `at` of the time column is, for messages.
+    fn time_position(&self, at: u64) -> String {
+        match self {
+            Rows::Csv(r) => {
+                let (w, c) = r.column(0);
+                format!("line {at}, column {c} (`{w}`)")
+            }
+            Rows::Parquet(..) => format!("row {at}, column `time_s`"),
+        }
+    }
+}
+
+/// Opens a recording for reading: a CSV file, a Parquet file (`.parquet`:
+/// wide or long form, see `railfdi_fleet::parquet_io`), or CSV on standard
+/// input for `-`.
 pub(crate) fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, String> {
     if path.as_os_str() == "-" {
         return Samples::new(Box::new(std::io::stdin().lock()), "standard input", bogie);
+    }
+    if path.extension().is_some_and(|e| e == "parquet") {
+        let rows = ParquetSamples::open(path, bogie).map_err(|e| e.to_string())?;
+        return Samples::from_rows(Rows::Parquet(Box::new(rows), path.display().to_string()));
     }
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
@@ -71,7 +125,11 @@ impl<R: Read> Samples<R> {
             format!("pitch{suffix}"),
             format!("roll{suffix}"),
         ];
-        let mut rows = ColumnReader::new(input, name, wanted)?;
+        Self::from_rows(Rows::Csv(Box::new(ColumnReader::new(input, name, wanted)?)))
+    }
+
+    fn from_rows(mut rows: Rows<R>) -> Result<Self, String> {
+        let name = rows.name().to_string();
         let mut ahead = std::collections::VecDeque::with_capacity(RATE_PREFIX_ROWS);
         while ahead.len() < RATE_PREFIX_ROWS {
             match rows.next_row()? {
@@ -94,12 +152,11 @@ impl<R: Read> Samples<R> {
                 .zip(&ahead)
                 .find(|((_, v), (_, before))| v[0] <= before[0])
             {
-                let (w, c) = rows.column(0);
                 let e = railfdi_detect::timeline::TimelineError::NotIncreasing {
                     time_s: v[0],
                     previous_s: before[0],
                 };
-                return format!("{name}: line {line}, column {c} (`{w}`): {e}");
+                return format!("{name}: {}: {e}", rows.time_position(*line));
             }
             format!(
                 "{name}: the time column's first {} rows run from {} s to {} s; cannot infer a sample rate",
@@ -114,6 +171,14 @@ impl<R: Read> Samples<R> {
             sample_rate_hz: inferred_rate_hz,
             inferred_rate_hz,
         })
+    }
+
+    /// The vehicle of a long-form Parquet recording (once read).
+    pub(crate) fn vehicle_id(&self) -> Option<String> {
+        match &self.rows {
+            Rows::Parquet(r, _) => r.vehicle_id().map(str::to_string),
+            Rows::Csv(_) => None,
+        }
     }
 
     /// The name the input goes by.
@@ -142,8 +207,11 @@ impl<R: Read> Samples<R> {
 
     /// The error of a timestamp refused on `line`, named by line and column.
     pub(crate) fn time_error(&self, line: u64, e: impl std::fmt::Display) -> String {
-        let (w, c) = self.rows.column(0);
-        format!("{}: line {line}, column {c} (`{w}`): {e}", self.rows.name())
+        format!(
+            "{}: {}: {e}",
+            self.rows.name(),
+            self.rows.time_position(line)
+        )
     }
 
     /// The next sample; `None` at the end of the recording.

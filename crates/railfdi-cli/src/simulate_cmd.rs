@@ -3,6 +3,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord};
+use railfdi_vehicle::Bogie;
+
 use crate::scenario::ScenarioFile;
 
 /// Options of `simulate`.
@@ -11,9 +14,14 @@ pub(crate) struct Args {
     /// Scenario file (TOML); see `examples/scenario.toml`.
     #[arg(long)]
     config: PathBuf,
-    /// Output CSV: time_s,speed_mps,bounce,pitch,roll,bounce2,pitch2,roll2.
+    /// Output: CSV (time_s,speed_mps,bounce,pitch,roll,bounce2,pitch2,roll2),
+    /// or for a `.parquet` name the long form a fleet archive keeps
+    /// (vehicle_id,bogie,time_s,speed_mps,bounce,pitch,roll; both bogies).
     #[arg(long)]
     out: PathBuf,
+    /// The vehicle_id of a Parquet output.
+    #[arg(long, default_value = "sim")]
+    vehicle_id: String,
     /// Vehicle parameter file (TOML, see `examples/vehicle.toml`); the
     /// thesis vehicle without it.
     #[arg(long)]
@@ -35,6 +43,34 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         scenario.params = crate::vehicle_file::load(path)?.into_inner();
     }
     let [lead, trail] = scenario.simulate()?;
+    if args.out.extension().is_some_and(|e| e == "parquet") {
+        let times: Vec<f64> = (0..lead.len())
+            .map(|k| k as f64 / scenario.sample_rate_hz)
+            .collect();
+        let batch = long_batch(
+            &args.vehicle_id,
+            &[
+                BogieRecord {
+                    bogie: Bogie::Leading,
+                    time_s: &times,
+                    frames: &lead,
+                },
+                BogieRecord {
+                    bogie: Bogie::Trailing,
+                    time_s: &times,
+                    frames: &trail,
+                },
+            ],
+        )?;
+        write_table(&args.out, &batch)?;
+        println!(
+            "{} rows of each bogie of vehicle `{}` written to {}",
+            lead.len(),
+            args.vehicle_id,
+            args.out.display()
+        );
+        return Ok(());
+    }
     let out =
         std::fs::File::create(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let mut w = std::io::BufWriter::new(out);

@@ -1222,3 +1222,137 @@ fn a_dropout_and_timestamp_jitter_change_no_event_outside_the_gap() {
     }
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
+    let d = dir("fleet");
+    let healthy = d.join("healthy.toml");
+    std::fs::write(&healthy, "duration_s = 300.0\nseed = 42\n").expect("written");
+    let healthy_csv = d.join("healthy.csv");
+    assert!(railfdi(&[
+        "simulate",
+        "--config",
+        p(&healthy),
+        "--out",
+        p(&healthy_csv)
+    ])
+    .status
+    .success());
+    for bogie in ["1", "2"] {
+        let cal = d.join(format!("cal{bogie}.toml"));
+        let o = railfdi(&[
+            "calibrate",
+            "--input",
+            p(&healthy_csv),
+            "--out",
+            p(&cal),
+            "--bogie",
+            bogie,
+            "--rule",
+            "hotelling",
+            "--signatures",
+            "none",
+        ]);
+        assert!(o.status.success(), "{:?}", text(&o));
+    }
+    let recordings = d.join("archive");
+    std::fs::create_dir_all(&recordings).expect("dir");
+    let mut table = String::from("vehicle_id,bogie,calibration\n");
+    let vehicles = [
+        ("V1", "seed = 11\n"),
+        (
+            "V2",
+            "seed = 12\n[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.5\nonset_s = 20.0\n",
+        ),
+        (
+            "V3",
+            "seed = 13\n[[faults]]\nbogie = \"trailing\"\ncorner = \"RR\"\nremaining = 0.25\nonset_s = 10.0\n",
+        ),
+    ];
+    for (id, body) in vehicles {
+        let t = d.join(format!("{id}.toml"));
+        std::fs::write(&t, format!("duration_s = 60.0\n{body}")).expect("written");
+        let out = recordings.join(format!("{id}.parquet"));
+        let o = railfdi(&[
+            "simulate",
+            "--config",
+            p(&t),
+            "--out",
+            p(&out),
+            "--vehicle-id",
+            id,
+        ]);
+        assert!(o.status.success(), "{:?}", text(&o));
+        table.push_str(&format!("{id},1,cal1.toml\n{id},2,cal2.toml\n"));
+    }
+    let calibrations = d.join("calibrations.csv");
+    std::fs::write(&calibrations, &table).expect("written");
+    let (events, summary) = (d.join("events.csv"), d.join("summary.csv"));
+    let o = railfdi(&[
+        "fleet",
+        "--recordings",
+        p(&recordings),
+        "--calibrations",
+        p(&calibrations),
+        "--events",
+        p(&events),
+        "--summary",
+        p(&summary),
+        "--jobs",
+        "2",
+    ]);
+    let (out, err) = text(&o);
+    println!("{out}{err}");
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("6 bogies"), "{out}");
+    let fleet_events = std::fs::read_to_string(&events).expect("written");
+    let summary = std::fs::read_to_string(&summary).expect("written");
+    // the same rows as `detect` writes for each file and bogie alone
+    for (id, _) in vehicles {
+        for bogie in ["1", "2"] {
+            let mine = d.join(format!("{id}-{bogie}.csv"));
+            let o = railfdi(&[
+                "detect",
+                "--input",
+                p(&recordings.join(format!("{id}.parquet"))),
+                "--calibration",
+                p(&d.join(format!("cal{bogie}.toml"))),
+                "--events",
+                p(&mine),
+            ]);
+            assert!(o.status.success(), "{:?}", text(&o));
+            let alone = std::fs::read_to_string(&mine).expect("written");
+            let prefix = format!("{id},{bogie},");
+            let fleet_rows: Vec<&str> = fleet_events
+                .lines()
+                .filter(|l| l.starts_with(&prefix))
+                .collect();
+            let alone_rows: Vec<&str> = alone.lines().skip(1).collect();
+            assert_eq!(fleet_rows, alone_rows, "{id} bogie {bogie}");
+        }
+    }
+    let alarmed: Vec<&str> = summary
+        .lines()
+        .filter(|l| l.contains("change the") || l.contains("inspect"))
+        .collect();
+    assert_eq!(alarmed.len(), 2, "{summary}");
+    assert!(
+        alarmed[0].starts_with("V2,1,") && alarmed[1].starts_with("V3,2,"),
+        "{summary}"
+    );
+    // a vehicle without a calibration is named, and nothing is written
+    std::fs::write(&calibrations, table.replace("V3,2,cal2.toml\n", "")).expect("written");
+    let o = railfdi(&[
+        "fleet",
+        "--recordings",
+        p(&recordings),
+        "--calibrations",
+        p(&calibrations),
+    ]);
+    refused(
+        &o,
+        1,
+        "vehicle `V3` bogie 2: no calibration in the calibrations table",
+    );
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

@@ -13,6 +13,9 @@ use datafusion::arrow::datatypes::{DataType, Field, Schema};
 use datafusion::logical_expr::WindowUDF;
 use datafusion::prelude::{ParquetReadOptions, SessionConfig, SessionContext};
 
+use railfdi_detect::pipeline::{Event, Summary};
+use railfdi_vehicle::Corner;
+
 use crate::error::FleetError;
 use crate::parquet_io::{check_long_schema, file_schema};
 use crate::udwf::{Calibrations, EventsFunction, NAME};
@@ -162,7 +165,166 @@ pub struct BogieSummary {
     pub detail: Option<String>,
 }
 
+impl FleetEvent {
+    /// The record of a pipeline event of `vehicle_id`'s `bogie`, raised by
+    /// the sample at `sample_time_s`.
+    pub fn new(vehicle_id: &str, bogie: i64, e: &Event, sample_time_s: f64) -> Self {
+        let mut r = FleetEvent {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            kind: e.kind().to_string(),
+            time_s: sample_time_s,
+            statistic: None,
+            threshold: None,
+            speed_mps: None,
+            indicator: None,
+            onset_s: None,
+            damper: None,
+            remaining: None,
+            detail: None,
+        };
+        match e {
+            Event::Dropout { gap } => {
+                r.time_s = gap.to_s;
+                r.detail = Some(format!(
+                    "no samples from {} s to {} s ({} frames missing)",
+                    gap.from_s, gap.to_s, gap.missing
+                ));
+            }
+            Event::Rejected { error } => r.detail = Some(error.to_string()),
+            Event::Alarm(a) => {
+                r.time_s = a.time_s;
+                r.statistic = Some(a.statistic);
+                r.threshold = Some(a.threshold);
+                r.speed_mps = Some(a.speed_mps);
+                r.indicator = a.indicator.clone();
+                r.onset_s = a.onset_s;
+                if let Some((corner, remaining)) = a.fault {
+                    r.damper = Some(corner.to_string());
+                    r.remaining = Some(remaining);
+                }
+            }
+            Event::Cleared { time_s, statistic } => {
+                r.time_s = *time_s;
+                r.statistic = Some(*statistic);
+            }
+            Event::SpeedOutOfRange { time_s, speed_mps }
+            | Event::SpeedInRange { time_s, speed_mps } => {
+                r.time_s = *time_s;
+                r.speed_mps = Some(*speed_mps);
+            }
+        }
+        r
+    }
+}
+
+/// Turns a bogie's pipeline events into table records, as both the fleet
+/// job and `railfdi detect --events` write them: one `rejected` record per
+/// stretch of rejected samples (all are counted in the summary), and the
+/// GLR's naming at the first alarm kept for the summary.
+#[derive(Debug, Clone)]
+pub struct EventRecorder {
+    vehicle_id: String,
+    bogie: i64,
+    rejecting: bool,
+    first_alarm_fault: Option<Option<(Corner, f64)>>,
+}
+
+impl EventRecorder {
+    /// A recorder for `vehicle_id`'s `bogie` (1 or 2).
+    pub fn new(vehicle_id: &str, bogie: i64) -> Self {
+        Self {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            rejecting: false,
+            first_alarm_fault: None,
+        }
+    }
+
+    /// Records the events one sample (at `sample_time_s`) raised.
+    pub fn record(
+        &mut self,
+        events: &[Event],
+        sample_time_s: f64,
+        mut out: impl FnMut(FleetEvent),
+    ) {
+        let mut rejected = false;
+        for e in events {
+            match e {
+                Event::Rejected { .. } => {
+                    rejected = true;
+                    if self.rejecting {
+                        continue;
+                    }
+                }
+                Event::Alarm(a) if self.first_alarm_fault.is_none() => {
+                    self.first_alarm_fault = Some(a.fault);
+                }
+                _ => {}
+            }
+            out(FleetEvent::new(
+                &self.vehicle_id,
+                self.bogie,
+                e,
+                sample_time_s,
+            ));
+        }
+        self.rejecting = rejected;
+    }
+
+    /// The bogie's summary from its pipeline's.
+    pub fn summary(&self, s: &Summary) -> BogieSummary {
+        BogieSummary::new(
+            &self.vehicle_id,
+            self.bogie,
+            s,
+            self.first_alarm_fault.flatten(),
+        )
+    }
+}
+
 impl BogieSummary {
+    /// The summary of `vehicle_id`'s `bogie` from its pipeline's summary;
+    /// the damper is the isolation after the first alarm, else
+    /// `glr_fault`, the GLR's naming at the first alarm.
+    pub fn new(
+        vehicle_id: &str,
+        bogie: i64,
+        s: &Summary,
+        glr_fault: Option<(Corner, f64)>,
+    ) -> Self {
+        let (damper, remaining, detail) = match (s.isolation, glr_fault) {
+            (Some(iso), _) => (
+                Some(iso.isolation.corner.to_string()),
+                Some(iso.isolation.remaining),
+                Some(format!(
+                    "isolated from {} rows after {:.1} s",
+                    iso.rows, iso.from_s
+                )),
+            ),
+            (None, Some((corner, remaining))) => (
+                Some(corner.to_string()),
+                Some(remaining),
+                Some("named by the GLR at the first alarm".to_string()),
+            ),
+            (None, None) => (None, None, None),
+        };
+        BogieSummary {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            samples: s.samples as i64,
+            rows: s.rows as i64,
+            hours: s.span_s.map_or(0.0, |(a, b)| (b - a) / 3600.0),
+            alarms: s.alarms as i64,
+            first_alarm_s: s.first_alarm_s,
+            dropouts: s.dropouts as i64,
+            rejected: s.rejected as i64,
+            damper,
+            remaining,
+            detail,
+        }
+    }
+
     /// What to do: `change the <damper> damper (about N % left)`,
     /// `inspect` (an alarm without isolation) or `ok`.
     pub fn verdict(&self) -> String {
@@ -292,16 +454,12 @@ fn collect(batch: &RecordBatch, report: &mut FleetReport) -> Result<(), FleetErr
             let vehicle_id = vehicles.value(r).to_string();
             let bogie = bogies.value(r);
             if kind.value(k) == "summary" {
-                let (start, end) = (opt_f(f("start_s")?, k), opt_f(f("end_s")?, k));
                 report.summaries.push(BogieSummary {
                     vehicle_id,
                     bogie,
                     samples: opt_i(i("samples")?, k).unwrap_or(0),
                     rows: opt_i(i("rows")?, k).unwrap_or(0),
-                    hours: match (start, end) {
-                        (Some(a), Some(b)) => (b - a) / 3600.0,
-                        _ => 0.0,
-                    },
+                    hours: opt_f(f("hours")?, k).unwrap_or(0.0),
                     alarms: opt_i(i("alarms")?, k).unwrap_or(0),
                     first_alarm_s: opt_f(f("first_alarm_s")?, k),
                     dropouts: opt_i(i("dropouts")?, k).unwrap_or(0),

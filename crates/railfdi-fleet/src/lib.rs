@@ -22,5 +22,8 @@ pub mod parquet_io;
 pub mod udwf;
 
 pub use error::FleetError;
-pub use job::{find_recordings, run, BogieSummary, FleetEvent, FleetJob, FleetReport, EVENTS_SQL};
+pub use job::{
+    find_recordings, run, BogieSummary, EventRecorder, FleetEvent, FleetJob, FleetReport,
+    EVENTS_SQL,
+};
 pub use udwf::{Calibrations, EventsFunction};

@@ -423,3 +423,118 @@ pub fn long_batch(vehicle_id: &str, bogies: &[BogieRecord<'_>]) -> Result<Record
     RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
         .map_err(|e| FleetError::Engine(e.to_string()))
 }
+
+/// Writes rows of numbers to a table as they come, a batch at a time, so
+/// memory does not grow with the rows: Parquet for a `.parquet` name, else
+/// CSV with a header.
+pub struct NumberTableWriter {
+    path: PathBuf,
+    schema: SchemaRef,
+    columns: Vec<Vec<f64>>,
+    sink: Sink,
+}
+
+enum Sink {
+    Parquet(Box<ArrowWriter<File>>),
+    Csv(Box<datafusion::arrow::csv::Writer<std::io::BufWriter<File>>>),
+}
+
+impl std::fmt::Debug for NumberTableWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NumberTableWriter")
+            .field("path", &self.path)
+            .field("columns", &self.schema.fields().len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl NumberTableWriter {
+    /// Creates `path` with the columns `names` (all `Float64`).
+    pub fn create(path: &Path, names: &[String]) -> Result<Self, FleetError> {
+        let schema: SchemaRef = Arc::new(Schema::new(
+            names
+                .iter()
+                .map(|n| Field::new(n, DataType::Float64, false))
+                .collect::<Vec<_>>(),
+        ));
+        let file = File::create(path).map_err(|source| FleetError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let sink = if path.extension().is_some_and(|e| e == "parquet") {
+            Sink::Parquet(Box::new(
+                ArrowWriter::try_new(file, schema.clone(), None)
+                    .map_err(|e| parquet_err(path, e))?,
+            ))
+        } else {
+            Sink::Csv(Box::new(
+                datafusion::arrow::csv::WriterBuilder::new()
+                    .with_header(true)
+                    .build(std::io::BufWriter::new(file)),
+            ))
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            columns: vec![Vec::with_capacity(BATCH_ROWS); names.len()],
+            schema,
+            sink,
+        })
+    }
+
+    /// Appends a row (as long as the names).
+    pub fn push(&mut self, row: &[f64]) -> Result<(), FleetError> {
+        if row.len() != self.columns.len() {
+            return Err(parquet_err(
+                &self.path,
+                format!(
+                    "a row of {} values for {} columns",
+                    row.len(),
+                    self.columns.len()
+                ),
+            ));
+        }
+        for (c, x) in self.columns.iter_mut().zip(row) {
+            c.push(*x);
+        }
+        if self.columns[0].len() >= BATCH_ROWS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), FleetError> {
+        if self.columns.first().is_none_or(Vec::is_empty) {
+            return Ok(());
+        }
+        let arrays: Vec<ArrayRef> = self
+            .columns
+            .iter_mut()
+            .map(|c| Arc::new(Float64Array::from(std::mem::take(c))) as ArrayRef)
+            .collect();
+        let batch = RecordBatch::try_new(self.schema.clone(), arrays)
+            .map_err(|e| parquet_err(&self.path, e))?;
+        match &mut self.sink {
+            Sink::Parquet(w) => w.write(&batch).map_err(|e| parquet_err(&self.path, e))?,
+            Sink::Csv(w) => w.write(&batch).map_err(|e| parquet_err(&self.path, e))?,
+        }
+        Ok(())
+    }
+
+    /// Writes what is left and closes the file.
+    pub fn finish(mut self) -> Result<(), FleetError> {
+        self.flush()?;
+        match self.sink {
+            Sink::Parquet(w) => {
+                w.close().map_err(|e| parquet_err(&self.path, e))?;
+            }
+            Sink::Csv(w) => {
+                let mut inner = w.into_inner();
+                std::io::Write::flush(&mut inner).map_err(|source| FleetError::Io {
+                    path: self.path.clone(),
+                    source,
+                })?;
+            }
+        }
+        Ok(())
+    }
+}

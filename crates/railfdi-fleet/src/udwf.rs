@@ -26,11 +26,12 @@ use datafusion::arrow::datatypes::{DataType, Field, FieldRef, Fields};
 use datafusion::error::{DataFusionError, Result};
 use datafusion::logical_expr::function::{PartitionEvaluatorArgs, WindowUDFFieldArgs};
 use datafusion::logical_expr::{PartitionEvaluator, Signature, Volatility, WindowUDFImpl};
-use railfdi_detect::pipeline::{Event, Pipeline};
+use railfdi_detect::pipeline::Pipeline;
 use railfdi_detect::{DetectError, DetectorCalibration, Frame};
 use railfdi_vehicle::Bogie;
 
 use crate::error::FleetError;
+use crate::job::{BogieSummary, EventRecorder, FleetEvent};
 
 /// Calibrations by `(vehicle_id, bogie number)`.
 pub type Calibrations = HashMap<(String, i64), Arc<DetectorCalibration>>;
@@ -40,8 +41,9 @@ pub const NAME: &str = "railfdi_events";
 
 /// The fields of one event, in order: `kind, time_s, statistic,
 /// threshold, speed_mps, indicator, onset_s, damper, remaining, detail`,
-/// then the summary's counts `samples, rows, alarms, dropouts, rejected,
-/// missing_frames` and times `first_alarm_s, start_s, end_s`.
+/// then the summary's `samples, rows, alarms, dropouts, rejected,
+/// first_alarm_s, hours` (the fields of [`FleetEvent`] and
+/// [`BogieSummary`]).
 pub fn event_fields() -> Fields {
     let f = |n: &str, t: DataType| Field::new(n, t, n != "kind");
     Fields::from(vec![
@@ -60,10 +62,8 @@ pub fn event_fields() -> Fields {
         f("alarms", DataType::Int64),
         f("dropouts", DataType::Int64),
         f("rejected", DataType::Int64),
-        f("missing_frames", DataType::Int64),
         f("first_alarm_s", DataType::Float64),
-        f("start_s", DataType::Float64),
-        f("end_s", DataType::Float64),
+        f("hours", DataType::Float64),
     ])
 }
 
@@ -144,7 +144,7 @@ fn exec(e: FleetError) -> DataFusionError {
 /// Columns of the events being built.
 #[derive(Debug, Default)]
 struct Columns {
-    kind: Vec<&'static str>,
+    kind: Vec<String>,
     time_s: Vec<Option<f64>>,
     statistic: Vec<Option<f64>>,
     threshold: Vec<Option<f64>>,
@@ -154,106 +154,59 @@ struct Columns {
     damper: Vec<Option<String>>,
     remaining: Vec<Option<f64>>,
     detail: Vec<Option<String>>,
-    counts: [Vec<Option<i64>>; 6],
-    times: [Vec<Option<f64>>; 3],
+    /// samples, rows, alarms, dropouts, rejected
+    counts: [Vec<Option<i64>>; 5],
+    /// first_alarm_s, hours
+    times: [Vec<Option<f64>>; 2],
 }
 
 impl Columns {
-    /// Appends a row of nulls of kind `kind` at `time_s`; returns its index.
-    fn open(&mut self, kind: &'static str, time_s: f64) -> usize {
-        self.kind.push(kind);
+    fn len(&self) -> usize {
+        self.kind.len()
+    }
+
+    fn push(&mut self, e: FleetEvent) {
+        self.kind.push(e.kind);
+        self.time_s.push(Some(e.time_s));
+        self.statistic.push(e.statistic);
+        self.threshold.push(e.threshold);
+        self.speed_mps.push(e.speed_mps);
+        self.indicator.push(e.indicator);
+        self.onset_s.push(e.onset_s);
+        self.damper.push(e.damper);
+        self.remaining.push(e.remaining);
+        self.detail.push(e.detail);
+        self.counts.iter_mut().for_each(|c| c.push(None));
+        self.times.iter_mut().for_each(|c| c.push(None));
+    }
+
+    fn summary(&mut self, s: BogieSummary, time_s: f64) {
+        self.kind.push("summary".into());
         self.time_s.push(Some(time_s));
         for v in [
             &mut self.statistic,
             &mut self.threshold,
             &mut self.speed_mps,
             &mut self.onset_s,
-            &mut self.remaining,
         ] {
             v.push(None);
         }
         self.indicator.push(None);
-        self.damper.push(None);
-        self.detail.push(None);
-        self.counts.iter_mut().for_each(|c| c.push(None));
-        self.times.iter_mut().for_each(|c| c.push(None));
-        self.kind.len() - 1
-    }
-
-    fn push(&mut self, e: &Event, time_s: f64) {
-        let i = self.open(e.kind(), time_s);
-        match e {
-            Event::Dropout { gap } => {
-                self.time_s[i] = Some(gap.to_s);
-                self.detail[i] = Some(format!(
-                    "no samples from {} s to {} s ({} frames missing)",
-                    gap.from_s, gap.to_s, gap.missing
-                ));
-            }
-            Event::Rejected { error } => self.detail[i] = Some(error.to_string()),
-            Event::Alarm(a) => {
-                self.time_s[i] = Some(a.time_s);
-                self.statistic[i] = Some(a.statistic);
-                self.threshold[i] = Some(a.threshold);
-                self.speed_mps[i] = Some(a.speed_mps);
-                self.indicator[i] = a.indicator.clone();
-                self.onset_s[i] = a.onset_s;
-                if let Some((corner, remaining)) = a.fault {
-                    self.damper[i] = Some(corner.to_string());
-                    self.remaining[i] = Some(remaining);
-                }
-            }
-            Event::Cleared { time_s, statistic } => {
-                self.time_s[i] = Some(*time_s);
-                self.statistic[i] = Some(*statistic);
-            }
-            Event::SpeedOutOfRange { time_s, speed_mps }
-            | Event::SpeedInRange { time_s, speed_mps } => {
-                self.time_s[i] = Some(*time_s);
-                self.speed_mps[i] = Some(*speed_mps);
-            }
-        }
-    }
-
-    fn summary(&mut self, run: &Pipeline, time_s: f64, glr_fault: Option<(String, f64)>) {
-        let s = run.summary();
-        let i = self.open("summary", time_s);
-        let counts = [
-            s.samples as i64,
-            s.rows as i64,
-            s.alarms as i64,
-            s.dropouts as i64,
-            s.rejected as i64,
-            s.missing_frames as i64,
-        ];
+        self.damper.push(s.damper);
+        self.remaining.push(s.remaining);
+        self.detail.push(s.detail);
+        let counts = [s.samples, s.rows, s.alarms, s.dropouts, s.rejected];
         for (c, v) in self.counts.iter_mut().zip(counts) {
-            c[i] = Some(v);
+            c.push(Some(v));
         }
-        self.times[0][i] = s.first_alarm_s;
-        self.times[1][i] = s.span_s.map(|(a, _)| a);
-        self.times[2][i] = s.span_s.map(|(_, b)| b);
-        // the damper: isolation by the signatures after the first alarm,
-        // else the GLR's naming at it
-        if let Some(iso) = s.isolation {
-            self.damper[i] = Some(iso.isolation.corner.to_string());
-            self.remaining[i] = Some(iso.isolation.remaining);
-            self.detail[i] = Some(format!(
-                "isolated from {} rows after {:.1} s",
-                iso.rows, iso.from_s
-            ));
-        } else if let Some((corner, remaining)) = glr_fault {
-            self.damper[i] = Some(corner);
-            self.remaining[i] = Some(remaining);
-            self.detail[i] = Some("named by the GLR at the first alarm".into());
-        }
+        self.times[0].push(s.first_alarm_s);
+        self.times[1].push(Some(s.hours));
     }
 
     fn into_struct(self) -> Result<StructArray> {
         let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
         let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
-        let [c0, c1, c2, c3, c4, c5] = self.counts;
-        let [t0, t1, t2] = self.times;
-        let arrays: Vec<ArrayRef> = vec![
+        let mut arrays: Vec<ArrayRef> = vec![
             Arc::new(StringArray::from(self.kind)),
             f64s(self.time_s),
             f64s(self.statistic),
@@ -264,16 +217,13 @@ impl Columns {
             strs(self.damper),
             f64s(self.remaining),
             strs(self.detail),
-            Arc::new(Int64Array::from(c0)),
-            Arc::new(Int64Array::from(c1)),
-            Arc::new(Int64Array::from(c2)),
-            Arc::new(Int64Array::from(c3)),
-            Arc::new(Int64Array::from(c4)),
-            Arc::new(Int64Array::from(c5)),
-            f64s(t0),
-            f64s(t1),
-            f64s(t2),
         ];
+        arrays.extend(
+            self.counts
+                .into_iter()
+                .map(|c| Arc::new(Int64Array::from(c)) as ArrayRef),
+        );
+        arrays.extend(self.times.into_iter().map(f64s));
         Ok(StructArray::try_new(event_fields(), arrays, None)?)
     }
 }
@@ -357,8 +307,7 @@ impl PartitionEvaluator for EventsEvaluator {
             .map(|k| float_column(values, k))
             .collect::<Result<_>>()?;
         let mut events = Vec::new();
-        let mut glr_fault = None;
-        let mut rejecting = false;
+        let mut recorder = EventRecorder::new(&vehicle_id, bogie);
         for r in 0..num_rows {
             let mut v = [f64::NAN; 5];
             for (k, c) in cols.iter().enumerate() {
@@ -386,31 +335,14 @@ impl PartitionEvaluator for EventsEvaluator {
             events.clear();
             run.push(v[0], &frame, &mut events)
                 .map_err(|e| detect_err(v[0], e))?;
-            let before = columns.kind.len();
-            let mut rejected_now = false;
-            for e in &events {
-                match e {
-                    // one event per stretch of rejected samples; all counted
-                    Event::Rejected { .. } => {
-                        rejected_now = true;
-                        if rejecting {
-                            continue;
-                        }
-                    }
-                    Event::Alarm(a) if glr_fault.is_none() => {
-                        glr_fault = a.fault.map(|(c, rem)| (c.to_string(), rem));
-                    }
-                    _ => {}
-                }
-                columns.push(e, v[0]);
-            }
-            rejecting = rejected_now;
+            let before = columns.len();
+            recorder.record(&events, v[0], |e| columns.push(e));
             if r + 1 == num_rows {
-                columns.summary(&run, v[0], glr_fault.clone());
+                columns.summary(recorder.summary(&run.summary()), v[0]);
             }
-            let added = columns.kind.len() - before;
+            let added = columns.len() - before;
             valid.push(added > 0);
-            offsets.push(columns.kind.len() as i32);
+            offsets.push(columns.len() as i32);
         }
         let list = ListArray::try_new(
             Arc::new(Field::new("item", DataType::Struct(event_fields()), true)),

@@ -63,13 +63,7 @@ type Fault = (Bogie, Corner, f64, f64);
 
 /// One vehicle's 60 s run written as a long-form Parquet file; `drop`
 /// removes the trailing bogie's samples in [30, 31) s.
-fn vehicle(
-    d: &Path,
-    id: &str,
-    seed: u64,
-    fault: Option<Fault>,
-    drop: bool,
-) -> PathBuf {
+fn vehicle(d: &Path, id: &str, seed: u64, fault: Option<Fault>, drop: bool) -> PathBuf {
     let mut s = Scenario {
         duration_s: 60.0,
         seed,

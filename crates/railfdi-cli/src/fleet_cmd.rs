@@ -1,0 +1,143 @@
+//! `railfdi fleet --recordings DIR --calibrations calibrations.csv`: every
+//! vehicle's bogies through their calibrated detectors on an embedded
+//! Apache DataFusion engine.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use railfdi_fleet::parquet_io::write_table;
+use railfdi_fleet::{find_recordings, Calibrations, FleetJob};
+use railfdi_vehicle::Bogie;
+
+/// Options of `fleet`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Long-form Parquet recordings (vehicle_id, bogie, time_s, speed_mps,
+    /// bounce, pitch, roll): a file, a directory of `*.parquet` files, or a
+    /// pattern such as `archive/2026-*.parquet`.
+    #[arg(long)]
+    recordings: String,
+    /// The fleet's calibrations: CSV with columns vehicle_id, bogie (1 or
+    /// 2) and calibration (a file from `railfdi calibrate`, relative to the
+    /// table's directory).
+    #[arg(long)]
+    calibrations: PathBuf,
+    /// Write every event here (Parquet for a `.parquet` name, else CSV).
+    #[arg(long)]
+    events: Option<PathBuf>,
+    /// Write one summary row per bogie here (Parquet or CSV), with its
+    /// verdict.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Partitions the engine runs in parallel (default: the machine's cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+}
+
+/// Reads the calibrations table.
+pub(crate) fn load_calibrations(table: &Path) -> Result<Calibrations, String> {
+    let name = table.display().to_string();
+    let file = std::fs::File::open(table).map_err(|e| format!("{name}: {e}"))?;
+    let dir = table.parent().unwrap_or(Path::new("."));
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(file);
+    let headers = reader
+        .headers()
+        .map_err(|e| format!("{name}: header: {e}"))?
+        .clone();
+    let col = |w: &str| {
+        headers.iter().position(|h| h == w).ok_or_else(|| {
+            format!("{name}: line 1: no column `{w}` (a calibrations table has vehicle_id,bogie,calibration)")
+        })
+    };
+    let (v, b, c) = (col("vehicle_id")?, col("bogie")?, col("calibration")?);
+    let mut out: Calibrations = HashMap::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            format!("{name}: line {line}: {e}")
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        let field = |i: usize, w: &str| {
+            record
+                .get(i)
+                .filter(|s| !s.is_empty())
+                .ok_or_else(|| format!("{name}: line {line}: no `{w}`"))
+        };
+        let vehicle = field(v, "vehicle_id")?.to_string();
+        let bogie: Bogie = field(b, "bogie")?
+            .parse()
+            .map_err(|e| format!("{name}: line {line}, column `bogie`: {e}"))?;
+        let path = dir.join(field(c, "calibration")?);
+        let cal = crate::detect_cmd::load_calibration(&path)
+            .map_err(|e| format!("{name}: line {line}: {e}"))?;
+        if cal.bogie() != bogie {
+            return Err(format!(
+                "{name}: line {line}: {} is a calibration of the {} bogie, the table says {bogie}",
+                path.display(),
+                cal.bogie()
+            ));
+        }
+        let key = (vehicle, i64::from(bogie.number()));
+        if out.insert(key.clone(), Arc::new(cal)).is_some() {
+            return Err(format!(
+                "{name}: line {line}: vehicle `{}` bogie {} appears twice",
+                key.0, key.1
+            ));
+        }
+    }
+    if out.is_empty() {
+        return Err(format!("{name}: no calibrations"));
+    }
+    Ok(out)
+}
+
+pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let recordings = find_recordings(&args.recordings)?;
+    let calibrations = load_calibrations(&args.calibrations)?;
+    let partitions = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    println!(
+        "{} recordings, {} calibrated bogies; DataFusion engine, {partitions} partitions",
+        recordings.len(),
+        calibrations.len()
+    );
+    let started = Instant::now();
+    let report = railfdi_fleet::run(&FleetJob {
+        recordings,
+        calibrations: Arc::new(calibrations),
+        partitions,
+    })?;
+    let seconds = started.elapsed().as_secs_f64();
+    let hours: f64 = report.summaries.iter().map(|s| s.hours).sum();
+    for s in report.summaries.iter().filter(|s| s.alarms > 0) {
+        println!(
+            "vehicle {} bogie {}: {} alarms, the first at {:.1} s: {}",
+            s.vehicle_id,
+            s.bogie,
+            s.alarms,
+            s.first_alarm_s.unwrap_or(f64::NAN),
+            s.verdict()
+        );
+    }
+    let flagged = report.summaries.iter().filter(|s| s.alarms > 0).count();
+    println!(
+        "{} bogies, {hours:.2} bogie-hours in {seconds:.1} s ({:.1} bogie-hours/s); {flagged} with alarms, {} events",
+        report.summaries.len(),
+        hours / seconds.max(1e-9),
+        report.events.len()
+    );
+    if let Some(path) = &args.events {
+        write_table(path, &report.events_batch()?)?;
+        println!("events written to {}", path.display());
+    }
+    if let Some(path) = &args.summary {
+        write_table(path, &report.summary_batch()?)?;
+        println!("summary written to {}", path.display());
+    }
+    Ok(())
+}
