@@ -10,8 +10,8 @@ use railfdi_detect::{
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
     calibrate_signatures, identify_excitation, IdentifiedExcitation, IdentifyConfig, Scenario,
+    SIGNATURE_SEED,
 };
-use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams};
 
 use crate::recording;
@@ -160,32 +160,28 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 .map_or("the thesis vehicle".to_string(), |p| {
                     format!("the vehicle of {}", p.display())
                 });
+            let params = vehicle.clone().into_inner();
             let (base, track) = if kind == "identified" {
                 let id = identify(&rec, &vehicle, args.bogie)?;
                 println!("identified excitation: {}", id.summary());
                 if let Some(path) = &args.svg {
                     write_excitation_svg(path, &id)?;
                 }
-                let profile = id.profile_config();
                 (
-                    Scenario {
-                        profile,
-                        ..Scenario::thesis(speed, InputVariant::Consistent)?
-                    },
+                    id.signature_scenario(speed, rec.sample_rate_hz, params)?,
                     format!("the identified track ({})", id.summary()),
                 )
             } else {
                 let variant = parse_input(kind)?;
                 (
-                    Scenario::thesis(speed, variant)?,
+                    Scenario {
+                        seed: SIGNATURE_SEED,
+                        sample_rate_hz: rec.sample_rate_hz,
+                        params,
+                        ..Scenario::thesis(speed, variant)?
+                    },
                     format!("the thesis track model, {kind} input"),
                 )
-            };
-            let base = Scenario {
-                seed: 5000,
-                sample_rate_hz: rec.sample_rate_hz,
-                params: vehicle.clone().into_inner(),
-                ..base
             };
             let levels = [0.75, 0.5, 0.25, 0.0];
             let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;

@@ -138,6 +138,25 @@ impl IdentifiedExcitation {
         }
     }
 
+    /// The scenario fault signatures are simulated on for a vehicle that
+    /// ran this track at `speed_mps`: the thesis set-up (bilinear dampers,
+    /// consistent input, 20 s) on [`IdentifiedExcitation::profile_config`],
+    /// with `params` at `sample_rate_hz`, seed [`SIGNATURE_SEED`].
+    pub fn signature_scenario(
+        &self,
+        speed_mps: f64,
+        sample_rate_hz: f64,
+        params: railfdi_vehicle::VehicleParams,
+    ) -> Result<crate::Scenario, SimError> {
+        Ok(crate::Scenario {
+            profile: self.profile_config(),
+            seed: SIGNATURE_SEED,
+            sample_rate_hz,
+            params,
+            ..crate::Scenario::thesis(speed_mps, railfdi_track::InputVariant::Consistent)?
+        })
+    }
+
     /// One line: speed (its range if it varied), band, the fit and its
     /// deviation, the cross-level.
     pub fn summary(&self) -> String {
@@ -164,6 +183,10 @@ impl IdentifiedExcitation {
 fn bad(reason: String) -> SimError {
     SimError::Identify { reason }
 }
+
+/// Seed of the signature runs [`IdentifiedExcitation::signature_scenario`]
+/// sets (their tracks are new realisations of the identified spectrum).
+pub const SIGNATURE_SEED: u64 = 5000;
 
 /// Identifies the excitation from healthy frames of `bogie` of the vehicle
 /// `params`, sampled at `sample_rate_hz`.

@@ -31,6 +31,7 @@ pub mod scenario;
 pub use error::SimError;
 pub use identify::{
     identify_excitation, AccelerationBin, BandEstimate, IdentifiedExcitation, IdentifyConfig,
+    SIGNATURE_SEED,
 };
 pub use scenario::{
     calibrate_signatures, Scenario, SignatureRuns, MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ,
