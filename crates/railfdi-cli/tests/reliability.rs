@@ -360,6 +360,46 @@ fn cases(good_calibration: &str) -> Vec<Case> {
             Vec::new(),
             &["calibrat"],
         ),
+        parquet(
+            "a Parquet recording without `roll`",
+            parquet_bytes(&["roll"], None, false),
+        ),
+        parquet(
+            "a Parquet recording with `time_s` as text",
+            parquet_bytes(&[], Some("time_s"), false),
+        ),
+        parquet("not a Parquet file", b"time_s,speed_mps\n0,50\n".to_vec()),
+        parquet(
+            "a long-form file of two vehicles",
+            parquet_bytes(&[], None, true),
+        ),
+        fleet(
+            "a bogie without a calibration",
+            "vehicle_id,bogie,calibration\nV1,1,c.toml\n",
+            good_calibration,
+        ),
+        fleet(
+            "a calibrations table without `bogie`",
+            "vehicle_id,calibration\nV1,c.toml\n",
+            good_calibration,
+        ),
+        fleet(
+            "a calibration of the other bogie",
+            "vehicle_id,bogie,calibration\nV1,1,c.toml\nV1,2,c.toml\n",
+            good_calibration,
+        ),
+        case(
+            "fleet",
+            "no recordings match",
+            Vec::new(),
+            &[
+                "fleet",
+                "--recordings",
+                "archive/2026-*.parquet",
+                "--calibrations",
+                "cal.csv",
+            ],
+        ),
     ]
 }
 
@@ -402,6 +442,89 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
+}
+
+/// A long-form Parquet recording of 3000 samples of bogies 1 and 2 of
+/// `V1`, without the columns `drop`, with `text` written as strings, and
+/// with a second vehicle's rows when `two_vehicles`.
+fn parquet_bytes(drop: &[&str], text: Option<&str>, two_vehicles: bool) -> Vec<u8> {
+    use datafusion::arrow::array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+    use datafusion::arrow::datatypes::{Field, Schema};
+    use std::sync::Arc;
+    let n = 3000;
+    let rows = 2 * n;
+    let vehicle: Vec<&str> = (0..rows)
+        .map(|k| if two_vehicles && k >= n { "V2" } else { "V1" })
+        .collect();
+    let bogie: Vec<i64> = (0..rows)
+        .map(|k| if two_vehicles || k < n { 1 } else { 2 })
+        .collect();
+    let t: Vec<f64> = (0..rows).map(|k| (k % n) as f64 / 1000.0).collect();
+    let wave = |f: f64| -> Vec<f64> { (0..rows).map(|k| (f * k as f64).sin()).collect() };
+    let mut columns: Vec<(&str, ArrayRef)> = vec![
+        ("vehicle_id", Arc::new(StringArray::from(vehicle))),
+        ("bogie", Arc::new(Int64Array::from(bogie))),
+        ("time_s", Arc::new(Float64Array::from(t.clone()))),
+        ("speed_mps", Arc::new(Float64Array::from(vec![50.0; rows]))),
+        ("bounce", Arc::new(Float64Array::from(wave(0.37)))),
+        ("pitch", Arc::new(Float64Array::from(wave(0.11)))),
+        ("roll", Arc::new(Float64Array::from(wave(0.05)))),
+    ];
+    columns.retain(|(n, _)| !drop.contains(n));
+    if let Some(name) = text {
+        for (n, a) in columns.iter_mut() {
+            if *n == name {
+                let s: Vec<String> = t.iter().map(|x| x.to_string()).collect();
+                *a = Arc::new(StringArray::from(s));
+            }
+        }
+    }
+    let fields: Vec<Field> = columns
+        .iter()
+        .map(|(n, a)| Field::new(*n, a.data_type().clone(), false))
+        .collect();
+    let batch = RecordBatch::try_new(
+        Arc::new(Schema::new(fields)),
+        columns.into_iter().map(|(_, a)| a).collect(),
+    )
+    .expect("a batch");
+    let d = scratch("parquet");
+    let path = d.join("in.parquet");
+    railfdi_fleet::parquet_io::write_table(&path, &batch).expect("written");
+    let bytes = std::fs::read(&path).expect("read");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+    bytes
+}
+
+fn parquet(what: &'static str, bytes: Vec<u8>) -> Case {
+    case(
+        "recording",
+        what,
+        vec![("in.parquet", bytes)],
+        &["detect", "--input", "in.parquet"],
+    )
+}
+
+/// The fleet job on a good two-bogie recording of `V1` with the
+/// calibrations table `table` (naming `c.toml`, the good calibration of
+/// bogie 1).
+fn fleet(what: &'static str, table: &str, calibration: &str) -> Case {
+    case(
+        "fleet",
+        what,
+        vec![
+            ("archive/V1.parquet", parquet_bytes(&[], None, false)),
+            ("cal.csv", table.as_bytes().to_vec()),
+            ("c.toml", calibration.as_bytes().to_vec()),
+        ],
+        &[
+            "fleet",
+            "--recordings",
+            "archive",
+            "--calibrations",
+            "cal.csv",
+        ],
+    )
 }
 
 /// A real calibration file to mutate: 100 s of simulated running.
@@ -453,7 +576,11 @@ fn the_bad_input_catalogue_is_what_the_code_says() {
     for (k, c) in all.iter().enumerate() {
         let d = scratch(&format!("case{k}"));
         for (name, bytes) in &c.files {
-            std::fs::write(d.join(name), bytes).expect("written");
+            let path = d.join(name);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent).expect("a directory");
+            }
+            std::fs::write(path, bytes).expect("written");
         }
         let (code, line) = outcome(&d, &c.args);
         std::fs::remove_dir_all(&d).expect("cleaned");

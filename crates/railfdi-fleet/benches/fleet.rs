@@ -66,7 +66,9 @@ fn setup() -> (Vec<PathBuf>, Arc<Calibrations>) {
     let mut calibrations: Calibrations = HashMap::new();
     for v in 0..VEHICLES {
         let id = format!("V{v}");
-        let frames = scenario(RUN_S, 100 + v as u64).simulate().expect("simulated");
+        let frames = scenario(RUN_S, 100 + v as u64)
+            .simulate()
+            .expect("simulated");
         let times: Vec<f64> = (0..frames[0].len()).map(|k| k as f64 / 1000.0).collect();
         let records = Bogie::ALL.map(|bogie| BogieRecord {
             bogie,

@@ -73,7 +73,10 @@ fn calibrate(
     Ok(DetectorCalibration::new(spec, bogie, window, Some(signatures))?.with_sequential(glr)?)
 }
 
-fn scenario(duration_s: f64, seed: u64) -> Result<Scenario, Box<dyn std::error::Error + Send + Sync>> {
+fn scenario(
+    duration_s: f64,
+    seed: u64,
+) -> Result<Scenario, Box<dyn std::error::Error + Send + Sync>> {
     Ok(Scenario {
         duration_s,
         seed,

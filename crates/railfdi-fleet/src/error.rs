@@ -99,12 +99,21 @@ pub enum FleetError {
     /// From the query engine.
     #[error("query engine: {0}")]
     Engine(String),
+    /// An error the window function raised inside the engine (it names
+    /// the vehicle and bogie).
+    #[error("{0}")]
+    InEngine(String),
 }
 
 impl From<datafusion::error::DataFusionError> for FleetError {
     fn from(e: datafusion::error::DataFusionError) -> Self {
         // an error raised inside the window function comes back wrapped;
         // its own text is what names the vehicle
-        FleetError::Engine(e.strip_backtrace())
+        match e.find_root() {
+            datafusion::error::DataFusionError::Execution(message) => {
+                FleetError::InEngine(message.clone())
+            }
+            root => FleetError::Engine(root.strip_backtrace()),
+        }
     }
 }

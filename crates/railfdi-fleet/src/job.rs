@@ -62,7 +62,13 @@ pub fn find_recordings(pattern: &str) -> Result<Vec<PathBuf>, FleetError> {
     };
     let wanted = |n: &str| wildcard(&name, n);
     let mut files = Vec::new();
-    for entry in std::fs::read_dir(&dir).map_err(io)? {
+    let entries = std::fs::read_dir(&dir).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => FleetError::NoRecordings {
+            pattern: format!("{pattern} (no directory {})", dir.display()),
+        },
+        _ => io(e),
+    })?;
+    for entry in entries {
         let entry = entry.map_err(io)?;
         let p = entry.path();
         if p.is_file() && p.file_name().and_then(|n| n.to_str()).is_some_and(&wanted) {
