@@ -110,6 +110,12 @@ impl SlidingMoments {
         } else {
             self.pos + 1
         };
+        if self.filled == 0 {
+            // the first sample is the shift: the first window's sums are
+            // of deviations from it, not of raw values (whose squares lose
+            // eps·x² to cancellation far from zero)
+            self.shift = x;
+        }
         let d_new = x - self.shift;
         let (o1, o2) = if self.filled == self.window {
             let d = old - self.shift;

@@ -480,3 +480,22 @@ proptest! {
         prop_assert_eq!(checked, 200 - (window + m - 1));
     }
 }
+
+/// A window of 2 far from zero, the first windows included: proptest
+/// found seed 186, offset 6097.19, where the first windows' sums were of
+/// raw values and lost eps·x² (9.3e-9 against a variance of 3.1e-4).
+#[test]
+fn the_first_windows_far_from_zero_are_exact() {
+    let (seed, window, offset) = (186u64, 2usize, 6097.194015866568);
+    let n = 4 * window + 13;
+    let x: Vec<f64> = signal(seed, n, 1.0).iter().map(|v| v + offset).collect();
+    let mut m = SlidingMoments::new(window).expect("valid");
+    for k in 0..n {
+        m.push(x[k]).expect("finite");
+        if k + 1 >= window {
+            let (_, var) = two_pass_variance(&x[k + 1 - window..=k]);
+            let got = m.variance().expect("full");
+            assert!((got - var).abs() < 1e-11, "k {k}: {got} vs {var}");
+        }
+    }
+}
