@@ -18,7 +18,7 @@ use railfdi_detect::timeline::{Gap, Placed, Timeline};
 use railfdi_detect::Frame;
 use railfdi_vehicle::Bogie;
 
-use railfdi_fleet::parquet_io::ParquetSamples;
+use railfdi_fleet::parquet_io::{wide_columns, ParquetSamples};
 
 use crate::csv_columns::ColumnReader;
 
@@ -114,17 +114,7 @@ impl<R: Read> Samples<R> {
     /// Reads the header and the first rows of `input` (`name` names it in
     /// errors) and infers the sample rate from them.
     pub(crate) fn new(input: R, name: &str, bogie: Bogie) -> Result<Self, String> {
-        let suffix = match bogie {
-            Bogie::Leading => "",
-            Bogie::Trailing => "2",
-        };
-        let wanted = [
-            "time_s".to_string(),
-            "speed_mps".to_string(),
-            format!("bounce{suffix}"),
-            format!("pitch{suffix}"),
-            format!("roll{suffix}"),
-        ];
+        let wanted = wide_columns(bogie);
         Self::from_rows(Rows::Csv(Box::new(ColumnReader::new(input, name, wanted)?)))
     }
 

@@ -440,9 +440,4 @@ impl Pipeline {
     pub fn settle_s(&self) -> f64 {
         self.detector.timing().settle_s()
     }
-
-    /// The detector's minimum speed, for messages, m/s.
-    pub fn min_speed_mps(&self) -> Option<f64> {
-        self.detector.spec().map(|s| s.config.min_speed_mps)
-    }
 }

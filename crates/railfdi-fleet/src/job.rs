@@ -18,7 +18,7 @@ use railfdi_vehicle::Corner;
 
 use crate::error::FleetError;
 use crate::parquet_io::{check_long_schema, file_schema};
-use crate::udwf::{Calibrations, EventsFunction, NAME};
+use crate::udwf::{Calibrations, EventsFunction};
 
 /// The query the job runs over the `recordings` table: the events of each
 /// (vehicle, bogie) in time order, rows without events dropped.
@@ -390,7 +390,6 @@ pub async fn run_async(job: &FleetJob) -> Result<FleetReport, FleetError> {
         .await?;
     ctx.register_table("recordings", frame.into_view())?;
     let batches = ctx.sql(EVENTS_SQL).await?.collect().await?;
-    debug_assert!(EVENTS_SQL.contains(NAME));
     let mut report = FleetReport::default();
     for batch in &batches {
         collect(batch, &mut report)?;

@@ -43,6 +43,23 @@ pub const LONG_COLUMNS: [&str; 7] = [
 const LONG_NEEDED: &str = "vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
 const WIDE_NEEDED: &str = "time_s, speed_mps, bounce, pitch, roll (bounce2, pitch2, roll2 for bogie 2), or the long form vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
 
+/// The wide form's columns of `bogie`, as the CSV recordings name them:
+/// `time_s, speed_mps, bounce, pitch, roll`, with `2` after the last three
+/// for the trailing bogie.
+pub fn wide_columns(bogie: Bogie) -> [String; 5] {
+    let s = match bogie {
+        Bogie::Leading => "",
+        Bogie::Trailing => "2",
+    };
+    [
+        "time_s".to_string(),
+        "speed_mps".to_string(),
+        format!("bounce{s}"),
+        format!("pitch{s}"),
+        format!("roll{s}"),
+    ]
+}
+
 /// Rows per batch read.
 pub const BATCH_ROWS: usize = 8192;
 
@@ -204,17 +221,7 @@ impl ParquetSamples {
             check_long_schema(path, &schema)?;
             ["time_s", "speed_mps", "bounce", "pitch", "roll"].map(String::from)
         } else {
-            let s = match bogie {
-                Bogie::Leading => "",
-                Bogie::Trailing => "2",
-            };
-            let c = [
-                "time_s".to_string(),
-                "speed_mps".to_string(),
-                format!("bounce{s}"),
-                format!("pitch{s}"),
-                format!("roll{s}"),
-            ];
+            let c = wide_columns(bogie);
             let kinds: Vec<(&str, Kind)> = c.iter().map(|n| (n.as_str(), Kind::Number)).collect();
             check_columns(path, &schema, &kinds, WIDE_NEEDED)?;
             c
