@@ -3,7 +3,9 @@
 //! `cargo bench --bench vehicle`. Throughput is in samples per second; the
 //! real-time factor is that divided by 1000. The baseline in the same group
 //! steps the same exact discretisation with nalgebra's general `gemv`
-//! instead of the fixed-size kernels.
+//! instead of the fixed-size kernels, and each case also runs on the
+//! portable kernel (what the default x86-64 target compiles to) beside the
+//! widest one the processor has.
 
 use std::hint::black_box;
 
@@ -12,8 +14,8 @@ use nalgebra::{DMatrix, DVector};
 use railfdi::vehicle::discretise::FirstOrderHold;
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
 use railfdi::vehicle::{
-    Accelerations, Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SimConfig, Simulator,
-    VehicleModel, VehicleParams, WheelInput,
+    Accelerations, Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Kernel, SimConfig,
+    Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 const SAMPLES: usize = 20_000;
@@ -63,18 +65,26 @@ fn simulate(c: &mut Criterion) {
             },
         )
         .expect("valid");
-        group.bench_function(BenchmarkId::new("railfdi", name), |b| {
-            let mut out = Accelerations::default();
-            b.iter(|| {
-                sim.reset();
-                let mut acc = 0.0;
-                for w in &inputs {
-                    sim.push(black_box(w), &mut out).expect("finite");
-                    acc += out.bogies[0].bounce_mps2;
-                }
-                black_box(acc)
-            })
-        });
+        // the widest kernel this processor runs, then the portable one
+        // (baseline x86-64: SSE2) as the baseline of the same run
+        for (group_name, kernel) in [
+            ("railfdi", Kernel::best()),
+            ("portable_kernel_baseline", Kernel::Portable),
+        ] {
+            sim.set_kernel(kernel).expect("available");
+            group.bench_function(BenchmarkId::new(group_name, name), |b| {
+                let mut out = Accelerations::default();
+                b.iter(|| {
+                    sim.reset();
+                    let mut acc = 0.0;
+                    for w in &inputs {
+                        sim.push(black_box(w), &mut out).expect("finite");
+                        acc += out.bogies[0].bounce_mps2;
+                    }
+                    black_box(acc)
+                })
+            });
+        }
     }
 
     // Baseline: the same linear FOH step through nalgebra's gemv.

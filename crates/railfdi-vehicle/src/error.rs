@@ -35,6 +35,9 @@ pub enum VehicleError {
         /// What overflowed.
         what: &'static str,
     },
+    /// A simulator kernel was asked for that this processor does not run.
+    #[error("the {0} simulator kernel needs an instruction set this processor does not have (the widest it runs is {best})", best = crate::kernel::Kernel::best())]
+    KernelUnavailable(crate::kernel::Kernel),
     /// The sample rate is not finite and positive.
     #[error("sample rate must be finite and > 0 Hz, got {0} Hz")]
     SampleRate(f64),

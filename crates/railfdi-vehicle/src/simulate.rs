@@ -30,6 +30,7 @@ use crate::damper::{DamperLaw, FaultSchedule};
 use crate::discretise::FirstOrderHold;
 use crate::error::VehicleError;
 use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
+use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
 
@@ -272,6 +273,7 @@ pub struct Simulator {
     samples: u64,
     segment: usize,
     next_event: usize,
+    kernel: Kernel,
 }
 
 impl Simulator {
@@ -447,7 +449,25 @@ impl Simulator {
             samples: 0,
             segment: 0,
             next_event: 0,
+            kernel: Kernel::best(),
         })
+    }
+
+    /// The instruction set the per-step kernels use: the widest this
+    /// processor runs ([`Kernel::best`]) unless set otherwise.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Chooses the per-step kernel (every kernel gives the same
+    /// accelerations to the last bit; a narrower one is only slower). A
+    /// kernel this processor does not run is refused.
+    pub fn set_kernel(&mut self, kernel: Kernel) -> Result<(), VehicleError> {
+        if !kernel.is_available() {
+            return Err(VehicleError::KernelUnavailable(kernel));
+        }
+        self.kernel = kernel;
+        Ok(())
     }
 
     /// Back to rest at `t = 0`, keeping the configuration.
@@ -486,6 +506,38 @@ impl Simulator {
     ) -> Result<(), VehicleError> {
         input.check(self.samples)?;
         let u1 = input.to_array();
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `set_kernel` and `new` only choose a kernel the
+            // processor runs (`Kernel::is_available`).
+            Kernel::Avx512 => unsafe { self.step_avx512(&u1, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Kernel::Avx2 => unsafe { self.step_avx2(&u1, out) },
+            _ => self.step(&u1, out),
+        }
+        Ok(())
+    }
+
+    /// [`Simulator::step`] compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn step_avx512(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+        self.step(u1, out)
+    }
+
+    /// [`Simulator::step`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+        self.step(u1, out)
+    }
+
+    /// The step to the next sample (input `u1`, already checked) and the
+    /// accelerations there; inlined into each kernel's copy.
+    #[inline(always)]
+    fn step(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+        let u1 = *u1;
         if self.samples > 0 {
             let step = self.samples - 1;
             let event = self
@@ -526,7 +578,6 @@ impl Simulator {
         }
         self.samples += 1;
         self.write_outputs(out);
-        Ok(())
     }
 
     /// Simulates from rest over `inputs` (sample 0 at `t = 0`) and returns
@@ -543,7 +594,7 @@ impl Simulator {
     }
 
     /// Extension velocity of each damper (corner minus track velocity).
-    #[inline]
+    #[inline(always)]
     fn velocities(&self, x: &[f64; P], u: &[f64; N_INPUT]) -> [f64; N_DAMPER] {
         let mut v = [0.0; N_DAMPER];
         for (j, vj) in v.iter_mut().enumerate() {
@@ -554,7 +605,7 @@ impl Simulator {
     }
 
     /// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
-    #[inline]
+    #[inline(always)]
     fn deviation(asym: &[f64; N_DAMPER], v: &[f64; N_DAMPER]) -> [f64; N_DAMPER] {
         let mut f = [0.0; N_DAMPER];
         for j in 0..N_DAMPER {
@@ -563,7 +614,7 @@ impl Simulator {
         f
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(
         &self,
         part: &Part,
@@ -613,6 +664,7 @@ impl Simulator {
         x1
     }
 
+    #[inline(always)]
     fn write_outputs(&self, out: &mut Accelerations) {
         let seg = &self.segments[self.segment];
         let mut y = [0.0; PO];
@@ -824,6 +876,35 @@ mod tests {
             assert_eq!(a.carbody.pitch_radps2, batch.carbody.pitch[i]);
         }
         assert_eq!(sim.run(&u).expect("finite"), batch);
+    }
+
+    #[test]
+    fn every_kernel_gives_the_portable_accelerations_to_the_last_bit() {
+        let m = model();
+        let u = inputs(3000);
+        let lead = |c| DamperId::new(Bogie::Leading, c);
+        let configs = [
+            SimConfig::default(),
+            SimConfig {
+                damper_law: DamperLaw::bilinear_thesis(),
+                faults: FaultSchedule::new(vec![
+                    Fault::new(lead(Corner::RearLeft), 0.5, 0.7004),
+                    Fault::new(DamperId::new(Bogie::Trailing, Corner::FrontRight), 0.2, 1.5),
+                ])
+                .expect("valid"),
+                ..SimConfig::default()
+            },
+        ];
+        for config in configs {
+            let mut sim = Simulator::new(&m, config).expect("valid");
+            sim.set_kernel(Kernel::Portable).expect("always available");
+            let reference = sim.run(&u).expect("finite");
+            for kernel in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+                sim.set_kernel(kernel).expect("available");
+                assert_eq!(sim.kernel(), kernel);
+                assert!(sim.run(&u).expect("finite") == reference, "{kernel}");
+            }
+        }
     }
 
     #[test]
