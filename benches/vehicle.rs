@@ -3,9 +3,9 @@
 //! `cargo bench --bench vehicle`. Throughput is in samples per second; the
 //! real-time factor is that divided by 1000. The baseline in the same group
 //! steps the same exact discretisation with nalgebra's general `gemv`
-//! instead of the fixed-size kernels, and each case also runs on the
-//! portable kernel (what the default x86-64 target compiles to) beside the
-//! widest one the processor has.
+//! instead of the fixed-size kernels, and each case also runs in physical
+//! coordinates (the dense step the modal form replaced) and on the portable
+//! kernel (what the default x86-64 target compiles to).
 
 use std::hint::black_box;
 
@@ -65,13 +65,16 @@ fn simulate(c: &mut Criterion) {
             },
         )
         .expect("valid");
-        // the widest kernel this processor runs, then the portable one
-        // (baseline x86-64: SSE2) as the baseline of the same run
-        for (group_name, kernel) in [
-            ("railfdi", Kernel::best()),
-            ("portable_kernel_baseline", Kernel::Portable),
+        // the modal form on the widest kernel this processor runs; as
+        // baselines of the same run, the physical form (the step before
+        // the modal one) and the portable kernel (baseline x86-64: SSE2)
+        for (group_name, kernel, modal) in [
+            ("railfdi", Kernel::best(), true),
+            ("physical_form_baseline", Kernel::best(), false),
+            ("portable_kernel_baseline", Kernel::Portable, true),
         ] {
             sim.set_kernel(kernel).expect("available");
+            sim.set_modal_form(modal);
             group.bench_function(BenchmarkId::new(group_name, name), |b| {
                 let mut out = Accelerations::default();
                 b.iter(|| {

@@ -75,8 +75,10 @@ mod tests {
         assert!(Kernel::best().is_available());
         for k in Kernel::ALL {
             if k.is_available() {
-                assert!(Kernel::ALL.iter().position(|&b| b == Kernel::best())
-                    >= Kernel::ALL.iter().position(|&x| x == k));
+                assert!(
+                    Kernel::ALL.iter().position(|&b| b == Kernel::best())
+                        >= Kernel::ALL.iter().position(|&x| x == k)
+                );
             }
         }
     }

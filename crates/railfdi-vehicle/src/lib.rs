@@ -27,6 +27,7 @@ pub mod params;
 pub mod reference;
 pub mod side_view;
 pub mod simulate;
+mod step;
 
 pub use damper::{DamperLaw, Fault, FaultSchedule};
 pub use error::VehicleError;

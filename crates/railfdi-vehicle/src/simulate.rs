@@ -33,16 +33,10 @@ use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
 use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
+use crate::step::{columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PO};
 
-/// Padded state length: a multiple of four so the kernels vectorise.
-const P: usize = 28;
 /// Inputs to the discretised model: 16 track inputs then 8 corner forces.
 const N_W: usize = N_INPUT + N_DAMPER;
-/// Accelerations computed each step: carbody, leading and trailing bogie
-/// bounce, pitch, roll.
-const N_OUT: usize = 9;
-/// Padded output length.
-const PO: usize = 12;
 
 /// Track input at one instant: vertical displacement and velocity at the
 /// eight wheel-rail contacts, in [`crate::DamperId::ALL`] order.
@@ -169,22 +163,10 @@ struct StepMatrices {
     kink: Vec<[[f64; P]; N_DAMPER]>,
 }
 
-fn columns(m: &DMatrix<f64>, range: std::ops::Range<usize>) -> Vec<[f64; P]> {
-    range
-        .map(|j| {
-            let mut c = [0.0; P];
-            for (i, ci) in c.iter_mut().enumerate().take(N_STATE) {
-                *ci = m[(i, j)];
-            }
-            c
-        })
-        .collect()
-}
-
 impl StepMatrices {
     /// Discretises `ẋ = A x + [B E] w` over `h_s`; with `kinks`, also
     /// tabulates the triangular-pulse responses.
-    fn new(a: &DMatrix<f64>, bw: &DMatrix<f64>, h_s: f64, kinks: bool) -> Self {
+    fn new(a: &DMatrix<f64>, bw: &DMatrix<f64>, h_s: f64, kinks: bool) -> (Self, FirstOrderHold) {
         let d = FirstOrderHold::new(a, bw, h_s);
         let mut kink = Vec::new();
         if kinks {
@@ -203,13 +185,14 @@ impl StepMatrices {
                 kink.push(table);
             }
         }
-        Self {
-            x: columns(&d.phi, 0..N_STATE),
+        let m = Self {
+            x: columns::<P>(&d.phi, 0..N_STATE),
             w0: columns(&d.gamma0, 0..N_W),
             u1: columns(&d.gamma1, 0..N_INPUT),
             f1: columns(&d.gamma1, N_INPUT..N_W),
             kink,
-        }
+        };
+        (m, d)
     }
 }
 
@@ -222,6 +205,9 @@ struct Segment {
     asym: [f64; N_DAMPER],
     /// Output map: columns for x (26), u (16), f (8).
     out: Vec<[f64; PO]>,
+    /// The ordinary step in modal coordinates, when the segment has one
+    /// ([`crate::step`]).
+    fast: Option<ModalStep>,
 }
 
 /// Part of a step: integrate with `mats` (of `segment`) up to `end_frac` of the step.
@@ -267,8 +253,16 @@ pub struct Simulator {
     normal_parts: Vec<Vec<Part>>,
     /// Steps that contain an onset strictly inside them, ascending.
     event_steps: Vec<(u64, Vec<Part>)>,
+    /// Whether ordinary steps run in modal form where a segment has one.
+    modal_form: bool,
     // --- state ---
+    /// The state: physical `[q; q̇]`, or in the modal coordinates of
+    /// segment `coords` when that is `Some`.
     x: [f64; P],
+    coords: Option<usize>,
+    /// Damper extension velocities at the state (kept in modal form with
+    /// nonlinear dampers).
+    v: [f64; N_DAMPER],
     u: [f64; N_INPUT],
     samples: u64,
     segment: usize,
@@ -319,6 +313,7 @@ impl Simulator {
         }
         let tol = 1e-9;
         let mut segments = Vec::with_capacity(starts.len());
+        let mut output_maps = Vec::with_capacity(starts.len());
         let mut linear = Vec::with_capacity(starts.len());
         for &t0 in &starts {
             let remaining = config.faults.remaining_at(t0);
@@ -345,7 +340,9 @@ impl Simulator {
                 first_sample,
                 asym,
                 out,
+                fast: None,
             });
+            output_maps.push((c, d, f));
             let mut bw = DMatrix::zeros(N_STATE, N_W);
             bw.view_mut((0, 0), (N_STATE, N_INPUT)).copy_from(&ss.b);
             bw.view_mut((0, N_INPUT), (N_STATE, N_DAMPER))
@@ -357,8 +354,33 @@ impl Simulator {
         let nonlinear = law.half_asymmetry() != 0.0;
         let mut mats = Vec::new();
         let mut normal_parts = Vec::with_capacity(segments.len());
+        // damper extension velocities: v = lx x + lu u
+        let mut lx = DMatrix::zeros(N_DAMPER, N_STATE);
+        let mut lu = DMatrix::zeros(N_DAMPER, N_INPUT);
+        for (j, &(iz, x_lever, y_lever)) in levers.iter().enumerate() {
+            lx[(j, iz)] = 1.0;
+            lx[(j, iz + 1)] = x_lever;
+            lx[(j, iz + 2)] = y_lever;
+            lu[(j, N_DAMPER + j)] = -1.0;
+        }
         for (g, (a, bw)) in linear.iter().enumerate() {
-            mats.push(StepMatrices::new(a, bw, dt / sub as f64, nonlinear));
+            let (step, hold) = StepMatrices::new(a, bw, dt / sub as f64, nonlinear);
+            if sub == 1 {
+                let (c, d, f) = &output_maps[g];
+                segments[g].fast = ModalStep::new(&PhysicalStep {
+                    a,
+                    phi: &hold.phi,
+                    gamma0: &hold.gamma0,
+                    gamma1: &hold.gamma1,
+                    c,
+                    d,
+                    f,
+                    lx: &lx,
+                    lu: &lu,
+                    kink: &step.kink,
+                });
+            }
+            mats.push(step);
             let idx = mats.len() - 1;
             normal_parts.push(
                 (1..=sub)
@@ -400,7 +422,7 @@ impl Simulator {
                     .rposition(|&s| s <= t_from + tol * dt)
                     .unwrap_or(0);
                 let (a, bw) = &linear[g];
-                mats.push(StepMatrices::new(a, bw, (to - from) * dt, nonlinear));
+                mats.push(StepMatrices::new(a, bw, (to - from) * dt, nonlinear).0);
                 parts.push(Part {
                     segment: g,
                     mats: mats.len() - 1,
@@ -444,7 +466,10 @@ impl Simulator {
             mats,
             normal_parts,
             event_steps,
+            modal_form: true,
             x: [0.0; P],
+            coords: None,
+            v: [0.0; N_DAMPER],
             u: [0.0; N_INPUT],
             samples: 0,
             segment: 0,
@@ -473,6 +498,8 @@ impl Simulator {
     /// Back to rest at `t = 0`, keeping the configuration.
     pub fn reset(&mut self) {
         self.x = [0.0; P];
+        self.coords = None;
+        self.v = [0.0; N_DAMPER];
         self.u = [0.0; N_INPUT];
         self.samples = 0;
         self.segment = 0;
@@ -490,8 +517,59 @@ impl Simulator {
     }
 
     /// The current state `[q; q̇]` (26 values, [`Dof`] order).
-    pub fn state(&self) -> &[f64] {
-        &self.x[..N_STATE]
+    pub fn state(&self) -> [f64; N_STATE] {
+        let x = self.physical_state();
+        let mut q = [0.0; N_STATE];
+        q.copy_from_slice(&x[..N_STATE]);
+        q
+    }
+
+    /// Whether ordinary steps run in the modal coordinates of each
+    /// segment's linear part (the default; [`crate::step`] explains the
+    /// form and when a segment keeps the physical one), or all in physical
+    /// coordinates. Both are the same exact discretisation; they agree to
+    /// rounding (tested).
+    pub fn set_modal_form(&mut self, on: bool) {
+        self.modal_form = on;
+    }
+
+    /// How many of the run's constant-coefficient segments (one, plus one
+    /// per distinct fault onset) step in modal form.
+    pub fn modal_segments(&self) -> usize {
+        if self.modal_form {
+            self.segments.iter().filter(|s| s.fast.is_some()).count()
+        } else {
+            0
+        }
+    }
+
+    /// The state in physical coordinates.
+    #[inline(always)]
+    fn physical_state(&self) -> [f64; P] {
+        match self.coords.and_then(|g| self.segments[g].fast.as_ref()) {
+            Some(fast) => fast.to_physical(&self.x, &self.u),
+            None => self.x,
+        }
+    }
+
+    /// Puts the state in the coordinates the current segment steps in.
+    #[inline(always)]
+    fn settle_coords(&mut self) {
+        let wanted =
+            (self.modal_form && self.segments[self.segment].fast.is_some()).then_some(self.segment);
+        if self.coords == wanted {
+            return;
+        }
+        let x = self.physical_state();
+        self.x = x;
+        self.coords = None;
+        if let Some(g) = wanted {
+            if let Some(fast) = &self.segments[g].fast {
+                self.x = fast.from_physical(&x, &self.u);
+                self.v = fast.velocities(&self.x, &self.u);
+                self.coords = Some(g);
+            }
+        }
     }
 
     /// Takes the track input at the next sample and writes the
@@ -545,28 +623,45 @@ impl Simulator {
                 .get(self.next_event)
                 .filter(|(s, _)| *s == step)
                 .map(|(_, parts)| parts.as_slice());
-            let parts = match event {
-                Some(parts) => {
-                    self.next_event += 1;
-                    parts
-                }
-                None => self.normal_parts[self.segment].as_slice(),
+            let fast = match (event, self.coords) {
+                (None, Some(g)) => self.segments[g].fast.as_ref(),
+                _ => None,
             };
-            let u0 = self.u;
-            let mut x = self.x;
-            let mut ua = u0;
-            for part in parts {
-                // Input at the end of this part, on the line from u0 to u1.
-                let mut ub = u1;
-                if part.end_frac < 1.0 {
-                    for i in 0..N_INPUT {
-                        ub[i] = u0[i] + part.end_frac * (u1[i] - u0[i]);
-                    }
+            if let Some(fast) = fast {
+                if self.nonlinear {
+                    let asym = &self.segments[self.segment].asym;
+                    let (z, v) =
+                        fast.nonlinear(&self.x, &self.v, &self.u, &u1, asym, self.iterations);
+                    self.x = z;
+                    self.v = v;
+                } else {
+                    self.x = fast.linear(&self.x, &self.u);
                 }
-                x = self.advance(part, &x, &ua, &ub);
-                ua = ub;
+            } else {
+                let parts = match event {
+                    Some(parts) => {
+                        self.next_event += 1;
+                        parts
+                    }
+                    None => self.normal_parts[self.segment].as_slice(),
+                };
+                let u0 = self.u;
+                let mut x = self.physical_state();
+                self.coords = None;
+                let mut ua = u0;
+                for part in parts {
+                    // Input at the end of this part, on the line from u0 to u1.
+                    let mut ub = u1;
+                    if part.end_frac < 1.0 {
+                        for i in 0..N_INPUT {
+                            ub[i] = u0[i] + part.end_frac * (u1[i] - u0[i]);
+                        }
+                    }
+                    x = self.advance(part, &x, &ua, &ub);
+                    ua = ub;
+                }
+                self.x = x;
             }
-            self.x = x;
         }
         self.u = u1;
         while self
@@ -577,6 +672,7 @@ impl Simulator {
             self.segment += 1;
         }
         self.samples += 1;
+        self.settle_coords();
         self.write_outputs(out);
     }
 
@@ -604,16 +700,6 @@ impl Simulator {
         v
     }
 
-    /// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
-    #[inline(always)]
-    fn deviation(asym: &[f64; N_DAMPER], v: &[f64; N_DAMPER]) -> [f64; N_DAMPER] {
-        let mut f = [0.0; N_DAMPER];
-        for j in 0..N_DAMPER {
-            f[j] = -asym[j] * v[j].abs();
-        }
-        f
-    }
-
     #[inline(always)]
     fn advance(
         &self,
@@ -632,14 +718,14 @@ impl Simulator {
         }
         let asym = &self.segments[part.segment].asym;
         let v0 = self.velocities(x0, u0);
-        let f0 = Self::deviation(asym, &v0);
+        let f0 = deviation(asym, &v0);
         mul_acc(&m.w0[N_INPUT..], &f0, &mut base);
         // Predictor: force held at its start value.
         let mut x1 = base;
         mul_acc(&m.f1, &f0, &mut x1);
         for _ in 0..self.iterations {
             let v1 = self.velocities(&x1, u1);
-            let f1 = Self::deviation(asym, &v1);
+            let f1 = deviation(asym, &v1);
             x1 = base;
             mul_acc(&m.f1, &f1, &mut x1);
             // Where a damper's velocity changes sign within the step, |v| is
@@ -667,13 +753,23 @@ impl Simulator {
     #[inline(always)]
     fn write_outputs(&self, out: &mut Accelerations) {
         let seg = &self.segments[self.segment];
-        let mut y = [0.0; PO];
-        mul_acc(&seg.out[..N_STATE], &self.x[..N_STATE], &mut y);
-        mul_acc(&seg.out[N_STATE..N_STATE + N_INPUT], &self.u, &mut y);
-        if self.nonlinear {
-            let f = Self::deviation(&seg.asym, &self.velocities(&self.x, &self.u));
-            mul_acc(&seg.out[N_STATE + N_INPUT..], &f, &mut y);
-        }
+        let fast = self.coords.and_then(|g| self.segments[g].fast.as_ref());
+        let y = match fast {
+            Some(fast) => {
+                let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
+                fast.outputs(&self.x, &self.u, f.as_ref())
+            }
+            None => {
+                let mut y = [0.0; PO];
+                mul_acc(&seg.out[..N_STATE], &self.x[..N_STATE], &mut y);
+                mul_acc(&seg.out[N_STATE..N_STATE + N_INPUT], &self.u, &mut y);
+                if self.nonlinear {
+                    let f = deviation(&seg.asym, &self.velocities(&self.x, &self.u));
+                    mul_acc(&seg.out[N_STATE + N_INPUT..], &f, &mut y);
+                }
+                y
+            }
+        };
         let body = |i: usize| BodyAcceleration {
             bounce_mps2: y[i],
             pitch_radps2: y[i + 1],
@@ -681,16 +777,6 @@ impl Simulator {
         };
         out.carbody = body(0);
         out.bogies = [body(3), body(6)];
-    }
-}
-
-/// `y += Σ_j cols[j] · x[j]` over fixed-length columns.
-#[inline(always)]
-fn mul_acc<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
-    for (c, &xj) in cols.iter().zip(x) {
-        for r in 0..R {
-            y[r] += c[r] * xj;
-        }
     }
 }
 
@@ -903,6 +989,65 @@ mod tests {
                 sim.set_kernel(kernel).expect("available");
                 assert_eq!(sim.kernel(), kernel);
                 assert!(sim.run(&u).expect("finite") == reference, "{kernel}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_modal_form_agrees_with_the_physical_one_to_rounding() {
+        let m = model();
+        let u = inputs(20_000);
+        let lead = |c| DamperId::new(Bogie::Leading, c);
+        let faults = FaultSchedule::new(vec![
+            Fault::new(lead(Corner::FrontLeft), 0.0, 5.0),
+            Fault::new(lead(Corner::RearRight), 0.5, 9.2345),
+            Fault::new(
+                DamperId::new(Bogie::Trailing, Corner::FrontRight),
+                0.25,
+                14.0,
+            ),
+        ])
+        .expect("valid");
+        for law in [DamperLaw::Linear, DamperLaw::bilinear_thesis()] {
+            for faults in [FaultSchedule::healthy(), faults.clone()] {
+                let config = SimConfig {
+                    damper_law: law,
+                    faults,
+                    ..SimConfig::default()
+                };
+                let mut sim = Simulator::new(&m, config).expect("valid");
+                assert_eq!(sim.modal_segments(), sim.segments.len(), "{law:?}");
+                let modal = sim.run(&u).expect("finite");
+                let end_modal = sim.state();
+                sim.set_modal_form(false);
+                assert_eq!(sim.modal_segments(), 0);
+                let physical = sim.run(&u).expect("finite");
+                let end_physical = sim.state();
+                // measured: 2.4e-12 of the peak on the sensor boxes, 1.9e-11
+                // on the carbody's roll (a small channel of a state whose
+                // rounding the basis, condition number 2e3, spreads evenly)
+                for (a, b, tol) in [
+                    (&modal.bogies[0], &physical.bogies[0], 1e-11),
+                    (&modal.bogies[1], &physical.bogies[1], 1e-11),
+                    (&modal.carbody, &physical.carbody, 1e-10),
+                ] {
+                    for (x, y) in [
+                        (&a.bounce, &b.bounce),
+                        (&a.pitch, &b.pitch),
+                        (&a.roll, &b.roll),
+                    ] {
+                        let peak = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let err = x
+                            .iter()
+                            .zip(y)
+                            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                        assert!(err <= tol * peak, "{law:?}: {err:e} of {peak:e}");
+                    }
+                }
+                let scale = end_physical.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (p, q) in end_modal.iter().zip(&end_physical) {
+                    assert!((p - q).abs() <= 1e-11 * scale, "state {p:e} vs {q:e}");
+                }
             }
         }
     }

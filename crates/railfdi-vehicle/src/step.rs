@@ -1,0 +1,480 @@
+//! The simulator's fast step: the exact discretisation rewritten in the
+//! real modal coordinates of the segment's linear part.
+//!
+//! With `Φ = exp(A h)` and the first-order hold `x₁ = Φ x₀ + G₀ u₀ + G₁ u₁`
+//! (track inputs `u`; the damper deviation forces `f` enter the same way
+//! through `F₀`, `F₁`), the state is carried as
+//!
+//! ```text
+//! x = T z + G₁ u        (z: real modal coordinates, T: eigenvector basis)
+//! ```
+//!
+//! so that the end-of-step input drops out of the update,
+//! `z₁ = Λ z₀ + T⁻¹(Φ G₁ + G₀) u₀ + T⁻¹F₀ f₀ + T⁻¹F₁ f₁`, and `Λ = T⁻¹ Φ T`
+//! is block diagonal: a 2 × 2 block per oscillatory mode, a 1 × 1 per real
+//! pole. A step is then three multiply-adds per state for the transition
+//! (instead of 26), the 16 input columns once (instead of twice), and the
+//! outputs from `z` and `u`. For nonlinear dampers the predictor-corrector
+//! iterates on the eight damper velocities only (`v = L x − u̇`, an 8 × 8
+//! map per correction) and updates the state once at the end.
+//!
+//! The basis is built from the eigenvectors of `A` (columns scaled to unit
+//! length). When they are not well conditioned (condition number above
+//! [`MAX_CONDITION`], near a defective eigenvalue) or `Λ` is not block
+//! diagonal to [`MAX_OFF_BLOCK`], the segment keeps the physical form.
+
+use faer::Mat;
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+use crate::geometry::{N_DAMPER, N_INPUT, N_STATE};
+
+/// Padded state length: a multiple of four so the kernels vectorise.
+pub(crate) const P: usize = 28;
+/// Padded output length (two 512-bit vectors: a length of 12 made the
+/// compiler shuffle halves of vectors on every column).
+pub(crate) const PO: usize = 16;
+/// Outputs computed each step (carbody, leading and trailing bogie bounce,
+/// pitch, roll).
+pub(crate) const N_OUT: usize = 9;
+
+/// Largest 1-norm condition number of the modal basis that is used.
+pub(crate) const MAX_CONDITION: f64 = 1e6;
+/// Largest off-block entry of `T⁻¹ Φ T`, relative to its largest entry,
+/// that is dropped.
+pub(crate) const MAX_OFF_BLOCK: f64 = 1e-10;
+
+/// `y += Σ_j cols[j] · x[j]` over fixed-length columns.
+#[inline(always)]
+pub(crate) fn mul_acc<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
+    for (c, &xj) in cols.iter().zip(x) {
+        for r in 0..R {
+            y[r] += c[r] * xj;
+        }
+    }
+}
+
+/// `y += Σ_j cols[j] · x[j]` as two independent running sums over the
+/// halves of the columns, added at the end: half the chain of dependent
+/// additions, for products on the step's critical path.
+#[inline(always)]
+pub(crate) fn mul_acc_split<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
+    let half = cols.len() / 2;
+    let mut second = [0.0; R];
+    mul_acc(&cols[..half], x, y);
+    mul_acc(&cols[half..], &x[half.min(x.len())..], &mut second);
+    for r in 0..R {
+        y[r] += second[r];
+    }
+}
+
+/// Column-major copy of `m`'s columns `range`, rows padded to `R`.
+pub(crate) fn columns<const R: usize>(
+    m: &DMatrix<f64>,
+    range: std::ops::Range<usize>,
+) -> Vec<[f64; R]> {
+    range
+        .map(|j| {
+            let mut c = [0.0; R];
+            for (i, ci) in c.iter_mut().enumerate().take(m.nrows().min(R)) {
+                *ci = m[(i, j)];
+            }
+            c
+        })
+        .collect()
+}
+
+/// What a segment's fast step is built from: its physical one-sample
+/// discretisation and output map.
+pub(crate) struct PhysicalStep<'a> {
+    /// State matrix `A` (for the eigenvectors).
+    pub a: &'a DMatrix<f64>,
+    /// `Φ`.
+    pub phi: &'a DMatrix<f64>,
+    /// `G₀` of the 16 track inputs then the 8 forces (26 × 24).
+    pub gamma0: &'a DMatrix<f64>,
+    /// `G₁`, same columns.
+    pub gamma1: &'a DMatrix<f64>,
+    /// Output map of the state (9 × 26), the track inputs (9 × 16) and the
+    /// forces (9 × 8).
+    pub c: &'a DMatrix<f64>,
+    /// See `c`.
+    pub d: &'a DMatrix<f64>,
+    /// See `c`.
+    pub f: &'a DMatrix<f64>,
+    /// Velocity map: extension velocity of each damper is `lx x + lu u`
+    /// (8 × 26 and 8 × 16).
+    pub lx: &'a DMatrix<f64>,
+    /// See `lx`.
+    pub lu: &'a DMatrix<f64>,
+    /// Kink responses in physical coordinates, `[grid][damper]`.
+    pub kink: &'a [[[f64; P]; N_DAMPER]],
+}
+
+/// A segment's step in modal coordinates.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalStep {
+    /// Block-diagonal transition: `z₁[i] = diag[i] z[i] + upper[i] z[i+1] +
+    /// lower[i] z[i−1]` (zero outside a block; padded at both ends).
+    diag: [f64; P],
+    upper: [f64; P],
+    lower: [f64; P],
+    /// Track input columns `T⁻¹(Φ G₁ + G₀)`.
+    input: Vec<[f64; P]>,
+    /// Force columns `T⁻¹ F₀`, `T⁻¹ F₁`.
+    force0: Vec<[f64; P]>,
+    force1: Vec<[f64; P]>,
+    /// Outputs: `C T` (26 columns), `C G₁ + D` (16), force feedthrough (8).
+    out_z: Vec<[f64; PO]>,
+    out_u: Vec<[f64; PO]>,
+    out_f: Vec<[f64; PO]>,
+    /// Damper velocities: `L T` (26 columns of 8) and `L G₁ − S` (16).
+    vel_z: Vec<[f64; N_DAMPER]>,
+    vel_u: Vec<[f64; N_DAMPER]>,
+    /// Velocity response to end-of-step forces, `L F₁` (8 columns of 8).
+    vel_f1: Vec<[f64; N_DAMPER]>,
+    /// Kink tables: `T⁻¹ kink` and `L kink`, `[grid][damper]`.
+    kink_z: Vec<[[f64; P]; N_DAMPER]>,
+    kink_v: Vec<[[f64; N_DAMPER]; N_DAMPER]>,
+    /// Back to physical coordinates: `x = T z + G₁ u`.
+    to_x: Vec<[f64; P]>,
+    g1: Vec<[f64; P]>,
+    /// From physical coordinates: `z = T⁻¹ (x − G₁ u)`.
+    to_z: Vec<[f64; P]>,
+}
+
+/// The real modal basis of `a`: columns (unit length) and block sizes, or
+/// `None` when `a` has no full set of eigenvectors the solver returns.
+fn modal_basis(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<usize>)> {
+    let n = a.nrows();
+    let m = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let evd = m.eigen().ok()?;
+    let (s, u) = (evd.S(), evd.U());
+    let mut cols: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut blocks = Vec::new();
+    let ac = a.map(|v| Complex64::new(v, 0.0));
+    for k in 0..n {
+        let lam: Complex64 = s[k];
+        let scale = lam.norm().max(1.0);
+        let real = lam.im.abs() <= 1e-9 * scale;
+        if !real && lam.im < 0.0 {
+            continue;
+        }
+        // two steps of inverse iteration at the eigenvalue: nearly equal
+        // eigenvalues (the carbody's bounce and roll are 3e-4 1/s apart)
+        // leave the solver's vectors mixed at 1e-5, which would couple
+        // the blocks; each step divides the mixing by |λ − λ'| / |δλ|
+        let mut v = DVector::from_fn(n, |i, _| u[(i, k)]);
+        let shifted = &ac - DMatrix::from_diagonal_element(n, n, lam * (1.0 + 1e-12));
+        let lu = shifted.lu();
+        for _ in 0..2 {
+            let Some(w) = lu.solve(&v) else { break };
+            let norm = w.norm();
+            if !(norm.is_finite() && norm > 0.0) {
+                break;
+            }
+            v = w / Complex64::new(norm, 0.0);
+        }
+        if real {
+            // a real eigenvector up to a complex factor: take the larger part
+            let (re, im) = (v.map(|c| c.re), v.map(|c| c.im));
+            cols.push(
+                if re.norm() >= im.norm() { re } else { im }
+                    .iter()
+                    .copied()
+                    .collect(),
+            );
+            blocks.push(1);
+        } else {
+            cols.push(v.iter().map(|c| c.re).collect());
+            cols.push(v.iter().map(|c| c.im).collect());
+            blocks.push(2);
+        }
+    }
+    if cols.len() != n {
+        return None;
+    }
+    let mut t = DMatrix::zeros(n, n);
+    for (j, c) in cols.iter().enumerate() {
+        let norm = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        for (i, v) in c.iter().enumerate() {
+            t[(i, j)] = v / norm;
+        }
+    }
+    Some((t, blocks))
+}
+
+fn norm_1(m: &DMatrix<f64>) -> f64 {
+    m.column_iter()
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+impl ModalStep {
+    /// The fast form of `s`, or `None` when its modal basis is not fit for
+    /// use (see the module docs).
+    pub(crate) fn new(s: &PhysicalStep<'_>) -> Option<Self> {
+        let (t, blocks) = modal_basis(s.a)?;
+        let t_inv = t.clone().try_inverse()?;
+        if !(norm_1(&t) * norm_1(&t_inv) <= MAX_CONDITION) {
+            return None;
+        }
+        let lambda = &t_inv * s.phi * &t;
+        let largest = lambda.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut diag = [0.0; P];
+        let mut upper = [0.0; P];
+        let mut lower = [0.0; P];
+        let mut start = 0;
+        let mut in_block = vec![usize::MAX; N_STATE];
+        for (b, &size) in blocks.iter().enumerate() {
+            for i in start..start + size {
+                in_block[i] = b;
+            }
+            start += size;
+        }
+        for i in 0..N_STATE {
+            for j in 0..N_STATE {
+                let v = lambda[(i, j)];
+                if in_block[i] != in_block[j] {
+                    if v.abs() > MAX_OFF_BLOCK * largest {
+                        return None;
+                    }
+                } else if i == j {
+                    diag[i] = v;
+                } else if j == i + 1 {
+                    upper[i] = v;
+                } else {
+                    lower[i] = v;
+                }
+            }
+        }
+        let g1u = s.gamma1.columns(0, N_INPUT).into_owned();
+        let input = &t_inv * (s.phi * &g1u + s.gamma0.columns(0, N_INPUT));
+        let force0 = &t_inv * s.gamma0.columns(N_INPUT, N_DAMPER);
+        let g1f = s.gamma1.columns(N_INPUT, N_DAMPER).into_owned();
+        let force1 = &t_inv * &g1f;
+        let out_z = s.c * &t;
+        let out_u = s.c * &g1u + s.d;
+        let vel_z = s.lx * &t;
+        let vel_u = s.lx * &g1u + s.lu;
+        let vel_f1 = s.lx * &g1f;
+        let mut kink_z = Vec::with_capacity(s.kink.len());
+        let mut kink_v = Vec::with_capacity(s.kink.len());
+        for row in s.kink {
+            let mut kz = [[0.0; P]; N_DAMPER];
+            let mut kv = [[0.0; N_DAMPER]; N_DAMPER];
+            for j in 0..N_DAMPER {
+                let x = DMatrix::from_fn(N_STATE, 1, |i, _| row[j][i]);
+                let z = &t_inv * &x;
+                let v = s.lx * &x;
+                for i in 0..N_STATE {
+                    kz[j][i] = z[(i, 0)];
+                }
+                for i in 0..N_DAMPER {
+                    kv[j][i] = v[(i, 0)];
+                }
+            }
+            kink_z.push(kz);
+            kink_v.push(kv);
+        }
+        let step = Self {
+            diag,
+            upper,
+            lower,
+            input: columns(&input, 0..N_INPUT),
+            force0: columns(&force0, 0..N_DAMPER),
+            force1: columns(&force1, 0..N_DAMPER),
+            out_z: columns(&out_z, 0..N_STATE),
+            out_u: columns(&out_u, 0..N_INPUT),
+            out_f: columns(s.f, 0..N_DAMPER),
+            vel_z: columns(&vel_z, 0..N_STATE),
+            vel_u: columns(&vel_u, 0..N_INPUT),
+            vel_f1: columns(&vel_f1, 0..N_DAMPER),
+            kink_z,
+            kink_v,
+            to_x: columns(&t, 0..N_STATE),
+            g1: columns(&g1u, 0..N_INPUT),
+            to_z: columns(&t_inv, 0..N_STATE),
+        };
+        step.is_finite().then_some(step)
+    }
+
+    fn is_finite(&self) -> bool {
+        let all = |cols: &[[f64; P]]| cols.iter().flatten().all(|v| v.is_finite());
+        let small = |cols: &[[f64; N_DAMPER]]| cols.iter().flatten().all(|v| v.is_finite());
+        let out = |cols: &[[f64; PO]]| cols.iter().flatten().all(|v| v.is_finite());
+        [self.diag, self.upper, self.lower]
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite())
+            && all(&self.input)
+            && all(&self.force0)
+            && all(&self.force1)
+            && all(&self.to_x)
+            && all(&self.g1)
+            && all(&self.to_z)
+            && out(&self.out_z)
+            && out(&self.out_u)
+            && out(&self.out_f)
+            && small(&self.vel_z)
+            && small(&self.vel_u)
+            && small(&self.vel_f1)
+            && self
+                .kink_z
+                .iter()
+                .flatten()
+                .flatten()
+                .all(|v| v.is_finite())
+            && self
+                .kink_v
+                .iter()
+                .flatten()
+                .flatten()
+                .all(|v| v.is_finite())
+    }
+
+    /// Physical state of modal state `z` with input `u`.
+    #[inline(always)]
+    pub(crate) fn to_physical(&self, z: &[f64; P], u: &[f64; N_INPUT]) -> [f64; P] {
+        let mut x = [0.0; P];
+        mul_acc(&self.to_x, &z[..N_STATE], &mut x);
+        mul_acc(&self.g1, u, &mut x);
+        x
+    }
+
+    /// Modal state of physical state `x` with input `u`.
+    #[inline(always)]
+    pub(crate) fn from_physical(&self, x: &[f64; P], u: &[f64; N_INPUT]) -> [f64; P] {
+        let mut d = *x;
+        let mut g = [0.0; P];
+        mul_acc(&self.g1, u, &mut g);
+        for r in 0..P {
+            d[r] -= g[r];
+        }
+        let mut z = [0.0; P];
+        mul_acc(&self.to_z, &d[..N_STATE], &mut z);
+        z
+    }
+
+    /// Damper extension velocities at modal state `z` with input `u`.
+    #[inline(always)]
+    pub(crate) fn velocities(&self, z: &[f64; P], u: &[f64; N_INPUT]) -> [f64; N_DAMPER] {
+        let mut v = [0.0; N_DAMPER];
+        mul_acc(&self.vel_u, u, &mut v);
+        mul_acc_split(&self.vel_z, &z[..N_STATE], &mut v);
+        v
+    }
+
+    /// Outputs at modal state `z`, input `u`, deviation forces `f` (zero
+    /// for linear dampers).
+    #[inline(always)]
+    pub(crate) fn outputs(
+        &self,
+        z: &[f64; P],
+        u: &[f64; N_INPUT],
+        f: Option<&[f64; N_DAMPER]>,
+    ) -> [f64; PO] {
+        // the input's part first: it does not wait for the state
+        let mut y = [0.0; PO];
+        mul_acc(&self.out_u, u, &mut y);
+        if let Some(f) = f {
+            mul_acc(&self.out_f, f, &mut y);
+        }
+        mul_acc_split(&self.out_z, &z[..N_STATE], &mut y);
+        y
+    }
+
+    /// The linear part of a step: `Λ z₀ + T⁻¹(Φ G₁ + G₀) u₀`.
+    #[inline(always)]
+    pub(crate) fn linear(&self, z0: &[f64; P], u0: &[f64; N_INPUT]) -> [f64; P] {
+        // the input's part first: it does not wait for the state
+        let mut z = [0.0; P];
+        mul_acc(&self.input, u0, &mut z);
+        // neighbours with zero padding at both ends
+        let mut next = [0.0; P];
+        let mut prev = [0.0; P];
+        next[..P - 1].copy_from_slice(&z0[1..]);
+        prev[1..].copy_from_slice(&z0[..P - 1]);
+        for r in 0..P {
+            z[r] += self.diag[r] * z0[r] + self.upper[r] * next[r] + self.lower[r] * prev[r];
+        }
+        z
+    }
+
+    /// A nonlinear step from `z0` (damper velocities `v0` there, forces
+    /// `f0 = -asym |v0|`) with inputs `u0 → u1`: the end state and the
+    /// damper velocities there.
+    #[inline(always)]
+    pub(crate) fn nonlinear(
+        &self,
+        z0: &[f64; P],
+        v0: &[f64; N_DAMPER],
+        u0: &[f64; N_INPUT],
+        u1: &[f64; N_INPUT],
+        asym: &[f64; N_DAMPER],
+        iterations: usize,
+    ) -> ([f64; P], [f64; N_DAMPER]) {
+        let f0 = deviation(asym, v0);
+        let mut base = self.linear(z0, u0);
+        mul_acc(&self.force0, &f0, &mut base);
+        let vb = self.velocities(&base, u1);
+        // predictor: the force held at its start value
+        let mut f1 = f0;
+        let mut v = vb;
+        mul_acc(&self.vel_f1, &f1, &mut v);
+        // kinks of the current candidate: (damper, amplitude, grid cell, weight)
+        let mut kinks = [(0.0f64, 0usize, 0.0f64); N_DAMPER];
+        let mut crossing = [false; N_DAMPER];
+        for _ in 0..iterations {
+            f1 = deviation(asym, &v);
+            let mut next = vb;
+            mul_acc(&self.vel_f1, &f1, &mut next);
+            // where a damper's velocity changes sign within the step, |v| is
+            // V-shaped, not the straight line the hold assumes: add the
+            // response to the difference, a triangular pulse with its peak
+            // at the zero crossing τ (velocity taken linear over the step)
+            for j in 0..N_DAMPER {
+                crossing[j] = v0[j] * v[j] < 0.0;
+                if crossing[j] {
+                    let tau = v0[j] / (v0[j] - v[j]);
+                    let chord = v0[j].abs() + (v[j].abs() - v0[j].abs()) * tau;
+                    let amp = asym[j] * chord;
+                    let pos = tau * (self.kink_v.len() - 1) as f64;
+                    let i = (pos as usize).min(self.kink_v.len() - 2);
+                    let w = pos - i as f64;
+                    kinks[j] = (amp, i, w);
+                    let (lo, hi) = (&self.kink_v[i][j], &self.kink_v[i + 1][j]);
+                    for r in 0..N_DAMPER {
+                        next[r] += amp * (lo[r] + w * (hi[r] - lo[r]));
+                    }
+                }
+            }
+            v = next;
+        }
+        let mut z1 = base;
+        mul_acc(&self.force1, &f1, &mut z1);
+        for j in 0..N_DAMPER {
+            if crossing[j] {
+                let (amp, i, w) = kinks[j];
+                let (lo, hi) = (&self.kink_z[i][j], &self.kink_z[i + 1][j]);
+                for r in 0..P {
+                    z1[r] += amp * (lo[r] + w * (hi[r] - lo[r]));
+                }
+            }
+        }
+        (z1, v)
+    }
+}
+
+/// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
+#[inline(always)]
+pub(crate) fn deviation(asym: &[f64; N_DAMPER], v: &[f64; N_DAMPER]) -> [f64; N_DAMPER] {
+    let mut f = [0.0; N_DAMPER];
+    for j in 0..N_DAMPER {
+        f[j] = -asym[j] * v[j].abs();
+    }
+    f
+}
