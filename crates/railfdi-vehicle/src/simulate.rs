@@ -21,8 +21,21 @@
 //! The track input between samples is taken as linear (first-order hold),
 //! the same convention as `scipy.signal.lsim`.
 //!
+//! Ordinary steps run in the real modal coordinates of the segment's linear
+//! part: the state is carried as `x = T z + G₁ u` (`T` the eigenvector
+//! basis, `G₁` the end-of-step input weight), so the transition is a 2 × 2
+//! block per mode and the end-of-step input drops out of the update; the
+//! corrector of nonlinear dampers iterates on the eight damper velocities
+//! and updates the state once. A step with a fault onset inside it,
+//! `substeps > 1`, and a segment whose eigenvectors are ill-conditioned
+//! (condition number above 10⁶) or do not block-diagonalise the step to
+//! 1e-10 run in physical coordinates; the state changes coordinates where
+//! the form changes.
+//!
 //! The per-step path allocates nothing and uses small fixed-size kernels
-//! over column-major arrays, not a matrix library.
+//! over column-major arrays, not a matrix library. The kernels are
+//! compiled for the portable target and, on x86-64, for AVX2 and
+//! AVX-512F, chosen at run time ([`crate::Kernel`]).
 
 use nalgebra::DMatrix;
 
@@ -205,8 +218,7 @@ struct Segment {
     asym: [f64; N_DAMPER],
     /// Output map: columns for x (26), u (16), f (8).
     out: Vec<[f64; PO]>,
-    /// The ordinary step in modal coordinates, when the segment has one
-    /// ([`crate::step`]).
+    /// The ordinary step in modal coordinates, when the segment has one.
     fast: Option<ModalStep>,
 }
 
@@ -525,10 +537,10 @@ impl Simulator {
     }
 
     /// Whether ordinary steps run in the modal coordinates of each
-    /// segment's linear part (the default; [`crate::step`] explains the
-    /// form and when a segment keeps the physical one), or all in physical
-    /// coordinates. Both are the same exact discretisation; they agree to
-    /// rounding (tested).
+    /// segment's linear part (the default; see the module docs for when a
+    /// segment keeps the physical form), or all in physical coordinates.
+    /// Both are the same exact discretisation; they agree to rounding
+    /// (2.4e-12 of the sensor-box peak, tested).
     pub fn set_modal_form(&mut self, on: bool) {
         self.modal_form = on;
     }
@@ -565,7 +577,7 @@ impl Simulator {
         self.coords = None;
         if let Some(g) = wanted {
             if let Some(fast) = &self.segments[g].fast {
-                self.x = fast.from_physical(&x, &self.u);
+                self.x = fast.to_modal(&x, &self.u);
                 self.v = fast.velocities(&self.x, &self.u);
                 self.coords = Some(g);
             }

@@ -219,7 +219,8 @@ impl ModalStep {
     pub(crate) fn new(s: &PhysicalStep<'_>) -> Option<Self> {
         let (t, blocks) = modal_basis(s.a)?;
         let t_inv = t.clone().try_inverse()?;
-        if !(norm_1(&t) * norm_1(&t_inv) <= MAX_CONDITION) {
+        let condition = norm_1(&t) * norm_1(&t_inv);
+        if condition.is_nan() || condition > MAX_CONDITION {
             return None;
         }
         let lambda = &t_inv * s.phi * &t;
@@ -230,9 +231,7 @@ impl ModalStep {
         let mut start = 0;
         let mut in_block = vec![usize::MAX; N_STATE];
         for (b, &size) in blocks.iter().enumerate() {
-            for i in start..start + size {
-                in_block[i] = b;
-            }
+            in_block[start..start + size].fill(b);
             start += size;
         }
         for i in 0..N_STATE {
@@ -347,7 +346,7 @@ impl ModalStep {
 
     /// Modal state of physical state `x` with input `u`.
     #[inline(always)]
-    pub(crate) fn from_physical(&self, x: &[f64; P], u: &[f64; N_INPUT]) -> [f64; P] {
+    pub(crate) fn to_modal(&self, x: &[f64; P], u: &[f64; N_INPUT]) -> [f64; P] {
         let mut d = *x;
         let mut g = [0.0; P];
         mul_acc(&self.g1, u, &mut g);
