@@ -48,6 +48,7 @@
 //! ```
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use nalgebra::{Matrix2, Matrix4, Vector4};
 use rand::{RngExt, SeedableRng};
@@ -776,6 +777,71 @@ fn shaping(
     })
 }
 
+thread_local! {
+    /// Inverse FFT plans (and their twiddle factors) of this thread, kept
+    /// from one profile to the next.
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+        std::cell::RefCell::new(RealFftPlanner::new());
+    /// The bin amplitudes of the last few spectra this thread generated.
+    static AMPLITUDES: std::cell::RefCell<Vec<(AmplitudeKey, Arc<[Option<f64>]>)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// How many spectra's amplitude tables a thread keeps.
+const AMPLITUDE_CACHE: usize = 16;
+
+/// A spectrum's bin amplitudes depend on these: the spectrum (by its
+/// `Debug` text: every parameter, exactly), the band and spacing (bits),
+/// the transform size.
+type AmplitudeKey = (String, u64, u64, u64, usize);
+
+/// `A_k / 2` of each bin `0 .. size/2` (`None` outside the band, and for
+/// DC): `z = Σ A cos(Ω x + φ)` with `A²/2` the spectrum's variance over the
+/// bin; the inverse real FFT gives `x_n = Σ_k X_k e^{i 2π k n / N}` over
+/// all `N` bins, so `X_k = A/2 e^{iφ}`. The same for every profile of one
+/// spectrum, so kept per thread.
+fn bin_amplitudes(
+    spectrum: TrackSpectrum,
+    lo: f64,
+    hi: f64,
+    dx: f64,
+    size: usize,
+) -> Result<Arc<[Option<f64>]>, TrackError> {
+    let key = (
+        format!("{spectrum:?}"),
+        lo.to_bits(),
+        hi.to_bits(),
+        dx.to_bits(),
+        size,
+    );
+    if let Some(found) = AMPLITUDES.with(|c| {
+        c.borrow()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, a)| Arc::clone(a))
+    }) {
+        return Ok(found);
+    }
+    let dw = 2.0 * PI / (size as f64 * dx);
+    let mut amplitudes = vec![None; size / 2];
+    for (k, slot) in amplitudes.iter_mut().enumerate().skip(1) {
+        let wk = k as f64 * dw;
+        let (a, b) = ((wk - 0.5 * dw).max(lo), (wk + 0.5 * dw).min(hi));
+        if a < b {
+            *slot = Some((2.0 * spectrum.variance_m2(a, b)?).sqrt() / 2.0);
+        }
+    }
+    let amplitudes: Arc<[Option<f64>]> = amplitudes.into();
+    AMPLITUDES.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.len() == AMPLITUDE_CACHE {
+            c.remove(0);
+        }
+        c.push((key, Arc::clone(&amplitudes)));
+    });
+    Ok(amplitudes)
+}
+
 fn spectral(
     spectrum: TrackSpectrum,
     lo: f64,
@@ -796,26 +862,19 @@ fn spectral(
         });
     }
     let dw = 2.0 * PI / (size as f64 * dx);
-    let plan = RealFftPlanner::<f64>::new().plan_fft_inverse(size);
+    let plan = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(size));
+    let amplitudes = bin_amplitudes(spectrum, lo, hi, dx, size)?;
     let mut elev = plan.make_output_vec();
     let mut coef = plan.make_input_vec();
     let mut slope_coef = plan.make_input_vec();
     // bins 1 .. size/2 - 1; DC and Nyquist stay zero
-    for k in 1..size / 2 {
-        let wk = k as f64 * dw;
-        let (a, b) = ((wk - 0.5 * dw).max(lo), (wk + 0.5 * dw).min(hi));
+    for (k, &amp) in amplitudes.iter().enumerate().skip(1) {
         // draw a phase for every bin so the stream does not depend on the band
         let phase = 2.0 * PI * rng.random::<f64>();
-        if a >= b {
-            continue;
-        }
-        let var = spectrum.variance_m2(a, b)?;
-        // z = Σ A cos(Ω x + φ), A²/2 = var; c2r gives x_n = Σ_k X_k e^{i 2π k n / N}
-        // over all N bins, so X_k = A/2 e^{iφ}
-        let amp = (2.0 * var).sqrt() / 2.0;
+        let Some(amp) = amp else { continue };
         let x = Complex::from_polar(amp, phase);
         coef[k] = x;
-        slope_coef[k] = Complex::new(0.0, wk) * x;
+        slope_coef[k] = Complex::new(0.0, k as f64 * dw) * x;
     }
     let fft_err = |_| TrackError::Unsupported {
         generator: Generator::Spectral.name(),

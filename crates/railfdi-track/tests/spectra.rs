@@ -276,3 +276,59 @@ fn cross_level_option_gives_both_spectra() {
             .expect("valid")
     );
 }
+
+#[test]
+fn spectral_profiles_do_not_depend_on_what_the_thread_generated_before() {
+    // the spectral generator keeps FFT plans and bin amplitudes per
+    // thread: profiles of several spectra, bands and spacings generated
+    // in turn on one thread equal each generated first on a fresh thread
+    let mut configs = Vec::new();
+    for (k, spectrum) in [
+        TrackSpectrum::Fra(FraClass::Class4),
+        TrackSpectrum::Fra(FraClass::Class5),
+        TrackSpectrum::from_name("erri-high").expect("built-in"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let base = ProfileConfig {
+            seed: 7 + k as u64,
+            ..ProfileConfig::new(spectrum, Generator::Spectral)
+        };
+        configs.push(base);
+        configs.push(ProfileConfig {
+            band: WavelengthBand {
+                shortest_m: 0.5,
+                longest_m: 50.0,
+            },
+            ..base
+        });
+        configs.push(ProfileConfig {
+            spacing_m: 0.05,
+            ..base
+        });
+    }
+    let generate = |cfg: &ProfileConfig| {
+        cfg.check()
+            .and_then(|c| c.generate(0.0, 2000.0))
+            .expect("valid profile")
+    };
+    let alone: Vec<_> = configs
+        .iter()
+        .map(|cfg| {
+            let cfg = *cfg;
+            std::thread::spawn(move || {
+                cfg.check()
+                    .and_then(|c| c.generate(0.0, 2000.0))
+                    .expect("valid profile")
+            })
+            .join()
+            .expect("no panic")
+        })
+        .collect();
+    for round in 0..2 {
+        for (cfg, expected) in configs.iter().zip(&alone) {
+            assert!(generate(cfg) == *expected, "round {round}: {cfg:?}");
+        }
+    }
+}
