@@ -50,6 +50,8 @@ pub trait Detector {
     /// silently.
     fn run(&mut self, frames: &[Frame]) -> IndicatorSeries {
         let mut out = IndicatorSeries::new(self.indicator_names().to_vec(), self.timing());
+        // at most a row per frame: reserved once, not grown by copying
+        out.reserve_rows(frames.len());
         for (i, f) in frames.iter().enumerate() {
             match self.push(f) {
                 Ok(Some(v)) => out.push_row(i, f.speed_mps, v),
@@ -94,6 +96,13 @@ impl IndicatorSeries {
             gaps: Vec::new(),
             frames: 0,
         }
+    }
+
+    /// Makes room for `rows` more rows.
+    pub fn reserve_rows(&mut self, rows: usize) {
+        self.index.reserve(rows);
+        self.speed_mps.reserve(rows);
+        self.values.reserve(rows * self.names.len());
     }
 
     /// Sample rate of the frames, Hz.

@@ -137,7 +137,11 @@ impl BogieCcf {
             self.e_run = self.e_fresh;
             self.e_fresh = [0.0; 3];
         }
-        self.inv_ring[t & self.inv_mask] = self.e_run.map(inv_sqrt);
+        let mut inv = [0.0; 3];
+        for (i, e) in inv.iter_mut().zip(&self.e_run) {
+            *i = inv_sqrt(*e);
+        }
+        self.inv_ring[t & self.inv_mask] = inv;
         self.frames += 1;
         Ok(())
     }

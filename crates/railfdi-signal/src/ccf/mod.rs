@@ -58,7 +58,7 @@ pub use speed_aligned::SpeedAlignedCcf;
 pub const BOGIE_PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
 /// `1 / sqrt(e)`, NaN for a silent (zero-energy) window.
-#[inline]
+#[inline(always)]
 pub(super) fn inv_sqrt(e: f64) -> f64 {
     if e > 0.0 {
         1.0 / e.sqrt()

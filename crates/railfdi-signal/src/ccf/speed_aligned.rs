@@ -3,7 +3,7 @@
 
 use crate::error::SignalError;
 
-use super::{bogie_coefficients, check_window_lag, inv_sqrt, BOGIE_PAIRS};
+use super::{bogie_coefficients, check_window_lag, BOGIE_PAIRS};
 
 /// [`BogieCcf`](super::BogieCcf) with a lag that may change at every frame (the wheelbase
 /// delay `T_shift = 2 L_bx / V` follows the speed).
@@ -126,7 +126,12 @@ impl SpeedAlignedCcf {
         let frac = lag - whole;
         let a = self.history[t.wrapping_sub(whole as usize) & m];
         let b = self.history[t.wrapping_sub(whole as usize + 1) & m];
-        let d = [0, 1, 2].map(|c| a[c] + frac * (b[c] - a[c]));
+        // loops, not `array::map`: the compiler left those out of line
+        // (a third of the CCF detector's time)
+        let mut d = [0.0; 3];
+        for c in 0..3 {
+            d[c] = a[c] + frac * (b[c] - a[c]);
+        }
         let h = frame;
         let mut q = [0.0; 15];
         for (p, (x, y)) in BOGIE_PAIRS.into_iter().enumerate() {
@@ -174,8 +179,19 @@ impl SpeedAlignedCcf {
         if !self.is_ready() {
             return None;
         }
-        let i0 = [9, 10, 11].map(|i| inv_sqrt(self.run[i]));
-        let il = [12, 13, 14].map(|i| inv_sqrt(self.run[i]));
+        // the six roots and divisions side by side, so they vectorise
+        // (the same values as `inv_sqrt` one at a time)
+        let mut inv = [0.0; 6];
+        for (i, e) in inv.iter_mut().zip(&self.run[9..15]) {
+            *i = 1.0 / e.sqrt();
+        }
+        for (i, e) in inv.iter_mut().zip(&self.run[9..15]) {
+            if !(*e > 0.0) {
+                *i = f64::NAN;
+            }
+        }
+        let i0 = [inv[0], inv[1], inv[2]];
+        let il = [inv[3], inv[4], inv[5]];
         Some(bogie_coefficients(&self.run, i0, il))
     }
 
