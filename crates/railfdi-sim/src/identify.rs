@@ -302,13 +302,18 @@ pub fn identify_excitation(
     // wheelsets) weigh little
     let mut per_bin = Vec::with_capacity(bins.len() * periodograms.len());
     let mut gains: Vec<Vec<[f64; 3]>> = Vec::with_capacity(periodograms.len());
+    // one factorisation per bin, shared by every segment's speed
+    let transfers = bins
+        .iter()
+        .map(|&i| model.track_transfer(&ss, &outputs, first.frequency_hz[i]))
+        .collect::<Result<Vec<_>, _>>()?;
     for (v, p) in &periodograms {
         let to_distance = v / (2.0 * std::f64::consts::PI);
         let mut g = Vec::with_capacity(bins.len());
-        for (j, &i) in bins.iter().enumerate() {
+        for (j, (&i, transfer)) in bins.iter().zip(&transfers).enumerate() {
             let f = first.frequency_hz[i];
-            let mean = model.track_response(&ss, &outputs, RailPattern::Mean, *v, f)?;
-            let cross = model.track_response(&ss, &outputs, RailPattern::CrossLevel, *v, f)?;
+            let mean = transfer.response(RailPattern::Mean, *v);
+            let cross = transfer.response(RailPattern::CrossLevel, *v);
             let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
             g.push([hb, hp, hr]);
             per_bin.push((

@@ -34,7 +34,7 @@ pub use error::VehicleError;
 pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
 pub use kernel::Kernel;
 pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
-pub use model::{Output, RailPattern, StateSpace, VehicleModel};
+pub use model::{Output, RailPattern, StateSpace, TrackTransfer, VehicleModel};
 pub use noise::{NoiseScale, SensorNoise};
 pub use params::{CheckedParams, VehicleParams};
 pub use simulate::{

@@ -59,6 +59,44 @@ pub enum RailPattern {
     CrossLevel,
 }
 
+/// The track-to-output transfer matrix of a model at one frequency
+/// ([`VehicleModel::track_transfer`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackTransfer {
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Wheelset offsets behind the leading one, m.
+    offsets_m: [f64; 4],
+    /// Outputs × 16 wheel inputs.
+    gain: DMatrix<Complex64>,
+}
+
+impl TrackTransfer {
+    /// Response of the outputs to a unit sinusoidal profile of `pattern`
+    /// passing at `speed_mps` (> 0; wheelset `k` sees it `offset_k / V`
+    /// later).
+    pub fn response(&self, pattern: RailPattern, speed_mps: f64) -> Vec<Complex64> {
+        let w = 2.0 * std::f64::consts::PI * self.frequency_hz;
+        let mut u = DVector::<Complex64>::zeros(N_INPUT);
+        for id in DamperId::ALL {
+            let wheelset = match (id.bogie, id.corner.x_sign() > 0.0) {
+                (Bogie::Leading, true) => 0,
+                (Bogie::Leading, false) => 1,
+                (Bogie::Trailing, true) => 2,
+                (Bogie::Trailing, false) => 3,
+            };
+            let rail = match pattern {
+                RailPattern::Mean => 1.0,
+                RailPattern::CrossLevel => 0.5 * id.corner.y_sign(),
+            };
+            let z = Complex64::from_polar(rail, -w * self.offsets_m[wheelset] / speed_mps);
+            u[id.index()] = z;
+            u[N_DAMPER + id.index()] = Complex64::new(0.0, w) * z;
+        }
+        (&self.gain * u).iter().copied().collect()
+    }
+}
+
 /// An acceleration the model can output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Output {
@@ -317,35 +355,37 @@ impl VehicleModel {
         frequency_hz: f64,
     ) -> Result<Vec<Complex64>, VehicleError> {
         crate::error::positive("speed_mps", speed_mps)?;
+        Ok(self
+            .track_transfer(ss, outputs, frequency_hz)?
+            .response(pattern, speed_mps))
+    }
+
+    /// The transfer matrix from the 16 wheel inputs (displacements, then
+    /// velocities) to `outputs` at one frequency: one factorisation of
+    /// `iωI − A`, from which [`TrackTransfer::response`] gives the
+    /// response to any rail pattern at any speed (what
+    /// [`VehicleModel::track_response`] computes, for many speeds at once).
+    pub fn track_transfer(
+        &self,
+        ss: &StateSpace,
+        outputs: &[Output],
+        frequency_hz: f64,
+    ) -> Result<TrackTransfer, VehicleError> {
         crate::error::positive("frequency_hz", frequency_hz)?;
         let w = 2.0 * std::f64::consts::PI * frequency_hz;
-        let offsets = self.params.wheelset_offsets_m();
-        let mut u = DVector::<Complex64>::zeros(N_INPUT);
-        for id in DamperId::ALL {
-            let wheelset = match (id.bogie, id.corner.x_sign() > 0.0) {
-                (Bogie::Leading, true) => 0,
-                (Bogie::Leading, false) => 1,
-                (Bogie::Trailing, true) => 2,
-                (Bogie::Trailing, false) => 3,
-            };
-            let rail = match pattern {
-                RailPattern::Mean => 1.0,
-                RailPattern::CrossLevel => 0.5 * id.corner.y_sign(),
-            };
-            let z = Complex64::from_polar(rail, -w * offsets[wheelset] / speed_mps);
-            u[id.index()] = z;
-            u[N_DAMPER + id.index()] = Complex64::new(0.0, w) * z;
-        }
         let a = ss.a.map(|x| Complex64::new(-x, 0.0))
             + DMatrix::from_diagonal_element(N_STATE, N_STATE, Complex64::new(0.0, w));
-        let bu = ss.b.map(|x| Complex64::new(x, 0.0)) * &u;
         let x = a
             .lu()
-            .solve(&bu)
+            .solve(&ss.b.map(|x| Complex64::new(x, 0.0)))
             .ok_or(VehicleError::SingularResponse { frequency_hz })?;
         let (c, d, _) = self.output_matrices(ss, outputs);
-        let y = c.map(|v| Complex64::new(v, 0.0)) * x + d.map(|v| Complex64::new(v, 0.0)) * u;
-        Ok(y.iter().copied().collect())
+        let gain = c.map(|v| Complex64::new(v, 0.0)) * x + d.map(|v| Complex64::new(v, 0.0));
+        Ok(TrackTransfer {
+            frequency_hz,
+            offsets_m: self.params.wheelset_offsets_m(),
+            gain,
+        })
     }
 
     /// Extension velocity of each primary damper (bogie corner velocity
@@ -405,6 +445,52 @@ mod tests {
 
     fn model() -> VehicleModel {
         VehicleModel::new(VehicleParams::default()).expect("default parameters are valid")
+    }
+
+    #[test]
+    fn one_transfer_matrix_gives_the_direct_response_at_every_speed() {
+        // direct: solve (iωI − A) x = B u for the speed's input vector u
+        let m = model();
+        let ss = m.state_space(&m.healthy_damping());
+        let outputs = Output::BODIES;
+        let (c, d, _) = m.output_matrices(&ss, &outputs);
+        let offsets = m.params().wheelset_offsets_m();
+        for f in [0.7, 3.0, 8.5, 14.0] {
+            let transfer = m.track_transfer(&ss, &outputs, f).expect("regular");
+            let w = 2.0 * std::f64::consts::PI * f;
+            for v in [20.0, 47.0, 80.0] {
+                for pattern in [RailPattern::Mean, RailPattern::CrossLevel] {
+                    let mut u = DVector::<Complex64>::zeros(N_INPUT);
+                    for id in DamperId::ALL {
+                        let k = usize::from(id.corner.x_sign() < 0.0)
+                            + 2 * usize::from(id.bogie == Bogie::Trailing);
+                        let rail = match pattern {
+                            RailPattern::Mean => 1.0,
+                            RailPattern::CrossLevel => 0.5 * id.corner.y_sign(),
+                        };
+                        let z = Complex64::from_polar(rail, -w * offsets[k] / v);
+                        u[id.index()] = z;
+                        u[N_DAMPER + id.index()] = Complex64::new(0.0, w) * z;
+                    }
+                    let a = ss.a.map(|x| Complex64::new(-x, 0.0))
+                        + DMatrix::from_diagonal_element(N_STATE, N_STATE, Complex64::new(0.0, w));
+                    let x = a
+                        .lu()
+                        .solve(&(ss.b.map(|x| Complex64::new(x, 0.0)) * &u))
+                        .expect("regular");
+                    let direct = c.map(|x| Complex64::new(x, 0.0)) * x
+                        + d.map(|x| Complex64::new(x, 0.0)) * &u;
+                    let got = transfer.response(pattern, v);
+                    let scale = direct.iter().fold(0.0f64, |m, e| m.max(e.norm()));
+                    for (g, e) in got.iter().zip(direct.iter()) {
+                        assert!(
+                            (g - e).norm() <= 1e-12 * scale,
+                            "{f} Hz {v} m/s {pattern:?}: {g} vs {e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
