@@ -183,20 +183,7 @@ impl StepMatrices {
         let d = FirstOrderHold::new(a, bw, h_s);
         let mut kink = Vec::new();
         if kinks {
-            // A pulse peaking at τ: a ramp 0 → 1 over [0, τ] carried to the
-            // end of the step by Φ(h − τ), plus a ramp 1 → 0 over [τ, h].
-            let e = bw.columns(N_INPUT, N_DAMPER).into_owned();
-            let holds: Vec<FirstOrderHold> = (0..=KINK_GRID)
-                .map(|i| FirstOrderHold::new(a, &e, h_s * i as f64 / KINK_GRID as f64))
-                .collect();
-            for i in 0..=KINK_GRID {
-                let (rise, fall) = (&holds[i], &holds[KINK_GRID - i]);
-                let r = &fall.phi * &rise.gamma1 + &fall.gamma0;
-                let cols = columns(&r, 0..N_DAMPER);
-                let mut table = [[0.0; P]; N_DAMPER];
-                table.copy_from_slice(&cols);
-                kink.push(table);
-            }
+            kink = kink_tables(a, &bw.columns(N_INPUT, N_DAMPER).into_owned(), h_s);
         }
         let m = Self {
             x: columns::<P>(&d.phi, 0..N_STATE),
@@ -207,6 +194,55 @@ impl StepMatrices {
         };
         (m, d)
     }
+}
+
+/// `kink[i][j]` of [`StepMatrices`] over a step of `h_s`: the pulse is
+/// linear between the grid points `k h / KINK_GRID`, so its response is
+/// exactly that of the first-order hold stepped over the grid, `x_G =
+/// Σ_k M_k w_k` with `M_k = Φ_δ^{G−1−k} Γ₀ + Φ_δ^{G−k} Γ₁` (one matrix
+/// exponential for the grid step δ, instead of one per peak position).
+fn kink_tables(a: &DMatrix<f64>, e: &DMatrix<f64>, h_s: f64) -> Vec<[[f64; P]; N_DAMPER]> {
+    let g = KINK_GRID;
+    let d = FirstOrderHold::new(a, e, h_s / g as f64);
+    // Φ^m Γ₀ and Φ^m Γ₁ for m = 0 ..= G
+    let mut a_pow = vec![d.gamma0.clone()];
+    let mut b_pow = vec![d.gamma1.clone()];
+    for m in 1..=g {
+        a_pow.push(&d.phi * &a_pow[m - 1]);
+        b_pow.push(&d.phi * &b_pow[m - 1]);
+    }
+    let weights: Vec<DMatrix<f64>> = (0..=g)
+        .map(|k| {
+            let mut m = DMatrix::zeros(N_STATE, N_DAMPER);
+            if k < g {
+                m += &a_pow[g - 1 - k];
+            }
+            if k > 0 {
+                m += &b_pow[g - k];
+            }
+            m
+        })
+        .collect();
+    (0..=g)
+        .map(|i| {
+            // the pulse at the grid points: 0 → 1 at i, back to 0 at G (a
+            // pulse peaking at the start begins at 1)
+            let value = |k: usize| -> f64 {
+                if k <= i && i > 0 {
+                    k as f64 / i as f64
+                } else {
+                    (g - k) as f64 / (g - i) as f64
+                }
+            };
+            let mut r = DMatrix::zeros(N_STATE, N_DAMPER);
+            for (k, m) in weights.iter().enumerate() {
+                r += m * value(k);
+            }
+            let mut table = [[0.0; P]; N_DAMPER];
+            table.copy_from_slice(&columns(&r, 0..N_DAMPER));
+            table
+        })
+        .collect()
 }
 
 /// One stretch of time with constant damper coefficients.
@@ -1059,6 +1095,33 @@ mod tests {
                 let scale = end_physical.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 for (p, q) in end_modal.iter().zip(&end_physical) {
                     assert!((p - q).abs() <= 1e-11 * scale, "state {p:e} vs {q:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kink_tables_equal_the_direct_pulse_responses() {
+        // direct: a ramp 0 → 1 over [0, τ] carried to the end of the step
+        // by Φ(h − τ), plus a ramp 1 → 0 over [τ, h], one exponential each
+        let m = model();
+        let ss = m.state_space(&m.healthy_damping());
+        let h = 1e-3;
+        let tables = kink_tables(&ss.a, &ss.e, h);
+        for (i, table) in tables.iter().enumerate() {
+            let tau = h * i as f64 / KINK_GRID as f64;
+            let (rise, fall) = (
+                FirstOrderHold::new(&ss.a, &ss.e, tau),
+                FirstOrderHold::new(&ss.a, &ss.e, h - tau),
+            );
+            let r = &fall.phi * &rise.gamma1 + &fall.gamma0;
+            let scale = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for j in 0..N_DAMPER {
+                for k in 0..N_STATE {
+                    assert!(
+                        (table[j][k] - r[(k, j)]).abs() <= 1e-12 * scale,
+                        "{i} {j} {k}"
+                    );
                 }
             }
         }
