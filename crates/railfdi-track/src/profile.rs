@@ -442,7 +442,7 @@ impl RailProfile {
 }
 
 /// Value of a rail at one position.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RailSample {
     /// Elevation, m.
     pub elevation_m: f64,
@@ -570,6 +570,24 @@ impl Profile {
     /// the grid values and slopes (so the slope is the exact derivative of
     /// the interpolated elevation), white slope linearly.
     pub fn sample(&self, rail: Rail, position_m: f64) -> Result<RailSample, TrackError> {
+        let (i, t) = self.locate(position_m)?;
+        Ok(self.hermite(self.rail(rail), i, t))
+    }
+
+    /// Both rails at `position_m`, `[left, right]`: [`Profile::sample`] of
+    /// each, with the grid cell found once.
+    pub fn sample_both(&self, position_m: f64) -> Result<[RailSample; 2], TrackError> {
+        let (i, t) = self.locate(position_m)?;
+        Ok([
+            self.hermite(&self.left, i, t),
+            self.hermite(&self.right, i, t),
+        ])
+    }
+
+    /// Grid cell and position within it, or the error for a position
+    /// outside the profile.
+    #[inline]
+    fn locate(&self, position_m: f64) -> Result<(usize, f64), TrackError> {
         let u = (position_m - self.start_m) / self.spacing_m;
         let last = self.len().saturating_sub(1);
         if !(u >= 0.0 && u <= last as f64) || last == 0 {
@@ -579,9 +597,13 @@ impl Profile {
                 end_m: self.end_m(),
             });
         }
-        let i = (u.floor() as usize).min(last - 1);
-        let t = u - i as f64;
-        let r = self.rail(rail);
+        // u >= 0, so truncation is the floor
+        let i = (u as usize).min(last - 1);
+        Ok((i, u - i as f64))
+    }
+
+    #[inline]
+    fn hermite(&self, r: &RailProfile, i: usize, t: f64) -> RailSample {
         let h = self.spacing_m;
         let (z0, z1) = (r.elevation_m[i], r.elevation_m[i + 1]);
         let (m0, m1) = (r.slope[i] * h, r.slope[i + 1] * h);
@@ -595,11 +617,11 @@ impl Profile {
             + (3.0 * t2 - 4.0 * t + 1.0) * m0
             + (-6.0 * t2 + 6.0 * t) * z1
             + (3.0 * t2 - 2.0 * t) * m1;
-        Ok(RailSample {
+        RailSample {
             elevation_m,
             slope: d / h,
             white_slope: r.white_slope.as_ref().map(|w| w[i] + t * (w[i + 1] - w[i])),
-        })
+        }
     }
 }
 

@@ -24,7 +24,7 @@ pub use railfdi_vehicle::excitation::InputVariant;
 use railfdi_vehicle::{CheckedParams, DamperId, VehicleParams, WheelInput};
 
 use crate::error::{positive, TrackError};
-use crate::profile::{Profile, ProfileConfig, Rail};
+use crate::profile::{Profile, ProfileConfig, Rail, RailSample};
 use crate::speed::{Kinematics, SpeedProfile};
 
 /// Distance of each wheelset behind the leading one, m: leading bogie front
@@ -133,8 +133,12 @@ fn sample_wheels(
         let t = n as f64 / fs;
         let (s, v) = kin.at(t);
         let mut w = WheelInput::default();
+        let mut under = [[RailSample::default(); 2]; 4];
+        for (rails, offset) in under.iter_mut().zip(offsets) {
+            *rails = profile.sample_both(s - offset)?;
+        }
         for (k, (wheelset, rail)) in layout.iter().enumerate() {
-            let x = profile.sample(*rail, s - offsets[*wheelset])?;
+            let x = under[*wheelset][usize::from(*rail == Rail::Right)];
             w.displacement_m[k] = x.elevation_m;
             w.velocity_mps[k] = v * match variant {
                 InputVariant::Consistent => x.slope,
