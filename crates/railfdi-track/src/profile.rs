@@ -805,7 +805,7 @@ thread_local! {
     static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
         std::cell::RefCell::new(RealFftPlanner::new());
     /// The bin amplitudes of the last few spectra this thread generated.
-    static AMPLITUDES: std::cell::RefCell<Vec<(AmplitudeKey, Arc<[Option<f64>]>)>> =
+    static AMPLITUDES: std::cell::RefCell<Vec<(AmplitudeKey, Amplitudes)>> =
         const { std::cell::RefCell::new(Vec::new()) };
 }
 
@@ -816,6 +816,9 @@ const AMPLITUDE_CACHE: usize = 16;
 /// `Debug` text: every parameter, exactly), the band and spacing (bits),
 /// the transform size.
 type AmplitudeKey = (String, u64, u64, u64, usize);
+
+/// `A_k / 2` per bin, `None` outside the band ([`bin_amplitudes`]).
+type Amplitudes = Arc<[Option<f64>]>;
 
 /// `A_k / 2` of each bin `0 .. size/2` (`None` outside the band, and for
 /// DC): `z = Σ A cos(Ω x + φ)` with `A²/2` the spectrum's variance over the
@@ -828,7 +831,7 @@ fn bin_amplitudes(
     hi: f64,
     dx: f64,
     size: usize,
-) -> Result<Arc<[Option<f64>]>, TrackError> {
+) -> Result<Amplitudes, TrackError> {
     let key = (
         format!("{spectrum:?}"),
         lo.to_bits(),
@@ -853,7 +856,7 @@ fn bin_amplitudes(
             *slot = Some((2.0 * spectrum.variance_m2(a, b)?).sqrt() / 2.0);
         }
     }
-    let amplitudes: Arc<[Option<f64>]> = amplitudes.into();
+    let amplitudes: Amplitudes = amplitudes.into();
     AMPLITUDES.with(|c| {
         let mut c = c.borrow_mut();
         if c.len() == AMPLITUDE_CACHE {

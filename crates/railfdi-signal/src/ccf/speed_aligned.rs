@@ -186,7 +186,8 @@ impl SpeedAlignedCcf {
             *i = 1.0 / e.sqrt();
         }
         for (i, e) in inv.iter_mut().zip(&self.run[9..15]) {
-            if !(*e > 0.0) {
+            // zero, negative or NaN energy: a silent channel
+            if e.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 *i = f64::NAN;
             }
         }
