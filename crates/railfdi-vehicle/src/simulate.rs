@@ -46,7 +46,7 @@ use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
 use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
-use crate::step::{columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PO};
+use crate::step::{all_finite, columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PO};
 
 /// Inputs to the discretised model: 16 track inputs then 8 corner forces.
 const N_W: usize = N_INPUT + N_DAMPER;
@@ -484,17 +484,13 @@ impl Simulator {
         // a vehicle whose modes lie far beyond the step (a stiffness or
         // damping of 1e300, a mass of 1e-300) has a discretisation that
         // overflows; refuse it here rather than write NaN accelerations
-        let finite = |cols: &[[f64; P]]| cols.iter().flatten().all(|v| v.is_finite());
         let matrices_finite = mats.iter().all(|m| {
-            finite(&m.x)
-                && finite(&m.w0)
-                && finite(&m.u1)
-                && finite(&m.f1)
-                && m.kink.iter().flatten().flatten().all(|v| v.is_finite())
+            [&m.x, &m.w0, &m.u1, &m.f1]
+                .into_iter()
+                .all(|cols| all_finite(cols))
+                && m.kink.iter().all(|t| all_finite(t))
         });
-        let outputs_finite = segments
-            .iter()
-            .all(|s| s.out.iter().flatten().all(|v| v.is_finite()));
+        let outputs_finite = segments.iter().all(|s| all_finite(&s.out));
         if !(matrices_finite && outputs_finite) {
             return Err(VehicleError::NotDiscretisable {
                 sample_rate_hz: fs,

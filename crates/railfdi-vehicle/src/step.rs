@@ -68,6 +68,11 @@ pub(crate) fn mul_acc_split<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mu
     }
 }
 
+/// Whether every entry of fixed-length columns is finite.
+pub(crate) fn all_finite<const R: usize>(cols: &[[f64; R]]) -> bool {
+    cols.iter().flatten().all(|v| v.is_finite())
+}
+
 /// Column-major copy of `m`'s columns `range`, rows padded to `R`.
 pub(crate) fn columns<const R: usize>(
     m: &DMatrix<f64>,
@@ -263,19 +268,11 @@ impl ModalStep {
         let mut kink_z = Vec::with_capacity(s.kink.len());
         let mut kink_v = Vec::with_capacity(s.kink.len());
         for row in s.kink {
+            let x = DMatrix::from_fn(N_STATE, N_DAMPER, |i, j| row[j][i]);
             let mut kz = [[0.0; P]; N_DAMPER];
             let mut kv = [[0.0; N_DAMPER]; N_DAMPER];
-            for j in 0..N_DAMPER {
-                let x = DMatrix::from_fn(N_STATE, 1, |i, _| row[j][i]);
-                let z = &t_inv * &x;
-                let v = s.lx * &x;
-                for i in 0..N_STATE {
-                    kz[j][i] = z[(i, 0)];
-                }
-                for i in 0..N_DAMPER {
-                    kv[j][i] = v[(i, 0)];
-                }
-            }
+            kz.copy_from_slice(&columns(&(&t_inv * &x), 0..N_DAMPER));
+            kv.copy_from_slice(&columns(&(s.lx * &x), 0..N_DAMPER));
             kink_z.push(kz);
             kink_v.push(kv);
         }
@@ -302,37 +299,25 @@ impl ModalStep {
     }
 
     fn is_finite(&self) -> bool {
-        let all = |cols: &[[f64; P]]| cols.iter().flatten().all(|v| v.is_finite());
-        let small = |cols: &[[f64; N_DAMPER]]| cols.iter().flatten().all(|v| v.is_finite());
-        let out = |cols: &[[f64; PO]]| cols.iter().flatten().all(|v| v.is_finite());
-        [self.diag, self.upper, self.lower]
-            .iter()
-            .flatten()
-            .all(|v| v.is_finite())
-            && all(&self.input)
-            && all(&self.force0)
-            && all(&self.force1)
-            && all(&self.to_x)
-            && all(&self.g1)
-            && all(&self.to_z)
-            && out(&self.out_z)
-            && out(&self.out_u)
-            && out(&self.out_f)
-            && small(&self.vel_z)
-            && small(&self.vel_u)
-            && small(&self.vel_f1)
-            && self
-                .kink_z
-                .iter()
-                .flatten()
-                .flatten()
-                .all(|v| v.is_finite())
-            && self
-                .kink_v
-                .iter()
-                .flatten()
-                .flatten()
-                .all(|v| v.is_finite())
+        all_finite(&[self.diag, self.upper, self.lower])
+            && [
+                &self.input,
+                &self.force0,
+                &self.force1,
+                &self.to_x,
+                &self.g1,
+                &self.to_z,
+            ]
+            .into_iter()
+            .all(|cols| all_finite(cols))
+            && [&self.out_z, &self.out_u, &self.out_f]
+                .into_iter()
+                .all(|cols| all_finite(cols))
+            && [&self.vel_z, &self.vel_u, &self.vel_f1]
+                .into_iter()
+                .all(|cols| all_finite(cols))
+            && self.kink_z.iter().all(|t| all_finite(t))
+            && self.kink_v.iter().all(|t| all_finite(t))
     }
 
     /// Physical state of modal state `z` with input `u`.
