@@ -161,7 +161,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the vehicle of {}", p.display())
                 });
             let params = vehicle.clone().into_inner();
-            let (base, track) = if kind == "identified" {
+            let (base, track, excitation) = if kind == "identified" {
                 let id = identify(&rec, &vehicle, args.bogie)?;
                 println!("identified excitation: {}", id.summary());
                 if let Some(path) = &args.svg {
@@ -170,6 +170,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 (
                     id.signature_scenario(speed, rec.sample_rate_hz, params)?,
                     format!("the identified track ({})", id.summary()),
+                    Some(id.stored()),
                 )
             } else {
                 let variant = parse_input(kind)?;
@@ -181,13 +182,18 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                         ..Scenario::thesis(speed, variant)?
                     },
                     format!("the thesis track model, {kind} input"),
+                    None,
                 )
             };
             let levels = [0.75, 0.5, 0.25, 0.0];
             let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
             let source = format!("simulated on {on} at {speed:.1} m/s on {track}, 75/50/25/0 %");
             println!("fault signatures {source}");
-            Some(CalibratedSignatures { signatures, source })
+            Some(CalibratedSignatures {
+                signatures,
+                source,
+                excitation,
+            })
         }
     };
     let sequential = match args.rule {

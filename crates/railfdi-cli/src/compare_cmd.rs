@@ -7,9 +7,8 @@ use railfdi_detect::sequential::Statistic;
 use railfdi_detect::Rule;
 use railfdi_eval::compare::write_report;
 use railfdi_eval::suite::{
-    conditions, default_variants, run_suite, CalibrationMode, Progress, SuiteConfig,
+    conditions, default_variants, run_suite, CalibrationMode, Progress, SuiteConfig, SuiteTrack,
 };
-use railfdi_track::TrackSpectrum;
 use railfdi_vehicle::DamperLaw;
 
 /// Options of `compare`.
@@ -27,13 +26,17 @@ pub(crate) struct Args {
     /// Speeds of the grid, m/s.
     #[arg(long, value_delimiter = ',', default_value = "20,35,50,65,80")]
     speeds: Vec<f64>,
-    /// Track spectra of the grid.
+    /// Tracks of the grid: catalogue spectra (thesis, fra1-fra6,
+    /// erri-low, erri-high), `random` (the FRA/ERRI shape with constants
+    /// drawn per condition) and any spectrum with `+joints` (dipped rail
+    /// joints every 25 m) or `+defects` (isolated dips).
     #[arg(
         long,
+        alias = "spectra",
         value_delimiter = ',',
-        default_value = "thesis,fra1,fra2,fra3,fra4,fra5,fra6,erri-low,erri-high"
+        default_value = "thesis,fra1,fra2,fra3,fra4,fra5,fra6,erri-low,erri-high,random,fra4+joints,fra4+defects"
     )]
-    spectra: Vec<TrackSpectrum>,
+    tracks: Vec<SuiteTrack>,
     /// Damper laws of the grid.
     #[arg(long, value_delimiter = ',', default_value = "linear,bilinear")]
     dampers: Vec<DamperLaw>,
@@ -118,7 +121,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let config = SuiteConfig {
         varying_speed_mps,
         speeds_mps: args.speeds.clone(),
-        spectra: args.spectra.clone(),
+        tracks: args.tracks.clone(),
         dampers: args.dampers.clone(),
         runs: args.runs,
         calibration_s: args.calibration_seconds,

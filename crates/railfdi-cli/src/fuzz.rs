@@ -354,6 +354,7 @@ fn fuzz_all(n: usize) -> Vec<(&'static str, Tally)> {
     let scenarios = vec![
         example("scenario.toml"),
         b"duration_s = 5.0\n[speed]\ntable = [[0.0, 30.0], [5.0, 60.0]]\n[track]\nspectrum = \"fra4\"\ngenerator = \"spectral\"\n[noise]\nlevel = 0.02\n".to_vec(),
+        b"duration_s = 5.0\n[track.shape]\nroughness_m2_rad_per_m = 2e-6\nlow_corner_rad_per_m = 0.02\ncritical_rad_per_m = 0.9\n[track.joints]\npitch_m = 25.0\nstagger_m = 12.5\n[track.defects]\nper_km = 5.0\n".to_vec(),
     ];
     let calibrations = vec![calibration_seed()];
     let readers: Vec<Reader> = vec![

@@ -4,7 +4,8 @@ use serde::Deserialize;
 
 use railfdi_sim::Scenario;
 use railfdi_track::{
-    Generator, InputVariant, ProfileConfig, SpeedPoint, SpeedProfile, TrackSpectrum,
+    Generator, InputVariant, IsolatedDefects, ProfileConfig, RailJoints, SpeedPoint, SpeedProfile,
+    TrackFeatures, TrackSpectrum,
 };
 use railfdi_vehicle::{
     Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, NoiseScale, SensorNoise,
@@ -53,6 +54,91 @@ struct TrackSection {
     /// A measured profile (CSV `distance_m,left_m,right_m`), relative to
     /// the scenario file's folder; replaces the random track.
     measured: Option<String>,
+    /// The FRA/ERRI shape with constants of its own, instead of `spectrum`.
+    shape: Option<ShapeSection>,
+    /// Dipped rail joints on the random profile.
+    joints: Option<JointsSection>,
+    /// Isolated defects on the random profile.
+    defects: Option<DefectsSection>,
+}
+
+/// `S = A Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShapeSection {
+    roughness_m2_rad_per_m: f64,
+    #[serde(default)]
+    low_corner_rad_per_m: f64,
+    critical_rad_per_m: f64,
+}
+
+/// Every key defaults to [`RailJoints::typical`].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointsSection {
+    pitch_m: Option<f64>,
+    depth_m: Option<f64>,
+    length_m: Option<f64>,
+    phase_m: Option<f64>,
+    stagger_m: Option<f64>,
+}
+
+/// Every key defaults to [`IsolatedDefects::typical`].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DefectsSection {
+    per_km: Option<f64>,
+    min_depth_m: Option<f64>,
+    max_depth_m: Option<f64>,
+    min_length_m: Option<f64>,
+    max_length_m: Option<f64>,
+}
+
+impl TrackSection {
+    /// The spectrum: a catalogue name or a `[track.shape]`, not both.
+    fn spectrum(&self) -> Result<(TrackSpectrum, &str), String> {
+        match (&self.spectrum, &self.shape) {
+            (Some(_), Some(_)) => Err("[track]: give spectrum or [track.shape], not both".into()),
+            (_, Some(sh)) => {
+                let s = TrackSpectrum::Rational {
+                    roughness_m2_rad_per_m: sh.roughness_m2_rad_per_m,
+                    low_corner_rad_per_m: sh.low_corner_rad_per_m,
+                    critical_rad_per_m: sh.critical_rad_per_m,
+                };
+                s.validate().map_err(|e| format!("[track.shape]: {e}"))?;
+                Ok((s, "shape"))
+            }
+            (name, None) => {
+                let name = name.as_deref().unwrap_or("thesis");
+                let s = name.parse().map_err(|e| format!("[track]: {e}"))?;
+                Ok((s, name))
+            }
+        }
+    }
+
+    fn features(&self) -> TrackFeatures {
+        let joints = self.joints.as_ref().map(|j| {
+            let t = RailJoints::typical();
+            RailJoints {
+                pitch_m: j.pitch_m.unwrap_or(t.pitch_m),
+                depth_m: j.depth_m.unwrap_or(t.depth_m),
+                length_m: j.length_m.unwrap_or(t.length_m),
+                phase_m: j.phase_m.unwrap_or(t.phase_m),
+                stagger_m: j.stagger_m.unwrap_or(t.stagger_m),
+            }
+        });
+        let defects = self.defects.as_ref().map(|d| {
+            let t = IsolatedDefects::typical();
+            IsolatedDefects {
+                per_km: d.per_km.unwrap_or(t.per_km),
+                min_depth_m: d.min_depth_m.unwrap_or(t.min_depth_m),
+                max_depth_m: d.max_depth_m.unwrap_or(t.max_depth_m),
+                min_length_m: d.min_length_m.unwrap_or(t.min_length_m),
+                max_length_m: d.max_length_m.unwrap_or(t.max_length_m),
+            }
+        });
+        TrackFeatures { joints, defects }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -133,8 +219,7 @@ impl ScenarioFile {
                 ..
             } => initial_mps.max(*final_mps),
         };
-        let name = self.track.spectrum.as_deref().unwrap_or("thesis");
-        let spectrum: TrackSpectrum = name.parse().map_err(|e| format!("[track]: {e}"))?;
+        let (spectrum, name) = self.track.spectrum()?;
         let generator = match self.track.generator.as_deref() {
             None if name == "thesis" => Generator::Thesis,
             None => Generator::Spectral,
@@ -150,6 +235,17 @@ impl ScenarioFile {
         } else {
             ProfileConfig::new(spectrum, generator)
         };
+        let features = self.track.features();
+        if self.track.measured.is_some() && !features.is_empty() {
+            return Err(
+                "[track]: joints and defects go on a random track, not on a measured one".into(),
+            );
+        }
+        let profile = ProfileConfig {
+            features,
+            ..profile
+        };
+        profile.validate().map_err(|e| format!("[track]: {e}"))?;
         let faults = self
             .faults
             .iter()

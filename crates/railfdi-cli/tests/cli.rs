@@ -635,6 +635,15 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     for label in ["bounce, recording", "bounce, model", "roll, model"] {
         assert!(svg.contains(label), "{label} missing from the plot");
     }
+    // the identification is stored as numbers beside the signatures: an FRA
+    // class 4 track has its critical wavenumber at 0.8245 rad/m
+    let stored: toml::Value =
+        toml::from_str(&std::fs::read_to_string(&cal).expect("written")).expect("toml");
+    let excitation = &stored["signatures"]["excitation"];
+    let number = |key: &str| excitation[key].as_float().expect(key);
+    assert!((number("speed_mps") - 50.0).abs() < 1e-6);
+    assert!((number("critical_rad_per_m") / 0.8245 - 1.0).abs() < 0.1);
+    assert!((number("cross_level_ratio") / 0.01 - 1.0).abs() < 0.2);
     let mut right = 0;
     for (bogie, flag) in [("leading", "1"), ("trailing", "2")] {
         let cal_b = if flag == "1" {

@@ -281,6 +281,22 @@ fn cases(good_calibration: &str) -> Vec<Case> {
             "[track]\nspectrum = \"fra4\"\ngenerator = \"thesis\"\n",
         ),
         scenario(
+            "a spectrum and a shape",
+            "[track]\nspectrum = \"fra4\"\n[track.shape]\nroughness_m2_rad_per_m = 1e-6\ncritical_rad_per_m = 0.8\n",
+        ),
+        scenario(
+            "a shape whose corners are in the wrong order",
+            "[track.shape]\nroughness_m2_rad_per_m = 1e-6\nlow_corner_rad_per_m = 2.0\ncritical_rad_per_m = 0.8\n",
+        ),
+        scenario(
+            "a joint dip too short for the grid",
+            "[track]\nspectrum = \"fra4\"\n[track.joints]\nlength_m = 0.05\n",
+        ),
+        scenario(
+            "more defects than cells",
+            "[track]\nspectrum = \"fra4\"\n[track.defects]\nper_km = 50.0\n",
+        ),
+        scenario(
             "an unknown corner",
             "[[faults]]\nbogie = \"leading\"\ncorner = \"XX\"\nremaining = 0.5\nonset_s = 1.0\n",
         ),

@@ -65,4 +65,4 @@ pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Ru
 pub use detector::{Detector, IndicatorSeries};
 pub use error::DetectError;
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
-pub use stored::{CalibratedSignatures, DetectorCalibration, StoredCalibration};
+pub use stored::{CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation};

@@ -62,6 +62,9 @@ pub struct CalibratedSignatures {
     pub signatures: Signatures,
     /// How they were made.
     pub source: String,
+    /// The track excitation identified from the healthy recording that
+    /// the signatures were simulated on, if they were.
+    pub excitation: Option<StoredExcitation>,
 }
 
 impl DetectorCalibration {
@@ -220,6 +223,7 @@ impl DetectorCalibration {
             },
             signatures: self.signatures.as_ref().map(|s| StoredSignatures {
                 source: s.source.clone(),
+                excitation: s.excitation,
                 levels: s.signatures.levels().to_vec(),
                 scale: s.signatures.scale().to_vec(),
                 healthy: s.signatures.healthy().to_vec(),
@@ -401,6 +405,10 @@ impl TryFrom<StoredCalibration> for DetectorCalibration {
                         points,
                     )?,
                     source: sig.source,
+                    excitation: match sig.excitation {
+                        None => None,
+                        Some(e) => Some(e.check()?),
+                    },
                 })
             }
         };
@@ -518,6 +526,9 @@ pub struct StoredBaseline {
 pub struct StoredSignatures {
     /// How they were made.
     pub source: String,
+    /// The identified excitation they were simulated on, if any.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub excitation: Option<StoredExcitation>,
     /// Remaining-damping levels, descending.
     pub levels: Vec<f64>,
     /// Noise scale of each indicator.
@@ -526,6 +537,89 @@ pub struct StoredSignatures {
     pub healthy: Vec<f64>,
     /// `points[corner][level][indicator]`, corners FL, FR, RL, RR.
     pub points: Vec<Vec<Vec<f64>>>,
+}
+
+/// The track excitation identified from a healthy recording (the
+/// identification of `railfdi_sim`), as stored with the signatures
+/// simulated on it: the mean vertical profile's density
+/// `S(Ω) = 2π A Ω_c² / (Ω² (Ω² + Ω_c²))` fitted over the band, and the
+/// cross-level as a fraction of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredExcitation {
+    /// Mean speed of the recording, m/s.
+    pub speed_mps: f64,
+    /// Slowest segment's mean speed, m/s.
+    pub lowest_mps: f64,
+    /// Fastest segment's mean speed, m/s.
+    pub highest_mps: f64,
+    /// Lower edge of the band, rad/m.
+    pub band_low_rad_per_m: f64,
+    /// Upper edge of the band, rad/m.
+    pub band_high_rad_per_m: f64,
+    /// Fitted roughness `A`, m²·rad/m.
+    pub roughness_m2_rad_per_m: f64,
+    /// Fitted critical wavenumber `Ω_c`, rad/m.
+    pub critical_rad_per_m: f64,
+    /// RMS deviation of the banded estimate from the fit, dB.
+    pub fit_rms_db: f64,
+    /// Cross-level density as a fraction of the vertical one.
+    pub cross_level_ratio: f64,
+}
+
+impl StoredExcitation {
+    /// Checks every value: speeds, band, roughness and critical wavenumber
+    /// finite and positive, lowest <= mean <= highest speed (to rounding),
+    /// band edges in order, the deviation and ratio finite and >= 0.
+    pub fn check(self) -> Result<Self, DetectError> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(field(
+                    format!("signatures.excitation.{name}"),
+                    format!("{v}; must be finite and > 0"),
+                ))
+            }
+        };
+        let non_negative = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(field(
+                    format!("signatures.excitation.{name}"),
+                    format!("{v}; must be finite and >= 0"),
+                ))
+            }
+        };
+        let speed = positive("speed_mps", self.speed_mps)?;
+        let lo = positive("lowest_mps", self.lowest_mps)?;
+        let hi = positive("highest_mps", self.highest_mps)?;
+        let slack = 1e-9 * hi;
+        if lo > speed + slack || speed > hi + slack {
+            return Err(field(
+                "signatures.excitation.speed_mps",
+                format!("{speed} m/s is outside lowest..highest = {lo}..{hi} m/s"),
+            ));
+        }
+        let band_lo = positive("band_low_rad_per_m", self.band_low_rad_per_m)?;
+        let band_hi = positive("band_high_rad_per_m", self.band_high_rad_per_m)?;
+        if band_lo >= band_hi {
+            return Err(field(
+                "signatures.excitation.band_high_rad_per_m",
+                format!("{band_hi} rad/m is not above band_low_rad_per_m = {band_lo}"),
+            ));
+        }
+        positive("roughness_m2_rad_per_m", self.roughness_m2_rad_per_m)?;
+        positive("critical_rad_per_m", self.critical_rad_per_m)?;
+        non_negative("fit_rms_db", self.fit_rms_db)?;
+        non_negative("cross_level_ratio", self.cross_level_ratio)?;
+        Ok(self)
+    }
 }
 
 /// A [`SequentialCalibration`] as stored (names and timing are the

@@ -76,6 +76,17 @@ fn valid() -> DetectorCalibration {
         Some(CalibratedSignatures {
             signatures,
             source: "synthetic".into(),
+            excitation: Some(railfdi_detect::StoredExcitation {
+                speed_mps: 50.0,
+                lowest_mps: 48.0,
+                highest_mps: 52.0,
+                band_low_rad_per_m: 0.25,
+                band_high_rad_per_m: 5.0,
+                roughness_m2_rad_per_m: 2e-7,
+                critical_rad_per_m: 0.8,
+                fit_rms_db: 0.2,
+                cross_level_ratio: 0.01,
+            }),
         }),
     )
     .expect("consistent")

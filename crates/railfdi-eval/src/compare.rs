@@ -6,12 +6,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use railfdi_detect::Prefilter;
-use railfdi_track::TrackSpectrum;
 use railfdi_vehicle::{Bogie, Corner};
 
 use crate::error::{create_dir, write_file, EvalError};
 use crate::plot::{figure_link, Chart, Line};
-use crate::suite::{CalibrationMode, Outcome, SuiteResult};
+use crate::suite::{CalibrationMode, Outcome, SuiteResult, SuiteTrack};
 
 /// Scores of one detector at one fault level.
 #[derive(Debug, Clone, PartialEq)]
@@ -117,12 +116,12 @@ fn false_alarms(o: &Outcome) -> usize {
     }
 }
 
-/// The 50 % faulty outcomes of one detector at one speed and spectrum.
+/// The 50 % faulty outcomes of one detector at one speed and track.
 fn half_faults<'a>(
     result: &'a SuiteResult,
     variant: usize,
     speed: f64,
-    spectrum: &TrackSpectrum,
+    track: &SuiteTrack,
 ) -> Vec<&'a Outcome> {
     result
         .outcomes
@@ -132,7 +131,7 @@ fn half_faults<'a>(
             o.variant == variant
                 && cond.varying_mps.is_none()
                 && cond.speed_mps == speed
-                && cond.spectrum == *spectrum
+                && cond.track == *track
                 && o.fault.is_some_and(|x| x.remaining == 0.5)
         })
         .collect()
@@ -291,7 +290,7 @@ pub struct CompareReport {
 }
 
 /// Scores the suite and writes `compare.md`, `summary.csv`, `runs.csv`,
-/// `roc_<level>.svg` and `delay.svg` to `out`.
+/// `conditions.csv`, `roc_<level>.svg` and `delay.svg` to `out`.
 pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, EvalError> {
     create_dir(out)?;
     let scores = score(result);
@@ -309,6 +308,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, E
     for (name, text) in [
         ("runs.csv", runs_csv(result)),
         ("summary.csv", summary_csv(&scores)),
+        ("conditions.csv", conditions_csv(result)),
     ] {
         let p = out.join(name);
         write_file(&p, &text)?;
@@ -334,7 +334,7 @@ fn setup_section(result: &SuiteResult) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Detector comparison\n\n{} runs ({} faulty of {} s, {} healthy of {} s) over {} conditions: speeds {:?} m/s, spectra {}, dampers {}; \
+        "# Detector comparison\n\n{} runs ({} faulty of {} s, {} healthy of {} s) over {} conditions: speeds {:?} m/s, tracks {}, dampers {}; \
          faults on either bogie at {:?} remaining from {} s; sensor noise 0-{:.1} % of peak; manufacturing spread ±{:.0} %. \
          Thresholds for {} false alarms/h from {} s of healthy running per condition; calibration mode: {}; alarm rule: {}; isolation from signatures simulated on the nominal vehicle per condition. \
          Consistent track input (SPEC §3).\n",
@@ -345,7 +345,7 @@ fn setup_section(result: &SuiteResult) -> String {
         c.healthy_run_s,
         result.conditions.len(),
         c.speeds_mps,
-        joined(&c.spectra),
+        joined(&c.tracks),
         joined(&c.dampers),
         c.levels,
         c.onset_s,
@@ -362,7 +362,55 @@ fn setup_section(result: &SuiteResult) -> String {
             None => format!("{:?}", c.rule),
         }
     );
+    md.push_str(&tracks_paragraph(&c.tracks));
     md
+}
+
+/// What the tracks outside the catalogue are, if the suite has any.
+fn tracks_paragraph(tracks: &[SuiteTrack]) -> String {
+    use crate::tracks::{
+        RANDOM_CRITICAL_RAD_PER_M as C, RANDOM_LOW_CORNER_RAD_PER_M as R,
+        RANDOM_ROUGHNESS_M2_RAD_PER_M as A,
+    };
+    let mut parts = Vec::new();
+    for t in tracks {
+        let text = match t {
+            SuiteTrack::Spectrum(s) if s.catalogue_name().is_some() => continue,
+            SuiteTrack::Spectrum(s) => format!("`{t}`: {}", s.describe()),
+            SuiteTrack::RandomShape => format!(
+                "`random`: S = A Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²)) drawn for each condition, A log-uniform in {:.0e}-{:.0e} m²·rad/m, Ω_c in {}-{} rad/m, Ω_r in {}-{} rad/m or none (even odds)",
+                A.0, A.1, C.0, C.1, R.0, R.1
+            ),
+            SuiteTrack::Joints(_) => {
+                let j = railfdi_track::RailJoints::typical();
+                format!(
+                    "`{t}`: square dipped joints every {} m, {} mm deep over {} m (cosine dips), at a phase drawn per run",
+                    j.pitch_m,
+                    1e3 * j.depth_m,
+                    j.length_m
+                )
+            }
+            SuiteTrack::Defects(_) => {
+                let d = railfdi_track::IsolatedDefects::typical();
+                format!(
+                    "`{t}`: isolated cosine dips, {} per km, {}-{} mm deep over {}-{} m, on one rail or both",
+                    d.per_km,
+                    1e3 * d.min_depth_m,
+                    1e3 * d.max_depth_m,
+                    d.min_length_m,
+                    d.max_length_m
+                )
+            }
+        };
+        parts.push(text);
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "Tracks outside the catalogue: {}. Each condition's spectrum and features are in `conditions.csv`.\n\n",
+        parts.join("; ")
+    )
 }
 
 /// Weighted mean of a per-level score over all levels.
@@ -594,7 +642,7 @@ fn speed_header(speeds: &[f64]) -> String {
         .join(" | ")
 }
 
-/// One table per detector of its 50 % faults by spectrum (rows) and speed
+/// One table per detector of its 50 % faults by track (rows) and speed
 /// (columns), each cell `cell` of that condition's outcomes.
 fn half_fault_tables(
     result: &SuiteResult,
@@ -607,16 +655,16 @@ fn half_fault_tables(
     for (vi, s) in scores.iter().enumerate() {
         let _ = writeln!(
             md,
-            "### {}\n\n| spectrum | {} |\n| --- |{}",
+            "### {}\n\n| track | {} |\n| --- |{}",
             s.name,
             speed_header(speeds),
             " --- |".repeat(speeds.len())
         );
-        for spectrum in &c.spectra {
+        for track in &c.tracks {
             let cells: Vec<String> = speeds
                 .iter()
                 .map(|v| {
-                    let f = half_faults(result, vi, *v, spectrum);
+                    let f = half_faults(result, vi, *v, track);
                     if f.is_empty() {
                         "–".into()
                     } else {
@@ -624,16 +672,16 @@ fn half_fault_tables(
                     }
                 })
                 .collect();
-            let _ = writeln!(md, "| {spectrum} | {} |", cells.join(" | "));
+            let _ = writeln!(md, "| {track} | {} |", cells.join(" | "));
         }
         let _ = writeln!(md);
     }
     md
 }
 
-/// 50 % faults: detected and isolated by speed and spectrum.
+/// 50 % faults: detected and isolated by speed and track.
 fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
-    let mut md = String::from("\n## 50 % faults by speed and spectrum (both damper laws)\n\nEach cell: detected / isolated right / runs.\n\n");
+    let mut md = String::from("\n## 50 % faults by speed and track (both damper laws)\n\nEach cell: detected / isolated right / runs.\n\n");
     md.push_str(&half_fault_tables(result, scores, &|f| {
         let right = f.iter().filter(|o| isolated_right(o)).count();
         let detected = f.iter().filter(|o| o.delay_s.is_some()).count();
@@ -642,9 +690,9 @@ fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     md
 }
 
-/// 50 % faults with blind signatures, by speed and spectrum.
+/// 50 % faults with blind signatures, by speed and track.
 fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
-    let mut md = String::from("## 50 % faults with blind signatures, by speed and spectrum\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum. Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
+    let mut md = String::from("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum. Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
     md.push_str(&half_fault_tables(result, scores, &|f| {
         let right = f.iter().filter(|o| blind_right(o)).count();
         let whole = f.iter().filter(|o| blind_end_to_end(o)).count();
@@ -696,28 +744,23 @@ fn robustness_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
         .collect();
     let _ = writeln!(
         md,
-        "| detector | spectrum | {} |\n| --- | --- |{}",
+        "| detector | track | {} |\n| --- | --- |{}",
         speed_header(&others),
         " --- |".repeat(others.len())
     );
     for (vi, s) in scores.iter().enumerate() {
-        for spectrum in &c.spectra {
+        for track in &c.tracks {
             let cells: Vec<String> = others
                 .iter()
-                .map(|v| robustness_cell(result, vi, *v, spectrum))
+                .map(|v| robustness_cell(result, vi, *v, track))
                 .collect();
-            let _ = writeln!(md, "| {} | {spectrum} | {} |", s.name, cells.join(" | "));
+            let _ = writeln!(md, "| {} | {track} | {} |", s.name, cells.join(" | "));
         }
     }
     md
 }
 
-fn robustness_cell(
-    result: &SuiteResult,
-    vi: usize,
-    speed: f64,
-    spectrum: &TrackSpectrum,
-) -> String {
+fn robustness_cell(result: &SuiteResult, vi: usize, speed: f64, track: &SuiteTrack) -> String {
     let mine: Vec<&Outcome> = result
         .outcomes
         .iter()
@@ -726,7 +769,7 @@ fn robustness_cell(
             o.variant == vi
                 && cond.varying_mps.is_none()
                 && cond.speed_mps == speed
-                && cond.spectrum == *spectrum
+                && cond.track == *track
                 && o.reference.is_some()
         })
         .collect();
@@ -756,8 +799,48 @@ fn robustness_cell(
     )
 }
 
+/// One row per condition: its track family, the spectrum it ran on (drawn
+/// ones included) and its features.
+fn conditions_csv(result: &SuiteResult) -> String {
+    let mut csv =
+        String::from("condition,speed_mps,speed_range_mps,track,damper,spectrum,joints,defects\n");
+    for (i, cond) in result.conditions.iter().enumerate() {
+        let quoted = |text: String| format!("\"{}\"", text.replace('"', "\"\""));
+        let _ = writeln!(
+            csv,
+            "{i},{},{},{},{},{},{},{}",
+            cond.speed_mps,
+            cond.varying_mps
+                .map_or(String::new(), |(lo, hi)| format!("{lo}-{hi}")),
+            cond.track,
+            cond.damper,
+            quoted(cond.spectrum.to_string()),
+            cond.features
+                .joints
+                .map_or(String::new(), |j| quoted(format!(
+                    "every {} m, {} mm over {} m, stagger {} m",
+                    j.pitch_m,
+                    1e3 * j.depth_m,
+                    j.length_m,
+                    j.stagger_m
+                ))),
+            cond.features
+                .defects
+                .map_or(String::new(), |d| quoted(format!(
+                    "{} per km, {}-{} mm over {}-{} m",
+                    d.per_km,
+                    1e3 * d.min_depth_m,
+                    1e3 * d.max_depth_m,
+                    d.min_length_m,
+                    d.max_length_m
+                ))),
+        );
+    }
+    csv
+}
+
 fn runs_csv(result: &SuiteResult) -> String {
-    let mut csv = String::from("run,detector,speed_mps,speed_range_mps,spectrum,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining,isolated_blind,remaining_blind\n");
+    let mut csv = String::from("run,detector,speed_mps,speed_range_mps,track,damper,bogie,noise,fault_corner,fault_level,alarms,early_alarms,delay_s,score,isolated,remaining,isolated_blind,remaining_blind\n");
     for o in &result.outcomes {
         let cond = &result.conditions[o.condition];
         let run = &result.runs[o.run];
@@ -769,7 +852,7 @@ fn runs_csv(result: &SuiteResult) -> String {
             cond.speed_mps,
             cond.varying_mps
                 .map_or(String::new(), |(lo, hi)| format!("{lo}-{hi}")),
-            cond.spectrum,
+            cond.track,
             cond.damper,
             if o.bogie == Bogie::Leading { 1 } else { 2 },
             run.noise,
@@ -929,17 +1012,17 @@ fn failures(result: &SuiteResult, scores: &[VariantScore]) -> String {
     for (vi, s) in scores.iter().enumerate() {
         let mut weak = Vec::new();
         let mut undetected = Vec::new();
-        for spectrum in &c.spectra {
+        for track in &c.tracks {
             for v in &c.speeds_mps {
-                let f = half_faults(result, vi, *v, spectrum);
+                let f = half_faults(result, vi, *v, track);
                 if f.len() >= 2 {
                     let right = f.iter().filter(|o| isolated_right(o)).count();
                     if (right as f64) < 0.8 * f.len() as f64 {
-                        weak.push(format!("{spectrum} at {v} m/s ({right}/{})", f.len()));
+                        weak.push(format!("{track} at {v} m/s ({right}/{})", f.len()));
                     }
                     let detected = f.iter().filter(|o| o.delay_s.is_some()).count();
                     if (detected as f64) < 0.8 * f.len() as f64 {
-                        undetected.push(format!("{spectrum} at {v} m/s ({detected}/{})", f.len()));
+                        undetected.push(format!("{track} at {v} m/s ({detected}/{})", f.len()));
                     }
                 }
             }

@@ -5,6 +5,7 @@
 //!   standard errors.
 //! * [`report`]: CSV, Markdown and SVG output of a reproduction.
 //! * [`suite`]: the Monte Carlo scenario suite scoring every detector.
+//! * [`tracks`]: the suite's track families, in the catalogue and outside.
 //! * [`compare`]: scores of a suite and its report.
 //! * [`plot`]: SVG line charts.
 
@@ -15,5 +16,6 @@ pub mod report;
 pub mod reproduce;
 pub mod suite;
 pub mod thesis;
+pub mod tracks;
 
 pub use error::EvalError;

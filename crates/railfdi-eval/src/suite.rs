@@ -1,7 +1,8 @@
 //! The Monte Carlo scenario suite of SPEC §7: every detector scored on the
 //! same simulated runs.
 //!
-//! Operating conditions are a grid of constant speeds, track spectra and
+//! Operating conditions are a grid of constant speeds, tracks
+//! ([`SuiteTrack`]: the catalogue's spectra and tracks outside it) and
 //! damper laws. For each condition the detectors are calibrated for a
 //! fleet: thresholds for a target false-alarm rate on healthy running of
 //! many vehicles (runs of the suite's length, each with its own
@@ -28,12 +29,15 @@ use railfdi_detect::{
     IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
 };
 use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns};
-use railfdi_track::{Generator, InputVariant, ProfileConfig, SpeedProfile, TrackSpectrum};
+use railfdi_track::{
+    Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
+};
 use railfdi_vehicle::{
     Bogie, Corner, DamperLaw, FaultSchedule, NoiseScale, SensorNoise, VehicleParams,
 };
 
 use crate::error::EvalError;
+pub use crate::tracks::SuiteTrack;
 
 /// A detector as the suite runs it.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,8 +89,8 @@ pub struct SuiteConfig {
     /// A varying-speed condition per spectrum and damper law, its speed
     /// wandering within this range, m/s (`None`: constant speeds only).
     pub varying_speed_mps: Option<(f64, f64)>,
-    /// Track spectra of the grid.
-    pub spectra: Vec<TrackSpectrum>,
+    /// Tracks of the grid.
+    pub tracks: Vec<SuiteTrack>,
     /// Damper laws of the grid.
     pub dampers: Vec<DamperLaw>,
     /// Runs in all (faulty and healthy).
@@ -162,10 +166,7 @@ impl Default for SuiteConfig {
         Self {
             speeds_mps: vec![20.0, 35.0, 50.0, 65.0, 80.0],
             varying_speed_mps: Some((30.0, 70.0)),
-            spectra: railfdi_track::psd::SPECTRUM_NAMES
-                .iter()
-                .filter_map(|s| TrackSpectrum::from_name(s))
-                .collect(),
+            tracks: crate::tracks::default_tracks(),
             dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
             runs: 900,
             healthy_fraction: 0.2,
@@ -217,11 +218,13 @@ impl SuiteConfig {
                 );
             }
         }
-        if self.spectra.is_empty() {
-            return bad("spectra", "no track spectrum".into());
+        if self.tracks.is_empty() {
+            return bad("tracks", "no track".into());
         }
-        for s in &self.spectra {
-            s.validate()?;
+        for t in &self.tracks {
+            if let Some(s) = t.base_spectrum() {
+                s.validate()?;
+            }
         }
         if self.dampers.is_empty() {
             return bad("dampers", "no damper law".into());
@@ -333,8 +336,12 @@ pub struct Condition {
     /// of its range (where its signatures are simulated and its track is
     /// identified).
     pub speed_mps: f64,
-    /// Track spectrum.
+    /// The track family.
+    pub track: SuiteTrack,
+    /// Its spectrum at this condition ([`SuiteTrack::resolve`]).
     pub spectrum: TrackSpectrum,
+    /// Its joints and defects.
+    pub features: TrackFeatures,
     /// Damper law of all eight dampers.
     pub damper: DamperLaw,
     /// For a varying speed, its range, m/s: each run's speed wanders
@@ -379,21 +386,39 @@ impl Condition {
             t += VARYING_STEP_S;
             v = (v + VARYING_MAX_CHANGE_MPS * (2.0 * rng.random::<f64>() - 1.0)).clamp(lo, hi);
         }
+        let steady = self.steady_scenario(duration_s, seed)?;
         Ok(Scenario {
-            profile: ProfileConfig::new(self.spectrum, Generator::Spectral),
+            profile: ProfileConfig {
+                features: steady.profile.features,
+                ..ProfileConfig::new(self.spectrum, Generator::Spectral)
+            },
             speed: SpeedProfile::Table(points),
-            ..self.steady_scenario(duration_s, seed)?
+            ..steady
         })
     }
 
     /// The scenario at the constant [`Condition::speed_mps`]: where a
     /// varying condition's signatures are simulated and its track
-    /// identified (a steady stretch of the vehicle's running).
+    /// identified (a steady stretch of the vehicle's running). Joints get
+    /// a phase drawn from `seed`, so runs meet them at different places.
     pub fn steady_scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
         let profile = if self.spectrum == TrackSpectrum::thesis_default() {
             ProfileConfig::thesis(self.speed_mps, SAMPLE_RATE_HZ)?
         } else {
             ProfileConfig::new(self.spectrum, Generator::Spectral)
+        };
+        let mut features = self.features;
+        if let Some(j) = features.joints.as_mut() {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(8);
+            *j = RailJoints {
+                phase_m: j.pitch_m * rng.random::<f64>(),
+                ..*j
+            };
+        }
+        let profile = ProfileConfig {
+            features,
+            ..profile
         };
         Ok(Scenario {
             params: VehicleParams::default(),
@@ -592,22 +617,21 @@ pub enum Progress {
 /// The grid of conditions of a configuration.
 pub fn conditions(config: &SuiteConfig) -> Vec<Condition> {
     let mut out = Vec::new();
-    for spectrum in &config.spectra {
+    for track in &config.tracks {
         for damper in &config.dampers {
-            for speed in &config.speeds_mps {
+            let speeds = config.speeds_mps.iter().map(|v| (*v, None));
+            let varying = config
+                .varying_speed_mps
+                .map(|(lo, hi)| (0.5 * (lo + hi), Some((lo, hi))));
+            for (speed_mps, varying_mps) in speeds.chain(varying) {
+                let (spectrum, features) = track.resolve(config.seed, out.len());
                 out.push(Condition {
-                    speed_mps: *speed,
-                    spectrum: *spectrum,
+                    speed_mps,
+                    track: *track,
+                    spectrum,
+                    features,
                     damper: *damper,
-                    varying_mps: None,
-                });
-            }
-            if let Some((lo, hi)) = config.varying_speed_mps {
-                out.push(Condition {
-                    speed_mps: 0.5 * (lo + hi),
-                    spectrum: *spectrum,
-                    damper: *damper,
-                    varying_mps: Some((lo, hi)),
+                    varying_mps,
                 });
             }
         }
@@ -1033,12 +1057,15 @@ pub fn run_suite(
             r
         })
         .collect::<Result<_, _>>()?;
-    // the condition at the reference speed with the same spectrum and law
+    // the condition at the reference speed with the same track and law (a
+    // drawn spectrum is its own condition's only)
     let reference: Vec<Option<usize>> = conds
         .iter()
         .map(|c| {
             conds.iter().position(|r| {
                 r.speed_mps == config.reference_speed_mps
+                    && r.varying_mps.is_none()
+                    && r.track == c.track
                     && r.spectrum == c.spectrum
                     && r.damper == c.damper
             })
@@ -1220,7 +1247,30 @@ mod tests {
                 .iter()
                 .any(|r| r.fault.is_some_and(|f| f.remaining == *level)));
         }
-        // five constant speeds and one varying, nine spectra, two damper laws
-        assert_eq!(conditions(&c).len(), 6 * 9 * 2);
+        // five constant speeds and one varying, twelve tracks, two damper laws
+        let conds = conditions(&c);
+        assert_eq!(conds.len(), 6 * 12 * 2);
+        let drawn: Vec<&Condition> = conds
+            .iter()
+            .filter(|c| c.track == SuiteTrack::RandomShape)
+            .collect();
+        assert_eq!(drawn.len(), 12);
+        assert!(drawn.windows(2).all(|p| p[0].spectrum != p[1].spectrum));
+        let jointed = conds
+            .iter()
+            .find(|c| c.features.joints.is_some())
+            .expect("a jointed track");
+        let phase = |seed| {
+            jointed
+                .steady_scenario(20.0, seed)
+                .unwrap()
+                .profile
+                .features
+                .joints
+                .unwrap()
+                .phase_m
+        };
+        assert_ne!(phase(1), phase(2));
+        assert!((0.0..25.0).contains(&phase(1)));
     }
 }

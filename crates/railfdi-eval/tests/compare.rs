@@ -2,16 +2,15 @@
 //! thread count does not change the result.
 
 use railfdi_eval::compare::{auc, write_report};
-use railfdi_eval::suite::{default_variants, run_suite, SuiteConfig};
+use railfdi_eval::suite::{default_variants, run_suite, SuiteConfig, SuiteTrack};
 use railfdi_eval::EvalError;
-use railfdi_track::TrackSpectrum;
 use railfdi_vehicle::DamperLaw;
 
 fn small() -> SuiteConfig {
     SuiteConfig {
         speeds_mps: vec![30.0, 50.0],
-        spectra: ["thesis", "fra4"]
-            .map(|s| s.parse::<TrackSpectrum>().expect("a catalogue name"))
+        tracks: ["thesis", "fra4"]
+            .map(|s| s.parse::<SuiteTrack>().expect("a catalogue name"))
             .to_vec(),
         dampers: vec![DamperLaw::bilinear_thesis()],
         runs: 32,
@@ -70,7 +69,7 @@ fn a_small_suite_scores_every_detector() {
     assert!(half.blind_isolation_accuracy >= 0.9, "{half:?}");
     assert!(report
         .markdown
-        .contains("## 50 % faults with blind signatures, by speed and spectrum"));
+        .contains("## 50 % faults with blind signatures, by speed and track"));
     // the headline is the start of the report, the rest only in the file
     assert!(report.markdown.starts_with(&report.summary));
     assert!(report.summary.contains("## Summary"));
@@ -142,7 +141,7 @@ fn the_trade_off_scores_every_decision_at_every_target_on_the_same_runs() {
     let config = SuiteConfig {
         speeds_mps: vec![50.0],
         varying_speed_mps: None,
-        spectra: vec!["fra4".parse().expect("a catalogue name")],
+        tracks: vec!["fra4".parse().expect("a catalogue name")],
         runs: 6,
         run_s: 30.0,
         healthy_run_s: 60.0,

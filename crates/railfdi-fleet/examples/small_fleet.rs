@@ -69,6 +69,7 @@ fn calibrate(
     let signatures = CalibratedSignatures {
         signatures,
         source: format!("identified track ({})", excitation.summary()),
+        excitation: Some(excitation.stored()),
     };
     Ok(DetectorCalibration::new(spec, bogie, window, Some(signatures))?.with_sequential(glr)?)
 }

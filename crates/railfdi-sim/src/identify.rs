@@ -157,16 +157,39 @@ impl IdentifiedExcitation {
         })
     }
 
-    /// One line: speed (its range if it varied), band, the fit and its
-    /// deviation, the cross-level.
-    pub fn summary(&self) -> String {
-        let (a, c) = match self.spectrum {
+    /// The identification as a calibration file stores it with the
+    /// signatures simulated on it.
+    pub fn stored(&self) -> railfdi_detect::StoredExcitation {
+        let (a, c) = self.fitted();
+        railfdi_detect::StoredExcitation {
+            speed_mps: self.speed_mps,
+            lowest_mps: self.speed_range_mps.0,
+            highest_mps: self.speed_range_mps.1,
+            band_low_rad_per_m: self.band_rad_per_m.0,
+            band_high_rad_per_m: self.band_rad_per_m.1,
+            roughness_m2_rad_per_m: a,
+            critical_rad_per_m: c,
+            fit_rms_db: self.fit_rms_db,
+            cross_level_ratio: self.cross_level_ratio,
+        }
+    }
+
+    /// Roughness and critical wavenumber of the fit (NaN for a spectrum
+    /// of another form, which the identification does not make).
+    fn fitted(&self) -> (f64, f64) {
+        match self.spectrum {
             TrackSpectrum::ThesisCritical {
                 roughness_m2_rad_per_m,
                 critical_rad_per_m,
             } => (roughness_m2_rad_per_m, critical_rad_per_m),
             _ => (f64::NAN, f64::NAN),
-        };
+        }
+    }
+
+    /// One line: speed (its range if it varied), band, the fit and its
+    /// deviation, the cross-level.
+    pub fn summary(&self) -> String {
+        let (a, c) = self.fitted();
         let (lo, hi) = self.speed_range_mps;
         let speed = if hi - lo > 0.05 * self.speed_mps {
             format!("at {lo:.1}-{hi:.1} m/s (mean {:.1})", self.speed_mps)

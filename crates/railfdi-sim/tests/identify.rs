@@ -93,9 +93,17 @@ fn true_db_error(id: &railfdi_sim::IdentifiedExcitation, truth: &TrackSpectrum) 
 /// leading bogie on each of `spectra` at 30 and 70 m/s, the run's dampers,
 /// noise and seed as in `like`.
 fn worst_identified_db(spectra: &[&str], like: &Scenario) -> f64 {
+    let spectra: Vec<TrackSpectrum> = spectra
+        .iter()
+        .map(|name| name.parse().expect("catalogue"))
+        .collect();
+    worst_identified_db_of(&spectra, like)
+}
+
+fn worst_identified_db_of(spectra: &[TrackSpectrum], like: &Scenario) -> f64 {
     let mut worst = 0.0f64;
-    for name in spectra {
-        let truth: TrackSpectrum = name.parse().expect("catalogue");
+    for &truth in spectra {
+        let name = truth.to_string();
         for v in [30.0, 70.0] {
             let scenario = Scenario {
                 profile: ProfileConfig::new(truth, Generator::Spectral),
@@ -139,6 +147,34 @@ fn identified_spectra_lie_within_2_db_of_the_truth() {
     println!("worst deviation over all: {worst:.2} dB");
     // measured 0.19 dB (the estimator's target is 2 dB)
     assert!(worst <= 0.4, "{worst}");
+}
+
+#[test]
+fn spectra_outside_the_catalogue_are_identified_within_2_db() {
+    let like = Scenario {
+        damper_law: DamperLaw::Linear,
+        seed: 5,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    // a smooth track with a low critical wavenumber, and a rough one with an
+    // ERRI-like low corner and a high critical wavenumber: constants no
+    // catalogue has
+    let spectra = [
+        TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: 1.5e-6,
+            low_corner_rad_per_m: 0.0,
+            critical_rad_per_m: 0.45,
+        },
+        TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: 8e-6,
+            low_corner_rad_per_m: 0.04,
+            critical_rad_per_m: 1.5,
+        },
+    ];
+    let worst = worst_identified_db_of(&spectra, &like);
+    println!("worst deviation off the catalogue: {worst:.2} dB");
+    // measured 0.26 dB (the estimator's target is 2 dB)
+    assert!(worst <= 0.5, "{worst}");
 }
 
 #[test]

@@ -30,6 +30,23 @@ pub enum TrackError {
         /// Upper edge, rad/m.
         high: f64,
     },
+    /// A rational spectrum whose low corner is not below its critical
+    /// wavenumber.
+    #[error("spectrum corners must have 0 <= Ω_r < Ω_c, got Ω_r = {low_corner_rad_per_m}, Ω_c = {critical_rad_per_m} rad/m")]
+    Corners {
+        /// Low corner `Ω_r`, rad/m.
+        low_corner_rad_per_m: f64,
+        /// Critical wavenumber `Ω_c`, rad/m.
+        critical_rad_per_m: f64,
+    },
+    /// A track feature (joints, defects) that cannot be laid.
+    #[error("track feature `{field}`: {reason}")]
+    Feature {
+        /// The field, `joints.…` or `defects.…`.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A wavelength band whose shortest wavelength is not below its longest.
     #[error(
         "wavelength band must have 0 < shortest < longest, got shortest = {shortest_m} m, longest = {longest_m} m"

@@ -10,6 +10,7 @@
 //! * [`psd`]: the thesis spectra (eq 2.37, 2.38), FRA classes 1-6, ERRI B176.
 //! * [`profile`]: three generators (thesis scheme, shaping filter,
 //!   spectral) and the left/right rail pair, in distance.
+//! * [`features`]: dipped rail joints and isolated defects on top.
 //! * [`speed`]: constant, ramp or tabulated speed; exact distance.
 //! * [`wheel`]: displacement and velocity under each wheel with the
 //!   geometric delays, for the consistent input or the `thesis` variant.
@@ -31,12 +32,14 @@
 //! ```
 
 mod error;
+pub mod features;
 pub mod profile;
 pub mod psd;
 pub mod speed;
 pub mod wheel;
 
 pub use error::TrackError;
+pub use features::{IsolatedDefects, RailJoints, TrackFeatures, MAX_DIP_DEPTH_M};
 pub use profile::{
     CheckedProfile, Generator, Profile, ProfileConfig, Rail, RailPair, RailProfile, RailSample,
     WavelengthBand, MIN_MEASURED_POINTS,

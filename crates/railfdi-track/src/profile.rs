@@ -30,6 +30,9 @@
 //!   the spectrum over the bin clipped to the band. The band variance is
 //!   exact; nothing outside the band. Any [`TrackSpectrum`] works.
 //!
+//! Features: dipped rail joints and isolated defects can be laid on the
+//! random profile ([`crate::features`], [`ProfileConfig::features`]).
+//!
 //! Rails: by default the thesis's right rail, the left plus 10 % of an
 //! independent track of the same spectrum; or a cross-level spectrum
 //! ([`RailPair::CrossLevel`]).
@@ -58,6 +61,7 @@ use realfft::num_complex::Complex;
 use realfft::RealFftPlanner;
 
 use crate::error::{non_negative, positive, TrackError};
+use crate::features::TrackFeatures;
 use crate::psd::TrackSpectrum;
 
 /// Most grid points a profile may have (2^27, 1 GiB per array).
@@ -183,11 +187,13 @@ pub struct ProfileConfig {
     pub rails: RailPair,
     /// Seed of the random generator.
     pub seed: u64,
+    /// Joints and defects laid on the random profile ([`crate::features`]).
+    pub features: TrackFeatures,
 }
 
 impl ProfileConfig {
     /// Default band (0.25-100 m), 0.025 m grid (10 points per shortest
-    /// wavelength), thesis rail pair, seed 1.
+    /// wavelength), thesis rail pair, seed 1, no features.
     pub fn new(spectrum: TrackSpectrum, generator: Generator) -> Self {
         Self {
             spectrum,
@@ -196,6 +202,7 @@ impl ProfileConfig {
             spacing_m: 0.025,
             rails: RailPair::default(),
             seed: 1,
+            features: TrackFeatures::none(),
         }
     }
 
@@ -231,6 +238,7 @@ impl ProfileConfig {
                 shortest_m: self.band.shortest_m,
             });
         }
+        self.features.check(dx)?;
         let main = self.component(self.spectrum)?;
         let rails = match self.rails {
             RailPair::IndependentDifference { fraction } => CheckedRails::Difference {
@@ -388,7 +396,7 @@ impl CheckedProfile {
         rng.set_stream(0);
         let main = self.main.generate(n, &mut rng)?;
         rng.set_stream(1);
-        let (left, right) = match &self.rails {
+        let (mut left, mut right) = match &self.rails {
             CheckedRails::CrossLevel(cross) => {
                 let cross = cross.generate(n, &mut rng)?;
                 (
@@ -402,6 +410,9 @@ impl CheckedProfile {
                 (main, right)
             }
         };
+        self.config
+            .features
+            .apply(self.config.seed, start_m, spacing_m, &mut left, &mut right);
         Ok(Profile {
             start_m,
             spacing_m,

@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
 
-use crate::error::{positive, TrackError};
+use crate::error::{non_negative, positive, TrackError};
 
 /// US Federal Railroad Administration track classes 1 (worst) to 6 (best).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -100,6 +100,31 @@ pub enum TrackSpectrum {
     /// ERRI B176: `S = A_v Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))`, `Ω_c = 0.8246`,
     /// `Ω_r = 0.0206` rad/m (ERRI B176 report, constants as in SPEC §3).
     Erri(ErriLevel),
+    /// The FRA/ERRI shape with constants of its own:
+    /// `S = A Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))`. FRA class `n` is
+    /// `A = k A_v`, `Ω_r = 0`, `Ω_c = 0.8245`; an ERRI level is `A = A_v`,
+    /// `Ω_r = 0.0206`, `Ω_c = 0.8246`. For tracks outside the catalogue.
+    ///
+    /// ```
+    /// use railfdi_track::{FraClass, TrackSpectrum};
+    /// let fra4 = TrackSpectrum::Rational {
+    ///     roughness_m2_rad_per_m: 0.25 * 0.5376e-4,
+    ///     low_corner_rad_per_m: 0.0,
+    ///     critical_rad_per_m: 0.8245,
+    /// };
+    /// let w = 1.3;
+    /// let (a, b) = (fra4.density_distance(w)?, TrackSpectrum::Fra(FraClass::Class4).density_distance(w)?);
+    /// assert!((a / b - 1.0).abs() < 1e-12);
+    /// # Ok::<(), railfdi_track::TrackError>(())
+    /// ```
+    Rational {
+        /// Roughness `A`, m²·rad/m.
+        roughness_m2_rad_per_m: f64,
+        /// Low-wavenumber corner `Ω_r`, rad/m (>= 0, below `Ω_c`).
+        low_corner_rad_per_m: f64,
+        /// Critical wavenumber `Ω_c`, rad/m.
+        critical_rad_per_m: f64,
+    },
 }
 
 /// The catalogue name ([`TrackSpectrum::catalogue_name`]), or the formula
@@ -199,6 +224,13 @@ impl TrackSpectrum {
                 "S(Ω) = A_v Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²)) (ERRI B176), Ω_c = {ERRI_CRITICAL_RAD_PER_M} rad/m, Ω_r = {ERRI_CORNER_RAD_PER_M} rad/m, A_v = {:e} m²·rad/m; one-sided",
                 level.roughness_m2_rad_per_m()
             ),
+            TrackSpectrum::Rational {
+                roughness_m2_rad_per_m: a,
+                low_corner_rad_per_m: r,
+                critical_rad_per_m: c,
+            } => format!(
+                "S(Ω) = A Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²)), A = {a:.4e} m²·rad/m, Ω_r = {r:.4} rad/m, Ω_c = {c:.4} rad/m; one-sided"
+            ),
         }
     }
 
@@ -214,6 +246,22 @@ impl TrackSpectrum {
             } => {
                 positive("roughness_m2_rad_per_m", roughness_m2_rad_per_m)?;
                 positive("critical_rad_per_m", critical_rad_per_m).map(|_| ())
+            }
+            TrackSpectrum::Rational {
+                roughness_m2_rad_per_m,
+                low_corner_rad_per_m,
+                critical_rad_per_m,
+            } => {
+                positive("roughness_m2_rad_per_m", roughness_m2_rad_per_m)?;
+                let c = positive("critical_rad_per_m", critical_rad_per_m)?;
+                let r = non_negative("low_corner_rad_per_m", low_corner_rad_per_m)?;
+                if r >= c {
+                    return Err(TrackError::Corners {
+                        low_corner_rad_per_m: r,
+                        critical_rad_per_m: c,
+                    });
+                }
+                Ok(())
             }
             TrackSpectrum::Fra(_) | TrackSpectrum::Erri(_) => Ok(()),
         }
@@ -243,6 +291,11 @@ impl TrackSpectrum {
                 let c = ERRI_CRITICAL_RAD_PER_M;
                 (a * c * c, ERRI_CORNER_RAD_PER_M, c)
             }
+            TrackSpectrum::Rational {
+                roughness_m2_rad_per_m: a,
+                low_corner_rad_per_m: r,
+                critical_rad_per_m: c,
+            } => (a * c * c, r, c),
         }
     }
 
@@ -304,6 +357,16 @@ mod tests {
             },
             TrackSpectrum::Erri(ErriLevel::Low),
             TrackSpectrum::Erri(ErriLevel::High),
+            TrackSpectrum::Rational {
+                roughness_m2_rad_per_m: 3e-6,
+                low_corner_rad_per_m: 0.05,
+                critical_rad_per_m: 1.4,
+            },
+            TrackSpectrum::Rational {
+                roughness_m2_rad_per_m: 3e-6,
+                low_corner_rad_per_m: 0.0,
+                critical_rad_per_m: 0.5,
+            },
         ];
         v.extend(FraClass::ALL.map(TrackSpectrum::Fra));
         v
@@ -355,6 +418,63 @@ mod tests {
         // FRA class 4 at 1 rad/m by hand: 0.25 * 0.5376e-4 * 0.8245² / (1 * (1 + 0.8245²))
         let by_hand = 0.25 * 0.5376e-4 * 0.8245f64.powi(2) / (1.0 + 0.8245f64.powi(2));
         assert!((d[3] - by_hand).abs() < 1e-18);
+    }
+
+    #[test]
+    fn the_rational_form_with_catalogue_constants_is_the_catalogue_spectrum() {
+        let erri = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: ErriLevel::High.roughness_m2_rad_per_m(),
+            low_corner_rad_per_m: ERRI_CORNER_RAD_PER_M,
+            critical_rad_per_m: ERRI_CRITICAL_RAD_PER_M,
+        };
+        let fra = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: FRA_K * FraClass::Class2.roughness_cm2_rad_per_m() * 1e-4,
+            low_corner_rad_per_m: 0.0,
+            critical_rad_per_m: FRA_CRITICAL_RAD_PER_M,
+        };
+        for w in [0.01, 0.3, 1.0, 7.0, 40.0] {
+            let pairs = [
+                (erri, TrackSpectrum::Erri(ErriLevel::High)),
+                (fra, TrackSpectrum::Fra(FraClass::Class2)),
+            ];
+            for (ours, theirs) in pairs {
+                let (a, b) = (
+                    ours.density_distance(w).unwrap(),
+                    theirs.density_distance(w).unwrap(),
+                );
+                assert!((a / b - 1.0).abs() < 1e-12, "{ours:?} at {w}: {a} vs {b}");
+            }
+        }
+        assert_eq!(erri.catalogue_name(), None);
+        assert!(erri.to_string().contains("Ω_r = 0.0206"));
+    }
+
+    #[test]
+    fn corners_in_the_wrong_order_are_refused() {
+        let s = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: 1e-6,
+            low_corner_rad_per_m: 1.0,
+            critical_rad_per_m: 0.8,
+        };
+        assert_eq!(
+            s.validate(),
+            Err(TrackError::Corners {
+                low_corner_rad_per_m: 1.0,
+                critical_rad_per_m: 0.8
+            })
+        );
+        let negative = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: 1e-6,
+            low_corner_rad_per_m: -0.1,
+            critical_rad_per_m: 0.8,
+        };
+        assert!(matches!(
+            negative.density_distance(1.0),
+            Err(TrackError::Negative {
+                field: "low_corner_rad_per_m",
+                ..
+            })
+        ));
     }
 
     #[test]
