@@ -1263,11 +1263,11 @@ mod tests {
         let phase = |seed| {
             jointed
                 .steady_scenario(20.0, seed)
-                .unwrap()
+                .expect("a valid scenario")
                 .profile
                 .features
                 .joints
-                .unwrap()
+                .expect("joints")
                 .phase_m
         };
         assert_ne!(phase(1), phase(2));

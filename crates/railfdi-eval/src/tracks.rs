@@ -164,7 +164,10 @@ mod tests {
         assert_eq!(default_tracks().len(), 12);
         assert!("fra9+joints".parse::<SuiteTrack>().is_err());
         assert!("fra4+rust".parse::<SuiteTrack>().is_err());
-        let e = "fra4+rust".parse::<SuiteTrack>().unwrap_err().to_string();
+        let e = "fra4+rust"
+            .parse::<SuiteTrack>()
+            .expect_err("not a track")
+            .to_string();
         assert!(e.contains("fra4+rust") && e.contains("+joints"), "{e}");
     }
 

@@ -549,7 +549,7 @@ mod tests {
             }),
             defects: None,
         };
-        let e = millimetres.check(0.025).unwrap_err().to_string();
+        let e = millimetres.check(0.025).expect_err("in mm").to_string();
         assert!(
             e.contains("joints.depth_m") && e.contains("millimetres"),
             "{e}"

@@ -439,8 +439,8 @@ mod tests {
             ];
             for (ours, theirs) in pairs {
                 let (a, b) = (
-                    ours.density_distance(w).unwrap(),
-                    theirs.density_distance(w).unwrap(),
+                    ours.density_distance(w).expect("valid"),
+                    theirs.density_distance(w).expect("valid"),
                 );
                 assert!((a / b - 1.0).abs() < 1e-12, "{ours:?} at {w}: {a} vs {b}");
             }
