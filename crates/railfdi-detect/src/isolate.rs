@@ -179,6 +179,24 @@ impl Signatures {
         )
     }
 
+    /// Signatures from parts known to satisfy [`Signatures::new`]'s
+    /// checks (a convex mix of checked signatures does).
+    pub(crate) fn from_checked_parts(
+        names: Vec<String>,
+        healthy: Vec<f64>,
+        scale: Vec<f64>,
+        levels: Vec<f64>,
+        points: [Vec<Vec<f64>>; 4],
+    ) -> Self {
+        Self {
+            names,
+            healthy,
+            scale,
+            levels,
+            points,
+        }
+    }
+
     /// Indicator names.
     pub fn names(&self) -> &[String] {
         &self.names

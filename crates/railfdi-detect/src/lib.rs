@@ -47,6 +47,7 @@ pub mod config;
 pub mod decision;
 pub mod detector;
 mod error;
+pub mod family;
 pub mod isolate;
 pub mod pipeline;
 pub mod sequential;
@@ -64,5 +65,6 @@ pub use config::{
 pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
 pub use detector::{Detector, IndicatorSeries};
 pub use error::DetectError;
+pub use family::SignatureFamily;
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
 pub use stored::{CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation};

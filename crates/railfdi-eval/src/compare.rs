@@ -440,8 +440,17 @@ fn varying_section(result: &SuiteResult) -> String {
         ..result.clone()
     };
     let mut md = format!(
-        "\n## Varying speed\n\nThe runs of the varying-speed conditions alone (every spectrum and damper law; speed wandering within {lo}-{hi} m/s, up to 1 m/s²; the track identified from the healthy running at those varying speeds, signatures simulated on it at a steady {} m/s):\n\n",
-        0.5 * (lo + hi)
+        "\n## Varying speed\n\nThe runs of the varying-speed conditions alone (every track and damper law; speed wandering within {lo}-{hi} m/s, up to 1 m/s²; the track identified from the healthy running at those varying speeds, signatures simulated on it at {} m/s and interpolated at each indicator row's speed; thresholds and the per-window rule's baseline from one calibration over the whole range):\n\n",
+        result
+            .conditions
+            .iter()
+            .find(|c| c.varying_mps.is_some())
+            .map(|c| crate::suite::signature_speeds(c)
+                .iter()
+                .map(|v| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(", "))
+            .unwrap_or_default()
     );
     md.push_str(&summary_rows(&score(&varying)));
     md

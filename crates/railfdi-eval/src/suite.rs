@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
-    IndicatorSeries, Monitor, Prefilter, Rule, Signatures,
+    IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures,
 };
 use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns};
 use railfdi_track::{
@@ -445,11 +445,12 @@ struct Calibrated {
     fleet: [Calibration; 2],
     /// From the nominal vehicle's healthy running.
     nominal: [Calibration; 2],
-    /// Simulated on the condition's true track (the upper bound).
-    signatures: [Signatures; 2],
+    /// Simulated on the condition's true track (the upper bound), over
+    /// the condition's speeds ([`signature_speeds`]).
+    signatures: [SignatureFamily; 2],
     /// Simulated on the track identified from the nominal vehicle's
-    /// healthy running (what a user has).
-    blind: [Signatures; 2],
+    /// healthy running (what a user has), over the same speeds.
+    blind: [SignatureFamily; 2],
     /// The sequential decision of [`CalibrationMode::Fleet`], from the
     /// fleet's healthy running.
     sequential: Option<[SequentialCalibration; 2]>,
@@ -717,25 +718,54 @@ fn calibrate(
         ..condition.scenario(config.calibration_s, seed + 5)?
     }
     .simulate()?;
-    let sig_base = condition.steady_scenario(config.run_s, seed + 10)?;
     // blind: the track as identified from the nominal vehicle's healthy
     // recording at the condition's own speeds (at a varying speed, each
     // 4 s segment at its own speed)
     let identified = identify_excitation(
         &nominal_run[0],
-        sig_base.sample_rate_hz,
+        SAMPLE_RATE_HZ,
         &VehicleParams::default().check()?,
         Bogie::Leading,
         &IdentifyConfig::default(),
     )?;
-    let blind_base = Scenario {
-        profile: identified.profile_config(),
-        measured: None,
-        seed: seed + 70,
-        ..sig_base.clone()
+    // signature runs at each speed of the family, on the true and on the
+    // identified track; the condition's own speed with the seeds it has
+    // always had, the others with seeds of their own
+    let speeds = signature_speeds(condition);
+    let mut sig_runs = Vec::with_capacity(speeds.len());
+    let mut blind_runs = Vec::with_capacity(speeds.len());
+    for (k, v) in speeds.iter().enumerate() {
+        let seeds = if *v == condition.speed_mps {
+            [seed + 10, seed + 50, seed + 70, seed + 90]
+        } else {
+            let s = FAMILY_SEED + 100_000 * index as u64 + 100 * k as u64;
+            [s, s + 20, s + 40, s + 60]
+        };
+        let at_speed = Condition {
+            speed_mps: *v,
+            varying_mps: None,
+            ..condition.clone()
+        };
+        let sig_base = at_speed.steady_scenario(config.run_s, seeds[0])?;
+        let blind_base = Scenario {
+            profile: identified.profile_config(),
+            measured: None,
+            seed: seeds[2],
+            ..sig_base.clone()
+        };
+        blind_runs.push(signature_runs(&blind_base, seeds[3], &config.levels)?);
+        sig_runs.push(signature_runs(&sig_base, seeds[1], &config.levels)?);
+    }
+    let family = |runs: &[[SignatureRuns; 2]],
+                  b: usize,
+                  make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>|
+     -> Result<SignatureFamily, EvalError> {
+        let members = runs
+            .iter()
+            .map(|r| r[b].signatures(make))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(SignatureFamily::new(speeds.clone(), members)?)
     };
-    let blind_runs = signature_runs(&blind_base, seed + 90, &config.levels)?;
-    let sig_runs = signature_runs(&sig_base, seed + 50, &config.levels)?;
     variants
         .iter()
         .map(|v| {
@@ -752,8 +782,8 @@ fn calibrate(
                 Calibration::fit(&series, config.rule, config.false_alarms_per_hour)
             };
             let blind = [
-                blind_runs[0].signatures(&make)?,
-                blind_runs[1].signatures(&make)?,
+                family(&blind_runs, 0, &make)?,
+                family(&blind_runs, 1, &make)?,
             ];
             // per condition only for the fleet; each vehicle fits its own
             let sequential = match (config.sequential, config.calibration) {
@@ -766,7 +796,7 @@ fn calibrate(
                         }
                         SequentialCalibration::fit(
                             &series,
-                            Some(&blind[b]),
+                            Some(&blind[b].at(condition.speed_mps)),
                             &SequentialConfig {
                                 statistic,
                                 false_alarms_per_hour: config.false_alarms_per_hour,
@@ -780,15 +810,45 @@ fn calibrate(
             Ok(Calibrated {
                 fleet: [cal(0)?, cal(1)?],
                 nominal: [nominal(0)?, nominal(1)?],
-                signatures: [
-                    sig_runs[0].signatures(&make)?,
-                    sig_runs[1].signatures(&make)?,
-                ],
+                signatures: [family(&sig_runs, 0, &make)?, family(&sig_runs, 1, &make)?],
                 blind,
                 sequential,
             })
         })
         .collect()
+}
+
+/// Spacing of the speeds of a varying condition's signature family, m/s
+/// (at most: the range is split evenly).
+pub const SIGNATURE_SPEED_STEP_MPS: f64 = 10.0;
+
+/// Seeds of the family members away from a condition's own speed start
+/// here (clear of the run and calibration seeds).
+const FAMILY_SEED: u64 = 1_000_000_000;
+
+/// The speeds a condition's fault signatures are simulated at: its
+/// constant speed, or for a varying speed its range split evenly into
+/// steps of at most [`SIGNATURE_SPEED_STEP_MPS`] (30-70 m/s: 30, 40, 50,
+/// 60, 70), the middle included, as a user would simulate them over the
+/// speeds the recording covers.
+pub fn signature_speeds(condition: &Condition) -> Vec<f64> {
+    match condition.varying_mps {
+        None => vec![condition.speed_mps],
+        Some((lo, hi)) => {
+            let steps = ((hi - lo) / SIGNATURE_SPEED_STEP_MPS).ceil().max(1.0) as usize;
+            (0..=steps)
+                .map(|i| {
+                    let v = lo + (hi - lo) * i as f64 / steps as f64;
+                    // the middle exactly, so it keeps the condition's seeds
+                    if (v - condition.speed_mps).abs() < 1e-9 {
+                        condition.speed_mps
+                    } else {
+                        v
+                    }
+                })
+                .collect()
+        }
+    }
 }
 
 /// Signature runs of both bogies: the leading one's on `base`, the
@@ -924,7 +984,7 @@ fn score_one(
     series: &IndicatorSeries,
     calibration: &Calibration,
     sequential: Option<&SequentialCalibration>,
-    signatures: &Signatures,
+    signatures: &SignatureFamily,
 ) -> Result<Scored, EvalError> {
     let alarms = alarm_times(series, calibration, sequential)?;
     let onset = config.onset_s;
@@ -1097,7 +1157,7 @@ pub fn run_suite(
                     let sequential = match (config.sequential, &own_series, &cal.sequential) {
                         (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
                             own,
-                            Some(&cal.blind[b]),
+                            Some(&cal.blind[b].at(conds[run.condition].speed_mps)),
                             &SequentialConfig {
                                 statistic,
                                 false_alarms_per_hour: config.false_alarms_per_hour,
@@ -1130,7 +1190,12 @@ pub fn run_suite(
                                 && v.spec.kind == DetectorKind::CcfCoefficient
                                 && v.spec.config.prefilter == Prefilter::ThesisNotch =>
                         {
-                            tradeoff_points(config, &series, own, &cal.blind[b])?
+                            tradeoff_points(
+                                config,
+                                &series,
+                                own,
+                                &cal.blind[b].at(conds[run.condition].speed_mps),
+                            )?
                         }
                         _ => Vec::new(),
                     };
