@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
-    DetectorKind, DetectorSpec, IndicatorSeries, Rule,
+    DetectorKind, DetectorSpec, IndicatorSeries, Rule, SignatureFamily,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
-    calibrate_signatures, identify_excitation, IdentifiedExcitation, IdentifyConfig, Scenario,
-    SIGNATURE_SEED,
+    calibrate_signatures, identify_excitation, signature_speeds_mps, IdentifiedExcitation,
+    IdentifyConfig, Scenario, SIGNATURE_SEED,
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
 
@@ -161,16 +161,33 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the vehicle of {}", p.display())
                 });
             let params = vehicle.clone().into_inner();
-            let (base, track, excitation) = if kind == "identified" {
+            let (base, track, excitation, family_bases) = if kind == "identified" {
                 let id = identify(&rec, &vehicle, args.bogie)?;
                 println!("identified excitation: {}", id.summary());
                 if let Some(path) = &args.svg {
                     write_excitation_svg(path, &id)?;
                 }
+                // over the speeds the recording covers, if they spread
+                let (lo, hi) = id.speed_range_mps;
+                let speeds = signature_speeds_mps(lo, hi);
+                let family_bases = if speeds.len() > 1 {
+                    speeds
+                        .iter()
+                        .map(|v| {
+                            Ok((
+                                *v,
+                                id.signature_scenario(*v, rec.sample_rate_hz, params.clone())?,
+                            ))
+                        })
+                        .collect::<Result<Vec<_>, railfdi_sim::SimError>>()?
+                } else {
+                    Vec::new()
+                };
                 (
                     id.signature_scenario(speed, rec.sample_rate_hz, params)?,
                     format!("the identified track ({})", id.summary()),
                     Some(id.stored()),
+                    family_bases,
                 )
             } else {
                 let variant = parse_input(kind)?;
@@ -183,16 +200,40 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     },
                     format!("the thesis track model, {kind} input"),
                     None,
+                    Vec::new(),
                 )
             };
             let levels = [0.75, 0.5, 0.25, 0.0];
             let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
-            let source = format!("simulated on {on} at {speed:.1} m/s on {track}, 75/50/25/0 %");
+            let family = if family_bases.is_empty() {
+                None
+            } else {
+                let (speeds, members): (Vec<f64>, Vec<_>) = family_bases
+                    .iter()
+                    .map(|(v, b)| Ok((*v, calibrate_signatures(&make, b, args.bogie, &levels)?)))
+                    .collect::<Result<Vec<_>, railfdi_sim::SimError>>()?
+                    .into_iter()
+                    .unzip();
+                Some(SignatureFamily::new(speeds, members)?)
+            };
+            let at = match &family {
+                Some(f) => format!(
+                    "at {} m/s (isolation interpolates at each row's speed; the GLR uses {speed:.1} m/s)",
+                    f.speeds_mps()
+                        .iter()
+                        .map(|v| format!("{v:.1}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None => format!("at {speed:.1} m/s"),
+            };
+            let source = format!("simulated on {on} {at} on {track}, 75/50/25/0 %");
             println!("fault signatures {source}");
             Some(CalibratedSignatures {
                 signatures,
                 source,
                 excitation,
+                family,
             })
         }
     };

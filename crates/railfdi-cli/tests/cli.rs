@@ -817,6 +817,59 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
 }
 
 #[test]
+fn signatures_over_the_recordings_speeds_isolate_faults_on_a_ramp() {
+    // FRA class 4, 2.5 % noise: 10 min of healthy running over 30-70 m/s;
+    // each leading-bogie damper at 50 % from 20 s during a 30 -> 70 m/s
+    // ramp. The calibration simulates signatures at 30, 40, ..., 70 m/s and
+    // isolation interpolates them at each row's speed.
+    let d = dir("family");
+    let common = "[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let healthy = format!(
+        "duration_s = 600.0\nseed = 51\n[speed]\ntable = {}\n{common}",
+        triangle_table(600.0)
+    );
+    let fault = |corner: &str| {
+        format!(
+            "duration_s = 80.0\nseed = 53\n[speed]\ntable = [[0.0, 30.0], [80.0, 70.0]]\n{common}[[faults]]\nbogie = \"leading\"\ncorner = \"{corner}\"\nremaining = 0.5\nonset_s = 20.0\n"
+        )
+    };
+    let (_, _, cal) = simulate_and_calibrate(&d, &healthy, &fault("FL"), &["--rule", "hotelling"]);
+    let stored: toml::Value =
+        toml::from_str(&std::fs::read_to_string(&cal).expect("written")).expect("toml");
+    let speeds: Vec<f64> = stored["signatures"]["family"]
+        .as_array()
+        .expect("a family")
+        .iter()
+        .map(|m| m["speed_mps"].as_float().expect("a speed"))
+        .collect();
+    println!("signatures at {speeds:?} m/s");
+    assert_eq!(speeds.len(), 5, "{speeds:?}");
+    assert!((speeds[0] - 30.0).abs() < 1.5 && (speeds[4] - 70.0).abs() < 1.5);
+    let mut right = 0;
+    for corner in ["FL", "FR", "RL", "RR"] {
+        let t = d.join("fault.toml");
+        std::fs::write(&t, fault(corner)).expect("written");
+        let run = d.join("run.csv");
+        assert!(railfdi(&["simulate", "--config", p(&t), "--out", p(&run)])
+            .status
+            .success());
+        let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{err}");
+        let found = isolated(&out);
+        println!("leading {corner} 50 % on the ramp: {found:?}");
+        if let Some((c, pct)) = found {
+            if c == corner && (pct - 50.0).abs() <= 15.0 {
+                right += 1;
+            }
+        }
+    }
+    println!("{right} of 4 isolated with the remaining damping within 0.15");
+    assert_eq!(right, 4);
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
 fn the_excitation_plot_is_drawn_without_signatures_too() {
     let d = dir("excitation");
     let (t, csv, cal, svg) = (

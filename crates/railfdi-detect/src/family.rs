@@ -32,7 +32,7 @@
 
 use crate::detector::IndicatorSeries;
 use crate::error::{field, DetectError};
-use crate::isolate::{IsolationAfter, Signatures};
+use crate::isolate::{Isolation, IsolationAfter, Signatures};
 
 /// Signatures at several speeds, checked to agree in indicators and levels.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,6 +84,14 @@ impl SignatureFamily {
             speeds_mps,
             members,
         })
+    }
+
+    /// A family of one, at no particular speed.
+    pub(crate) fn of_one(signatures: Signatures) -> Self {
+        Self {
+            speeds_mps: vec![1.0],
+            members: vec![signatures],
+        }
     }
 
     /// A family of one: the same signatures at every speed.
@@ -181,6 +189,30 @@ impl SignatureFamily {
         }
         weights.iter_mut().for_each(|w| *w /= rows as f64);
         self.mixed(&weights).isolate_after(series, event_s)
+    }
+
+    /// Isolates a mean indicator vector whose rows' interpolation weights
+    /// summed to `weights` ([`SignatureFamily::add_weights`] once per row;
+    /// normalised here): the streaming form of
+    /// [`SignatureFamily::isolate_after`].
+    pub fn isolate_weighted(
+        &self,
+        observed: &[f64],
+        weights: &[f64],
+    ) -> Result<Isolation, DetectError> {
+        let total: f64 = weights.iter().sum();
+        if weights.len() != self.members.len() || !(total > 0.0) {
+            return Err(field(
+                "signature family weights",
+                format!(
+                    "{} weights summing to {total}; need {} with a positive sum",
+                    weights.len(),
+                    self.members.len()
+                ),
+            ));
+        }
+        let w: Vec<f64> = weights.iter().map(|x| x / total).collect();
+        self.mixed(&w).isolate(observed)
     }
 }
 

@@ -67,4 +67,6 @@ pub use detector::{Detector, IndicatorSeries};
 pub use error::DetectError;
 pub use family::SignatureFamily;
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
-pub use stored::{CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation};
+pub use stored::{
+    CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation, StoredMember,
+};

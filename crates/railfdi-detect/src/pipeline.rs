@@ -32,7 +32,8 @@ use crate::builtin::DetectorSpec;
 use crate::decision::Monitor;
 use crate::detector::Detector;
 use crate::error::DetectError;
-use crate::isolate::{Isolation, Signatures};
+use crate::family::SignatureFamily;
+use crate::isolate::Isolation;
 use crate::sequential::{SequentialEvent, SequentialMonitor};
 use crate::stored::DetectorCalibration;
 use crate::timeline::{Gap, Placed, Timeline};
@@ -189,13 +190,14 @@ pub struct Pipeline {
     timeline: Timeline,
     detector: Box<dyn Detector>,
     decision: Decision,
-    signatures: Option<Signatures>,
+    signatures: Option<SignatureFamily>,
     names: Vec<String>,
     row: Vec<f64>,
     row_time_s: f64,
     all_rows: RunningMean,
-    /// Frame from which rows count for isolation, and their mean.
-    after_alarm: Option<(usize, RunningMean)>,
+    /// Frame from which rows count for isolation, their mean, and their
+    /// summed interpolation weights over the signature family's speeds.
+    after_alarm: Option<(usize, RunningMean, Vec<f64>)>,
     samples: u64,
     rows: usize,
     rejected: usize,
@@ -228,7 +230,7 @@ impl Pipeline {
         Self::with(
             calibration.spec(),
             decision,
-            calibration.signatures().map(|s| s.signatures.clone()),
+            calibration.signatures().map(|s| s.family()),
         )
     }
 
@@ -240,7 +242,7 @@ impl Pipeline {
     fn with(
         spec: &DetectorSpec,
         decision: Decision,
-        signatures: Option<Signatures>,
+        signatures: Option<SignatureFamily>,
     ) -> Result<Self, DetectError> {
         let detector = spec.build()?;
         let names = detector.indicator_names().to_vec();
@@ -320,9 +322,12 @@ impl Pipeline {
         self.rows += 1;
         self.row_time_s = self.timeline.time_of(index);
         self.all_rows.add(&self.row);
-        if let Some((from, m)) = &mut self.after_alarm {
+        if let Some((from, m, weights)) = &mut self.after_alarm {
             if index >= *from {
                 m.add(&self.row);
+                if let Some(family) = &self.signatures {
+                    family.add_weights(frame.speed_mps, 1.0, weights);
+                }
             }
         }
         let t0 = self.timeline.start_s().unwrap_or(0.0);
@@ -386,7 +391,12 @@ impl Pipeline {
                     // rows whose whole window lies after the alarm
                     let timing = self.detector.timing();
                     let settle = (timing.settle_s() * timing.sample_rate_hz).round() as usize;
-                    self.after_alarm = Some((index + settle, RunningMean::new(self.names.len())));
+                    let members = self.signatures.as_ref().map_or(0, |f| f.members().len());
+                    self.after_alarm = Some((
+                        index + settle,
+                        RunningMean::new(self.names.len()),
+                        vec![0.0; members],
+                    ));
                 }
             }
         }
@@ -401,15 +411,14 @@ impl Pipeline {
     /// What the record gave so far.
     pub fn summary(&self) -> Summary {
         let isolation = match (&self.signatures, &self.after_alarm) {
-            (Some(sig), Some((from, m))) if m.rows > 0 => {
-                sig.isolate(&m.mean())
-                    .ok()
-                    .map(|isolation| PipelineIsolation {
-                        isolation,
-                        from_s: self.timeline.time_of(*from),
-                        rows: m.rows,
-                    })
-            }
+            (Some(family), Some((from, m, weights))) if m.rows > 0 => family
+                .isolate_weighted(&m.mean(), weights)
+                .ok()
+                .map(|isolation| PipelineIsolation {
+                    isolation,
+                    from_s: self.timeline.time_of(*from),
+                    rows: m.rows,
+                }),
             _ => None,
         };
         Summary {

@@ -39,6 +39,7 @@ use crate::config::{DetectorConfig, Prefilter};
 use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
 use crate::detector::Detector;
 use crate::error::{field, DetectError};
+use crate::family::SignatureFamily;
 use crate::isolate::Signatures;
 use crate::sequential::{
     FaultHypothesis, SequentialCalibration, SequentialMonitor, SpeedBin, SpeedSchedule,
@@ -65,6 +66,21 @@ pub struct CalibratedSignatures {
     /// The track excitation identified from the healthy recording that
     /// the signatures were simulated on, if they were.
     pub excitation: Option<StoredExcitation>,
+    /// Signatures over the speeds the recording covered, if simulated at
+    /// several ([`SignatureFamily`]); isolation then uses them, and
+    /// `signatures` (one of them, at the recording's mean speed) serves
+    /// the GLR's hypotheses.
+    pub family: Option<SignatureFamily>,
+}
+
+impl CalibratedSignatures {
+    /// The family isolation uses: [`CalibratedSignatures::family`], or
+    /// `signatures` at every speed.
+    pub fn family(&self) -> SignatureFamily {
+        self.family
+            .clone()
+            .unwrap_or_else(|| SignatureFamily::of_one(self.signatures.clone()))
+    }
 }
 
 impl DetectorCalibration {
@@ -111,6 +127,15 @@ impl DetectorCalibration {
                         s.signatures.names()
                     ),
                 ));
+            }
+            if let Some(f) = &s.family {
+                let first = &f.members()[0];
+                if first.names() != names || first.levels() != s.signatures.levels() {
+                    return Err(field(
+                        "signatures.family",
+                        "members with other indicators or levels than the signatures",
+                    ));
+                }
             }
         }
         Ok(Self {
@@ -228,6 +253,18 @@ impl DetectorCalibration {
                 scale: s.signatures.scale().to_vec(),
                 healthy: s.signatures.healthy().to_vec(),
                 points: s.signatures.points().to_vec(),
+                family: s.family.as_ref().map_or_else(Vec::new, |f| {
+                    f.speeds_mps()
+                        .iter()
+                        .zip(f.members())
+                        .map(|(v, m)| StoredMember {
+                            speed_mps: *v,
+                            scale: m.scale().to_vec(),
+                            healthy: m.healthy().to_vec(),
+                            points: m.points().to_vec(),
+                        })
+                        .collect()
+                }),
             }),
             sequential: self.sequential.as_ref().map(|q| {
                 let (lowest_mps, highest_mps) = q.schedule.range_mps();
@@ -386,17 +423,47 @@ impl TryFrom<StoredCalibration> for DetectorCalibration {
         let signatures = match s.signatures {
             None => None,
             Some(sig) => {
-                let n = sig.points.len();
-                let points: [Vec<Vec<f64>>; 4] = sig.points.try_into().map_err(|_| {
-                    field(
-                        "signatures.points",
-                        format!(
-                            "{n} corners; need 4 ({})",
-                            Corner::ALL.map(|c| c.code()).join(", ")
-                        ),
-                    )
-                })?;
+                let corners = |points: Vec<Vec<Vec<f64>>>, at: &str| {
+                    let n = points.len();
+                    <[Vec<Vec<f64>>; 4]>::try_from(points).map_err(|_| {
+                        field(
+                            at,
+                            format!(
+                                "{n} corners; need 4 ({})",
+                                Corner::ALL.map(|c| c.code()).join(", ")
+                            ),
+                        )
+                    })
+                };
+                let points = corners(sig.points, "signatures.points")?;
+                let family = if sig.family.is_empty() {
+                    None
+                } else {
+                    if sig.family.len() > MAX_FAMILY_MEMBERS {
+                        return Err(field(
+                            "signatures.family",
+                            format!("{} members; at most {MAX_FAMILY_MEMBERS}", sig.family.len()),
+                        ));
+                    }
+                    let mut speeds = Vec::with_capacity(sig.family.len());
+                    let mut members = Vec::with_capacity(sig.family.len());
+                    for (k, m) in sig.family.into_iter().enumerate() {
+                        speeds.push(m.speed_mps);
+                        members.push(
+                            Signatures::new(
+                                s.baseline.names.clone(),
+                                m.healthy,
+                                m.scale,
+                                sig.levels.clone(),
+                                corners(m.points, "signatures.family.points")?,
+                            )
+                            .map_err(|e| field(format!("signatures.family[{k}]"), e.to_string()))?,
+                        );
+                    }
+                    Some(SignatureFamily::new(speeds, members)?)
+                };
                 Some(CalibratedSignatures {
+                    family,
                     signatures: Signatures::new(
                         s.baseline.names,
                         sig.healthy,
@@ -536,6 +603,32 @@ pub struct StoredSignatures {
     /// Healthy mean.
     pub healthy: Vec<f64>,
     /// `points[corner][level][indicator]`, corners FL, FR, RL, RR.
+    pub points: Vec<Vec<Vec<f64>>>,
+    /// Signatures at several speeds ([`SignatureFamily`]), increasing
+    /// speed; empty for signatures at one speed.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub family: Vec<StoredMember>,
+}
+
+/// Most members a stored signature family may have.
+pub const MAX_FAMILY_MEMBERS: usize = 64;
+
+/// One speed of a stored [`SignatureFamily`] (names and levels are the
+/// signatures').
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredMember {
+    /// Speed, m/s.
+    pub speed_mps: f64,
+    /// Noise scale of each indicator.
+    pub scale: Vec<f64>,
+    /// Healthy mean.
+    pub healthy: Vec<f64>,
+    /// `points[corner][level][indicator]`.
     pub points: Vec<Vec<Vec<f64>>>,
 }
 

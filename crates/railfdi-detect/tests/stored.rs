@@ -36,7 +36,21 @@ fn spec() -> DetectorSpec {
     )
 }
 
-/// A valid calibration with signatures (synthetic severity curves).
+/// The same signatures with every mean moved by `by`.
+fn shifted(s: &Signatures, by: f64) -> Signatures {
+    let moved = |v: &[f64]| v.iter().map(|x| x + by).collect::<Vec<f64>>();
+    Signatures::new(
+        s.names().to_vec(),
+        moved(s.healthy()),
+        s.scale().to_vec(),
+        s.levels().to_vec(),
+        std::array::from_fn(|c| s.points()[c].iter().map(|p| moved(p)).collect()),
+    )
+    .expect("valid signatures")
+}
+
+/// A valid calibration with signatures (synthetic severity curves) over
+/// two speeds.
 fn valid() -> DetectorCalibration {
     let series = spec().build().expect("valid").run(&frames(30_000));
     let cal = Calibration::fit(&series, Rule::Persistence { samples: 3 }, 0.01).expect("fits");
@@ -74,6 +88,13 @@ fn valid() -> DetectorCalibration {
         Bogie::Trailing,
         cal,
         Some(CalibratedSignatures {
+            family: Some(
+                railfdi_detect::SignatureFamily::new(
+                    vec![40.0, 60.0],
+                    vec![signatures.clone(), shifted(&signatures, 0.05)],
+                )
+                .expect("a valid family"),
+            ),
             signatures,
             source: "synthetic".into(),
             excitation: Some(railfdi_detect::StoredExcitation {

@@ -818,36 +818,28 @@ fn calibrate(
         .collect()
 }
 
-/// Spacing of the speeds of a varying condition's signature family, m/s
-/// (at most: the range is split evenly).
-pub const SIGNATURE_SPEED_STEP_MPS: f64 = 10.0;
-
 /// Seeds of the family members away from a condition's own speed start
 /// here (clear of the run and calibration seeds).
 const FAMILY_SEED: u64 = 1_000_000_000;
 
 /// The speeds a condition's fault signatures are simulated at: its
-/// constant speed, or for a varying speed its range split evenly into
-/// steps of at most [`SIGNATURE_SPEED_STEP_MPS`] (30-70 m/s: 30, 40, 50,
-/// 60, 70), the middle included, as a user would simulate them over the
-/// speeds the recording covers.
+/// constant speed, or for a varying speed those a user would simulate over
+/// the speeds the recording covers ([`railfdi_sim::signature_speeds_mps`]:
+/// 30-70 m/s gives 30, 40, 50, 60, 70).
 pub fn signature_speeds(condition: &Condition) -> Vec<f64> {
     match condition.varying_mps {
         None => vec![condition.speed_mps],
-        Some((lo, hi)) => {
-            let steps = ((hi - lo) / SIGNATURE_SPEED_STEP_MPS).ceil().max(1.0) as usize;
-            (0..=steps)
-                .map(|i| {
-                    let v = lo + (hi - lo) * i as f64 / steps as f64;
-                    // the middle exactly, so it keeps the condition's seeds
-                    if (v - condition.speed_mps).abs() < 1e-9 {
-                        condition.speed_mps
-                    } else {
-                        v
-                    }
-                })
-                .collect()
-        }
+        Some((lo, hi)) => railfdi_sim::signature_speeds_mps(lo, hi)
+            .into_iter()
+            // the middle exactly, so it keeps the condition's seeds
+            .map(|v| {
+                if (v - condition.speed_mps).abs() < 1e-9 {
+                    condition.speed_mps
+                } else {
+                    v
+                }
+            })
+            .collect(),
     }
 }
 

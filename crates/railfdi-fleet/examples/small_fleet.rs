@@ -70,6 +70,7 @@ fn calibrate(
         signatures,
         source: format!("identified track ({})", excitation.summary()),
         excitation: Some(excitation.stored()),
+        family: None,
     };
     Ok(DetectorCalibration::new(spec, bogie, window, Some(signatures))?.with_sequential(glr)?)
 }

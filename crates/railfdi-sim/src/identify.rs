@@ -207,6 +207,40 @@ fn bad(reason: String) -> SimError {
     SimError::Identify { reason }
 }
 
+/// Widest spacing of the speeds fault signatures are simulated at over a
+/// recording's speed range, m/s ([`signature_speeds_mps`]).
+pub const SIGNATURE_SPEED_STEP_MPS: f64 = 10.0;
+
+/// Least spread of a recording's speeds, as a fraction of its mean, from
+/// which signatures are simulated at several speeds (below it one set at
+/// the mean speed serves).
+pub const SIGNATURE_FAMILY_MIN_SPREAD: f64 = 0.1;
+
+/// The speeds to simulate fault signatures at over `lowest..=highest`
+/// m/s: the range split evenly into steps of at most
+/// [`SIGNATURE_SPEED_STEP_MPS`], both ends included (30-70 m/s: 30, 40,
+/// 50, 60, 70); one speed, the middle, when the range is narrower than
+/// [`SIGNATURE_FAMILY_MIN_SPREAD`] of it.
+///
+/// ```
+/// use railfdi_sim::signature_speeds_mps;
+/// assert_eq!(signature_speeds_mps(30.0, 70.0), vec![30.0, 40.0, 50.0, 60.0, 70.0]);
+/// assert_eq!(signature_speeds_mps(48.0, 52.0), vec![50.0]);
+/// assert_eq!(signature_speeds_mps(20.0, 35.0), vec![20.0, 27.5, 35.0]);
+/// ```
+pub fn signature_speeds_mps(lowest: f64, highest: f64) -> Vec<f64> {
+    let middle = 0.5 * (lowest + highest);
+    if !(highest - lowest >= SIGNATURE_FAMILY_MIN_SPREAD * middle) {
+        return vec![middle];
+    }
+    let steps = ((highest - lowest) / SIGNATURE_SPEED_STEP_MPS)
+        .ceil()
+        .max(1.0) as usize;
+    (0..=steps)
+        .map(|i| lowest + (highest - lowest) * i as f64 / steps as f64)
+        .collect()
+}
+
 /// Seed of the signature runs [`IdentifiedExcitation::signature_scenario`]
 /// sets (their tracks are new realisations of the identified spectrum).
 pub const SIGNATURE_SEED: u64 = 5000;
