@@ -116,7 +116,8 @@ impl SignatureFamily {
     pub fn add_weights(&self, speed_mps: f64, gain: f64, weights: &mut [f64]) {
         let v = &self.speeds_mps;
         let last = v.len() - 1;
-        if !(speed_mps > v[0]) {
+        // at or below the first speed, or NaN
+        if speed_mps.partial_cmp(&v[0]) != Some(std::cmp::Ordering::Greater) {
             weights[0] += gain;
             return;
         }
@@ -201,7 +202,7 @@ impl SignatureFamily {
         weights: &[f64],
     ) -> Result<Isolation, DetectError> {
         let total: f64 = weights.iter().sum();
-        if weights.len() != self.members.len() || !(total > 0.0) {
+        if weights.len() != self.members.len() || total.is_nan() || total <= 0.0 {
             return Err(field(
                 "signature family weights",
                 format!(

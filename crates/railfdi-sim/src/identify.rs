@@ -230,7 +230,8 @@ pub const SIGNATURE_FAMILY_MIN_SPREAD: f64 = 0.1;
 /// ```
 pub fn signature_speeds_mps(lowest: f64, highest: f64) -> Vec<f64> {
     let middle = 0.5 * (lowest + highest);
-    if !(highest - lowest >= SIGNATURE_FAMILY_MIN_SPREAD * middle) {
+    let spread = highest - lowest;
+    if spread.is_nan() || spread < SIGNATURE_FAMILY_MIN_SPREAD * middle {
         return vec![middle];
     }
     let steps = ((highest - lowest) / SIGNATURE_SPEED_STEP_MPS)
