@@ -669,26 +669,22 @@ impl StoredExcitation {
     /// finite and positive, lowest <= mean <= highest speed (to rounding),
     /// band edges in order, the deviation and ratio finite and >= 0.
     pub fn check(self) -> Result<Self, DetectError> {
-        let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
+        // finite and above (`strict`) or at least 0
+        let at_least_zero = |name: &str, v: f64, strict: bool| {
+            if v.is_finite() && (v > 0.0 || (!strict && v == 0.0)) {
                 Ok(v)
             } else {
                 Err(field(
                     format!("signatures.excitation.{name}"),
-                    format!("{v}; must be finite and > 0"),
+                    format!(
+                        "{v}; must be finite and {}",
+                        if strict { "> 0" } else { ">= 0" }
+                    ),
                 ))
             }
         };
-        let non_negative = |name: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(field(
-                    format!("signatures.excitation.{name}"),
-                    format!("{v}; must be finite and >= 0"),
-                ))
-            }
-        };
+        let positive = |name: &str, v: f64| at_least_zero(name, v, true);
+        let non_negative = |name: &str, v: f64| at_least_zero(name, v, false);
         let speed = positive("speed_mps", self.speed_mps)?;
         let lo = positive("lowest_mps", self.lowest_mps)?;
         let hi = positive("highest_mps", self.highest_mps)?;
