@@ -43,8 +43,10 @@ pub(crate) struct Args {
     /// Alarm rule. Sequential, on one block per window, the healthy mean
     /// and covariance scheduled on speed: `glr` (likelihood ratio over the
     /// fault signatures: detects and names the damper), `chi2-cusum[:K]`
-    /// (CUSUM of Hotelling's T², any change), `hotelling` (T² of each
-    /// block). Per window on the largest |z|: `immediate` (the default),
+    /// (CUSUM of Hotelling's T², any change), `mewma[:R]` (T² of the
+    /// exponentially weighted mean, smoothing R: small persistent
+    /// changes), `hotelling` (T² of each block). Per window on the largest
+    /// |z|: `immediate` (the default),
     /// `persistence:N` or `cusum:D`.
     #[arg(long, default_value = "immediate")]
     rule: Decision,

@@ -60,7 +60,7 @@ pub(crate) struct Args {
     #[arg(long, default_value = "immediate")]
     rule: Rule,
     /// A sequential statistic that decides instead of --rule: `hotelling`,
-    /// `chi2-cusum[:K]` or `glr` (with the blind signatures), its speed
+    /// `chi2-cusum[:K]`, `mewma[:R]` or `glr` (with the blind signatures), its speed
     /// schedule and threshold fitted on the same healthy running.
     #[arg(long)]
     sequential: Option<Statistic>,
@@ -74,8 +74,9 @@ pub(crate) struct Args {
     /// Length of each healthy run, s (where false alarms are counted).
     #[arg(long, default_value_t = 120.0)]
     healthy_run_seconds: f64,
-    /// Also score the CCF coefficient's decisions (immediate, hotelling,
-    /// chi2-cusum, glr, each fitted on each vehicle's own healthy running)
+    /// Also score the CCF coefficient's decisions (immediate, persistence,
+    /// cusum, hotelling, chi2-cusum, mewma, glr, each fitted on each
+    /// vehicle's own healthy running)
     /// at several target rates: the delay/false-alarm trade-off, as a
     /// table and `tradeoff.svg`.
     #[arg(long)]

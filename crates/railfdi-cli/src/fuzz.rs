@@ -283,6 +283,7 @@ fn value_seeds() -> Vec<Vec<u8>> {
     [
         "hotelling",
         "chi2-cusum:1.5",
+        "mewma:0.2",
         "glr",
         "immediate",
         "persistence:500",

@@ -720,7 +720,7 @@ impl StoredExcitation {
     serde(deny_unknown_fields)
 )]
 pub struct StoredSequential {
-    /// `hotelling`, `chi2-cusum:K` or `glr`.
+    /// `hotelling`, `chi2-cusum:K`, `mewma:R` or `glr`.
     pub statistic: String,
     /// Threshold on the statistic.
     pub threshold: f64,

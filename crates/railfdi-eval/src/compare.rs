@@ -474,7 +474,7 @@ fn tradeoff_section(
         .iter()
         .filter(|o| !o.tradeoff.is_empty())
         .collect();
-    let mut md = String::from("\n## Delay against false alarms\n\nThe CCF coefficient with each decision fitted on each vehicle's own healthy running at each target rate: the false alarms measured on healthy running (95 % interval), the 50 % faults detected within 30 s of the onset with the median delay of those detected, and the 75 % faults detected within 60 s. `immediate`, `persistence:N` (N samples in a row) and `cusum:D` judge each window's largest |z| against a block-maxima threshold; `hotelling`, `chi2-cusum:K` and `glr` are the sequential statistics on one block per window.\n\n| decision | target/h | false alarms/h (95 % interval; count in hours) | 50 %: within 30 s | median delay | 75 %: within 60 s |\n| --- | --- | --- | --- | --- | --- |\n");
+    let mut md = String::from("\n## Delay against false alarms\n\nThe CCF coefficient with each decision fitted on each vehicle's own healthy running at each target rate: the false alarms measured on healthy running (95 % interval), the 50 % faults detected within 30 s of the onset with the median delay of those detected, and the 75 % faults detected within 60 s. `immediate`, `persistence:N` (N samples in a row) and `cusum:D` judge each window's largest |z| against a block-maxima threshold; `hotelling`, `chi2-cusum:K`, `mewma:R` and `glr` are the sequential statistics on one block per window.\n\n| decision | target/h | false alarms/h (95 % interval; count in hours) | 50 %: within 30 s | median delay | 75 %: within 60 s |\n| --- | --- | --- | --- | --- | --- |\n");
     let mut decisions: Vec<String> = Vec::new();
     for o in &with {
         for p in &o.tradeoff {

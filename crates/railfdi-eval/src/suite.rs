@@ -1007,7 +1007,7 @@ fn score_one(
 /// The decisions of the trade-off: the per-window rules, with the
 /// persistence of [`TRADEOFF_PERSISTENCE_S`] and the CUSUM drift of
 /// [`TRADEOFF_CUSUM_DRIFT`], and each sequential statistic.
-fn tradeoff_decisions(sample_rate_hz: f64) -> [Decision; 6] {
+fn tradeoff_decisions(sample_rate_hz: f64) -> [Decision; 7] {
     [
         Decision::Window(Rule::Immediate),
         Decision::Window(Rule::Persistence {
@@ -1019,6 +1019,9 @@ fn tradeoff_decisions(sample_rate_hz: f64) -> [Decision; 6] {
         Decision::Sequential(Statistic::Hotelling),
         Decision::Sequential(Statistic::ChiSquareCusum {
             allowance: Statistic::DEFAULT_ALLOWANCE,
+        }),
+        Decision::Sequential(Statistic::Mewma {
+            smoothing: Statistic::DEFAULT_SMOOTHING,
         }),
         Decision::Sequential(Statistic::Glr),
     ]

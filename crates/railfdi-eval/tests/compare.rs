@@ -162,6 +162,7 @@ fn the_trade_off_scores_every_decision_at_every_target_on_the_same_runs() {
         "cusum:2.5",
         "hotelling",
         "chi2-cusum:1",
+        "mewma:0.2",
         "glr",
     ];
     for o in &result.outcomes {
@@ -170,7 +171,7 @@ fn the_trade_off_scores_every_decision_at_every_target_on_the_same_runs() {
             assert!(o.tradeoff.is_empty(), "{name} has trade-off points");
             continue;
         }
-        // six decisions at four targets, each once
+        // seven decisions at four targets, each once
         assert_eq!(o.tradeoff.len(), decisions.len() * TRADEOFF_TARGETS.len());
         for d in decisions {
             for t in TRADEOFF_TARGETS {

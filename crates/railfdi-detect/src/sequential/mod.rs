@@ -262,7 +262,7 @@ impl SequentialCalibration {
         let schedule = SpeedSchedule::fit(names, &blocks, &config.schedule)?;
         // cross-fitted increments: each block against a schedule that has
         // not seen it, so the threshold carries the estimation error
-        let width = Kernel::width(config.statistic, hypotheses.len());
+        let width = Kernel::width(config.statistic, hypotheses.len(), p);
         let folds = config.folds.min(n / (p + 2)).max(2);
         let mut kernel = Kernel::new(config.statistic, p);
         let mut out = vec![0.0; width];

@@ -104,7 +104,7 @@ impl SequentialMonitor {
     pub fn new(calibration: SequentialCalibration) -> Result<Self, DetectError> {
         calibration.validate()?;
         let p = calibration.schedule.names().len();
-        let width = Kernel::width(calibration.statistic, calibration.hypotheses.len());
+        let width = Kernel::width(calibration.statistic, calibration.hypotheses.len(), p);
         Ok(Self {
             kernel: Kernel::new(calibration.statistic, p),
             recursion: Recursion::new(calibration.statistic, width),

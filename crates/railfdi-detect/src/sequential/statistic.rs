@@ -24,6 +24,15 @@ pub enum Statistic {
         /// Allowance per block, in standard deviations of `T²` (> 0).
         allowance: f64,
     },
+    /// Multivariate EWMA of the whitened vector (Lowry et al. 1992):
+    /// `s_k = r z_k + (1 − r) s_{k−1}`, statistic `(2 − r)/r · |s_k|²`
+    /// (about `p` on healthy running, as `T²`). It averages about
+    /// `(2 − r)/r` blocks, so a small shift that persists in one direction
+    /// adds up where each block alone says little, while noise does not.
+    Mewma {
+        /// Smoothing `r` per block, `0 < r ≤ 1` (`r = 1` is Hotelling's).
+        smoothing: f64,
+    },
     /// Generalised likelihood ratio over the fault signatures: for each
     /// damper and severity `h`, with whitened change `w_h`, the CUSUM of
     /// the log-likelihood ratio `S_h = max(0, S_h + w_hᵀz − |w_h|²/2)`;
@@ -36,6 +45,8 @@ pub enum Statistic {
 impl Statistic {
     /// The default allowance of [`Statistic::ChiSquareCusum`].
     pub const DEFAULT_ALLOWANCE: f64 = 1.0;
+    /// The default smoothing of [`Statistic::Mewma`]: about 9 blocks.
+    pub const DEFAULT_SMOOTHING: f64 = 0.2;
 
     /// Checks the allowance.
     pub fn validate(&self) -> Result<(), DetectError> {
@@ -48,6 +59,14 @@ impl Statistic {
                     format!("the allowance must be finite and > 0, got {allowance}"),
                 ))
             }
+            Statistic::Mewma { smoothing }
+                if !(smoothing.is_finite() && *smoothing > 0.0 && *smoothing <= 1.0) =>
+            {
+                Err(field(
+                    "statistic",
+                    format!("the smoothing must be within 0 < r <= 1, got {smoothing}"),
+                ))
+            }
             _ => Ok(()),
         }
     }
@@ -58,12 +77,13 @@ impl Statistic {
     }
 }
 
-/// `hotelling`, `chi2-cusum:K` or `glr`, as [`FromStr`] reads it.
+/// `hotelling`, `chi2-cusum:K`, `mewma:R` or `glr`, as [`FromStr`] reads it.
 impl fmt::Display for Statistic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Statistic::Hotelling => f.write_str("hotelling"),
             Statistic::ChiSquareCusum { allowance } => write!(f, "chi2-cusum:{allowance}"),
+            Statistic::Mewma { smoothing } => write!(f, "mewma:{smoothing}"),
             Statistic::Glr => f.write_str("glr"),
         }
     }
@@ -72,13 +92,14 @@ impl fmt::Display for Statistic {
 impl FromStr for Statistic {
     type Err = DetectError;
 
-    /// `hotelling`, `chi2-cusum` (allowance 1), `chi2-cusum:K` (K > 0) or
-    /// `glr`.
+    /// `hotelling`, `chi2-cusum` (allowance 1), `chi2-cusum:K` (K > 0),
+    /// `mewma` (smoothing 0.2), `mewma:R` (0 < R <= 1) or `glr`.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let bad = || DetectError::UnknownName {
             what: "sequential statistic",
             value: s.to_string(),
-            expected: "hotelling, chi2-cusum, chi2-cusum:K (K > 0) or glr",
+            expected:
+                "hotelling, chi2-cusum, chi2-cusum:K (K > 0), mewma, mewma:R (0 < R <= 1) or glr",
         };
         let st = match s.trim().split_once(':') {
             None => match s.trim() {
@@ -86,11 +107,17 @@ impl FromStr for Statistic {
                 "chi2-cusum" => Statistic::ChiSquareCusum {
                     allowance: Self::DEFAULT_ALLOWANCE,
                 },
+                "mewma" => Statistic::Mewma {
+                    smoothing: Self::DEFAULT_SMOOTHING,
+                },
                 "glr" => Statistic::Glr,
                 _ => return Err(bad()),
             },
             Some(("chi2-cusum", k)) => Statistic::ChiSquareCusum {
                 allowance: k.trim().parse().map_err(|_| bad())?,
+            },
+            Some(("mewma", r)) => Statistic::Mewma {
+                smoothing: r.trim().parse().map_err(|_| bad())?,
             },
             _ => return Err(bad()),
         };
@@ -156,7 +183,8 @@ impl FaultHypothesis {
 }
 
 /// What each block adds to a statistic's tracks: one track for Hotelling
-/// and the χ² CUSUM, one per hypothesis for the GLR.
+/// and the χ² CUSUM, one per hypothesis for the GLR, one per whitened
+/// component for the MEWMA.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Kernel {
     statistic: Statistic,
@@ -178,9 +206,10 @@ impl Kernel {
     }
 
     /// Tracks of the statistic.
-    pub(crate) fn width(statistic: Statistic, hypotheses: usize) -> usize {
+    pub(crate) fn width(statistic: Statistic, hypotheses: usize, p: usize) -> usize {
         match statistic {
             Statistic::Glr => hypotheses,
+            Statistic::Mewma { .. } => p,
             _ => 1,
         }
     }
@@ -206,6 +235,7 @@ impl Kernel {
             Statistic::ChiSquareCusum { allowance } => {
                 out[0] = (t2 - p) / (2.0 * p).sqrt() - allowance;
             }
+            Statistic::Mewma { .. } => out[..self.p].copy_from_slice(&self.z),
             Statistic::Glr => {
                 for (o, h) in out.iter_mut().zip(hypotheses) {
                     self.whitener.whiten_change(&h.change, &mut self.w);
@@ -219,21 +249,42 @@ impl Kernel {
     }
 }
 
+/// How [`Recursion`] accumulates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Memory {
+    /// Each block alone.
+    None,
+    /// CUSUMs, one per track.
+    Cusum,
+    /// One exponentially weighted mean of the tracks as a vector.
+    Ewma {
+        /// Smoothing per block.
+        r: f64,
+    },
+}
+
 /// The recursion over blocks: the tracks' values, and where each track's
 /// current rise began (the change-time estimate).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Recursion {
-    memory: bool,
+    memory: Memory,
     tracks: Vec<f64>,
     since: Vec<usize>,
+    /// the MEWMA's last statistic
+    last: f64,
 }
 
 impl Recursion {
     pub(crate) fn new(statistic: Statistic, width: usize) -> Self {
         Self {
-            memory: !matches!(statistic, Statistic::Hotelling),
+            memory: match statistic {
+                Statistic::Hotelling => Memory::None,
+                Statistic::Mewma { smoothing } => Memory::Ewma { r: smoothing },
+                Statistic::ChiSquareCusum { .. } | Statistic::Glr => Memory::Cusum,
+            },
             tracks: vec![0.0; width],
             since: vec![0; width],
+            last: 0.0,
         }
     }
 
@@ -241,9 +292,23 @@ impl Recursion {
     /// the statistic, the track that gives it, and the `block` its rise
     /// began at.
     pub(crate) fn step(&mut self, increments: &[f64], block: usize) -> (f64, usize, usize) {
+        if let Memory::Ewma { r } = self.memory {
+            let mut norm = 0.0;
+            for (s, z) in self.tracks.iter_mut().zip(increments) {
+                *s = r * z + (1.0 - r) * *s;
+                norm += *s * *s;
+            }
+            // a rise begins where the statistic was at or below its
+            // healthy mean, the dimension
+            if self.last <= self.tracks.len() as f64 {
+                self.since[0] = block;
+            }
+            self.last = (2.0 - r) / r * norm;
+            return (self.last, 0, self.since[0]);
+        }
         let mut best = (f64::NEG_INFINITY, 0usize);
         for (i, (t, x)) in self.tracks.iter_mut().zip(increments).enumerate() {
-            if self.memory {
+            if self.memory == Memory::Cusum {
                 if *t <= 0.0 {
                     self.since[i] = block;
                 }
@@ -262,6 +327,7 @@ impl Recursion {
     pub(crate) fn reset(&mut self) {
         self.tracks.iter_mut().for_each(|t| *t = 0.0);
         self.since.iter_mut().for_each(|s| *s = 0);
+        self.last = 0.0;
     }
 }
 
@@ -320,18 +386,33 @@ impl Excursions {
 
 #[cfg(test)]
 mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
     use super::*;
 
     #[test]
     fn statistics_parse_and_print() {
-        for s in ["hotelling", "chi2-cusum:1.5", "glr"] {
+        for s in ["hotelling", "chi2-cusum:1.5", "mewma:0.1", "mewma:1", "glr"] {
             assert_eq!(s.parse::<Statistic>().expect(s).to_string(), s);
         }
         assert_eq!(
             "chi2-cusum".parse::<Statistic>().expect("default"),
             Statistic::ChiSquareCusum { allowance: 1.0 }
         );
-        for bad in ["chi2-cusum:0", "chi2-cusum:x", "cusum", ""] {
+        assert_eq!(
+            "mewma".parse::<Statistic>().expect("default"),
+            Statistic::Mewma { smoothing: 0.2 }
+        );
+        for bad in [
+            "chi2-cusum:0",
+            "chi2-cusum:x",
+            "mewma:0",
+            "mewma:1.5",
+            "mewma:NaN",
+            "cusum",
+            "",
+        ] {
             assert!(bad.parse::<Statistic>().is_err(), "{bad}");
         }
     }
@@ -349,6 +430,50 @@ mod tests {
         // the rise that reached 4.5 began at block 1; the last at block 5
         assert_eq!(steps[3].2, 1);
         assert_eq!(steps[5].2, 5);
+    }
+
+    #[test]
+    fn the_mewma_recursion_and_its_change_time() {
+        // r = 0.5: s = z/2 + s/2, statistic 3 |s|²
+        let mut r = Recursion::new(Statistic::Mewma { smoothing: 0.5 }, 2);
+        let steps: Vec<_> = [[2.0, 0.0], [0.0, 2.0], [2.0, 2.0], [0.0, 0.0]]
+            .iter()
+            .enumerate()
+            .map(|(k, z)| r.step(z, k))
+            .collect();
+        let values: Vec<f64> = steps.iter().map(|s| s.0).collect();
+        // s: (1, 0), (0.5, 1), (1.25, 1.5), (0.625, 0.75)
+        assert_eq!(
+            values,
+            vec![3.0, 3.75, 3.0 * (1.5625 + 2.25), 3.0 * (0.390625 + 0.5625)]
+        );
+        // at or below the dimension (2) before block 0 only: one rise
+        assert!(steps.iter().all(|s| s.2 == 0 && s.1 == 0));
+        r.reset();
+        assert_eq!(r.step(&[0.0, 0.0], 9), (0.0, 0, 9));
+    }
+
+    #[test]
+    fn the_mewma_of_healthy_whitened_blocks_averages_the_dimension() {
+        // independent N(0, I) in 9 dimensions: E[(2 − r)/r |s|²] → p
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut gauss = move || {
+            let u: f64 = rng.random::<f64>().max(1e-300);
+            let w: f64 = rng.random();
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos()
+        };
+        let mut r = Recursion::new(Statistic::Mewma { smoothing: 0.2 }, 9);
+        let n = 200_000;
+        let mut sum = 0.0;
+        for k in 0..n {
+            let z: Vec<f64> = (0..9).map(|_| gauss()).collect();
+            let s = r.step(&z, k).0;
+            if k >= 100 {
+                sum += s;
+            }
+        }
+        let mean = sum / (n - 100) as f64;
+        assert!((mean - 9.0).abs() < 0.15, "{mean}");
     }
 
     #[test]

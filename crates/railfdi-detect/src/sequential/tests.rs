@@ -102,6 +102,7 @@ fn the_false_alarm_count_on_independent_data_is_poisson_at_the_target() {
     for statistic in [
         Statistic::Hotelling,
         Statistic::ChiSquareCusum { allowance: 1.0 },
+        Statistic::Mewma { smoothing: 0.2 },
         Statistic::Glr,
     ] {
         // a re-arm of 2 blocks: a minute's (the default) would merge
@@ -178,6 +179,40 @@ fn the_glr_detects_and_isolates_a_persistent_shift_with_one_alarm() {
     assert_eq!(corner, Corner::RearLeft);
     assert!((remaining - 0.5).abs() <= 0.125, "{remaining}");
     assert!((a.onset_s - 600.0).abs() <= 3.0, "{a:?}");
+}
+
+#[test]
+fn the_mewma_accumulates_a_shift_too_small_for_one_block() {
+    // a shift of about two standard deviations on `c` (0.054 here): a
+    // block alone seldom crosses Hotelling's threshold for 0.01 per hour
+    // (its first alarm here after 492 s), the MEWMA's average over about
+    // 9 blocks does within seconds (13 s here)
+    let shift = [0.0, 0.0, 0.1];
+    let healthy = series(7200, 11, [0.0; P], 0);
+    let faulty = series(1200, 12, shift, 600);
+    let delay = |statistic| {
+        let events = fit(&healthy, statistic)
+            .expect("fits")
+            .monitor()
+            .expect("valid")
+            .scan(&faulty)
+            .expect("scans");
+        let found = alarms(&events);
+        assert!(
+            found.iter().all(|a| a.time_s > 601.0),
+            "{statistic}: an alarm before the shift: {found:?}"
+        );
+        found.first().map(|a| a.time_s - 601.0)
+    };
+    let mewma = delay(Statistic::Mewma { smoothing: 0.2 }).expect("the MEWMA detects it");
+    assert!(mewma <= 60.0, "MEWMA after {mewma} s");
+    match delay(Statistic::Hotelling) {
+        None => {}
+        Some(d) => assert!(
+            d > 2.0 * mewma,
+            "Hotelling after {d} s, MEWMA after {mewma} s"
+        ),
+    }
 }
 
 #[test]
