@@ -386,9 +386,6 @@ impl Excursions {
 
 #[cfg(test)]
 mod tests {
-    use rand::{RngExt, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
     use super::*;
 
     #[test]
@@ -456,12 +453,7 @@ mod tests {
     #[test]
     fn the_mewma_of_healthy_whitened_blocks_averages_the_dimension() {
         // independent N(0, I) in 9 dimensions: E[(2 − r)/r |s|²] → p
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut gauss = move || {
-            let u: f64 = rng.random::<f64>().max(1e-300);
-            let w: f64 = rng.random();
-            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos()
-        };
+        let mut gauss = super::super::tests::gaussian(3);
         let mut r = Recursion::new(Statistic::Mewma { smoothing: 0.2 }, 9);
         let n = 200_000;
         let mut sum = 0.0;

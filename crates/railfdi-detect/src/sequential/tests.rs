@@ -21,16 +21,21 @@ fn healthy_mean(v: f64) -> [f64; P] {
     [0.01 * v, -0.02 * v, 0.3]
 }
 
+/// Standard normal draws (Box-Muller) from a seeded stream.
+pub(super) fn gaussian(seed: u64) -> impl FnMut() -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    move || {
+        let u: f64 = rng.random::<f64>().max(1e-300);
+        let w: f64 = rng.random();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos()
+    }
+}
+
 /// `blocks` independent correlated Gaussian blocks, one row per window,
 /// at speeds uniform in 30-70 m/s, the mean a function of speed; `shift`
 /// is added from block `from` on.
 fn series(blocks: usize, seed: u64, shift: [f64; P], from: usize) -> IndicatorSeries {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut gauss = move || {
-        let u: f64 = rng.random::<f64>().max(1e-300);
-        let w: f64 = rng.random();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * w).cos()
-    };
+    let mut gauss = gaussian(seed);
     let mut s = IndicatorSeries::new(names(), TIMING);
     for k in 0..blocks {
         let v = 30.0 + 40.0 * (0.5 + 0.5 * (k as f64 / 977.0).sin());
@@ -206,7 +211,9 @@ fn the_mewma_accumulates_a_shift_too_small_for_one_block() {
     };
     let mewma = delay(Statistic::Mewma { smoothing: 0.2 }).expect("the MEWMA detects it");
     assert!(mewma <= 60.0, "MEWMA after {mewma} s");
-    match delay(Statistic::Hotelling) {
+    let hotelling = delay(Statistic::Hotelling);
+    println!("first alarm after the shift: MEWMA {mewma} s, Hotelling {hotelling:?} s");
+    match hotelling {
         None => {}
         Some(d) => assert!(
             d > 2.0 * mewma,
