@@ -81,6 +81,12 @@ pub(crate) struct Args {
     /// table and `tradeoff.svg`.
     #[arg(long)]
     tradeoff: bool,
+    /// Consecutive blocks per run of the moving block bootstrap behind
+    /// each sequential threshold (1 resamples blocks independently; longer
+    /// runs keep what persists over neighbouring blocks, such as the speed
+    /// schedule's error at a speed the vehicle holds).
+    #[arg(long, default_value_t = 1)]
+    bootstrap_run_blocks: usize,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -132,6 +138,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         rule: args.rule,
         sequential: args.sequential,
         tradeoff: args.tradeoff,
+        bootstrap_run_blocks: args.bootstrap_run_blocks,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

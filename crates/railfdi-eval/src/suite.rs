@@ -132,6 +132,10 @@ pub struct SuiteConfig {
     /// Length of the resampled healthy stream of each sequential
     /// threshold, blocks.
     pub resampled_blocks: usize,
+    /// Consecutive blocks per run of the moving block bootstrap of each
+    /// sequential threshold (1: blocks resampled independently;
+    /// [`SequentialConfig::bootstrap_run_blocks`]).
+    pub bootstrap_run_blocks: usize,
     /// Also score the CCF coefficient's decisions (the immediate,
     /// persistence and CUSUM rules and the three sequential statistics,
     /// each fitted on the vehicle's own healthy running) at each of
@@ -184,6 +188,7 @@ impl Default for SuiteConfig {
             rule: Rule::Immediate,
             sequential: None,
             resampled_blocks: 50_000,
+            bootstrap_run_blocks: 1,
             tradeoff: false,
         }
     }
@@ -293,6 +298,9 @@ impl SuiteConfig {
             && !matches!(self.calibration, CalibrationMode::Vehicle { healthy_s } if healthy_s >= MIN_SEQUENTIAL_HEALTHY_S)
         {
             return bad("tradeoff", format!("the trade-off fits each vehicle's decisions on its own healthy running: needs the vehicle calibration mode with at least {MIN_SEQUENTIAL_HEALTHY_S} s"));
+        }
+        if self.bootstrap_run_blocks == 0 {
+            return bad("bootstrap_run_blocks", "must be >= 1".into());
         }
         if self.resampled_blocks < railfdi_detect::sequential::MIN_RESAMPLED_BLOCKS {
             return bad(
@@ -800,6 +808,7 @@ fn calibrate(
                             &SequentialConfig {
                                 statistic,
                                 false_alarms_per_hour: config.false_alarms_per_hour,
+                                bootstrap_run_blocks: config.bootstrap_run_blocks,
                                 ..SequentialConfig::default()
                             },
                         )
@@ -1066,6 +1075,7 @@ fn tradeoff_points(
                             statistic: st,
                             false_alarms_per_hour: target,
                             resampled_blocks: config.resampled_blocks,
+                            bootstrap_run_blocks: config.bootstrap_run_blocks,
                             ..SequentialConfig::default()
                         },
                     )?;
@@ -1157,6 +1167,7 @@ pub fn run_suite(
                                 statistic,
                                 false_alarms_per_hour: config.false_alarms_per_hour,
                                 resampled_blocks: config.resampled_blocks,
+                                bootstrap_run_blocks: config.bootstrap_run_blocks,
                                 ..SequentialConfig::default()
                             },
                         )?),

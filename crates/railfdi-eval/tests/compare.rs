@@ -118,6 +118,13 @@ fn suite_rules_are_the_suite_s_own() {
     );
     bad(
         SuiteConfig {
+            bootstrap_run_blocks: 0,
+            ..small()
+        },
+        "bootstrap_run_blocks",
+    );
+    bad(
+        SuiteConfig {
             reference_speed_mps: 40.0,
             ..small()
         },
