@@ -56,7 +56,10 @@ impl ScheduleConfig {
 /// Healthy mean and covariance of the blocks of one speed bin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpeedBin {
-    /// Mean speed of the bin's blocks, m/s.
+    /// Where the bin's mean is estimated, m/s: the mean speed of its
+    /// blocks; a schedule's first and last bin may instead be an end knot
+    /// at its slowest or fastest block, sharing the covariance (and
+    /// blocks) of the bin next to it.
     pub centre_mps: f64,
     /// Blocks it was estimated from.
     pub blocks: usize,
@@ -83,9 +86,13 @@ pub struct SpeedBin {
 /// the nine CCF coefficients are strongly correlated, so a sample
 /// covariance of a few dozen blocks would be near singular). Between bin
 /// centres mean and covariance are interpolated linearly (a mix of
-/// positive definite matrices stays positive definite); between the end
-/// centres and the ends of the calibrated range the mean follows the end
-/// bins' slope and the covariance holds. A speed more than
+/// positive definite matrices stays positive definite). Beyond the end
+/// centres the mean has a knot at the slowest and at the fastest
+/// calibration block (local linear regression there too, which is
+/// unbiased for a linear trend at a boundary; the covariance of the end
+/// bin), so over the calibrated range the mean is interpolated, never
+/// extrapolated; within the margin beyond it the mean follows the end
+/// knots' slope and the covariance holds. A speed more than
 /// [`ScheduleConfig::margin_mps`] outside the calibrated range is refused
 /// ([`SpeedSchedule::covers`]): a monitor reports it and does not use the
 /// block.
@@ -181,14 +188,54 @@ impl SpeedSchedule {
         // triangular kernel two bins wide each side), so a mean that moves
         // with speed is followed within and between bins; residuals
         // against the interpolated mean at each block's own speed
-        let centres: Vec<f64> = groups
+        let lowest = blocks
+            .speed_mps
             .iter()
-            .map(|g| g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>() / g.len() as f64)
-            .collect();
-        let means: Vec<Vec<f64>> = groups
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let highest = blocks
+            .speed_mps
             .iter()
-            .zip(&centres)
-            .map(|(g, &c)| local_linear_mean(blocks, p, g, c, 2.0 * config.bin_width_mps, need))
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let half_width = 2.0 * config.bin_width_mps;
+        // knots of the mean: each bin's centre (its blocks' mean speed),
+        // and the slowest and fastest block beyond the end centres
+        // (local linear regression is unbiased for a linear trend at a
+        // boundary too), so over the calibrated range the mean is
+        // interpolated, not extrapolated along the end pair's slope: a
+        // vehicle that holds its top or bottom speed, where a recording
+        // has few blocks, would otherwise meet a mean off by the
+        // curvature over half a bin or more. (centre, bin) of each knot.
+        // An end knot needs as many blocks within the kernel as the local
+        // linear estimate does anywhere.
+        let supported = |c: f64| {
+            let carrying = blocks
+                .speed_mps
+                .iter()
+                .filter(|v| (*v - c).abs() < half_width)
+                .count();
+            2 * carrying >= need
+        };
+        // and at least half a bin beyond the end centre: a knot closer
+        // gives the end pair a slope of noise, which the margin beyond
+        // the range would extrapolate
+        let end_gap = 0.5 * config.bin_width_mps;
+        let mut knots: Vec<(f64, usize)> = Vec::with_capacity(groups.len() + 2);
+        for (i, g) in groups.iter().enumerate() {
+            let centre = g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>() / g.len() as f64;
+            if i == 0 && lowest < centre - end_gap && supported(lowest) {
+                knots.push((lowest, 0));
+            }
+            knots.push((centre, i));
+            if i + 1 == groups.len() && highest > centre + end_gap && supported(highest) {
+                knots.push((highest, i));
+            }
+        }
+        let centres: Vec<f64> = knots.iter().map(|k| k.0).collect();
+        let means: Vec<Vec<f64>> = knots
+            .iter()
+            .map(|&(c, g)| local_linear_mean(blocks, p, &groups[g], c, half_width, need))
             .collect();
         let mut residuals = vec![0.0; n * p];
         let mut mean_here = vec![0.0; p];
@@ -200,11 +247,9 @@ impl SpeedSchedule {
         }
         let pooled = shrunk_pooled_covariance(&residuals, n, p, n - groups.len());
         let prior = (p + 2) as f64;
-        let bins = groups
+        let covs: Vec<Vec<f64>> = groups
             .iter()
-            .zip(means)
-            .zip(centres)
-            .map(|((g, mean), centre_mps)| {
+            .map(|g| {
                 let mut cov = vec![0.0; p * p];
                 for &k in g {
                     let r = &residuals[k * p..(k + 1) * p];
@@ -218,24 +263,19 @@ impl SpeedSchedule {
                 for (c, q) in cov.iter_mut().zip(&pooled) {
                     *c = (*c + prior * q) / (dof + prior);
                 }
-                SpeedBin {
-                    centre_mps,
-                    blocks: g.len(),
-                    mean,
-                    cov,
-                }
+                cov
             })
             .collect();
-        let lowest = blocks
-            .speed_mps
+        let bins = knots
             .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        let highest = blocks
-            .speed_mps
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+            .zip(means)
+            .map(|(&(centre_mps, g), mean)| SpeedBin {
+                centre_mps,
+                blocks: groups[g].len(),
+                mean,
+                cov: covs[g].clone(),
+            })
+            .collect();
         Self::new(names.to_vec(), bins, lowest, highest, config.margin_mps)
     }
 
@@ -648,7 +688,8 @@ mod tests {
             add(70.0, k + 80);
         }
         let s = SpeedSchedule::fit(&names(2), &blocks, &ScheduleConfig::default()).expect("fits");
-        // the 5 blocks at 70 m/s join the 50 m/s bin
+        // the 5 blocks at 70 m/s join the 50 m/s bin, and are too few for
+        // an end knot of the mean of their own
         assert_eq!(s.bins().len(), 2);
         assert_eq!(s.bins()[0].blocks, 40);
         assert_eq!(s.bins()[1].blocks, 45);
@@ -661,6 +702,61 @@ mod tests {
         let expect = 0.5 * (s.bins()[0].mean[0] + s.bins()[1].mean[0]);
         assert!((w.mean[0] - expect).abs() < 1e-9);
         assert!(s.covers(72.0) && !s.covers(72.1) && !s.covers(27.9));
+    }
+
+    #[test]
+    fn the_mean_is_interpolated_up_to_the_slowest_and_fastest_block() {
+        // a mean that curves with speed, (v − 30)²/10, sampled densely at
+        // 35-60 m/s and thinly (3 blocks per m/s) at 30-35 and 60-70 m/s,
+        // as when a recording reaches its lowest and top speeds seldom:
+        // the thin blocks merge into the bins next to them
+        let mut blocks = Blocks::default();
+        let truth = |v: f64| (v - 30.0) * (v - 30.0) / 10.0;
+        let mut state = 99u64;
+        let mut add = |v: f64| {
+            let e = 0.1 * (crate::sequential::test_unit(&mut state) - 0.5);
+            blocks.speed_mps.push(v);
+            blocks.values.extend_from_slice(&[truth(v) + e, e]);
+        };
+        for k in 0..15 {
+            add(30.0 + k as f64 / 3.0);
+        }
+        for k in 0..500 {
+            add(35.0 + 25.0 * k as f64 / 500.0);
+        }
+        for k in 0..=30 {
+            add(60.0 + k as f64 / 3.0);
+        }
+        let s = SpeedSchedule::fit(&names(2), &blocks, &ScheduleConfig::default()).expect("fits");
+        // knots at both ends beyond the bin centres, each with the
+        // covariance of the bin next to it
+        let bins = s.bins();
+        let last = bins.len() - 1;
+        assert_eq!((bins[0].centre_mps, bins[last].centre_mps), (30.0, 70.0));
+        assert_eq!(bins[0].cov, bins[1].cov);
+        assert_eq!(bins[last].cov, bins[last - 1].cov);
+        assert!(bins[1].centre_mps > 30.5 && bins[last - 1].centre_mps < 69.5);
+        // at the slowest and fastest block the mean is within 1.5 of the
+        // truth (16 over the range, 2 per m/s near the top; 1.36 and 0.91
+        // off): extrapolated from the end bin centres along their slope it
+        // was 9.2 and 5.0 off; inside, the local linear estimate's own
+        // curvature bias (about 2.3) stays as it was
+        let mut w = Whitener::new(2);
+        for (v, within) in [
+            (30.0, 1.5),
+            (45.0, 2.5),
+            (62.0, 2.5),
+            (66.0, 2.5),
+            (70.0, 1.5),
+        ] {
+            assert!(w.set_speed(&s, v));
+            assert!(
+                (w.mean[0] - truth(v)).abs() < within,
+                "at {v} m/s: {} against {}",
+                w.mean[0],
+                truth(v)
+            );
+        }
     }
 
     #[test]
