@@ -206,37 +206,35 @@ impl SpeedSchedule {
         // interpolated, not extrapolated along the end pair's slope: a
         // vehicle that holds its top or bottom speed, where a recording
         // has few blocks, would otherwise meet a mean off by the
-        // curvature over half a bin or more. (centre, bin) of each knot.
-        // An end knot needs as many blocks within the kernel as the local
-        // linear estimate does anywhere.
-        let supported = |c: f64| {
-            let carrying = blocks
-                .speed_mps
-                .iter()
-                .filter(|v| (*v - c).abs() < half_width)
-                .count();
-            2 * carrying >= need
-        };
-        // and at least half a bin beyond the end centre: a knot closer
-        // gives the end pair a slope of noise, which the margin beyond
-        // the range would extrapolate
+        // curvature over half a bin or more.
+        // An end knot lies at least half a bin beyond the end centre (a
+        // knot closer gives the end pair a slope of noise, which the
+        // margin beyond the range would extrapolate) and needs as many
+        // blocks within the kernel as the estimate does anywhere.
         let end_gap = 0.5 * config.bin_width_mps;
-        let mut knots: Vec<(f64, usize)> = Vec::with_capacity(groups.len() + 2);
+        let mut knots: Vec<(f64, Vec<f64>)> = Vec::with_capacity(groups.len() + 2);
+        let mut knot_bin: Vec<usize> = Vec::with_capacity(groups.len() + 2);
         for (i, g) in groups.iter().enumerate() {
             let centre = g.iter().map(|&k| blocks.speed_mps[k]).sum::<f64>() / g.len() as f64;
-            if i == 0 && lowest < centre - end_gap && supported(lowest) {
-                knots.push((lowest, 0));
+            let end = |c: f64| local_linear_mean(blocks, p, c, half_width, need).map(|m| (c, m));
+            if i == 0 && lowest < centre - end_gap {
+                if let Some(knot) = end(lowest) {
+                    knots.push(knot);
+                    knot_bin.push(0);
+                }
             }
-            knots.push((centre, i));
-            if i + 1 == groups.len() && highest > centre + end_gap && supported(highest) {
-                knots.push((highest, i));
+            let mean = local_linear_mean(blocks, p, centre, half_width, need)
+                .unwrap_or_else(|| group_mean(blocks, p, g));
+            knots.push((centre, mean));
+            knot_bin.push(i);
+            if i + 1 == groups.len() && highest > centre + end_gap {
+                if let Some(knot) = end(highest) {
+                    knots.push(knot);
+                    knot_bin.push(i);
+                }
             }
         }
-        let centres: Vec<f64> = knots.iter().map(|k| k.0).collect();
-        let means: Vec<Vec<f64>> = knots
-            .iter()
-            .map(|&(c, g)| local_linear_mean(blocks, p, &groups[g], c, half_width, need))
-            .collect();
+        let (centres, means): (Vec<f64>, Vec<Vec<f64>>) = knots.into_iter().unzip();
         let mut residuals = vec![0.0; n * p];
         let mut mean_here = vec![0.0; p];
         for k in 0..n {
@@ -266,10 +264,11 @@ impl SpeedSchedule {
                 cov
             })
             .collect();
-        let bins = knots
-            .iter()
+        let bins = centres
+            .into_iter()
             .zip(means)
-            .map(|(&(centre_mps, g), mean)| SpeedBin {
+            .zip(knot_bin)
+            .map(|((centre_mps, mean), g)| SpeedBin {
                 centre_mps,
                 blocks: groups[g].len(),
                 mean,
@@ -433,32 +432,26 @@ fn interpolate_mean(centres: &[f64], means: &[Vec<f64>], speed_mps: f64, out: &m
 
 /// Local linear estimate of the mean indicator vector at speed `c`: blocks
 /// weighted by `1 − |v − c| / half_width` (zero beyond), the weighted
-/// regression line on speed evaluated at `c`; the plain mean of `group`
-/// where fewer than `need / 2` blocks carry weight, and the weighted mean
-/// where the speeds do not spread (one speed).
+/// regression line on speed evaluated at `c`; `None` where fewer than
+/// `need / 2` blocks carry weight, and the weighted mean where the speeds
+/// do not spread (one speed).
 fn local_linear_mean(
     blocks: &Blocks,
     p: usize,
-    group: &[usize],
     c: f64,
     half_width: f64,
     need: usize,
-) -> Vec<f64> {
+) -> Option<Vec<f64>> {
     let weights: Vec<f64> = blocks
         .speed_mps
         .iter()
         .map(|v| (1.0 - (v - c).abs() / half_width).max(0.0))
         .collect();
     let carrying = weights.iter().filter(|w| **w > 0.0).count();
-    let mut mean = vec![0.0; p];
     if 2 * carrying < need {
-        for &k in group {
-            for (m, x) in mean.iter_mut().zip(blocks.row(k, p)) {
-                *m += x / group.len() as f64;
-            }
-        }
-        return mean;
+        return None;
     }
+    let mut mean = vec![0.0; p];
     let sw: f64 = weights.iter().sum();
     let vbar = weights
         .iter()
@@ -485,6 +478,17 @@ fn local_linear_mean(
             0.0
         };
         *m = xbar + slope * (c - vbar);
+    }
+    Some(mean)
+}
+
+/// The plain mean of the blocks of `group`.
+fn group_mean(blocks: &Blocks, p: usize, group: &[usize]) -> Vec<f64> {
+    let mut mean = vec![0.0; p];
+    for &k in group {
+        for (m, x) in mean.iter_mut().zip(blocks.row(k, p)) {
+            *m += x / group.len() as f64;
+        }
     }
     mean
 }
