@@ -1,6 +1,7 @@
 //! `railfdi fleet --recordings DIR --calibrations calibrations.csv`: every
 //! vehicle's bogies through their calibrated detectors on an embedded
-//! Apache DataFusion engine.
+//! Apache DataFusion engine, or on Apache Ballista (`--engine`, with the
+//! `ballista` feature).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -8,7 +9,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use railfdi_fleet::parquet_io::write_table;
-use railfdi_fleet::{find_recordings, Calibrations, FleetJob};
+use railfdi_fleet::{find_recordings, Calibrations, Engine, FleetJob};
 use railfdi_vehicle::Bogie;
 
 /// Options of `fleet`.
@@ -34,6 +35,12 @@ pub(crate) struct Args {
     /// Partitions the engine runs in parallel (default: the machine's cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Where the query runs: `embedded` (DataFusion in this process),
+    /// `ballista-standalone` (Ballista's scheduler and executor in this
+    /// process) or a Ballista scheduler's `df://host:port`. Ballista needs
+    /// railfdi built with `--features ballista`.
+    #[arg(long, default_value = "embedded")]
+    engine: Engine,
 }
 
 /// Reads the calibrations table.
@@ -101,8 +108,12 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let partitions = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
+    let engine = match &args.engine {
+        Engine::Embedded => "DataFusion engine".to_string(),
+        other => format!("Ballista engine ({other})"),
+    };
     println!(
-        "{} recordings, {} calibrated bogies; DataFusion engine, {partitions} partitions",
+        "{} recordings, {} calibrated bogies; {engine}, {partitions} partitions",
         recordings.len(),
         calibrations.len()
     );
@@ -111,6 +122,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         recordings,
         calibrations: Arc::new(calibrations),
         partitions,
+        engine: args.engine.clone(),
     })?;
     let seconds = started.elapsed().as_secs_f64();
     let hours: f64 = report.summaries.iter().map(|s| s.hours).sum();

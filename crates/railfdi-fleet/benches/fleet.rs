@@ -20,7 +20,7 @@ use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
 };
 use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord, ParquetSamples};
-use railfdi_fleet::{run, Calibrations, FleetJob};
+use railfdi_fleet::{run, Calibrations, Engine, FleetJob};
 use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
 use railfdi_vehicle::Bogie;
@@ -97,6 +97,7 @@ fn fleet(c: &mut Criterion) {
                 recordings: files.clone(),
                 calibrations: calibrations.clone(),
                 partitions: 1,
+                engine: Engine::Embedded,
             })
             .expect("runs");
             black_box(report.summaries.len())

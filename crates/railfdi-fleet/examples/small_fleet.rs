@@ -18,7 +18,7 @@ use railfdi_detect::{
     DetectorSpec, Rule,
 };
 use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord};
-use railfdi_fleet::{find_recordings, run, Calibrations, FleetJob};
+use railfdi_fleet::{find_recordings, run, Calibrations, Engine, FleetJob};
 use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams, Corner};
@@ -147,6 +147,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         recordings: find_recordings(dir.to_str().ok_or("a non-UTF-8 temporary directory")?)?,
         calibrations: Arc::new(calibrations),
         partitions: threads,
+        engine: Engine::Embedded,
     })?;
     let hours: f64 = report.summaries.iter().map(|s| s.hours).sum();
     println!(

@@ -110,6 +110,69 @@ pub struct FleetJob {
     pub calibrations: Arc<Calibrations>,
     /// Partitions the engine runs in parallel (its threads); at least 1.
     pub partitions: usize,
+    /// Where the query runs.
+    pub engine: Engine,
+}
+
+/// Where the fleet job's query runs. The plan is the same on each: the
+/// scan of the recordings, the partitioning by vehicle and bogie, the sort
+/// by time and `railfdi_events` over each partition.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum Engine {
+    /// DataFusion inside this process (the default).
+    #[default]
+    Embedded,
+    /// Apache Ballista's standalone mode: a scheduler and an executor
+    /// started inside this process, the query planned into stages and run
+    /// as a distributed job would be. Needs the `ballista` feature.
+    BallistaStandalone,
+    /// A running Ballista cluster, given by its scheduler's address
+    /// (`df://host:port`, port 50050 by default). Its executors must
+    /// register `railfdi_events` with the same calibrations and read the
+    /// recordings at the same paths (see the crate docs). Needs the
+    /// `ballista` feature.
+    BallistaRemote {
+        /// The scheduler's address.
+        scheduler_url: String,
+    },
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Engine::Embedded => f.write_str("embedded"),
+            Engine::BallistaStandalone => f.write_str("ballista-standalone"),
+            Engine::BallistaRemote { scheduler_url } => f.write_str(scheduler_url),
+        }
+    }
+}
+
+impl std::str::FromStr for Engine {
+    type Err = FleetError;
+
+    /// `embedded`, `ballista-standalone` or a scheduler's `df://host:port`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim() {
+            "embedded" => Ok(Engine::Embedded),
+            "ballista-standalone" => Ok(Engine::BallistaStandalone),
+            url if url.starts_with("df://") && url.len() > "df://".len() => {
+                Ok(Engine::BallistaRemote {
+                    scheduler_url: url.to_string(),
+                })
+            }
+            other => Err(FleetError::Engine(format!(
+                "unknown engine `{other}`; expected embedded, ballista-standalone or a Ballista scheduler's df://host:port"
+            ))),
+        }
+    }
+}
+
+impl Engine {
+    /// Whether this build can run on it (Ballista needs the `ballista`
+    /// feature of this crate).
+    pub fn is_available(&self) -> bool {
+        matches!(self, Engine::Embedded) || cfg!(feature = "ballista")
+    }
 }
 
 /// One event of one bogie.
@@ -358,23 +421,63 @@ pub fn run(job: &FleetJob) -> Result<FleetReport, FleetError> {
     for path in &job.recordings {
         check_long_schema(path, &*file_schema(path)?)?;
     }
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(job.partitions.max(1))
-        .build()
-        .map_err(|source| FleetError::Io {
-            path: PathBuf::from("(engine runtime)"),
-            source,
-        })?;
-    runtime.block_on(run_async(job))
+    runtime(job)?.block_on(run_async(job))
 }
 
 /// As [`run`], inside the caller's async runtime.
 pub async fn run_async(job: &FleetJob) -> Result<FleetReport, FleetError> {
-    let config = SessionConfig::new().with_target_partitions(job.partitions.max(1));
-    let ctx = SessionContext::new_with_config(config);
-    ctx.register_udwf(WindowUDF::from(EventsFunction::new(
-        job.calibrations.clone(),
-    )));
+    let ctx = session(job).await?;
+    let batches = events_query(&ctx, job).await?.collect().await?;
+    let mut report = FleetReport::default();
+    for batch in &batches {
+        collect(batch, &mut report)?;
+    }
+    report.events.sort_by(|a, b| {
+        (&a.vehicle_id, a.bogie)
+            .cmp(&(&b.vehicle_id, b.bogie))
+            .then(a.time_s.total_cmp(&b.time_s))
+    });
+    report
+        .summaries
+        .sort_by(|a, b| (&a.vehicle_id, a.bogie).cmp(&(&b.vehicle_id, b.bogie)));
+    Ok(report)
+}
+
+/// The physical plan the job's engine runs, as text (e.g. Ballista's
+/// `DistributedQueryExec`, or DataFusion's scan, repartition, sort and
+/// window operators).
+pub fn explain(job: &FleetJob) -> Result<String, FleetError> {
+    runtime(job)?.block_on(async {
+        let ctx = session(job).await?;
+        let plan = events_query(&ctx, job)
+            .await?
+            .create_physical_plan()
+            .await?;
+        let text = datafusion::physical_plan::displayable(plan.as_ref())
+            .indent(false)
+            .to_string();
+        Ok(text)
+    })
+}
+
+/// The job's async runtime: a thread per partition.
+fn runtime(job: &FleetJob) -> Result<tokio::runtime::Runtime, FleetError> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(job.partitions.max(1))
+        // Ballista's scheduler and executor need the clock and sockets
+        .enable_all()
+        .build()
+        .map_err(|source| FleetError::Io {
+            path: PathBuf::from("(engine runtime)"),
+            source,
+        })
+}
+
+/// [`EVENTS_SQL`] over the job's recordings, registered as `recordings`.
+async fn events_query(
+    ctx: &SessionContext,
+    job: &FleetJob,
+) -> Result<datafusion::dataframe::DataFrame, FleetError> {
     let paths: Vec<String> = job
         .recordings
         .iter()
@@ -389,20 +492,45 @@ pub async fn run_async(job: &FleetJob) -> Result<FleetReport, FleetError> {
         .read_parquet(paths, ParquetReadOptions::default())
         .await?;
     ctx.register_table("recordings", frame.into_view())?;
-    let batches = ctx.sql(EVENTS_SQL).await?.collect().await?;
-    let mut report = FleetReport::default();
-    for batch in &batches {
-        collect(batch, &mut report)?;
+    Ok(ctx.sql(EVENTS_SQL).await?)
+}
+
+/// The job's session on its engine, `railfdi_events` registered with the
+/// job's calibrations.
+async fn session(job: &FleetJob) -> Result<SessionContext, FleetError> {
+    let config = SessionConfig::new().with_target_partitions(job.partitions.max(1));
+    let events = WindowUDF::from(EventsFunction::new(job.calibrations.clone()));
+    match &job.engine {
+        Engine::Embedded => {
+            let ctx = SessionContext::new_with_config(config);
+            ctx.register_udwf(events);
+            Ok(ctx)
+        }
+        #[cfg(feature = "ballista")]
+        remote => {
+            use ballista::prelude::SessionContextExt;
+            // the scheduler and the standalone executor take their
+            // function registry from this state
+            let local = SessionContext::new_with_config(config);
+            local.register_udwf(events.clone());
+            let state = local.state();
+            let ctx = match remote {
+                Engine::BallistaRemote { scheduler_url } => {
+                    SessionContext::remote_with_state(scheduler_url, state).await
+                }
+                _ => SessionContext::standalone_with_state(state).await,
+            }
+            .map_err(|e| engine(format!("Ballista ({}): {e}", job.engine)))?;
+            // the client's state gets Ballista's own function lists; the
+            // plan is made here, so it needs the function too
+            ctx.register_udwf(events);
+            Ok(ctx)
+        }
+        #[cfg(not(feature = "ballista"))]
+        other => Err(engine(format!(
+            "the engine `{other}` needs railfdi built with the `ballista` feature"
+        ))),
     }
-    report.events.sort_by(|a, b| {
-        (&a.vehicle_id, a.bogie)
-            .cmp(&(&b.vehicle_id, b.bogie))
-            .then(a.time_s.total_cmp(&b.time_s))
-    });
-    report
-        .summaries
-        .sort_by(|a, b| (&a.vehicle_id, a.bogie).cmp(&(&b.vehicle_id, b.bogie)));
-    Ok(report)
 }
 
 fn engine(e: impl std::fmt::Display) -> FleetError {

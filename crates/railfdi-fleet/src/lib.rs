@@ -15,6 +15,30 @@
 //! The engine plans the scan, the partitioning by vehicle and bogie, the
 //! sort by time and the parallel evaluation; the job adds no loop of its
 //! own over vehicles.
+//!
+//! # Scale-out on Apache Ballista
+//!
+//! With the `ballista` feature the same query runs on Apache Ballista
+//! 55.0.0 (built against the DataFusion 55 family this workspace locks,
+//! 55.2.0): [`Engine::BallistaStandalone`] starts a scheduler and an
+//! executor inside the process and runs the job as stages of a distributed
+//! plan (tested against the embedded engine: `cargo test -p railfdi-fleet
+//! --features ballista --test fleet -- --ignored`).
+//! [`Engine::BallistaRemote`] sends it to a running cluster's scheduler
+//! (`df://host:50050`). The plan names `railfdi_events`, so the cluster's
+//! processes must know it with the same calibrations, and each executor
+//! must read the recordings at the paths the job gives (a shared file
+//! system, or the same directory on every machine):
+//!
+//! * the scheduler: a binary of your own around
+//!   `ballista_scheduler`, whose `SchedulerConfig` gets
+//!   `with_override_session_builder` returning a session state with
+//!   `WindowUDF::from(EventsFunction::new(calibrations))` registered;
+//! * each executor: `ballista_executor::executor_process::start_executor_process`
+//!   with `ExecutorProcessConfig::override_function_registry` set to a
+//!   `BallistaFunctionRegistry` holding the same function;
+//! * the job: `railfdi fleet --engine df://scheduler:50050 ...` (a CLI built
+//!   with `--features ballista`), or [`FleetJob::engine`].
 
 pub mod error;
 pub mod job;
@@ -23,7 +47,7 @@ pub mod udwf;
 
 pub use error::FleetError;
 pub use job::{
-    find_recordings, run, BogieSummary, EventRecorder, FleetEvent, FleetJob, FleetReport,
-    EVENTS_SQL,
+    explain, find_recordings, run, BogieSummary, Engine, EventRecorder, FleetEvent, FleetJob,
+    FleetReport, EVENTS_SQL,
 };
 pub use udwf::{Calibrations, EventsFunction};

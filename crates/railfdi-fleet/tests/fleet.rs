@@ -14,7 +14,7 @@ use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
 };
 use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord, ParquetSamples};
-use railfdi_fleet::{find_recordings, run, Calibrations, FleetError, FleetJob};
+use railfdi_fleet::{explain, find_recordings, run, Calibrations, Engine, FleetError, FleetJob};
 use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, Corner};
@@ -133,7 +133,76 @@ fn alone(path: &Path, bogie: Bogie, cal: &DetectorCalibration) -> Vec<Key> {
 
 #[test]
 fn the_fleet_job_gives_each_bogie_the_events_of_its_file_alone() {
-    let d = dir("small");
+    small_fleet_on(Engine::Embedded, "small");
+}
+
+/// The same plan on Ballista's standalone scheduler and executor. Its
+/// build takes long (the `ballista` feature), so it runs on request:
+/// `cargo test -p railfdi-fleet --features ballista --test fleet -- --ignored`.
+#[cfg(feature = "ballista")]
+#[test]
+#[ignore = "needs the ballista feature's long build; run with --features ballista -- --ignored"]
+fn ballista_standalone_gives_each_bogie_the_events_of_its_file_alone() {
+    small_fleet_on(Engine::BallistaStandalone, "ballista");
+}
+
+#[cfg(not(feature = "ballista"))]
+#[test]
+fn ballista_without_its_feature_is_refused_by_name() {
+    let [c1, _] = calibrations();
+    let mut c: Calibrations = HashMap::new();
+    c.insert(("V01".into(), 1), c1);
+    let d = dir("no-ballista");
+    let file = vehicle(&d, "V01", 7, None, false);
+    for engine in ["ballista-standalone", "df://localhost:50050"] {
+        let engine: Engine = engine.parse().expect("an engine");
+        assert!(!engine.is_available());
+        let err = run(&FleetJob {
+            recordings: vec![file.clone()],
+            calibrations: Arc::new(c.clone()),
+            partitions: 1,
+            engine: engine.clone(),
+        })
+        .expect_err("refused");
+        assert_eq!(
+            err.to_string(),
+            format!("the engine `{engine}` needs railfdi built with the `ballista` feature")
+        );
+    }
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn engines_are_named_as_the_command_line_gives_them() {
+    assert_eq!(
+        "embedded".parse::<Engine>().expect("parses"),
+        Engine::Embedded
+    );
+    assert_eq!(
+        " ballista-standalone ".parse::<Engine>().expect("parses"),
+        Engine::BallistaStandalone
+    );
+    let remote: Engine = "df://scheduler:50050".parse().expect("parses");
+    assert_eq!(
+        remote,
+        Engine::BallistaRemote {
+            scheduler_url: "df://scheduler:50050".into()
+        }
+    );
+    assert_eq!(remote.to_string(), "df://scheduler:50050");
+    for bad in ["", "ballista", "df://", "http://scheduler:50050"] {
+        let err = bad.parse::<Engine>().expect_err("refused");
+        assert!(
+            err.to_string()
+                .contains("expected embedded, ballista-standalone"),
+            "{err}"
+        );
+    }
+    assert!(Engine::Embedded.is_available());
+}
+
+fn small_fleet_on(engine: Engine, name: &str) {
+    let d = dir(name);
     let [c1, c2] = calibrations();
     let fleet: Vec<(&str, u64, Option<Fault>, bool)> = vec![
         ("V01", 101, None, false),
@@ -163,8 +232,16 @@ fn the_fleet_job_gives_each_bogie_the_events_of_its_file_alone() {
         recordings: find_recordings(d.to_str().expect("utf-8")).expect("found"),
         calibrations: calibrations.clone(),
         partitions: 2,
+        engine,
     };
     assert_eq!(job.recordings, files);
+    // the engine's own plan: Ballista's stages, or DataFusion's operators
+    let plan = explain(&job).expect("a plan");
+    let operator = match job.engine {
+        Engine::Embedded => "WindowAggExec",
+        _ => "DistributedQueryExec",
+    };
+    assert!(plan.contains(operator), "{plan}");
     let report = run(&job).expect("the job runs");
     assert_eq!(report.summaries.len(), 8);
     for ((id, ..), path) in fleet.iter().zip(&files) {
@@ -290,6 +367,7 @@ fn bad_files_and_missing_calibrations_are_named() {
         recordings: files,
         calibrations: Arc::new(cal),
         partitions: 1,
+        engine: Engine::Embedded,
     };
     let with_v9 = || {
         let mut c: Calibrations = HashMap::new();
