@@ -87,6 +87,12 @@ pub(crate) struct Args {
     /// schedule's error at a speed the vehicle holds).
     #[arg(long, default_value_t = 1)]
     bootstrap_run_blocks: usize,
+    /// Hold each run of that resampling at one speed, drawn uniformly over
+    /// the calibrated range, instead of consecutive in time: the speed
+    /// schedule's error at a speed persists as it does while a vehicle
+    /// holds it.
+    #[arg(long)]
+    bootstrap_speed_held: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -139,6 +145,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         sequential: args.sequential,
         tradeoff: args.tradeoff,
         bootstrap_run_blocks: args.bootstrap_run_blocks,
+        bootstrap_speed_held: args.bootstrap_speed_held,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

@@ -136,6 +136,9 @@ pub struct SuiteConfig {
     /// sequential threshold (1: blocks resampled independently;
     /// [`SequentialConfig::bootstrap_run_blocks`]).
     pub bootstrap_run_blocks: usize,
+    /// Hold each run of that resampling at one speed
+    /// ([`SequentialConfig::speed_held`]).
+    pub bootstrap_speed_held: bool,
     /// Also score the CCF coefficient's decisions (the immediate,
     /// persistence and CUSUM rules and the three sequential statistics,
     /// each fitted on the vehicle's own healthy running) at each of
@@ -189,6 +192,7 @@ impl Default for SuiteConfig {
             sequential: None,
             resampled_blocks: 50_000,
             bootstrap_run_blocks: 1,
+            bootstrap_speed_held: false,
             tradeoff: false,
         }
     }
@@ -809,6 +813,7 @@ fn calibrate(
                                 statistic,
                                 false_alarms_per_hour: config.false_alarms_per_hour,
                                 bootstrap_run_blocks: config.bootstrap_run_blocks,
+                                speed_held: config.bootstrap_speed_held,
                                 ..SequentialConfig::default()
                             },
                         )
@@ -1068,7 +1073,7 @@ fn tradeoff_points(
                     Err(e) => return Err(e.into()),
                 },
                 Decision::Sequential(st) => {
-                    let q = SequentialCalibration::fit(
+                    let fitted = SequentialCalibration::fit(
                         own,
                         Some(signatures),
                         &SequentialConfig {
@@ -1076,10 +1081,18 @@ fn tradeoff_points(
                             false_alarms_per_hour: target,
                             resampled_blocks: config.resampled_blocks,
                             bootstrap_run_blocks: config.bootstrap_run_blocks,
+                            speed_held: config.bootstrap_speed_held,
                             ..SequentialConfig::default()
                         },
-                    )?;
-                    (st.to_string(), sequential_alarm_times(&q, series)?)
+                    );
+                    match fitted {
+                        Ok(q) => (st.to_string(), sequential_alarm_times(&q, series)?),
+                        // a target the resampled healthy statistic cannot
+                        // reach (runs held at one speed merge excursions):
+                        // left out of the row as above
+                        Err(DetectError::Calibration { .. }) => continue,
+                        Err(e) => return Err(e.into()),
+                    }
                 }
             };
             out.push(TradeOffPoint {
@@ -1168,6 +1181,7 @@ pub fn run_suite(
                                 false_alarms_per_hour: config.false_alarms_per_hour,
                                 resampled_blocks: config.resampled_blocks,
                                 bootstrap_run_blocks: config.bootstrap_run_blocks,
+                                speed_held: config.bootstrap_speed_held,
                                 ..SequentialConfig::default()
                             },
                         )?),

@@ -67,7 +67,10 @@ mod threshold;
 pub use monitor::{SequentialAlarm, SequentialEvent, SequentialMonitor};
 pub use schedule::{Blocks, ScheduleConfig, SpeedBin, SpeedSchedule};
 pub use statistic::{FaultHypothesis, Statistic};
-pub use threshold::{poisson_interval, ThresholdMethod, MIN_COUNT, TAIL_MAX_COUNT};
+pub use threshold::{
+    poisson_interval, ThresholdMethod, MIN_COUNT, SPEED_HELD_HALF_WIDTH_MPS, SPEED_HELD_NEIGHBOURS,
+    TAIL_MAX_COUNT,
+};
 
 use statistic::Kernel;
 
@@ -108,6 +111,15 @@ pub struct SequentialConfig {
     /// distinct runs and the tail of the resampled statistic cannot
     /// reach beyond them.
     pub bootstrap_run_blocks: usize,
+    /// Whether each run of the resampling is held at one speed (drawn
+    /// uniformly over the calibrated range, its blocks from those within
+    /// [`SPEED_HELD_HALF_WIDTH_MPS`] of it, at least the
+    /// [`SPEED_HELD_NEIGHBOURS`] nearest) instead of
+    /// consecutive in time: the schedule's error at a speed then persists
+    /// in the stream as it does while a vehicle holds that speed, and
+    /// speeds the healthy record visited seldom weigh as much as the
+    /// others.
+    pub speed_held: bool,
     /// Seed of the resampling.
     pub seed: u64,
 }
@@ -125,6 +137,7 @@ impl Default for SequentialConfig {
             resampled_blocks: 200_000,
             folds: 5,
             bootstrap_run_blocks: 1,
+            speed_held: false,
             seed: 0,
         }
     }
@@ -269,7 +282,7 @@ impl SequentialCalibration {
         // each block's increments at its place in time (block `k` is the
         // `k / folds`-th of fold `k mod folds`), so what persists over
         // neighbouring blocks stays neighbouring for the threshold
-        let mut in_time: Vec<Option<Vec<f64>>> = vec![None; n];
+        let mut in_time: Vec<Option<(f64, Vec<f64>)>> = vec![None; n];
         for fold in 0..folds {
             let (train, test) = blocks.split_fold(fold, folds, p);
             let fitted = SpeedSchedule::fit(
@@ -288,11 +301,12 @@ impl SequentialCalibration {
                     test.row(k, p),
                     &mut out,
                 ) {
-                    in_time[fold + k * folds] = Some(out.clone());
+                    in_time[fold + k * folds] = Some((test.speed_mps[k], out.clone()));
                 }
             }
         }
-        let increments: Vec<f64> = in_time.into_iter().flatten().flatten().collect();
+        let (speeds, increments): (Vec<f64>, Vec<Vec<f64>>) = in_time.into_iter().flatten().unzip();
+        let increments: Vec<f64> = increments.into_iter().flatten().collect();
         let resampled = match config.statistic {
             // no memory: resampling adds nothing to the tail; the
             // excursions of the cross-fitted values in time order (so
@@ -315,6 +329,11 @@ impl SequentialCalibration {
                     width,
                     config.resampled_blocks,
                     config.bootstrap_run_blocks,
+                    if config.speed_held {
+                        threshold::Runs::SpeedHeld { speeds: &speeds }
+                    } else {
+                        threshold::Runs::InTime
+                    },
                     config.seed,
                 );
                 threshold::fit_threshold(

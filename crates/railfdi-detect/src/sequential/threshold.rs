@@ -210,33 +210,93 @@ pub(crate) struct ThresholdFit {
     pub(crate) method: ThresholdMethod,
 }
 
+/// Fewest blocks, nearest in speed, a speed-held run draws from.
+pub const SPEED_HELD_NEIGHBOURS: usize = 10;
+/// A speed-held run draws from every block within this of its speed, m/s
+/// (at least [`SPEED_HELD_NEIGHBOURS`] of them).
+pub const SPEED_HELD_HALF_WIDTH_MPS: f64 = 1.0;
+
+/// How the resampled stream follows the healthy blocks.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Runs<'a> {
+    /// Runs of consecutive blocks in time (the moving block bootstrap).
+    InTime,
+    /// Each run at one speed, drawn uniformly over the blocks' range, its
+    /// blocks drawn with replacement from those within
+    /// [`SPEED_HELD_HALF_WIDTH_MPS`] of it (at least the
+    /// [`SPEED_HELD_NEIGHBOURS`] nearest): a vehicle holding a speed,
+    /// whatever share of the healthy record was run there. `speeds` holds
+    /// each block's.
+    SpeedHeld { speeds: &'a [f64] },
+}
+
 /// The statistic over a stream of `length` blocks resampled from
-/// `increments` (`width` values per block, in time order) by the moving
-/// block bootstrap: runs of `run` consecutive blocks starting at random,
-/// so what persists over neighbouring blocks (a baseline error at a speed
-/// the vehicle holds for a while) persists in the stream too.
+/// `increments` (`width` values per block, in time order) in runs of
+/// `run` blocks: consecutive in time starting at random (the moving block
+/// bootstrap), so what persists over neighbouring blocks persists in the
+/// stream too, or held at one speed ([`Runs::SpeedHeld`]), so a baseline
+/// error at a speed persists as it does while a vehicle holds that speed.
 pub(crate) fn resampled_stream(
     statistic: Statistic,
     increments: &[f64],
     width: usize,
     length: usize,
     run: usize,
+    runs: Runs<'_>,
     seed: u64,
 ) -> Vec<f64> {
-    let blocks = increments.len() / width;
-    let run = run.clamp(1, blocks);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut recursion = Recursion::new(statistic, width);
-    let mut start = 0;
-    (0..length)
-        .map(|k| {
+    resampled_indices(increments.len() / width, length, run, runs, seed)
+        .enumerate()
+        .map(|(k, j)| recursion.step(&increments[j * width..(j + 1) * width], k).0)
+        .collect()
+}
+
+/// The block indices of [`resampled_stream`]: `length` draws from
+/// `blocks` blocks in runs of `run`.
+pub(crate) fn resampled_indices<'a>(
+    blocks: usize,
+    length: usize,
+    run: usize,
+    runs: Runs<'a>,
+    seed: u64,
+) -> impl Iterator<Item = usize> + 'a {
+    let run = run.clamp(1, blocks.max(1));
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // speed-held: block indices by speed
+    let (speeds, by_speed): (&[f64], Vec<usize>) = match runs {
+        Runs::InTime => (&[], Vec::new()),
+        Runs::SpeedHeld { speeds } => {
+            let mut order: Vec<usize> = (0..blocks.min(speeds.len())).collect();
+            order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
+            (speeds, order)
+        }
+    };
+    let near = SPEED_HELD_NEIGHBOURS.clamp(1, by_speed.len().max(1));
+    let (mut start, mut end) = (0, 0);
+    (0..length).map(move |k| {
+        if by_speed.is_empty() {
             if k % run == 0 {
                 start = rng.random_range(0..=blocks - run);
             }
-            let j = start + k % run;
-            recursion.step(&increments[j * width..(j + 1) * width], k).0
-        })
-        .collect()
+            return start + k % run;
+        }
+        if k % run == 0 {
+            let speed = |i: usize| speeds[by_speed[i]];
+            let (lo, hi) = (speed(0), speed(by_speed.len() - 1));
+            let v = lo + (hi - lo) * rng.random::<f64>();
+            let below = |x: f64| by_speed.partition_point(|&i| speeds[i] < x);
+            (start, end) = (
+                below(v - SPEED_HELD_HALF_WIDTH_MPS),
+                by_speed.partition_point(|&i| speeds[i] <= v + SPEED_HELD_HALF_WIDTH_MPS),
+            );
+            if end - start < near {
+                start = below(v).saturating_sub(near / 2).min(by_speed.len() - near);
+                end = start + near;
+            }
+        }
+        by_speed[rng.random_range(start..end)]
+    })
 }
 
 /// Excursions of `stream` above `h`, counted as the monitor counts alarms.
@@ -348,6 +408,51 @@ pub(crate) fn fit_threshold(
 mod tests {
     use super::*;
     use crate::sequential::test_unit;
+
+    #[test]
+    fn speed_held_runs_stay_at_one_speed_and_weigh_speeds_evenly() {
+        // 900 blocks at 50 m/s and 100 spread over 30-70 m/s
+        let speeds: Vec<f64> = (0..1000)
+            .map(|k| {
+                if k % 10 == 0 {
+                    30.0 + 40.0 * (k / 10) as f64 / 99.0
+                } else {
+                    50.0
+                }
+            })
+            .collect();
+        let run = 30;
+        let draws: Vec<usize> =
+            resampled_indices(1000, 300_000, run, Runs::SpeedHeld { speeds: &speeds }, 3).collect();
+        for chunk in draws.chunks(run) {
+            // one run: blocks within 1 m/s of one speed, or the 10 nearest
+            let (lo, hi) = chunk.iter().fold((f64::MAX, f64::MIN), |(a, b), &j| {
+                (a.min(speeds[j]), b.max(speeds[j]))
+            });
+            assert!(hi - lo <= 10.0 * 40.0 / 99.0 + 1e-9, "{lo}..{hi}");
+        }
+        // at one speed throughout: every block, as independent resampling
+        let same = vec![50.0; 1000];
+        let held: Vec<usize> =
+            resampled_indices(1000, 100_000, run, Runs::SpeedHeld { speeds: &same }, 3).collect();
+        let mut seen = vec![false; 1000];
+        for &j in &held {
+            seen[j] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        // the share of draws away from 50 m/s follows the speed range
+        // (about 38 of 40 m/s), not the record (10 %)
+        let away = draws.iter().filter(|&&j| speeds[j] != 50.0).count() as f64;
+        let share = away / draws.len() as f64;
+        assert!((0.85..0.97).contains(&share), "{share}");
+        // in time: consecutive runs, every block's share as in the record
+        let draws: Vec<usize> = resampled_indices(1000, 300_000, run, Runs::InTime, 3).collect();
+        for chunk in draws.chunks(run) {
+            assert!(chunk.windows(2).all(|w| w[1] == w[0] + 1), "{chunk:?}");
+        }
+        let away = draws.iter().filter(|&&j| speeds[j] != 50.0).count() as f64;
+        assert!((away / draws.len() as f64 - 0.1).abs() < 0.01);
+    }
 
     #[test]
     fn an_exponential_stream_gets_the_analytic_threshold() {
