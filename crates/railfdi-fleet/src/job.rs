@@ -528,7 +528,7 @@ async fn session(job: &FleetJob) -> Result<SessionContext, FleetError> {
         }
         #[cfg(not(feature = "ballista"))]
         other => Err(engine(format!(
-            "the engine `{other}` needs railfdi built with the `ballista` feature"
+            "`{other}` needs railfdi built with the `ballista` feature"
         ))),
     }
 }

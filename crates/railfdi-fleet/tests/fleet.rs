@@ -166,7 +166,7 @@ fn ballista_without_its_feature_is_refused_by_name() {
         .expect_err("refused");
         assert_eq!(
             err.to_string(),
-            format!("the engine `{engine}` needs railfdi built with the `ballista` feature")
+            format!("query engine: `{engine}` needs railfdi built with the `ballista` feature")
         );
     }
     std::fs::remove_dir_all(&d).expect("cleaned");
