@@ -199,6 +199,19 @@ impl Default for SuiteConfig {
 }
 
 impl SuiteConfig {
+    /// The suite's sequential fit of `statistic` at `per_hour` target
+    /// false alarms: its resampling settings on the library's defaults.
+    fn sequential_config(&self, statistic: Statistic, per_hour: f64) -> SequentialConfig {
+        SequentialConfig {
+            statistic,
+            false_alarms_per_hour: per_hour,
+            resampled_blocks: self.resampled_blocks,
+            bootstrap_run_blocks: self.bootstrap_run_blocks,
+            speed_held: self.bootstrap_speed_held,
+            ..SequentialConfig::default()
+        }
+    }
+
     /// Checks the suite's rules: at least one speed (each >= 10 m/s, the
     /// detectors' lowest), spectrum, damper law, level and run; levels in
     /// [0, 1); shares, noise and spread in range; at least 100 s of healthy
@@ -809,12 +822,11 @@ fn calibrate(
                         SequentialCalibration::fit(
                             &series,
                             Some(&blind[b].at(condition.speed_mps)),
+                            // fitted once per condition: the library's
+                            // stream length, not the suite's
                             &SequentialConfig {
-                                statistic,
-                                false_alarms_per_hour: config.false_alarms_per_hour,
-                                bootstrap_run_blocks: config.bootstrap_run_blocks,
-                                speed_held: config.bootstrap_speed_held,
-                                ..SequentialConfig::default()
+                                resampled_blocks: SequentialConfig::default().resampled_blocks,
+                                ..config.sequential_config(statistic, config.false_alarms_per_hour)
                             },
                         )
                     };
@@ -1076,14 +1088,7 @@ fn tradeoff_points(
                     let fitted = SequentialCalibration::fit(
                         own,
                         Some(signatures),
-                        &SequentialConfig {
-                            statistic: st,
-                            false_alarms_per_hour: target,
-                            resampled_blocks: config.resampled_blocks,
-                            bootstrap_run_blocks: config.bootstrap_run_blocks,
-                            speed_held: config.bootstrap_speed_held,
-                            ..SequentialConfig::default()
-                        },
+                        &config.sequential_config(st, target),
                     );
                     match fitted {
                         Ok(q) => (st.to_string(), sequential_alarm_times(&q, series)?),
@@ -1176,14 +1181,7 @@ pub fn run_suite(
                         (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
                             own,
                             Some(&cal.blind[b].at(conds[run.condition].speed_mps)),
-                            &SequentialConfig {
-                                statistic,
-                                false_alarms_per_hour: config.false_alarms_per_hour,
-                                resampled_blocks: config.resampled_blocks,
-                                bootstrap_run_blocks: config.bootstrap_run_blocks,
-                                speed_held: config.bootstrap_speed_held,
-                                ..SequentialConfig::default()
-                            },
+                            &config.sequential_config(statistic, config.false_alarms_per_hour),
                         )?),
                         (_, None, Some(q)) => Some(q[b].clone()),
                         _ => None,

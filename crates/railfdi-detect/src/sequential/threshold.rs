@@ -282,13 +282,14 @@ pub(crate) fn resampled_indices<'a>(
             return start + k % run;
         }
         if k % run == 0 {
-            let speed = |i: usize| speeds[by_speed[i]];
-            let (lo, hi) = (speed(0), speed(by_speed.len() - 1));
+            let (lo, hi) = (speeds[by_speed[0]], speeds[by_speed[by_speed.len() - 1]]);
             let v = lo + (hi - lo) * rng.random::<f64>();
+            // blocks slower than `x`, and at most as fast as `x`
             let below = |x: f64| by_speed.partition_point(|&i| speeds[i] < x);
+            let upto = |x: f64| by_speed.partition_point(|&i| speeds[i] <= x);
             (start, end) = (
                 below(v - SPEED_HELD_HALF_WIDTH_MPS),
-                by_speed.partition_point(|&i| speeds[i] <= v + SPEED_HELD_HALF_WIDTH_MPS),
+                upto(v + SPEED_HELD_HALF_WIDTH_MPS),
             );
             if end - start < near {
                 start = below(v).saturating_sub(near / 2).min(by_speed.len() - near);
