@@ -1,15 +1,28 @@
 //! `railfdi calibrate --input healthy.csv --out calibration.toml`.
+//!
+//! The recording is read twice, one row at a time: the first pass
+//! estimates the baseline and keeps one indicator row per window for a
+//! sequential fit; the second fits the per-window threshold against that
+//! baseline and identifies the excitation on the longest stretch without a
+//! dropout. What is kept grows with the recording's windows, not its
+//! samples: about 7 MB per hour (mostly the identification's band
+//! periodograms), where the frames alone take 115 MB per hour at 1 kHz.
 
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
+use railfdi_detect::decision::{BaselineBuilder, WindowFit};
+use railfdi_detect::sequential::{
+    BlockCollector, SequentialCalibration, SequentialConfig, Statistic,
+};
+use railfdi_detect::timeline::Gap;
 use railfdi_detect::{
-    CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
-    DetectorKind, DetectorSpec, IndicatorSeries, Rule, SignatureFamily,
+    CalibratedSignatures, DetectError, DetectorCalibration, DetectorConfig, DetectorKind,
+    DetectorSpec, Rule, SignatureFamily,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
-    calibrate_signatures, identify_excitation, signature_speeds_mps, IdentifiedExcitation,
+    calibrate_signatures, signature_speeds_mps, ExcitationEstimator, IdentifiedExcitation,
     IdentifyConfig, Scenario, SIGNATURE_SEED,
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
@@ -20,8 +33,10 @@ use crate::scenario::parse_input;
 /// Options of `calibrate`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
-    /// Healthy recording (CSV: time_s,speed_mps,bounce,pitch,roll[,bounce2,pitch2,roll2]),
-    /// or `-` for standard input. Dropouts restart the windows.
+    /// Healthy recording (CSV: time_s,speed_mps,bounce,pitch,roll[,bounce2,pitch2,roll2];
+    /// or Parquet), or `-` for standard input. Read twice, one row at a
+    /// time, so memory does not grow with its samples (standard input is
+    /// copied to a temporary file). Dropouts restart the windows.
     #[arg(long)]
     input: PathBuf,
     /// Calibration file to write (TOML).
@@ -91,42 +106,77 @@ impl std::str::FromStr for Decision {
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    let rec = recording::read(&args.input, args.bogie)?;
-    println!(
-        "read {} rows from {} ({:.0} Hz)",
-        rec.frames.len(),
-        args.input.display(),
-        rec.sample_rate_hz
-    );
-    if let Some((_, first)) = rec.gaps.first() {
-        println!(
-            "{} dropouts (the first from {} s to {} s): windows restart after each; the excitation is identified on the longest stretch without one ({:.1} s)",
-            rec.gaps.len(),
-            first.from_s,
-            first.to_s,
-            rec.longest_stretch().len() as f64 / rec.sample_rate_hz
-        );
-    }
     let vehicle = match &args.vehicle {
         Some(path) => crate::vehicle_file::load(path)?,
         None => CheckedParams::default(),
     };
+    // two passes over the recording (the per-window fit thresholds
+    // deviations from a baseline of the whole record), so nothing of it is
+    // held but per-window summaries; standard input is copied to a
+    // temporary file on the first
+    let mut source = Source::new(&args.input)?;
+    let samples = source.first_pass(args.bogie)?;
+    let sample_rate_hz = samples.sample_rate_hz();
     let spec = DetectorSpec::with_default_prefilter(
         args.detector,
         DetectorConfig {
-            sample_rate_hz: rec.sample_rate_hz,
+            sample_rate_hz,
             window_s: args.window_s,
             ..DetectorConfig::for_vehicle(&vehicle)?
         },
     );
     let make = || spec.build();
-    let series = run_stretches(&make, &rec)?;
-    if !series.gaps.is_empty() {
+    let mut detector = make()?;
+    let names = detector.indicator_names().to_vec();
+    let timing = detector.timing();
+    let sequential_rule = matches!(args.rule, Decision::Sequential(_));
+    // first pass: the baseline, the blocks of a sequential fit, the
+    // dropouts and the speed
+    let mut baseline = BaselineBuilder::new(names.clone());
+    let mut blocks = BlockCollector::new(&timing);
+    let mut after_gaps = Vec::new();
+    let mut first_gap: Option<Gap> = None;
+    let mut rejected = 0usize;
+    let mut first_rejected: Option<DetectError> = None;
+    let mut speed_sum = 0.0;
+    let frames = recording::each_frame(samples, |i, f, gap| {
+        if let Some(g) = gap {
+            after_gaps.push(i);
+            first_gap.get_or_insert(*g);
+            detector.reset();
+        }
+        speed_sum += f.speed_mps;
+        match detector.push(f) {
+            Ok(Some(v)) => {
+                baseline.push(v);
+                if sequential_rule {
+                    blocks.push(i, f.speed_mps, v);
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                rejected += 1;
+                first_rejected.get_or_insert(e);
+            }
+        }
+        Ok(())
+    })?;
+    println!(
+        "read {frames} rows from {} ({sample_rate_hz:.0} Hz)",
+        args.input.display(),
+    );
+    let longest = recording::longest_stretch(&after_gaps, frames);
+    if let Some(first) = first_gap {
         println!(
-            "{} frames were gaps (first: {})",
-            series.gaps.len(),
-            series.gaps[0].1
+            "{} dropouts (the first from {} s to {} s): windows restart after each; the excitation is identified on the longest stretch without one ({:.1} s)",
+            after_gaps.len(),
+            first.from_s,
+            first.to_s,
+            longest.len() as f64 / sample_rate_hz
         );
+    }
+    if let Some(e) = &first_rejected {
+        println!("{rejected} frames were gaps (first: {e})");
     }
     // the per-window decision: the rule asked for, or the immediate rule
     // beside a sequential statistic (its baseline serves isolation)
@@ -134,7 +184,40 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         Decision::Window(r) => r,
         Decision::Sequential(_) => Rule::Immediate,
     };
-    let cal = Calibration::fit(&series, rule, args.false_alarms_per_hour)?;
+    let baseline = baseline.finish()?;
+    // second pass: the per-window fit, and the excitation on the longest
+    // stretch
+    let mut detector = make()?;
+    let mut fit = WindowFit::new(&names, baseline, rule, timing)?;
+    let wants_excitation = args.signatures == "identified" || args.svg.is_some();
+    let mut estimator = wants_excitation.then(|| {
+        ExcitationEstimator::new(
+            sample_rate_hz,
+            &vehicle,
+            args.bogie,
+            &IdentifyConfig::default(),
+        )
+    });
+    let again = recording::each_frame(source.second_pass(args.bogie)?, |i, f, gap| {
+        if gap.is_some() {
+            detector.reset();
+        }
+        if let Ok(Some(v)) = detector.push(f) {
+            fit.push(v);
+        }
+        if let Some(Ok(e)) = estimator.as_mut().filter(|_| longest.contains(&i)) {
+            e.push(f).map_err(identification_error)?;
+        }
+        Ok(())
+    })?;
+    if again != frames {
+        return Err(format!(
+            "{} changed while it was read: {frames} rows, then {again}",
+            args.input.display()
+        )
+        .into());
+    }
+    let cal = fit.finish(args.false_alarms_per_hour)?;
     if let Decision::Window(_) = args.rule {
         println!(
             "{}: {} s window, threshold {:.2} for {} false alarms/h (largest statistic in the healthy data {:.2}, {:.2} h)",
@@ -146,16 +229,24 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             cal.hours
         );
     }
+    let mut identified = estimator.map(|e| {
+        e.and_then(ExcitationEstimator::finish)
+            .map_err(identification_error)
+    });
+    let mut identify = move || -> Result<IdentifiedExcitation, String> {
+        identified
+            .take()
+            .unwrap_or_else(|| Err("the excitation was not estimated".into()))
+    };
     if let (Some(path), false) = (&args.svg, args.signatures == "identified") {
-        let id = identify(&rec, &vehicle, args.bogie)?;
+        let id = identify()?;
         println!("identified excitation: {}", id.summary());
         write_excitation_svg(path, &id)?;
     }
     let signatures = match args.signatures.as_str() {
         "none" => None,
         kind => {
-            let speed =
-                rec.frames.iter().map(|f| f.speed_mps).sum::<f64>() / rec.frames.len() as f64;
+            let speed = speed_sum / frames as f64;
             let on = args
                 .vehicle
                 .as_ref()
@@ -164,7 +255,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 });
             let params = vehicle.clone().into_inner();
             let (base, track, excitation, family_bases) = if kind == "identified" {
-                let id = identify(&rec, &vehicle, args.bogie)?;
+                let id = identify()?;
                 println!("identified excitation: {}", id.summary());
                 if let Some(path) = &args.svg {
                     write_excitation_svg(path, &id)?;
@@ -178,7 +269,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                         .map(|v| {
                             Ok((
                                 *v,
-                                id.signature_scenario(*v, rec.sample_rate_hz, params.clone())?,
+                                id.signature_scenario(*v, sample_rate_hz, params.clone())?,
                             ))
                         })
                         .collect::<Result<Vec<_>, railfdi_sim::SimError>>()?
@@ -186,7 +277,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     Vec::new()
                 };
                 (
-                    id.signature_scenario(speed, rec.sample_rate_hz, params)?,
+                    id.signature_scenario(speed, sample_rate_hz, params)?,
                     format!("the identified track ({})", id.summary()),
                     Some(id.stored()),
                     family_bases,
@@ -196,7 +287,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 (
                     Scenario {
                         seed: SIGNATURE_SEED,
-                        sample_rate_hz: rec.sample_rate_hz,
+                        sample_rate_hz,
                         params,
                         ..Scenario::thesis(speed, variant)?
                     },
@@ -242,8 +333,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let sequential = match args.rule {
         Decision::Window(_) => None,
         Decision::Sequential(statistic) => {
-            let fitted = SequentialCalibration::fit(
-                &series,
+            let fitted = SequentialCalibration::fit_blocks(
+                &names,
+                timing,
+                blocks.blocks(),
                 signatures.as_ref().map(|s| &s.signatures),
                 &SequentialConfig {
                     statistic,
@@ -276,40 +369,75 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// The indicators over every stretch of the recording, the detector
-/// restarted after each dropout.
-fn run_stretches(
-    make: &dyn Fn() -> Result<Box<dyn railfdi_detect::Detector>, DetectError>,
-    rec: &recording::Recording,
-) -> Result<IndicatorSeries, DetectError> {
-    let mut detector = make()?;
-    let mut series = IndicatorSeries::new(detector.indicator_names().to_vec(), detector.timing());
-    for stretch in rec.stretches() {
-        detector.reset();
-        series.append(&detector.run(&rec.frames[stretch]))?;
-    }
-    Ok(series)
+/// An identification error with the way out named.
+fn identification_error(e: railfdi_sim::SimError) -> String {
+    format!(
+        "{e}; `--signatures consistent` simulates them on the thesis track model instead, `--signatures none` skips them"
+    )
 }
 
-/// The excitation identified from a healthy recording, with the way out
-/// named when it cannot be.
-fn identify(
-    rec: &recording::Recording,
-    vehicle: &CheckedParams,
-    bogie: Bogie,
-) -> Result<IdentifiedExcitation, String> {
-    identify_excitation(
-        rec.longest_stretch(),
-        rec.sample_rate_hz,
-        vehicle,
-        bogie,
-        &IdentifyConfig::default(),
-    )
-    .map_err(|e| {
-        format!(
-            "{e}; `--signatures consistent` simulates them on the thesis track model instead, `--signatures none` skips them"
-        )
-    })
+/// Where the two passes over a recording read it from: its file, or
+/// standard input, copied to a temporary file on the first pass.
+struct Source {
+    path: PathBuf,
+    spool: Option<tempfile::NamedTempFile>,
+}
+
+impl Source {
+    fn new(path: &Path) -> Result<Self, String> {
+        let spool = (path.as_os_str() == "-")
+            .then(tempfile::NamedTempFile::new)
+            .transpose()
+            .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            spool,
+        })
+    }
+
+    fn first_pass(&mut self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
+        match &self.spool {
+            Some(spool) => {
+                let copy = spool
+                    .reopen()
+                    .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
+                let tee = Tee {
+                    input: std::io::stdin().lock(),
+                    copy,
+                };
+                recording::Samples::new(Box::new(tee), STDIN, bogie)
+            }
+            None => recording::open(&self.path, bogie),
+        }
+    }
+
+    fn second_pass(&self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
+        match &self.spool {
+            Some(spool) => {
+                let copy = std::fs::File::open(spool.path())
+                    .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
+                recording::Samples::new(Box::new(std::io::BufReader::new(copy)), STDIN, bogie)
+            }
+            None => recording::open(&self.path, bogie),
+        }
+    }
+}
+
+/// How standard input is named in messages.
+const STDIN: &str = "standard input";
+
+/// A reader that writes a copy of what it reads.
+struct Tee<R, W> {
+    input: R,
+    copy: W,
+}
+
+impl<R: Read, W: Write> Read for Tee<R, W> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.input.read(buf)?;
+        self.copy.write_all(&buf[..n])?;
+        Ok(n)
+    }
 }
 
 /// Writes the recording's acceleration spectra against the model's

@@ -260,7 +260,48 @@ fn infer_rate(times: &[f64]) -> Option<f64> {
     })
 }
 
-/// A whole recording of one bogie, in memory (what a calibration fits on).
+/// Reads every sample of `samples`, places it on the frame grid and gives
+/// it to `visit` with its position among the frames (gaps are not filled)
+/// and the dropout before it, if any; returns how many frames there were.
+pub(crate) fn each_frame<R: Read>(
+    mut samples: Samples<R>,
+    mut visit: impl FnMut(usize, &Frame, Option<&Gap>) -> Result<(), String>,
+) -> Result<usize, String> {
+    let mut timeline =
+        Timeline::new(samples.sample_rate_hz()).map_err(|e| format!("{}: {e}", samples.name()))?;
+    let mut frames = 0;
+    while let Some(s) = samples.next_sample()? {
+        let gap = match timeline.place(s.time_s) {
+            Ok(Placed::AfterGap { gap, .. }) => Some(gap),
+            Ok(Placed::Next { .. }) => None,
+            Err(e) => return Err(samples.time_error(s.line, e)),
+        };
+        visit(frames, &s.frame, gap.as_ref())?;
+        frames += 1;
+    }
+    Ok(frames)
+}
+
+/// The stretches without dropouts of `frames` frames whose dropouts come
+/// before the frames at `after_gaps` (increasing), as ranges of frames.
+pub(crate) fn stretches(after_gaps: &[usize], frames: usize) -> Vec<std::ops::Range<usize>> {
+    let mut starts: Vec<usize> = std::iter::once(0)
+        .chain(after_gaps.iter().copied())
+        .collect();
+    starts.push(frames);
+    starts.windows(2).map(|w| w[0]..w[1]).collect()
+}
+
+/// The longest of [`stretches`] (the last of equals).
+pub(crate) fn longest_stretch(after_gaps: &[usize], frames: usize) -> std::ops::Range<usize> {
+    stretches(after_gaps, frames)
+        .into_iter()
+        .max_by_key(|r| r.len())
+        .unwrap_or(0..0)
+}
+
+/// A whole recording of one bogie, in memory (what the tests look at).
+#[cfg(test)]
 #[derive(Debug, Clone)]
 pub(crate) struct Recording {
     /// Every sample's frame, in order (gaps are not filled).
@@ -272,55 +313,23 @@ pub(crate) struct Recording {
     pub(crate) gaps: Vec<(usize, Gap)>,
 }
 
-impl Recording {
-    /// The longest stretch without dropouts.
-    pub(crate) fn longest_stretch(&self) -> &[Frame] {
-        let r = self
-            .stretches()
-            .into_iter()
-            .max_by_key(|r| r.len())
-            .unwrap_or(0..0);
-        &self.frames[r]
-    }
-
-    /// The stretches without dropouts, as ranges of `frames`.
-    pub(crate) fn stretches(&self) -> Vec<std::ops::Range<usize>> {
-        let mut starts: Vec<usize> = std::iter::once(0)
-            .chain(self.gaps.iter().map(|(i, _)| *i))
-            .collect();
-        starts.push(self.frames.len());
-        starts.windows(2).map(|w| w[0]..w[1]).collect()
-    }
-}
-
-/// Reads the recording of one bogie whole: the leading bogie's columns are
-/// `bounce,pitch,roll`, the trailing one's `bounce2,pitch2,roll2`.
-pub(crate) fn read(path: &Path, bogie: Bogie) -> Result<Recording, String> {
-    collect(open(path, bogie)?)
-}
-
-/// As [`read`], from any reader; `name` names it in errors.
+/// Reads a recording whole from any reader; `name` names it in errors.
 #[cfg(test)]
 pub(crate) fn parse<R: Read>(input: R, name: &str, bogie: Bogie) -> Result<Recording, String> {
-    collect(Samples::new(input, name, bogie)?)
-}
-
-fn collect<R: Read>(mut samples: Samples<R>) -> Result<Recording, String> {
-    let mut timeline =
-        Timeline::new(samples.sample_rate_hz()).map_err(|e| format!("{}: {e}", samples.name()))?;
+    let samples = Samples::new(input, name, bogie)?;
+    let sample_rate_hz = samples.sample_rate_hz();
     let mut frames = Vec::new();
     let mut gaps = Vec::new();
-    while let Some(s) = samples.next_sample()? {
-        match timeline.place(s.time_s) {
-            Ok(Placed::AfterGap { gap, .. }) => gaps.push((frames.len(), gap)),
-            Ok(Placed::Next { .. }) => {}
-            Err(e) => return Err(samples.time_error(s.line, e)),
+    each_frame(samples, |i, f, gap| {
+        if let Some(g) = gap {
+            gaps.push((i, *g));
         }
-        frames.push(s.frame);
-    }
+        frames.push(*f);
+        Ok(())
+    })?;
     Ok(Recording {
         frames,
-        sample_rate_hz: samples.sample_rate_hz(),
+        sample_rate_hz,
         gaps,
     })
 }
@@ -352,7 +361,10 @@ mod tests {
         let rec = parse(text.as_bytes(), "t.csv", Bogie::Leading).expect("read");
         assert_eq!(rec.frames.len(), 150);
         assert_eq!(rec.sample_rate_hz, 100.0);
-        assert_eq!(rec.stretches(), vec![0..100, 100..150]);
+        let after: Vec<usize> = rec.gaps.iter().map(|(i, _)| *i).collect();
+        assert_eq!(stretches(&after, rec.frames.len()), vec![0..100, 100..150]);
+        assert_eq!(longest_stretch(&after, rec.frames.len()), 0..100);
+        assert_eq!(longest_stretch(&[50], 100), 50..100);
         assert_eq!(rec.gaps[0].1.missing, 50);
     }
 }

@@ -1418,3 +1418,80 @@ fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
+
+#[test]
+fn calibrate_reads_standard_input_as_it_reads_a_file_dropout_included() {
+    use std::io::Write;
+    use std::process::Stdio;
+    // calibrate reads its record twice (baseline, then the threshold on
+    // deviations from it), so standard input is spooled on the first pass:
+    // the calibration must be the file's, byte for byte
+    let d = dir("calibrate-stdin");
+    let t = d.join("h.toml");
+    std::fs::write(&t, "duration_s = 120.0\nseed = 3\n").expect("written");
+    let whole = d.join("whole.csv");
+    assert!(
+        railfdi(&["simulate", "--config", p(&t), "--out", p(&whole)])
+            .status
+            .success()
+    );
+    // a 1 s dropout at 60 s
+    let written = std::fs::read_to_string(&whole).expect("read");
+    let kept: String = written
+        .lines()
+        .enumerate()
+        .filter(|(k, _)| !(60_001..61_001).contains(k))
+        .map(|(_, l)| format!("{l}\n"))
+        .collect();
+    let csv = d.join("h.csv");
+    std::fs::write(&csv, &kept).expect("written");
+    let (from_file, from_stdin) = (d.join("file.toml"), d.join("stdin.toml"));
+    let args = |input: &str, out: &Path| {
+        vec![
+            "calibrate".to_string(),
+            "--input".into(),
+            input.into(),
+            "--out".into(),
+            p(out).into(),
+            "--rule".into(),
+            "hotelling".into(),
+        ]
+    };
+    let o = railfdi(
+        &args(p(&csv), &from_file)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    let (file_out, err) = text(&o);
+    assert!(o.status.success(), "{file_out}{err}");
+    assert!(
+        file_out.contains("1 dropouts (the first from"),
+        "{file_out}"
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_railfdi"))
+        .args(args("-", &from_stdin))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(kept.as_bytes())
+        .expect("fed");
+    let o = child.wait_with_output().expect("ends");
+    let (stdin_out, err) = text(&o);
+    assert!(o.status.success(), "{stdin_out}{err}");
+    assert_eq!(
+        std::fs::read_to_string(&from_file).expect("file calibration"),
+        std::fs::read_to_string(&from_stdin).expect("stdin calibration")
+    );
+    assert_eq!(
+        file_out.replace(p(&csv), "-").replace(p(&from_file), "OUT"),
+        stdin_out.replace(p(&from_stdin), "OUT")
+    );
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}

@@ -46,43 +46,14 @@ pub struct Baseline {
 }
 
 impl Baseline {
-    /// Mean and standard deviation of every indicator over all rows.
+    /// Mean and standard deviation of every indicator over all rows
+    /// ([`BaselineBuilder`] over the series).
     pub fn from_series(series: &IndicatorSeries) -> Result<Self, DetectError> {
-        let n = series.names.len();
-        let rows = series.len();
-        if rows < 2 {
-            return Err(DetectError::Calibration {
-                reason: format!("{rows} indicator rows; need at least 2"),
-            });
+        let mut builder = BaselineBuilder::new(series.names.clone());
+        for r in 0..series.len() {
+            builder.push(series.row(r));
         }
-        let mut mean = vec![0.0; n];
-        for r in 0..rows {
-            for (m, v) in mean.iter_mut().zip(series.row(r)) {
-                *m += v;
-            }
-        }
-        mean.iter_mut().for_each(|m| *m /= rows as f64);
-        let mut var = vec![0.0; n];
-        for r in 0..rows {
-            for ((s, v), m) in var.iter_mut().zip(series.row(r)).zip(&mean) {
-                *s += (v - m) * (v - m);
-            }
-        }
-        let std = var
-            .iter()
-            .zip(&mean)
-            .map(|(s, m): (&f64, &f64)| {
-                (s / (rows - 1) as f64)
-                    .sqrt()
-                    .max(1e-12 * m.abs().max(1e-300))
-            })
-            .collect();
-        Ok(Self {
-            names: series.names.clone(),
-            mean,
-            std,
-            rows,
-        })
+        builder.finish()
     }
 
     /// Checks the shape and values: at least one indicator, distinct
@@ -160,6 +131,86 @@ impl Baseline {
             .zip(&self.mean)
             .map(|(v, m)| 100.0 * (v - m) / m.abs())
             .collect()
+    }
+}
+
+/// A [`Baseline`] estimated one row at a time (Welford's update of the
+/// mean and the sum of squared deviations), so that a calibration need
+/// not hold its rows.
+///
+/// ```
+/// use railfdi_detect::decision::BaselineBuilder;
+///
+/// let mut b = BaselineBuilder::new(vec!["x".into()]);
+/// for x in [1.0, 2.0, 3.0, 4.0] {
+///     b.push(&[x]);
+/// }
+/// let baseline = b.finish()?;
+/// assert_eq!(baseline.mean, [2.5]);
+/// assert!((baseline.std[0] - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaselineBuilder {
+    names: Vec<String>,
+    rows: usize,
+    mean: Vec<f64>,
+    squares: Vec<f64>,
+}
+
+impl BaselineBuilder {
+    /// An empty estimate of the indicators `names`.
+    pub fn new(names: Vec<String>) -> Self {
+        let n = names.len();
+        Self {
+            names,
+            rows: 0,
+            mean: vec![0.0; n],
+            squares: vec![0.0; n],
+        }
+    }
+
+    /// One indicator row, in the order of the names (values beyond them
+    /// are ignored).
+    pub fn push(&mut self, values: &[f64]) {
+        self.rows += 1;
+        let n = self.rows as f64;
+        for ((m, q), x) in self.mean.iter_mut().zip(&mut self.squares).zip(values) {
+            let before = x - *m;
+            *m += before / n;
+            *q += before * (x - *m);
+        }
+    }
+
+    /// Rows pushed so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The baseline of the rows pushed: at least 2 are needed.
+    pub fn finish(&self) -> Result<Baseline, DetectError> {
+        let rows = self.rows;
+        if rows < 2 {
+            return Err(DetectError::Calibration {
+                reason: format!("{rows} indicator rows; need at least 2"),
+            });
+        }
+        let std = self
+            .squares
+            .iter()
+            .zip(&self.mean)
+            .map(|(q, m)| {
+                (q / (rows - 1) as f64)
+                    .sqrt()
+                    .max(1e-12 * m.abs().max(1e-300))
+            })
+            .collect();
+        Ok(Baseline {
+            names: self.names.clone(),
+            mean: self.mean.clone(),
+            std,
+            rows,
+        })
     }
 }
 
@@ -408,83 +459,20 @@ impl Calibration {
         Self::fit_with_baseline(healthy, baseline, rule, rate)
     }
 
-    /// As [`Calibration::fit`] with a baseline estimated elsewhere.
+    /// As [`Calibration::fit`] with a baseline estimated elsewhere
+    /// ([`WindowFit`] over the series).
     pub fn fit_with_baseline(
         healthy: &IndicatorSeries,
         baseline: Baseline,
         rule: Rule,
         false_alarms_per_hour: f64,
     ) -> Result<Self, DetectError> {
-        let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
-        if healthy.names != baseline.names {
-            return Err(DetectError::Indicators {
-                what: "calibration series and baseline name different indicators".into(),
-            });
-        }
-        healthy.timing.validate()?;
-        let timing = MonitorTiming::from(healthy.timing);
-        let fs = timing.sample_rate_hz;
-        let block_s = timing.block_s;
-        let block = (block_s * fs).round().max(1.0) as usize;
-        // the rule's statistic without a threshold (persistence: min of the
-        // last n values of d, which exceeds h exactly when n in a row do)
-        let mut stat = Vec::with_capacity(healthy.len());
-        let mut state = RuleState::new(rule)?;
-        let mut recent = SlidingMin::default();
+        positive("false_alarms_per_hour", false_alarms_per_hour)?;
+        let mut fit = WindowFit::new(&healthy.names, baseline, rule, healthy.timing)?;
         for r in 0..healthy.len() {
-            let (d, _) = baseline.deviation(healthy.row(r));
-            let s = match (&mut state, rule) {
-                (_, Rule::Persistence { samples }) => recent.push(r, d, samples),
-                (st, _) => st.step(d, f64::INFINITY),
-            };
-            stat.push(s);
+            fit.push(healthy.row(r));
         }
-        let maxima: Vec<f64> = stat
-            .chunks_exact(block)
-            .map(|c| c.iter().copied().fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        if maxima.len() < 20 {
-            return Err(DetectError::Calibration {
-                reason: format!(
-                    "{} blocks of {block_s} s in {} rows; need at least 20 (about {:.0} s of healthy data)",
-                    maxima.len(),
-                    healthy.len(),
-                    20.0 * block_s
-                ),
-            });
-        }
-        let n = maxima.len() as f64;
-        let mean = maxima.iter().sum::<f64>() / n;
-        let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        if sd.is_nan() || sd <= 0.0 {
-            // every block's maximum the same: a CUSUM whose drift is above
-            // every healthy value stays at 0, and no extreme-value fit can
-            // say how rarely it leaves it
-            return Err(DetectError::Calibration {
-                reason: format!(
-                    "the {rule} statistic is {mean} in every block of the healthy data, so its tail cannot be fitted{}",
-                    match rule {
-                        Rule::Cusum { .. } => "; the drift is above every healthy value: choose a smaller one",
-                        _ => "",
-                    }
-                ),
-            });
-        }
-        // Gumbel by moments: β = sd √6 / π, u = mean − γ β
-        let beta = sd * 6f64.sqrt() / std::f64::consts::PI;
-        let u = mean - 0.577_215_664_901_532_9 * beta;
-        let p = (rate * block_s / 3600.0).min(0.5);
-        let threshold = u - beta * (-(-p).ln_1p()).ln();
-        let calibration_max = stat.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Ok(Self {
-            baseline,
-            rule,
-            threshold: threshold.max(calibration_max),
-            false_alarms_per_hour: rate,
-            calibration_max,
-            hours: healthy.len() as f64 / fs / 3600.0,
-            timing,
-        })
+        fit.finish(false_alarms_per_hour)
     }
 
     /// Checks every field: the baseline ([`Baseline::validate`]), the rule,
@@ -517,6 +505,127 @@ impl Calibration {
             ));
         }
         self.timing.validate()
+    }
+}
+
+/// The per-window decision's fit fed one healthy indicator row at a time,
+/// against a baseline already estimated (e.g. by a [`BaselineBuilder`] on
+/// an earlier pass over the same rows): it keeps the rule's state, the
+/// running block maximum and one maximum per block, not the rows.
+/// [`Calibration::fit_with_baseline`] is this over a series.
+#[derive(Debug)]
+pub struct WindowFit {
+    baseline: Baseline,
+    rule: Rule,
+    timing: MonitorTiming,
+    block: usize,
+    state: RuleState,
+    recent: SlidingMin,
+    rows: usize,
+    block_max: f64,
+    maxima: Vec<f64>,
+    calibration_max: f64,
+}
+
+impl WindowFit {
+    /// A fit of `rule` for a detector with indicators `names` and `timing`.
+    pub fn new(
+        names: &[String],
+        baseline: Baseline,
+        rule: Rule,
+        timing: Timing,
+    ) -> Result<Self, DetectError> {
+        if names != baseline.names {
+            return Err(DetectError::Indicators {
+                what: "calibration series and baseline name different indicators".into(),
+            });
+        }
+        timing.validate()?;
+        let timing = MonitorTiming::from(timing);
+        let block = (timing.block_s * timing.sample_rate_hz).round().max(1.0) as usize;
+        Ok(Self {
+            state: RuleState::new(rule)?,
+            baseline,
+            rule,
+            timing,
+            block,
+            recent: SlidingMin::default(),
+            rows: 0,
+            block_max: f64::NEG_INFINITY,
+            maxima: Vec::new(),
+            calibration_max: f64::NEG_INFINITY,
+        })
+    }
+
+    /// One healthy indicator row. The rule's statistic runs on across
+    /// the rows pushed (a dropout between two rows does not reset it), and
+    /// every `block` rows close a block.
+    pub fn push(&mut self, values: &[f64]) {
+        let (d, _) = self.baseline.deviation(values);
+        // the rule's statistic without a threshold (persistence: min of
+        // the last n values of d, which exceeds h exactly when n in a row
+        // do)
+        let s = match (&mut self.state, self.rule) {
+            (_, Rule::Persistence { samples }) => self.recent.push(self.rows, d, samples),
+            (st, _) => st.step(d, f64::INFINITY),
+        };
+        self.rows += 1;
+        self.block_max = self.block_max.max(s);
+        self.calibration_max = self.calibration_max.max(s);
+        if self.rows.is_multiple_of(self.block) {
+            self.maxima.push(self.block_max);
+            self.block_max = f64::NEG_INFINITY;
+        }
+    }
+
+    /// The calibration for `false_alarms_per_hour`: a Gumbel fit to the
+    /// block maxima (at least 20 whole blocks; a last partial block counts
+    /// only towards the calibration maximum).
+    pub fn finish(self, false_alarms_per_hour: f64) -> Result<Calibration, DetectError> {
+        let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
+        let (rule, block_s) = (self.rule, self.timing.block_s);
+        let maxima = &self.maxima;
+        if maxima.len() < 20 {
+            return Err(DetectError::Calibration {
+                reason: format!(
+                    "{} blocks of {block_s} s in {} rows; need at least 20 (about {:.0} s of healthy data)",
+                    maxima.len(),
+                    self.rows,
+                    20.0 * block_s
+                ),
+            });
+        }
+        let n = maxima.len() as f64;
+        let mean = maxima.iter().sum::<f64>() / n;
+        let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        if sd.is_nan() || sd <= 0.0 {
+            // every block's maximum the same: a CUSUM whose drift is above
+            // every healthy value stays at 0, and no extreme-value fit can
+            // say how rarely it leaves it
+            return Err(DetectError::Calibration {
+                reason: format!(
+                    "the {rule} statistic is {mean} in every block of the healthy data, so its tail cannot be fitted{}",
+                    match rule {
+                        Rule::Cusum { .. } => "; the drift is above every healthy value: choose a smaller one",
+                        _ => "",
+                    }
+                ),
+            });
+        }
+        // Gumbel by moments: β = sd √6 / π, u = mean − γ β
+        let beta = sd * 6f64.sqrt() / std::f64::consts::PI;
+        let u = mean - 0.577_215_664_901_532_9 * beta;
+        let p = (rate * block_s / 3600.0).min(0.5);
+        let threshold = u - beta * (-(-p).ln_1p()).ln();
+        Ok(Calibration {
+            baseline: self.baseline,
+            rule,
+            threshold: threshold.max(self.calibration_max),
+            false_alarms_per_hour: rate,
+            calibration_max: self.calibration_max,
+            hours: self.rows as f64 / self.timing.sample_rate_hz / 3600.0,
+            timing: self.timing,
+        })
     }
 }
 
@@ -659,7 +768,7 @@ impl Monitor {
 
 #[cfg(test)]
 mod tests {
-    use super::{Calibration, Rule, SlidingMin};
+    use super::{BaselineBuilder, Calibration, Rule, SlidingMin};
     use crate::config::Timing;
     use crate::detector::IndicatorSeries;
     use crate::DetectError;
@@ -678,6 +787,41 @@ mod tests {
         }
         s.frames = 6000;
         s
+    }
+
+    proptest! {
+        /// Welford's one-pass update against the textbook two passes (the
+        /// mean, then the squared deviations from it), on indicators with a
+        /// large offset where a naive sum of squares would lose every digit.
+        #[test]
+        fn the_one_pass_baseline_is_the_two_pass_one(
+            offset in -1e6f64..1e6,
+            xs in proptest::collection::vec(-1.0f64..1.0, 2..400),
+        ) {
+            let mut b = BaselineBuilder::new(vec!["x".into()]);
+            for x in &xs {
+                b.push(&[offset + x]);
+            }
+            let got = b.finish().expect("two rows or more");
+            let n = xs.len() as f64;
+            let mean = xs.iter().map(|x| offset + x).sum::<f64>() / n;
+            let var = xs.iter().map(|x| (offset + x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            prop_assert_eq!(got.rows, xs.len());
+            prop_assert!((got.mean[0] - mean).abs() <= 1e-12 * offset.abs().max(1.0));
+            // the deviations are O(1) around an offset of up to 1e6: the
+            // spread is known to ~1e-10 relative either way
+            prop_assert!(
+                (got.std[0] - var.sqrt()).abs() <= 1e-8 * var.sqrt().max(1e-3),
+                "{} against {}", got.std[0], var.sqrt()
+            );
+        }
+    }
+
+    #[test]
+    fn one_row_is_not_a_baseline() {
+        let mut b = BaselineBuilder::new(vec!["x".into()]);
+        b.push(&[1.0]);
+        assert!(matches!(b.finish(), Err(DetectError::Calibration { .. })));
     }
 
     #[test]

@@ -247,7 +247,8 @@ pub fn signature_speeds_mps(lowest: f64, highest: f64) -> Vec<f64> {
 pub const SIGNATURE_SEED: u64 = 5000;
 
 /// Identifies the excitation from healthy frames of `bogie` of the vehicle
-/// `params`, sampled at `sample_rate_hz`.
+/// `params`, sampled at `sample_rate_hz` ([`ExcitationEstimator`] over
+/// the frames).
 pub fn identify_excitation(
     frames: &[Frame],
     sample_rate_hz: f64,
@@ -255,213 +256,331 @@ pub fn identify_excitation(
     bogie: Bogie,
     config: &IdentifyConfig,
 ) -> Result<IdentifiedExcitation, SimError> {
-    let fs = crate::error::positive("sample_rate_hz", sample_rate_hz)?;
-    if !(config.low_hz > 0.0 && config.low_hz < config.high_hz && config.high_hz < fs / 2.0) {
-        return Err(bad(format!(
-            "band {}-{} Hz must lie within (0, {} Hz)",
-            config.low_hz,
-            config.high_hz,
-            fs / 2.0
-        )));
+    let mut estimator = ExcitationEstimator::new(sample_rate_hz, params, bogie, config)?;
+    for f in frames {
+        estimator.push(f)?;
     }
-    let segment = (config.segment_s * fs).round() as usize;
-    if frames.len() < 8 * segment.max(1) {
-        return Err(bad(format!(
-            "{} frames; need at least 8 segments of {} s",
-            frames.len(),
-            config.segment_s
-        )));
-    }
-    if let Some(f) = frames
-        .iter()
-        .find(|f| !(f.speed_mps.is_finite() && f.bpr().iter().all(|x| x.is_finite())))
-    {
-        return Err(bad(format!("a frame is not finite: {f:?}")));
-    }
-    if let Some((i, f)) = frames.iter().enumerate().find(|(_, f)| {
-        f.bpr()
-            .iter()
-            .any(|x| x.abs() > railfdi_detect::MAX_ACCELERATION)
-    }) {
-        return Err(bad(format!(
-            "frame {i} carries an acceleration beyond the physical range ±{}: {f:?}",
-            railfdi_detect::MAX_ACCELERATION
-        )));
-    }
-    let model = VehicleModel::from_checked(params.clone());
-    let ss = model.state_space(&model.healthy_damping());
-    let outputs = [
-        Output::Dof(Dof::BogieBounce(bogie)),
-        Output::Dof(Dof::BogiePitch(bogie)),
-        Output::Dof(Dof::BogieRoll(bogie)),
-    ];
-    // half-overlapping analysis segments (Welch's), each at its own mean
-    // speed; a segment whose speed changes by more than 10 % is skipped
-    let step = segment - segment / 2;
-    let mut usable: Vec<(usize, f64)> = Vec::new();
-    let mut start = 0;
-    while start + segment <= frames.len() {
-        let part = &frames[start..start + segment];
-        let v = part.iter().map(|f| f.speed_mps).sum::<f64>() / segment as f64;
-        let (lo, hi) = part.iter().fold((f64::INFINITY, 0.0f64), |(a, b), f| {
-            (a.min(f.speed_mps), b.max(f.speed_mps))
-        });
-        if v >= MIN_SPEED_MPS && hi - lo <= MAX_SEGMENT_SPEED_CHANGE * v {
-            usable.push((start, v));
+    estimator.finish()
+}
+
+/// [`identify_excitation`] fed one frame at a time, so a recording need
+/// not be held: it keeps the last analysis segment of frames and, per
+/// usable segment, its speed and its periodograms over the band. With the
+/// default settings that is 153 bins of 0.25 Hz in 2-40 Hz, three
+/// channels, a segment every 2 s: 3.7 kB per 2 s, 6.6 MB per hour of
+/// recording at any sample rate (the frames themselves take 115 MB per
+/// hour at 1 kHz).
+///
+/// ```
+/// use railfdi_detect::Frame;
+/// use railfdi_sim::{ExcitationEstimator, IdentifyConfig};
+/// use railfdi_vehicle::{Bogie, CheckedParams};
+///
+/// let vehicle = CheckedParams::default();
+/// let mut e = ExcitationEstimator::new(200.0, &vehicle, Bogie::Leading, &IdentifyConfig::default())?;
+/// e.push(&Frame { speed_mps: 50.0, bounce_mps2: 0.1, pitch_radps2: 0.0, roll_radps2: 0.0 })?;
+/// // one frame is not 8 segments of 4 s
+/// assert!(e.finish().is_err());
+/// # Ok::<(), railfdi_sim::SimError>(())
+/// ```
+#[derive(Debug)]
+pub struct ExcitationEstimator {
+    config: IdentifyConfig,
+    model: VehicleModel,
+    bogie: Bogie,
+    segment: usize,
+    step: usize,
+    welch: WelchConfig,
+    /// The last `segment` frames.
+    recent: std::collections::VecDeque<Frame>,
+    /// Frames pushed.
+    frames: usize,
+    speed_sum: f64,
+    /// Welch bins of the band, and their frequencies (from the first
+    /// usable segment).
+    bins: Vec<usize>,
+    frequency_hz: Vec<f64>,
+    /// Per usable segment: its speed and its periodograms over the band.
+    periodograms: Vec<(f64, [Vec<f64>; 3])>,
+    /// The first frame that is not finite, and the first beyond the
+    /// physical range (with its position).
+    not_finite: Option<Frame>,
+    out_of_range: Option<(usize, Frame)>,
+    /// Scratch of one channel of a segment.
+    scratch: Vec<f64>,
+}
+
+impl ExcitationEstimator {
+    /// An estimator of the excitation of `bogie` of the vehicle `params`
+    /// from frames at `sample_rate_hz`; the band must lie below Nyquist.
+    pub fn new(
+        sample_rate_hz: f64,
+        params: &CheckedParams,
+        bogie: Bogie,
+        config: &IdentifyConfig,
+    ) -> Result<Self, SimError> {
+        let fs = crate::error::positive("sample_rate_hz", sample_rate_hz)?;
+        if !(config.low_hz > 0.0 && config.low_hz < config.high_hz && config.high_hz < fs / 2.0) {
+            return Err(bad(format!(
+                "band {}-{} Hz must lie within (0, {} Hz)",
+                config.low_hz,
+                config.high_hz,
+                fs / 2.0
+            )));
         }
-        start += step;
+        let segment = ((config.segment_s * fs).round() as usize).max(1);
+        Ok(Self {
+            config: *config,
+            model: VehicleModel::from_checked(params.clone()),
+            bogie,
+            segment,
+            // half-overlapping analysis segments (Welch's)
+            step: (segment - segment / 2).max(1),
+            welch: WelchConfig::new(fs, segment),
+            recent: std::collections::VecDeque::with_capacity(segment),
+            frames: 0,
+            speed_sum: 0.0,
+            bins: Vec::new(),
+            frequency_hz: Vec::new(),
+            periodograms: Vec::new(),
+            not_finite: None,
+            out_of_range: None,
+            scratch: Vec::with_capacity(segment),
+        })
     }
-    if usable.len() < 8 {
-        return Err(bad(format!(
-            "{} of the record's {} s segments have a speed of at least {MIN_SPEED_MPS} m/s that changes by at most {:.0} % within them; need at least 8",
-            usable.len(),
-            config.segment_s,
-            100.0 * MAX_SEGMENT_SPEED_CHANGE
-        )));
+
+    /// One frame, the next in time (no dropout since the last: an
+    /// estimate spans one stretch). A frame that is not finite or beyond
+    /// the physical range is kept for [`ExcitationEstimator::finish`] to
+    /// report.
+    pub fn push(&mut self, frame: &Frame) -> Result<(), SimError> {
+        let i = self.frames;
+        self.frames += 1;
+        self.speed_sum += frame.speed_mps;
+        if self.not_finite.is_none()
+            && !(frame.speed_mps.is_finite() && frame.bpr().iter().all(|x| x.is_finite()))
+        {
+            self.not_finite = Some(*frame);
+        }
+        if self.out_of_range.is_none()
+            && frame
+                .bpr()
+                .iter()
+                .any(|x| x.abs() > railfdi_detect::MAX_ACCELERATION)
+        {
+            self.out_of_range = Some((i, *frame));
+        }
+        if self.recent.len() == self.segment {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(*frame);
+        let due = self.frames >= self.segment
+            && (self.frames - self.segment).is_multiple_of(self.step)
+            && self.not_finite.is_none()
+            && self.out_of_range.is_none();
+        if due {
+            self.segment_done()?;
+        }
+        Ok(())
     }
-    let wc = WelchConfig::new(fs, segment);
-    let psd_of = |k: usize, at: usize| {
-        let x: Vec<f64> = frames[at..at + segment]
+
+    /// The segment of the last `segment` frames: its speed and, if it is
+    /// usable (a speed of at least [`MIN_SPEED_MPS`] that changes by at
+    /// most [`MAX_SEGMENT_SPEED_CHANGE`] within it), its periodograms.
+    fn segment_done(&mut self) -> Result<(), SimError> {
+        let n = self.segment as f64;
+        let v = self.recent.iter().map(|f| f.speed_mps).sum::<f64>() / n;
+        let (lo, hi) = self
+            .recent
             .iter()
-            .map(|f| f.bpr()[k])
-            .collect();
-        welch(&x, &wc).map_err(|e| bad(e.to_string()))
-    };
-    let first = psd_of(0, usable[0].0)?;
-    let bins: Vec<usize> = (0..first.frequency_hz.len())
-        .filter(|&i| (config.low_hz..=config.high_hz).contains(&first.frequency_hz[i]))
-        .collect();
-    // per segment: its speed and its periodograms over the band
-    let mut periodograms: Vec<(f64, [Vec<f64>; 3])> = Vec::with_capacity(usable.len());
-    for &(at, v) in &usable {
+            .fold((f64::INFINITY, 0.0f64), |(a, b), f| {
+                (a.min(f.speed_mps), b.max(f.speed_mps))
+            });
+        if !(v >= MIN_SPEED_MPS && hi - lo <= MAX_SEGMENT_SPEED_CHANGE * v) {
+            return Ok(());
+        }
         let mut p: [Vec<f64>; 3] = Default::default();
         for (k, pk) in p.iter_mut().enumerate() {
-            let psd = psd_of(k, at)?;
-            *pk = bins.iter().map(|&i| psd.density[i]).collect();
+            self.scratch.clear();
+            self.scratch.extend(self.recent.iter().map(|f| f.bpr()[k]));
+            let psd = welch(&self.scratch, &self.welch).map_err(|e| bad(e.to_string()))?;
+            if self.frequency_hz.is_empty() {
+                let band = self.config.low_hz..=self.config.high_hz;
+                self.bins = (0..psd.frequency_hz.len())
+                    .filter(|&i| band.contains(&psd.frequency_hz[i]))
+                    .collect();
+                self.frequency_hz = psd.frequency_hz.clone();
+            }
+            *pk = self.bins.iter().map(|&i| psd.density[i]).collect();
         }
-        periodograms.push((v, p));
+        self.periodograms.push((v, p));
+        Ok(())
     }
-    let n_seg = periodograms.len() as f64;
-    // each channel's variance over the band (mean periodogram), so the
-    // units cancel when bounce and pitch are combined
-    let var = |k: usize| {
-        (periodograms
-            .iter()
-            .map(|(_, p)| p[k].iter().sum::<f64>())
-            .sum::<f64>()
-            / n_seg)
-            .max(1e-300)
-    };
-    let (vb, vp) = (var(0), var(1));
-    // per segment and bin: Ω, then the numerators and denominators of the
-    // vertical and cross-level estimates (each numerator carries its
-    // segment's V / 2π into the distance domain); a band divides the sums,
-    // so the bins near a response zero (where the delay cancels the
-    // wheelsets) weigh little
-    let mut per_bin = Vec::with_capacity(bins.len() * periodograms.len());
-    let mut gains: Vec<Vec<[f64; 3]>> = Vec::with_capacity(periodograms.len());
-    // one factorisation per bin, shared by every segment's speed
-    let transfers = bins
-        .iter()
-        .map(|&i| model.track_transfer(&ss, &outputs, first.frequency_hz[i]))
-        .collect::<Result<Vec<_>, _>>()?;
-    for (v, p) in &periodograms {
-        let to_distance = v / (2.0 * std::f64::consts::PI);
-        let mut g = Vec::with_capacity(bins.len());
-        for (j, (&i, transfer)) in bins.iter().zip(&transfers).enumerate() {
-            let f = first.frequency_hz[i];
-            let mean = transfer.response(RailPattern::Mean, *v);
-            let cross = transfer.response(RailPattern::CrossLevel, *v);
-            let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
-            g.push([hb, hp, hr]);
-            per_bin.push((
-                2.0 * std::f64::consts::PI * f / v,
-                (p[0][j] / vb + p[1][j] / vp) * to_distance,
-                hb / vb + hp / vp,
-                p[2][j] * to_distance,
-                hr,
-            ));
+
+    /// Frames pushed so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The identified excitation: at least 8 segments of frames, every
+    /// one finite and within the physical range, and at least 8 usable
+    /// segments.
+    pub fn finish(self) -> Result<IdentifiedExcitation, SimError> {
+        let config = &self.config;
+        if self.frames < 8 * self.segment {
+            return Err(bad(format!(
+                "{} frames; need at least 8 segments of {} s",
+                self.frames, config.segment_s
+            )));
         }
-        gains.push(g);
-    }
-    let (v_lo, v_hi) = usable
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), (_, v)| {
-            (a.min(*v), b.max(*v))
-        });
-    let band = (
-        2.0 * std::f64::consts::PI * config.low_hz / v_hi,
-        2.0 * std::f64::consts::PI * config.high_hz / v_lo,
-    );
-    // sixth-octave bands in wavenumber
-    let mut bands = Vec::new();
-    let mut w_lo = band.0;
-    while w_lo < band.1 * (1.0 - 1e-12) {
-        let w_hi = (w_lo * 2f64.powf(1.0 / 6.0)).min(band.1);
-        let inside: Vec<_> = per_bin
+        if let Some(f) = self.not_finite {
+            return Err(bad(format!("a frame is not finite: {f:?}")));
+        }
+        if let Some((i, f)) = self.out_of_range {
+            return Err(bad(format!(
+                "frame {i} carries an acceleration beyond the physical range ±{}: {f:?}",
+                railfdi_detect::MAX_ACCELERATION
+            )));
+        }
+        let periodograms = self.periodograms;
+        if periodograms.len() < 8 {
+            return Err(bad(format!(
+                "{} of the record's {} s segments have a speed of at least {MIN_SPEED_MPS} m/s that changes by at most {:.0} % within them; need at least 8",
+                periodograms.len(),
+                config.segment_s,
+                100.0 * MAX_SEGMENT_SPEED_CHANGE
+            )));
+        }
+        let (model, bins, frequency_hz) = (&self.model, &self.bins, &self.frequency_hz);
+        let ss = model.state_space(&model.healthy_damping());
+        let outputs = [
+            Output::Dof(Dof::BogieBounce(self.bogie)),
+            Output::Dof(Dof::BogiePitch(self.bogie)),
+            Output::Dof(Dof::BogieRoll(self.bogie)),
+        ];
+        let n_seg = periodograms.len() as f64;
+        // each channel's variance over the band (mean periodogram), so the
+        // units cancel when bounce and pitch are combined
+        let var = |k: usize| {
+            (periodograms
+                .iter()
+                .map(|(_, p)| p[k].iter().sum::<f64>())
+                .sum::<f64>()
+                / n_seg)
+                .max(1e-300)
+        };
+        let (vb, vp) = (var(0), var(1));
+        // per segment and bin: Ω, then the numerators and denominators of the
+        // vertical and cross-level estimates (each numerator carries its
+        // segment's V / 2π into the distance domain); a band divides the sums,
+        // so the bins near a response zero (where the delay cancels the
+        // wheelsets) weigh little
+        let mut per_bin = Vec::with_capacity(bins.len() * periodograms.len());
+        let mut gains: Vec<Vec<[f64; 3]>> = Vec::with_capacity(periodograms.len());
+        // one factorisation per bin, shared by every segment's speed
+        let transfers = bins
             .iter()
-            .filter(|b| b.0 >= w_lo && b.0 < w_hi)
-            .collect();
-        let sum =
-            |k: fn(&(f64, f64, f64, f64, f64)) -> f64| -> f64 { inside.iter().map(|b| k(b)).sum() };
-        let (vn, vd) = (sum(|b| b.1), sum(|b| b.2));
-        let (cn, cd) = (sum(|b| b.3), sum(|b| b.4));
-        if !inside.is_empty() && vd > 0.0 && cd > 0.0 {
-            bands.push(BandEstimate {
-                omega_rad_per_m: (w_lo * w_hi).sqrt(),
-                vertical: vn / vd,
-                cross_level: cn / cd,
+            .map(|&i| model.track_transfer(&ss, &outputs, frequency_hz[i]))
+            .collect::<Result<Vec<_>, _>>()?;
+        for (v, p) in &periodograms {
+            let to_distance = v / (2.0 * std::f64::consts::PI);
+            let mut g = Vec::with_capacity(bins.len());
+            for (j, (&i, transfer)) in bins.iter().zip(&transfers).enumerate() {
+                let f = frequency_hz[i];
+                let mean = transfer.response(RailPattern::Mean, *v);
+                let cross = transfer.response(RailPattern::CrossLevel, *v);
+                let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
+                g.push([hb, hp, hr]);
+                per_bin.push((
+                    2.0 * std::f64::consts::PI * f / v,
+                    (p[0][j] / vb + p[1][j] / vp) * to_distance,
+                    hb / vb + hp / vp,
+                    p[2][j] * to_distance,
+                    hr,
+                ));
+            }
+            gains.push(g);
+        }
+        let (v_lo, v_hi) = periodograms
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), (v, _)| {
+                (a.min(*v), b.max(*v))
+            });
+        let band = (
+            2.0 * std::f64::consts::PI * config.low_hz / v_hi,
+            2.0 * std::f64::consts::PI * config.high_hz / v_lo,
+        );
+        // sixth-octave bands in wavenumber
+        let mut bands = Vec::new();
+        let mut w_lo = band.0;
+        while w_lo < band.1 * (1.0 - 1e-12) {
+            let w_hi = (w_lo * 2f64.powf(1.0 / 6.0)).min(band.1);
+            let inside: Vec<_> = per_bin
+                .iter()
+                .filter(|b| b.0 >= w_lo && b.0 < w_hi)
+                .collect();
+            let sum = |k: fn(&(f64, f64, f64, f64, f64)) -> f64| -> f64 {
+                inside.iter().map(|b| k(b)).sum()
+            };
+            let (vn, vd) = (sum(|b| b.1), sum(|b| b.2));
+            let (cn, cd) = (sum(|b| b.3), sum(|b| b.4));
+            if !inside.is_empty() && vd > 0.0 && cd > 0.0 {
+                bands.push(BandEstimate {
+                    omega_rad_per_m: (w_lo * w_hi).sqrt(),
+                    vertical: vn / vd,
+                    cross_level: cn / cd,
+                });
+            }
+            w_lo = w_hi;
+        }
+        if bands.len() < 3 {
+            return Err(bad(format!(
+                "{} bands in {}-{} Hz; lengthen the segments",
+                bands.len(),
+                config.low_hz,
+                config.high_hz
+            )));
+        }
+        let (spectrum, fit_rms_db) = fit_fra_shape(&bands);
+        let mut ratios: Vec<f64> = bands.iter().map(|b| b.cross_level / b.vertical).collect();
+        ratios.sort_by(f64::total_cmp);
+        let cross_level_ratio = ratios[ratios.len() / 2];
+        // the recording's mean periodogram against the model's, each segment
+        // predicted at its own speed
+        let mut acceleration = Vec::with_capacity(bins.len());
+        for (j, &i) in bins.iter().enumerate() {
+            let f = frequency_hz[i];
+            let (mut measured, mut predicted) = ([0.0; 3], [0.0; 3]);
+            for ((v, p), g) in periodograms.iter().zip(&gains) {
+                // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
+                let vertical = spectrum
+                    .density_distance(2.0 * std::f64::consts::PI * f / v)
+                    .map_err(|e| bad(e.to_string()))?
+                    * (2.0 * std::f64::consts::PI / v);
+                for k in 0..3 {
+                    measured[k] += p[k][j] / n_seg;
+                }
+                predicted[0] += g[j][0] * vertical / n_seg;
+                predicted[1] += g[j][1] * vertical / n_seg;
+                predicted[2] += g[j][2] * vertical * cross_level_ratio / n_seg;
+            }
+            acceleration.push(AccelerationBin {
+                frequency_hz: f,
+                measured,
+                predicted,
             });
         }
-        w_lo = w_hi;
+        Ok(IdentifiedExcitation {
+            speed_mps: self.speed_sum / self.frames as f64,
+            speed_range_mps: (v_lo, v_hi),
+            band_rad_per_m: band,
+            bands,
+            spectrum,
+            fit_rms_db,
+            cross_level_ratio,
+            acceleration,
+        })
     }
-    if bands.len() < 3 {
-        return Err(bad(format!(
-            "{} bands in {}-{} Hz; lengthen the segments",
-            bands.len(),
-            config.low_hz,
-            config.high_hz
-        )));
-    }
-    let (spectrum, fit_rms_db) = fit_fra_shape(&bands);
-    let mut ratios: Vec<f64> = bands.iter().map(|b| b.cross_level / b.vertical).collect();
-    ratios.sort_by(f64::total_cmp);
-    let cross_level_ratio = ratios[ratios.len() / 2];
-    // the recording's mean periodogram against the model's, each segment
-    // predicted at its own speed
-    let mut acceleration = Vec::with_capacity(bins.len());
-    for (j, &i) in bins.iter().enumerate() {
-        let f = first.frequency_hz[i];
-        let (mut measured, mut predicted) = ([0.0; 3], [0.0; 3]);
-        for ((v, p), g) in periodograms.iter().zip(&gains) {
-            // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
-            let vertical = spectrum
-                .density_distance(2.0 * std::f64::consts::PI * f / v)
-                .map_err(|e| bad(e.to_string()))?
-                * (2.0 * std::f64::consts::PI / v);
-            for k in 0..3 {
-                measured[k] += p[k][j] / n_seg;
-            }
-            predicted[0] += g[j][0] * vertical / n_seg;
-            predicted[1] += g[j][1] * vertical / n_seg;
-            predicted[2] += g[j][2] * vertical * cross_level_ratio / n_seg;
-        }
-        acceleration.push(AccelerationBin {
-            frequency_hz: f,
-            measured,
-            predicted,
-        });
-    }
-    Ok(IdentifiedExcitation {
-        speed_mps: frames.iter().map(|f| f.speed_mps).sum::<f64>() / frames.len() as f64,
-        speed_range_mps: (v_lo, v_hi),
-        band_rad_per_m: band,
-        bands,
-        spectrum,
-        fit_rms_db,
-        cross_level_ratio,
-        acceleration,
-    })
 }
 
 /// Least squares in dB of `2π A Ω_c² / (Ω² (Ω² + Ω_c²))`: for each `Ω_c`

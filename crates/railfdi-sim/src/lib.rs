@@ -30,8 +30,9 @@ pub mod scenario;
 
 pub use error::SimError;
 pub use identify::{
-    identify_excitation, signature_speeds_mps, AccelerationBin, BandEstimate, IdentifiedExcitation,
-    IdentifyConfig, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
+    identify_excitation, signature_speeds_mps, AccelerationBin, BandEstimate, ExcitationEstimator,
+    IdentifiedExcitation, IdentifyConfig, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED,
+    SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
     calibrate_signatures, Scenario, SignatureRuns, MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ,

@@ -74,6 +74,7 @@ pub use threshold::{
 
 use statistic::Kernel;
 
+use crate::config::Timing;
 use crate::decision::MonitorTiming;
 use crate::detector::IndicatorSeries;
 use crate::error::{field, positive, DetectError};
@@ -174,18 +175,53 @@ pub fn block_rows(timing: &MonitorTiming) -> usize {
 /// The blocks of a series: its first row, then the rows on the grid of one
 /// window (in frames) from it ([`BlockGrid`]).
 pub fn blocks_of(series: &IndicatorSeries) -> Blocks {
-    let mut grid = BlockGrid::new(series.timing.window_samples());
+    let mut out = BlockCollector::new(&series.timing);
     let p = series.names.len();
-    let mut out = Blocks::default();
     for r in 0..series.len() {
-        if grid.take(series.index[r]) {
-            out.speed_mps
-                .push(series.speed_mps.get(r).copied().unwrap_or(f64::NAN));
-            out.values
-                .extend_from_slice(&series.values[r * p..(r + 1) * p]);
+        out.push(
+            series.index[r],
+            series.speed_mps.get(r).copied().unwrap_or(f64::NAN),
+            &series.values[r * p..(r + 1) * p],
+        );
+    }
+    out.into_blocks()
+}
+
+/// [`blocks_of`] as the rows arrive: keeps the rows on the block grid
+/// (one per window), so a calibration need not hold the others.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockCollector {
+    grid: BlockGrid,
+    blocks: Blocks,
+}
+
+impl BlockCollector {
+    /// The blocks of a detector with `timing`.
+    pub fn new(timing: &Timing) -> Self {
+        Self {
+            grid: BlockGrid::new(timing.window_samples()),
+            blocks: Blocks::default(),
         }
     }
-    out
+
+    /// The row of `frame` (frames in increasing order, counted across
+    /// dropouts), at `speed_mps`.
+    pub fn push(&mut self, frame: usize, speed_mps: f64, values: &[f64]) {
+        if self.grid.take(frame) {
+            self.blocks.speed_mps.push(speed_mps);
+            self.blocks.values.extend_from_slice(values);
+        }
+    }
+
+    /// The blocks so far.
+    pub fn blocks(&self) -> &Blocks {
+        &self.blocks
+    }
+
+    /// The blocks.
+    pub fn into_blocks(self) -> Blocks {
+        self.blocks
+    }
 }
 
 /// Which indicator rows are blocks: the first row offered, then every row
@@ -235,6 +271,26 @@ impl SequentialCalibration {
         signatures: Option<&Signatures>,
         config: &SequentialConfig,
     ) -> Result<Self, DetectError> {
+        Self::fit_blocks(
+            &healthy.names,
+            healthy.timing,
+            &blocks_of(healthy),
+            signatures,
+            config,
+        )
+    }
+
+    /// As [`SequentialCalibration::fit`] on the blocks alone (one
+    /// indicator row per window, [`blocks_of`]) of a detector with
+    /// indicators `names` and `timing`: what a calibration that streams
+    /// its record keeps of it.
+    pub fn fit_blocks(
+        names: &[String],
+        timing: Timing,
+        blocks: &Blocks,
+        signatures: Option<&Signatures>,
+        config: &SequentialConfig,
+    ) -> Result<Self, DetectError> {
         config.statistic.validate()?;
         let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
         if config.folds < 2
@@ -249,9 +305,8 @@ impl SequentialCalibration {
                 ),
             ));
         }
-        healthy.timing.validate()?;
-        let timing = MonitorTiming::from(healthy.timing);
-        let names = &healthy.names;
+        timing.validate()?;
+        let timing = MonitorTiming::from(timing);
         let p = names.len();
         let hypotheses = match (config.statistic, signatures) {
             (Statistic::Glr, None) => {
@@ -261,7 +316,7 @@ impl SequentialCalibration {
                 ))
             }
             (Statistic::Glr, Some(s)) => {
-                if s.names() != names.as_slice() {
+                if s.names() != names {
                     return Err(DetectError::Indicators {
                         what: format!("signatures of {:?}, the series has {names:?}", s.names()),
                     });
@@ -270,9 +325,8 @@ impl SequentialCalibration {
             }
             _ => Vec::new(),
         };
-        let blocks = blocks_of(healthy);
         let n = blocks.len(p);
-        let schedule = SpeedSchedule::fit(names, &blocks, &config.schedule)?;
+        let schedule = SpeedSchedule::fit(names, blocks, &config.schedule)?;
         // cross-fitted increments: each block against a schedule that has
         // not seen it, so the threshold carries the estimation error
         let width = Kernel::width(config.statistic, hypotheses.len(), p);
