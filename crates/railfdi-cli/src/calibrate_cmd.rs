@@ -35,8 +35,8 @@ use crate::scenario::parse_input;
 pub(crate) struct Args {
     /// Healthy recording (CSV: time_s,speed_mps,bounce,pitch,roll[,bounce2,pitch2,roll2];
     /// or Parquet), or `-` for standard input. Read twice, one row at a
-    /// time, so memory does not grow with its samples (standard input is
-    /// copied to a temporary file). Dropouts restart the windows.
+    /// time, so memory does not grow with its samples (standard input or a
+    /// named pipe is copied to a temporary file). Dropouts restart the windows.
     #[arg(long)]
     input: PathBuf,
     /// Calibration file to write (TOML).
@@ -376,55 +376,64 @@ fn identification_error(e: railfdi_sim::SimError) -> String {
     )
 }
 
-/// Where the two passes over a recording read it from: its file, or
-/// standard input, copied to a temporary file on the first pass.
+/// Where the two passes over a recording read it from: its file, or, for
+/// what can be read only once (standard input, a named pipe, a process
+/// substitution), a copy of it written to a temporary file on the first
+/// pass.
 struct Source {
     path: PathBuf,
+    name: String,
     spool: Option<tempfile::NamedTempFile>,
 }
 
 impl Source {
     fn new(path: &Path) -> Result<Self, String> {
-        let spool = (path.as_os_str() == "-")
+        let stdin = path.as_os_str() == "-";
+        let once = stdin
+            || (path.extension().is_none_or(|e| e != "parquet")
+                && std::fs::metadata(path).is_ok_and(|m| !m.is_file()));
+        let name = if stdin {
+            "standard input".to_string()
+        } else {
+            path.display().to_string()
+        };
+        let spool = once
             .then(tempfile::NamedTempFile::new)
             .transpose()
-            .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
+            .map_err(|e| format!("a temporary copy of {name}: {e}"))?;
         Ok(Self {
             path: path.to_path_buf(),
+            name,
             spool,
         })
     }
 
     fn first_pass(&mut self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
-        match &self.spool {
-            Some(spool) => {
-                let copy = spool
-                    .reopen()
-                    .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
-                let tee = Tee {
-                    input: std::io::stdin().lock(),
-                    copy,
-                };
-                recording::Samples::new(Box::new(tee), STDIN, bogie)
-            }
-            None => recording::open(&self.path, bogie),
-        }
+        let name = &self.name;
+        let Some(spool) = &self.spool else {
+            return recording::open(&self.path, bogie);
+        };
+        let copy = spool
+            .reopen()
+            .map_err(|e| format!("a temporary copy of {name}: {e}"))?;
+        let input: Box<dyn Read> = if self.path.as_os_str() == "-" {
+            Box::new(std::io::stdin().lock())
+        } else {
+            Box::new(std::fs::File::open(&self.path).map_err(|e| format!("{name}: {e}"))?)
+        };
+        recording::Samples::new(Box::new(Tee { input, copy }), name, bogie)
     }
 
     fn second_pass(&self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
-        match &self.spool {
-            Some(spool) => {
-                let copy = std::fs::File::open(spool.path())
-                    .map_err(|e| format!("a temporary copy of standard input: {e}"))?;
-                recording::Samples::new(Box::new(std::io::BufReader::new(copy)), STDIN, bogie)
-            }
-            None => recording::open(&self.path, bogie),
-        }
+        let name = &self.name;
+        let Some(spool) = &self.spool else {
+            return recording::open(&self.path, bogie);
+        };
+        let copy = std::fs::File::open(spool.path())
+            .map_err(|e| format!("a temporary copy of {name}: {e}"))?;
+        recording::Samples::new(Box::new(std::io::BufReader::new(copy)), name, bogie)
     }
 }
-
-/// How standard input is named in messages.
-const STDIN: &str = "standard input";
 
 /// A reader that writes a copy of what it reads.
 struct Tee<R, W> {

@@ -1420,7 +1420,7 @@ fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
 }
 
 #[test]
-fn calibrate_reads_standard_input_as_it_reads_a_file_dropout_included() {
+fn calibrate_reads_standard_input_and_a_named_pipe_as_it_reads_a_file() {
     use std::io::Write;
     use std::process::Stdio;
     // calibrate reads its record twice (baseline, then the threshold on
@@ -1492,6 +1492,32 @@ fn calibrate_reads_standard_input_as_it_reads_a_file_dropout_included() {
     assert_eq!(
         file_out.replace(p(&csv), "-").replace(p(&from_file), "OUT"),
         stdin_out.replace(p(&from_stdin), "OUT")
+    );
+    // a named pipe can be read once too: copied as standard input is,
+    // where reopening it for the second pass would wait for a writer
+    let fifo = d.join("h.fifo");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let writer = {
+        let (fifo, kept) = (fifo.clone(), kept.clone());
+        std::thread::spawn(move || std::fs::write(&fifo, kept).expect("fed through the pipe"))
+    };
+    let from_fifo = d.join("fifo.toml");
+    let o = railfdi(
+        &args(p(&fifo), &from_fifo)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    writer.join().expect("writer ends");
+    let (fifo_out, err) = text(&o);
+    assert!(o.status.success(), "{fifo_out}{err}");
+    assert_eq!(
+        std::fs::read_to_string(&from_file).expect("file calibration"),
+        std::fs::read_to_string(&from_fifo).expect("pipe calibration")
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
