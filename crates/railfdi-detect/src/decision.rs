@@ -24,6 +24,11 @@
 //! false-alarm rate times the block length (per hour). The fit extrapolates
 //! beyond the calibration record, so use at least 10 minutes of healthy
 //! running, and check the rate on independent healthy data.
+//!
+//! A record too long to hold is calibrated in two passes over its rows:
+//! [`BaselineBuilder`] on the first, [`WindowFit`] on the second (what
+//! `railfdi calibrate` does); [`Calibration::fit`] is the two over a series
+//! in memory.
 
 use std::fmt;
 use std::str::FromStr;

@@ -10,7 +10,9 @@
 //!
 //! * **Blocks.** One indicator row per detector window (the rows a window
 //!   apart on one grid, [`BlockGrid`], also across gaps): successive blocks do not overlap, so their
-//!   values are close to independent and evidence can be summed.
+//!   values are close to independent and evidence can be summed. A fit
+//!   needs only these ([`SequentialCalibration::fit_blocks`]), which a
+//!   [`BlockCollector`] keeps as a record streams past.
 //! * **Baseline.** The healthy mean and covariance as functions of speed
 //!   ([`SpeedSchedule`]); each block is whitened at its own speed,
 //!   `z = L⁻¹(x − μ(v))` with `LLᵀ = Σ(v)`. A block at a speed outside the
