@@ -11,6 +11,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nalgebra::{DMatrix, DVector};
+use railfdi::sim::{simulate_batch, Scenario};
+use railfdi::track::{InputVariant, SpeedProfile};
 use railfdi::vehicle::discretise::FirstOrderHold;
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
 use railfdi::vehicle::{
@@ -119,6 +121,39 @@ fn simulate(c: &mut Criterion) {
     group.finish();
 }
 
+/// Scenarios of one vehicle and fault schedule on different tracks (the
+/// shape of a signature family): [`simulate_batch`], which builds their
+/// simulator once, against [`Scenario::simulate`] on each (one simulator
+/// each, the baseline). Track generation is part of both.
+fn scenario_batch(c: &mut Criterion) {
+    let base = Scenario::thesis(50.0, InputVariant::Consistent).expect("valid");
+    let mut group = c.benchmark_group("scenarios_4x20s");
+    group.throughput(Throughput::Elements(4 * SAMPLES as u64));
+    group.sample_size(10);
+    for (name, law, faults) in cases() {
+        let runs: Vec<Scenario> = [30.0, 40.0, 60.0, 70.0]
+            .into_iter()
+            .map(|v| Scenario {
+                damper_law: law,
+                faults: faults.clone(),
+                speed: SpeedProfile::Constant { speed_mps: v },
+                ..base.clone()
+            })
+            .collect();
+        group.bench_function(BenchmarkId::new("simulate_batch", name), |b| {
+            b.iter(|| simulate_batch(black_box(&runs)).expect("simulates"))
+        });
+        group.bench_function(BenchmarkId::new("one_simulator_each_baseline", name), |b| {
+            b.iter(|| {
+                runs.iter()
+                    .map(|s| s.simulate().expect("simulates"))
+                    .collect::<Vec<_>>()
+            })
+        });
+    }
+    group.finish();
+}
+
 fn to_vector(w: &WheelInput) -> DVector<f64> {
     DVector::from_iterator(16, w.displacement_m.iter().chain(&w.velocity_mps).copied())
 }
@@ -140,5 +175,5 @@ fn construct(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, simulate, construct);
+criterion_group!(benches, simulate, scenario_batch, construct);
 criterion_main!(benches);

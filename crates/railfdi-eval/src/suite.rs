@@ -757,8 +757,10 @@ fn calibrate(
     // identified track; the condition's own speed with the seeds it has
     // always had, the others with seeds of their own
     let speeds = signature_speeds(condition);
-    let mut sig_runs = Vec::with_capacity(speeds.len());
-    let mut blind_runs = Vec::with_capacity(speeds.len());
+    // per speed: the blind leading and trailing runs, then the true ones,
+    // all simulated together (one fault's runs at every speed and on both
+    // tracks share a simulator)
+    let mut requests = Vec::with_capacity(4 * speeds.len());
     for (k, v) in speeds.iter().enumerate() {
         let seeds = if *v == condition.speed_mps {
             [seed + 10, seed + 50, seed + 70, seed + 90]
@@ -778,8 +780,17 @@ fn calibrate(
             seed: seeds[2],
             ..sig_base.clone()
         };
-        blind_runs.push(signature_runs(&blind_base, seeds[3], &config.levels)?);
-        sig_runs.push(signature_runs(&sig_base, seeds[1], &config.levels)?);
+        requests.extend(both_bogies(blind_base, seeds[3]));
+        requests.extend(both_bogies(sig_base, seeds[1]));
+    }
+    let mut sig_runs = Vec::with_capacity(speeds.len());
+    let mut blind_runs = Vec::with_capacity(speeds.len());
+    let mut all = SignatureRuns::simulate_many(&requests, &config.levels)?.into_iter();
+    while let (Some(bl), Some(bt), Some(sl), Some(st)) =
+        (all.next(), all.next(), all.next(), all.next())
+    {
+        blind_runs.push([bl, bt]);
+        sig_runs.push([sl, st]);
     }
     let family = |runs: &[[SignatureRuns; 2]],
                   b: usize,
@@ -869,24 +880,14 @@ pub fn signature_speeds(condition: &Condition) -> Vec<f64> {
     }
 }
 
-/// Signature runs of both bogies: the leading one's on `base`, the
+/// The signature runs of both bogies: the leading one's on `base`, the
 /// trailing one's on `base` with seed `trailing_seed`.
-fn signature_runs(
-    base: &Scenario,
-    trailing_seed: u64,
-    levels: &[f64],
-) -> Result<[SignatureRuns; 2], EvalError> {
-    Ok([
-        SignatureRuns::simulate(base, Bogie::Leading, levels)?,
-        SignatureRuns::simulate(
-            &Scenario {
-                seed: trailing_seed,
-                ..base.clone()
-            },
-            Bogie::Trailing,
-            levels,
-        )?,
-    ])
+fn both_bogies(base: Scenario, trailing_seed: u64) -> [(Scenario, Bogie); 2] {
+    let trailing = Scenario {
+        seed: trailing_seed,
+        ..base.clone()
+    };
+    [(base, Bogie::Leading), (trailing, Bogie::Trailing)]
 }
 
 /// Frames of both bogies.

@@ -52,6 +52,15 @@ pub enum SimError {
         /// Why.
         reason: String,
     },
+    /// A scenario of a batch ([`crate::simulate_batch`]) could not be
+    /// simulated.
+    #[error("scenario {index} of the batch: {error}")]
+    InBatch {
+        /// Index of the scenario in the batch (0-based).
+        index: usize,
+        /// Why.
+        error: Box<SimError>,
+    },
     /// From the vehicle crate.
     #[error(transparent)]
     Vehicle(#[from] VehicleError),

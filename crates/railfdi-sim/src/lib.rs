@@ -35,5 +35,6 @@ pub use identify::{
     SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
-    calibrate_signatures, Scenario, SignatureRuns, MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ,
+    calibrate_signatures, simulate_batch, Scenario, SignatureRuns, MAX_RUN_SAMPLES,
+    MIN_PROFILE_NYQUIST_HZ,
 };

@@ -10,8 +10,8 @@ use railfdi_track::{
     TrackInput,
 };
 use railfdi_vehicle::{
-    Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, SensorNoise, SimConfig, Simulator,
-    VehicleModel, VehicleParams,
+    Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Response, SensorNoise, SimConfig,
+    Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 use crate::error::{positive, SimError};
@@ -123,6 +123,35 @@ impl Scenario {
     /// Simulates the run: frames of the leading (`[0]`) and trailing (`[1]`)
     /// bogie.
     pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
+        let run = self.track_run()?;
+        let mut sim = Simulator::new(&run.model, self.sim_config())?;
+        let response = sim.run(&run.inputs)?;
+        self.frames(response, &run.speed_mps)
+    }
+
+    /// Whether `other` simulates on the same discretisations: the same
+    /// vehicle, damper law, faults, sample rate and length, so the two can
+    /// share one simulator ([`simulate_batch`]).
+    fn shares_simulator(&self, other: &Scenario) -> bool {
+        self.params == other.params
+            && self.damper_law == other.damper_law
+            && self.faults == other.faults
+            && self.sample_rate_hz == other.sample_rate_hz
+            && self.duration_s == other.duration_s
+    }
+
+    fn sim_config(&self) -> SimConfig {
+        SimConfig {
+            sample_rate_hz: self.sample_rate_hz,
+            damper_law: self.damper_law,
+            faults: self.faults.clone(),
+            ..SimConfig::default()
+        }
+    }
+
+    /// The wheel inputs of the run, its speed at each sample and the
+    /// checked vehicle model.
+    fn track_run(&self) -> Result<TrackRun, SimError> {
         let samples = self.samples()?;
         let fs = self.sample_rate_hz;
         // checked once: the track's wheel positions and the model use them
@@ -168,17 +197,19 @@ impl Scenario {
                 (run.inputs, run.speed_mps)
             }
         };
-        let model = VehicleModel::from_checked(params);
-        let mut sim = Simulator::new(
-            &model,
-            SimConfig {
-                sample_rate_hz: fs,
-                damper_law: self.damper_law,
-                faults: self.faults.clone(),
-                ..SimConfig::default()
-            },
-        )?;
-        let mut response = sim.run(&inputs)?;
+        Ok(TrackRun {
+            inputs,
+            speed_mps,
+            model: VehicleModel::from_checked(params),
+        })
+    }
+
+    /// The sensor noise on a simulated response, then both bogies' frames.
+    fn frames(
+        &self,
+        mut response: Response,
+        speed_mps: &[f64],
+    ) -> Result<[Vec<Frame>; 2], SimError> {
         if let Some(noise) = self.noise {
             response.add_noise(&SensorNoise {
                 seed: self
@@ -190,7 +221,7 @@ impl Scenario {
         }
         Ok(Bogie::ALL.map(|b| {
             let s = response.bogie(b);
-            (0..samples)
+            (0..response.len())
                 .map(|k| Frame {
                     bounce_mps2: s.bounce[k],
                     pitch_radps2: s.pitch[k],
@@ -200,6 +231,86 @@ impl Scenario {
                 .collect()
         }))
     }
+}
+
+/// What a scenario's vehicle runs over.
+struct TrackRun {
+    inputs: Vec<WheelInput>,
+    speed_mps: Vec<f64>,
+    model: VehicleModel,
+}
+
+/// Simulates several scenarios: for each, exactly the frames
+/// [`Scenario::simulate`] gives, in the same order. Scenarios with the same
+/// vehicle, damper law, faults, sample rate and length (one fault at
+/// several speeds or on several tracks, say) share one [`Simulator`]: its
+/// discretisations (modal bases, the matrix exponentials of every fault
+/// onset, the kink tables) are computed once for all of them. One
+/// scenario's track input is held at a time.
+///
+/// A scenario that cannot be simulated is reported as
+/// [`SimError::InBatch`] with its index.
+///
+/// ```
+/// use railfdi_sim::{simulate_batch, Scenario};
+/// use railfdi_track::InputVariant;
+/// let base = Scenario { duration_s: 1.0, ..Scenario::thesis(50.0, InputVariant::Consistent)? };
+/// let runs: Vec<Scenario> = (0..3).map(|seed| Scenario { seed, ..base.clone() }).collect();
+/// let frames = simulate_batch(&runs)?;
+/// assert_eq!(frames[2], runs[2].simulate()?);
+/// # Ok::<(), railfdi_sim::SimError>(())
+/// ```
+pub fn simulate_batch(scenarios: &[Scenario]) -> Result<Vec<[Vec<Frame>; 2]>, SimError> {
+    let mut frames: Vec<Option<[Vec<Frame>; 2]>> = vec![None; scenarios.len()];
+    each_simulated(scenarios, |i, f| frames[i] = Some(f))?;
+    Ok(frames.into_iter().flatten().collect())
+}
+
+/// [`simulate_batch`], handing each scenario's frames to `take` (with the
+/// scenario's index) as soon as they are simulated.
+fn each_simulated(
+    scenarios: &[Scenario],
+    mut take: impl FnMut(usize, [Vec<Frame>; 2]),
+) -> Result<(), SimError> {
+    let in_batch = |index: usize| {
+        move |e: SimError| SimError::InBatch {
+            index,
+            error: Box::new(e),
+        }
+    };
+    // scenarios grouped by the simulator they share, in order of first use
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, s) in scenarios.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|g| scenarios[g[0]].shares_simulator(s))
+        {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    for group in groups {
+        let mut sim: Option<Simulator> = None;
+        for &i in &group {
+            let scenario = &scenarios[i];
+            let run = scenario.track_run().map_err(in_batch(i))?;
+            let sim = match &mut sim {
+                Some(sim) => sim,
+                None => sim.insert(
+                    Simulator::new(&run.model, scenario.sim_config())
+                        .map_err(|e| in_batch(i)(e.into()))?,
+                ),
+            };
+            let response = sim.run(&run.inputs).map_err(|e| in_batch(i)(e.into()))?;
+            take(
+                i,
+                scenario
+                    .frames(response, &run.speed_mps)
+                    .map_err(in_batch(i))?,
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The simulated runs behind a set of fault signatures: a healthy run and
@@ -220,30 +331,62 @@ pub struct SignatureRuns {
 impl SignatureRuns {
     /// Simulates the runs (seeds `scenario.seed + 1`, `+ 2`, ...).
     pub fn simulate(scenario: &Scenario, bogie: Bogie, levels: &[f64]) -> Result<Self, SimError> {
-        let mut seed = scenario.seed;
-        let mut next = |s: Scenario| {
-            seed += 1;
-            Scenario { seed, ..s }
-        };
-        let [a, b] = next(Scenario {
-            faults: FaultSchedule::healthy(),
-            ..scenario.clone()
-        })
-        .simulate()?;
-        let healthy = if bogie == Bogie::Leading { a } else { b };
-        let mut faulty: [Vec<Vec<Frame>>; 4] = Default::default();
-        for (c, corner) in Corner::ALL.into_iter().enumerate() {
-            for level in levels {
-                let [a, b] = next(scenario.with_fault(bogie, corner, *level, 0.0)?).simulate()?;
-                faulty[c].push(if bogie == Bogie::Leading { a } else { b });
+        let mut all = Self::simulate_many(&[(scenario.clone(), bogie)], levels)?;
+        Ok(all.remove(0))
+    }
+
+    /// [`SignatureRuns::simulate`] for each scenario and bogie, the runs
+    /// of all of them simulated together: the runs of one fault (or the
+    /// healthy runs) on scenarios that share a vehicle and length, a
+    /// family of speeds say, share one simulator ([`simulate_batch`]).
+    /// Each entry gets exactly what [`SignatureRuns::simulate`] gives it.
+    pub fn simulate_many(
+        requests: &[(Scenario, Bogie)],
+        levels: &[f64],
+    ) -> Result<Vec<Self>, SimError> {
+        // per request: the healthy run, then corner by corner, level by level
+        let per_request = 1 + 4 * levels.len();
+        let mut scenarios = Vec::with_capacity(requests.len() * per_request);
+        for (scenario, bogie) in requests {
+            let mut seed = scenario.seed;
+            let mut next = |s: Scenario| {
+                seed += 1;
+                Scenario { seed, ..s }
+            };
+            scenarios.push(next(Scenario {
+                faults: FaultSchedule::healthy(),
+                ..scenario.clone()
+            }));
+            for corner in Corner::ALL {
+                for level in levels {
+                    scenarios.push(next(scenario.with_fault(*bogie, corner, *level, 0.0)?));
+                }
             }
         }
-        Ok(Self {
-            bogie,
-            levels: levels.to_vec(),
-            healthy,
-            faulty,
-        })
+        let mut frames: Vec<Option<Vec<Frame>>> = vec![None; scenarios.len()];
+        each_simulated(&scenarios, |i, [lead, trail]| {
+            frames[i] = Some(match requests[i / per_request].1 {
+                Bogie::Leading => lead,
+                Bogie::Trailing => trail,
+            });
+        })?;
+        let mut frames = frames.into_iter().flatten();
+        requests
+            .iter()
+            .map(|&(_, bogie)| {
+                let healthy = frames.next().unwrap_or_default();
+                let mut faulty: [Vec<Vec<Frame>>; 4] = Default::default();
+                for per_level in &mut faulty {
+                    per_level.extend(frames.by_ref().take(levels.len()));
+                }
+                Ok(Self {
+                    bogie,
+                    levels: levels.to_vec(),
+                    healthy,
+                    faulty,
+                })
+            })
+            .collect()
     }
 
     /// Signatures of the detector `make` builds (a fresh one per run),
