@@ -331,15 +331,21 @@ pub struct SignatureRuns {
 impl SignatureRuns {
     /// Simulates the runs (seeds `scenario.seed + 1`, `+ 2`, ...).
     pub fn simulate(scenario: &Scenario, bogie: Bogie, levels: &[f64]) -> Result<Self, SimError> {
-        let mut all = Self::simulate_many(&[(scenario.clone(), bogie)], levels)?;
-        Ok(all.remove(0))
+        match Self::simulate_many(&[(scenario.clone(), bogie)], levels) {
+            Ok(mut all) => Ok(all.remove(0)),
+            // one request: its error as it is
+            Err(SimError::InBatch { error, .. }) => Err(*error),
+            Err(e) => Err(e),
+        }
     }
 
     /// [`SignatureRuns::simulate`] for each scenario and bogie, the runs
     /// of all of them simulated together: the runs of one fault (or the
     /// healthy runs) on scenarios that share a vehicle and length, a
     /// family of speeds say, share one simulator ([`simulate_batch`]).
-    /// Each entry gets exactly what [`SignatureRuns::simulate`] gives it.
+    /// Each entry gets exactly what [`SignatureRuns::simulate`] gives it; a
+    /// request whose runs cannot be simulated is [`SimError::InBatch`] with
+    /// the request's index.
     pub fn simulate_many(
         requests: &[(Scenario, Bogie)],
         levels: &[f64],
@@ -369,6 +375,14 @@ impl SignatureRuns {
                 Bogie::Leading => lead,
                 Bogie::Trailing => trail,
             });
+        })
+        // named by the request, not by the run derived from it
+        .map_err(|e| match e {
+            SimError::InBatch { index, error } => SimError::InBatch {
+                index: index / per_request,
+                error,
+            },
+            e => e,
         })?;
         let mut frames = frames.into_iter().flatten();
         requests

@@ -158,3 +158,32 @@ fn signature_runs_of_several_scenarios_are_each_scenarios_own() {
         assert!(alone.healthy == runs.healthy && alone.faulty == runs.faulty);
     }
 }
+
+#[test]
+fn signature_runs_name_the_request_that_fails_and_one_request_its_error() {
+    let good = (base(50.0), Bogie::Leading);
+    let bad = (
+        Scenario {
+            sample_rate_hz: f64::NAN,
+            ..base(50.0)
+        },
+        Bogie::Trailing,
+    );
+    let err = SignatureRuns::simulate_many(&[good.clone(), bad.clone()], &[0.5])
+        .expect_err("a NaN sample rate");
+    assert!(
+        matches!(&err, SimError::InBatch { index: 1, error } if matches!(**error, SimError::NotPositive { field: "sample_rate_hz", .. })),
+        "{err:?}"
+    );
+    let alone = SignatureRuns::simulate(&bad.0, bad.1, &[0.5]).expect_err("a NaN sample rate");
+    assert!(
+        matches!(
+            alone,
+            SimError::NotPositive {
+                field: "sample_rate_hz",
+                ..
+            }
+        ),
+        "{alone:?}"
+    );
+}
