@@ -2,6 +2,8 @@
 //! (vehicle, damper law, faults, track, speed, sensor noise, seed) becomes
 //! the sensor-box frames of both bogies, and [`SignatureRuns`] simulate the
 //! healthy and faulty runs behind a set of fault signatures.
+//! [`simulate_batch`] and [`SignatureRuns::simulate_many`] simulate many at
+//! once, scenarios of one vehicle and fault schedule sharing a simulator.
 //!
 //! This crate sits between the models (`railfdi-vehicle`, `railfdi-track`)
 //! and the detectors (`railfdi-detect`), which never simulate: they are
