@@ -46,6 +46,15 @@ pub enum SimError {
         /// The largest run at that rate, s.
         max_s: f64,
     },
+    /// Sensor noise to add with a standard deviation that is negative or
+    /// not finite.
+    #[error("sensor noise on {channel}: standard deviation {value} must be finite and >= 0")]
+    NoiseSigma {
+        /// `bounce`, `pitch` or `roll`.
+        channel: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
     /// A recording the excitation cannot be identified from.
     #[error("identification: {reason}")]
     Identify {

@@ -122,7 +122,21 @@ pub struct IdentifiedExcitation {
     /// The recording's acceleration spectra against the model's, per
     /// Welch bin of the band: what `railfdi calibrate --svg` draws.
     pub acceleration: Vec<AccelerationBin>,
+    /// Band of the floor estimate, Hz ([`FLOOR_BAND`] of Nyquist).
+    pub floor_band_hz: (f64, f64),
+    /// Mean density of bounce, pitch and roll over the floor band, per Hz
+    /// (the recording's units squared): where the track's response has
+    /// died away, the sensors' own noise
+    /// ([`IdentifiedExcitation::sensor_noise`]).
+    pub floor_density: [f64; 3],
 }
+
+/// The band, as fractions of the Nyquist frequency, over which
+/// [`IdentifiedExcitation::floor_density`] is averaged: above the bogie's
+/// modes and the wavelengths a track generator or a measured profile
+/// resolves at the suite's speeds (at 1 kHz, 400-480 Hz), below the
+/// anti-alias roll-off of a real acquisition.
+pub const FLOOR_BAND: (f64, f64) = (0.8, 0.96);
 
 impl IdentifiedExcitation {
     /// A random track with the identified spectra, to simulate signatures
@@ -155,6 +169,48 @@ impl IdentifiedExcitation {
             params,
             ..crate::Scenario::thesis(speed_mps, railfdi_track::InputVariant::Consistent)?
         })
+    }
+
+    /// Standard deviation of white sensor noise on bounce, pitch and roll
+    /// (the recording's units): the recording's floor density above that
+    /// of `simulated`, healthy frames simulated on the identified track
+    /// (clean, at `sample_rate_hz`), as white noise of variance
+    /// `σ² = density · fs / 2`.
+    ///
+    /// Noise that is independent between the channels leaves the cross
+    /// products of the CCF in expectation but adds to every channel's
+    /// energy, so it pulls the CCF coefficients towards zero: clean
+    /// signatures then misjudge a noisy vehicle's severity (2.5 % of each
+    /// channel's peak read a 50 % fault as 43 %, FRA class 4, 50 m/s).
+    /// Signatures simulated with this noise added
+    /// ([`crate::SignatureRuns::add_sensor_noise`]) see what the vehicle's
+    /// sensors see.
+    ///
+    /// Errors: `simulated` shorter than one analysis segment or not finite.
+    pub fn sensor_noise(
+        &self,
+        simulated: &[Frame],
+        sample_rate_hz: f64,
+    ) -> Result<[f64; 3], SimError> {
+        let fs = crate::error::positive("sample_rate_hz", sample_rate_hz)?;
+        // the floor band's resolution does not need the identification's
+        // segments; a second of frames per segment is plenty
+        let segment = (fs.round() as usize).min(simulated.len());
+        let config = WelchConfig::new(fs, segment);
+        let mut sigma = [0.0; 3];
+        for (k, s) in sigma.iter_mut().enumerate() {
+            let x: Vec<f64> = simulated.iter().map(|f| f.bpr()[k]).collect();
+            let psd = welch(&x, &config).map_err(|e| bad(format!("simulated frames: {e}")))?;
+            let (model, _) = psd
+                .band_mean(self.floor_band_hz.0, self.floor_band_hz.1)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "no Welch bin of {segment} samples in the floor band"
+                    ))
+                })?;
+            *s = ((self.floor_density[k] - model).max(0.0) * fs / 2.0).sqrt();
+        }
+        Ok(sigma)
     }
 
     /// The identification as a calibration file stores it with the
@@ -302,6 +358,10 @@ pub struct ExcitationEstimator {
     frequency_hz: Vec<f64>,
     /// Per usable segment: its speed and its periodograms over the band.
     periodograms: Vec<(f64, [Vec<f64>; 3])>,
+    /// Welch bins of the floor band, and the sum over usable segments of
+    /// each channel's mean density over them.
+    floor_bins: Vec<usize>,
+    floor_sum: [f64; 3],
     /// The first frame that is not finite, and the first beyond the
     /// physical range (with its position).
     not_finite: Option<Frame>,
@@ -343,6 +403,8 @@ impl ExcitationEstimator {
             bins: Vec::new(),
             frequency_hz: Vec::new(),
             periodograms: Vec::new(),
+            floor_bins: Vec::new(),
+            floor_sum: [0.0; 3],
             not_finite: None,
             out_of_range: None,
             scratch: Vec::with_capacity(segment),
@@ -409,9 +471,17 @@ impl ExcitationEstimator {
                 self.bins = (0..psd.frequency_hz.len())
                     .filter(|&i| band.contains(&psd.frequency_hz[i]))
                     .collect();
+                let (lo, hi) = self.floor_band_hz();
+                self.floor_bins = (0..psd.frequency_hz.len())
+                    .filter(|&i| psd.frequency_hz[i] >= lo && psd.frequency_hz[i] < hi)
+                    .collect();
                 self.frequency_hz = psd.frequency_hz.clone();
             }
             *pk = self.bins.iter().map(|&i| psd.density[i]).collect();
+            if !self.floor_bins.is_empty() {
+                self.floor_sum[k] += self.floor_bins.iter().map(|&i| psd.density[i]).sum::<f64>()
+                    / self.floor_bins.len() as f64;
+            }
         }
         self.periodograms.push((v, p));
         Ok(())
@@ -422,11 +492,18 @@ impl ExcitationEstimator {
         self.frames
     }
 
+    /// [`FLOOR_BAND`] in Hz at this estimator's sample rate.
+    fn floor_band_hz(&self) -> (f64, f64) {
+        let nyquist = self.welch.sample_rate_hz / 2.0;
+        (FLOOR_BAND.0 * nyquist, FLOOR_BAND.1 * nyquist)
+    }
+
     /// The identified excitation: at least 8 segments of frames, every
     /// one finite and within the physical range, and at least 8 usable
     /// segments.
     pub fn finish(self) -> Result<IdentifiedExcitation, SimError> {
         let config = &self.config;
+        let floor_band_hz = self.floor_band_hz();
         if self.frames < 8 * self.segment {
             return Err(bad(format!(
                 "{} frames; need at least 8 segments of {} s",
@@ -570,7 +647,10 @@ impl ExcitationEstimator {
                 predicted,
             });
         }
+        let floor_density = self.floor_sum.map(|x| x / n_seg);
         Ok(IdentifiedExcitation {
+            floor_band_hz,
+            floor_density,
             speed_mps: self.speed_sum / self.frames as f64,
             speed_range_mps: (v_lo, v_hi),
             band_rad_per_m: band,

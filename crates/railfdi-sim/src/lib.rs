@@ -33,7 +33,7 @@ pub mod scenario;
 pub use error::SimError;
 pub use identify::{
     identify_excitation, signature_speeds_mps, AccelerationBin, BandEstimate, ExcitationEstimator,
-    IdentifiedExcitation, IdentifyConfig, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED,
+    IdentifiedExcitation, IdentifyConfig, FLOOR_BAND, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED,
     SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{

@@ -3,6 +3,9 @@
 //! bogies; fault signatures are calibrated from such runs.
 
 use railfdi_detect::{DetectError, Detector, Frame, IndicatorSeries, Signatures};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
 
 use railfdi_track::{
@@ -401,6 +404,36 @@ impl SignatureRuns {
                 })
             })
             .collect()
+    }
+
+    /// Adds white Gaussian sensor noise of standard deviation `sigma`
+    /// (bounce, pitch, roll, in the frames' units) to every run, each run
+    /// with its own stream of `seed` (ChaCha8), so signatures derived
+    /// afterwards see a vehicle with those sensors
+    /// ([`crate::IdentifiedExcitation::sensor_noise`] estimates it from a
+    /// recording). Errors: a `sigma` that is negative or not finite.
+    pub fn add_sensor_noise(&mut self, sigma: [f64; 3], seed: u64) -> Result<(), SimError> {
+        for (channel, value) in ["bounce", "pitch", "roll"].into_iter().zip(sigma) {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SimError::NoiseSigma { channel, value });
+            }
+        }
+        let runs = std::iter::once(&mut self.healthy).chain(
+            self.faulty
+                .iter_mut()
+                .flat_map(|per_level| per_level.iter_mut()),
+        );
+        for (stream, frames) in runs.enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream as u64);
+            for f in frames.iter_mut() {
+                let mut g = || -> f64 { StandardNormal.sample(&mut rng) };
+                f.bounce_mps2 += sigma[0] * g();
+                f.pitch_radps2 += sigma[1] * g();
+                f.roll_radps2 += sigma[2] * g();
+            }
+        }
+        Ok(())
     }
 
     /// Signatures of the detector `make` builds (a fresh one per run),

@@ -339,3 +339,170 @@ fn the_model_s_acceleration_spectra_from_the_identified_track_match_the_recordin
         }
     }
 }
+
+/// Frames with white Gaussian noise of `sigma` (bounce, pitch, roll) added.
+fn with_noise(
+    frames: &[railfdi_detect::Frame],
+    sigma: [f64; 3],
+    seed: u64,
+) -> Vec<railfdi_detect::Frame> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    frames
+        .iter()
+        .map(|f| {
+            let mut g = || -> f64 { StandardNormal.sample(&mut rng) };
+            railfdi_detect::Frame {
+                bounce_mps2: f.bounce_mps2 + sigma[0] * g(),
+                pitch_radps2: f.pitch_radps2 + sigma[1] * g(),
+                roll_radps2: f.roll_radps2 + sigma[2] * g(),
+                ..*f
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_sensor_noise_is_read_off_the_floor_above_the_track_s_response() {
+    // FRA class 4 at 20 and 80 m/s (the track's response reaches furthest
+    // up at the higher speed), linear and bilinear dampers (whose kinks
+    // reach up to the floor band: the simulation must share the law),
+    // noise of its own size on each channel
+    for (v, law) in [
+        (20.0, DamperLaw::Linear),
+        (80.0, DamperLaw::Linear),
+        (20.0, DamperLaw::bilinear_thesis()),
+    ] {
+        let scenario = Scenario {
+            damper_law: law,
+            profile: ProfileConfig::new("fra4".parse().expect("catalogue"), Generator::Spectral),
+            duration_s: 120.0,
+            seed: 8,
+            ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
+        };
+        let [clean, _] = scenario.simulate().expect("simulates");
+        let params = CheckedParams::default();
+        let identify = |frames: &[railfdi_detect::Frame]| {
+            identify_excitation(
+                frames,
+                1000.0,
+                &params,
+                Bogie::Leading,
+                &IdentifyConfig::default(),
+            )
+            .expect("identifies")
+        };
+        // what the signatures would be simulated on: the identified track
+        let id = identify(&clean);
+        let [simulated, _] = Scenario {
+            seed: 9,
+            damper_law: law,
+            ..id.signature_scenario(v, 1000.0, params.clone().into_inner())
+                .expect("valid")
+        }
+        .simulate()
+        .expect("simulates");
+        let none = id.sensor_noise(&simulated, 1000.0).expect("estimates");
+        let truth = [0.05, 0.02, 0.004];
+        let noisy = identify(&with_noise(&clean, truth, 1));
+        let got = noisy.sensor_noise(&simulated, 1000.0).expect("estimates");
+        println!("{v} m/s: none -> {none:?}, {truth:?} -> {got:.4?}");
+        for k in 0..3 {
+            // bilinear roll: the kinks' own content in the floor band
+            // (1.9e-7 per Hz of the 2.2e-7 recorded) leaves the noise a
+            // small difference
+            let tolerance = if k == 2 && v == 20.0 && law != DamperLaw::Linear {
+                0.4
+            } else {
+                0.03
+            };
+            assert!(
+                (got[k] / truth[k] - 1.0).abs() < tolerance,
+                "{v} m/s channel {k}: {got:?}"
+            );
+            assert!(none[k] < 0.02 * truth[k], "{v} m/s channel {k}: {none:?}");
+        }
+    }
+}
+
+#[test]
+fn signatures_with_the_identified_sensor_noise_read_a_noisy_vehicle_s_severity() {
+    use railfdi_detect::{DetectorConfig, DetectorKind, DetectorSpec};
+    use railfdi_sim::SignatureRuns;
+    use railfdi_vehicle::Corner;
+    let spec = DetectorSpec::with_default_prefilter(
+        DetectorKind::CcfCoefficient,
+        DetectorConfig::default(),
+    );
+    let make = || spec.build();
+    let base = Scenario {
+        damper_law: DamperLaw::Linear,
+        profile: ProfileConfig::new("fra4".parse().expect("catalogue"), Generator::Spectral),
+        duration_s: 65.0,
+        seed: 10,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    // the vehicle's sensors: 2.5 % of each channel's peak on a healthy
+    // stretch, a fixed standard deviation from then on
+    let [stretch, _] = Scenario {
+        duration_s: 120.0,
+        seed: 20,
+        ..base.clone()
+    }
+    .simulate()
+    .expect("simulates");
+    let peak = |k: usize| stretch.iter().fold(0.0f64, |m, f| m.max(f.bpr()[k].abs()));
+    let sigma = [0.025 * peak(0), 0.025 * peak(1), 0.025 * peak(2)];
+    let healthy = with_noise(&stretch, sigma, 21);
+    // signature runs on the nominal vehicle, clean and with the noise the
+    // healthy recording shows (on its own track, as a user's calibration)
+    let mut runs =
+        SignatureRuns::simulate(&base, Bogie::Leading, &[0.75, 0.5, 0.25, 0.0]).expect("simulates");
+    let clean = runs.signatures(&make).expect("signatures");
+    let id = identify_excitation(
+        &healthy,
+        1000.0,
+        &CheckedParams::default(),
+        Bogie::Leading,
+        &IdentifyConfig::default(),
+    )
+    .expect("identifies");
+    let estimated = id.sensor_noise(&runs.healthy, 1000.0).expect("estimates");
+    runs.add_sensor_noise(estimated, 7).expect("valid sigma");
+    let noisy = runs.signatures(&make).expect("signatures");
+    let (mut read_clean, mut read_noisy) = (0.0, 0.0);
+    for k in 0..3 {
+        let [faulty, _] = Scenario {
+            seed: 70 + k,
+            ..base.clone()
+        }
+        .with_fault(Bogie::Leading, Corner::FrontLeft, 0.5, 5.0)
+        .expect("valid")
+        .simulate()
+        .expect("simulates");
+        let series = make()
+            .expect("builds")
+            .run(&with_noise(&faulty, sigma, 40 + k));
+        for (sig, read) in [(&clean, &mut read_clean), (&noisy, &mut read_noisy)] {
+            let iso = sig
+                .isolate_after(&series, 5.0)
+                .expect("isolates")
+                .expect("rows")
+                .isolation;
+            assert_eq!(iso.corner, Corner::FrontLeft);
+            *read += iso.remaining / 3.0;
+        }
+    }
+    println!("sigma {sigma:?}, estimated {estimated:?}; 50 % read as {read_clean:.3} with clean signatures, {read_noisy:.3} with the noise");
+    for k in 0..3 {
+        assert!(
+            (estimated[k] / sigma[k] - 1.0).abs() < 0.05,
+            "{estimated:?} against {sigma:?}"
+        );
+    }
+    // measured: 0.423 clean, 0.492 with the estimated noise (seeds 30 and
+    // 50 for the faulty runs: 0.418/0.488, 0.425/0.495)
+    assert!(read_clean < 0.46, "{read_clean}");
+    assert!((read_noisy - 0.5).abs() < 0.03, "{read_noisy}");
+}
