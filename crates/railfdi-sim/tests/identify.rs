@@ -506,3 +506,31 @@ fn signatures_with_the_identified_sensor_noise_read_a_noisy_vehicle_s_severity()
     assert!(read_clean < 0.46, "{read_clean}");
     assert!((read_noisy - 0.5).abs() < 0.03, "{read_noisy}");
 }
+
+#[test]
+fn sensor_noise_of_a_bad_size_is_refused_by_channel() {
+    use railfdi_sim::{SignatureRuns, SimError};
+    let scenario = Scenario {
+        duration_s: 1.0,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    let mut runs = SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates");
+    let before = runs.healthy.clone();
+    for (sigma, channel) in [([-1.0, 0.0, 0.0], "bounce"), ([0.0, 0.0, f64::NAN], "roll")] {
+        match runs.add_sensor_noise(sigma, 1) {
+            Err(SimError::NoiseSigma { channel: c, .. }) => assert_eq!(c, channel),
+            other => panic!("{other:?}"),
+        }
+    }
+    // nothing was added by the refused calls; zero noise adds nothing
+    assert_eq!(runs.healthy, before);
+    runs.add_sensor_noise([0.0; 3], 1).expect("valid");
+    assert_eq!(runs.healthy, before);
+    runs.add_sensor_noise([0.1, 0.0, 0.0], 1).expect("valid");
+    assert_ne!(runs.healthy, before);
+    assert!(runs
+        .healthy
+        .iter()
+        .zip(&before)
+        .all(|(a, b)| a.pitch_radps2 == b.pitch_radps2));
+}
