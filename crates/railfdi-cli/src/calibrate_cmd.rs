@@ -22,8 +22,8 @@ use railfdi_detect::{
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
-    calibrate_signatures, signature_speeds_mps, ExcitationEstimator, IdentifiedExcitation,
-    IdentifyConfig, Scenario, SIGNATURE_SEED,
+    signature_speeds_mps, ExcitationEstimator, IdentifiedExcitation, IdentifyConfig, Scenario,
+    SignatureRuns, SIGNATURE_SEED,
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
 
@@ -254,7 +254,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the vehicle of {}", p.display())
                 });
             let params = vehicle.clone().into_inner();
-            let (base, track, excitation, family_bases) = if kind == "identified" {
+            let (base, track, mut excitation, family_bases, id) = if kind == "identified" {
                 let id = identify()?;
                 println!("identified excitation: {}", id.summary());
                 if let Some(path) = &args.svg {
@@ -281,6 +281,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the identified track ({})", id.summary()),
                     Some(id.stored()),
                     family_bases,
+                    Some(id),
                 )
             } else {
                 let variant = parse_input(kind)?;
@@ -294,16 +295,46 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     format!("the thesis track model, {kind} input"),
                     None,
                     Vec::new(),
+                    None,
                 )
             };
             let levels = [0.75, 0.5, 0.25, 0.0];
-            let signatures = calibrate_signatures(&make, &base, args.bogie, &levels)?;
+            let mut runs = SignatureRuns::simulate(&base, args.bogie, &levels)?;
+            // the recording's sensor noise, read off its floor against the
+            // healthy signature run on the identified track, goes into
+            // every signature run (a clean run's CCF coefficients lie
+            // further from zero than a noisy vehicle's)
+            let noise = match &id {
+                Some(id) => {
+                    let sigma = id.sensor_noise(&runs.healthy, sample_rate_hz)?;
+                    println!(
+                        "sensor noise identified: bounce {:.3e} m/s², pitch {:.3e} rad/s², roll {:.3e} rad/s² (white, from the recording's density over {:.0}-{:.0} Hz above the simulation's); added to the signature runs",
+                        sigma[0], sigma[1], sigma[2], id.floor_band_hz.0, id.floor_band_hz.1
+                    );
+                    if let Some(e) = excitation.as_mut() {
+                        e.sensor_noise = Some(sigma);
+                    }
+                    Some(sigma)
+                }
+                None => None,
+            };
+            let with_noise = |runs: &mut SignatureRuns, seed: u64| match noise {
+                Some(sigma) => runs.add_sensor_noise(sigma, seed),
+                None => Ok(()),
+            };
+            with_noise(&mut runs, SIGNATURE_SEED)?;
+            let signatures = runs.signatures(&make)?;
             let family = if family_bases.is_empty() {
                 None
             } else {
                 let (speeds, members): (Vec<f64>, Vec<_>) = family_bases
                     .iter()
-                    .map(|(v, b)| Ok((*v, calibrate_signatures(&make, b, args.bogie, &levels)?)))
+                    .enumerate()
+                    .map(|(k, (v, b))| {
+                        let mut runs = SignatureRuns::simulate(b, args.bogie, &levels)?;
+                        with_noise(&mut runs, SIGNATURE_SEED + 1 + k as u64)?;
+                        Ok((*v, runs.signatures(&make)?))
+                    })
                     .collect::<Result<Vec<_>, railfdi_sim::SimError>>()?
                     .into_iter()
                     .unzip();

@@ -644,6 +644,33 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     assert!((number("speed_mps") - 50.0).abs() < 1e-6);
     assert!((number("critical_rad_per_m") / 0.8245 - 1.0).abs() < 0.1);
     assert!((number("cross_level_ratio") / 0.01 - 1.0).abs() < 0.2);
+    // and the sensor noise the signature runs were given: the scenario's
+    // 2.5 % of each channel's peak (the recorded peak carries the noise
+    // too, a little above the clean one)
+    let sigma: Vec<f64> = excitation["sensor_noise"]
+        .as_array()
+        .expect("sensor noise stored")
+        .iter()
+        .map(|v| v.as_float().expect("a number"))
+        .collect();
+    let recorded = std::fs::read_to_string(&healthy).expect("written");
+    for (k, s) in sigma.iter().enumerate() {
+        let peak = recorded
+            .lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .nth(2 + k)
+                    .expect("a column")
+                    .parse::<f64>()
+                    .expect("a number")
+                    .abs()
+            })
+            .fold(0.0f64, f64::max);
+        let ratio = s / (0.025 * peak);
+        println!("sensor noise, channel {k}: {s:.4e}, {ratio:.3} of 2.5 % of the recorded peak");
+        assert!((0.85..=1.02).contains(&ratio), "channel {k}: {sigma:?}");
+    }
     let mut right = 0;
     for (bogie, flag) in [("leading", "1"), ("trailing", "2")] {
         let cal_b = if flag == "1" {

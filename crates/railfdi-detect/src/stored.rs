@@ -662,12 +662,21 @@ pub struct StoredExcitation {
     pub fit_rms_db: f64,
     /// Cross-level density as a fraction of the vertical one.
     pub cross_level_ratio: f64,
+    /// Standard deviation of the white sensor noise identified on bounce
+    /// (m/s²), pitch and roll (rad/s²) and added to the signature runs;
+    /// absent in calibrations made before it was identified.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub sensor_noise: Option<[f64; 3]>,
 }
 
 impl StoredExcitation {
     /// Checks every value: speeds, band, roughness and critical wavenumber
     /// finite and positive, lowest <= mean <= highest speed (to rounding),
-    /// band edges in order, the deviation and ratio finite and >= 0.
+    /// band edges in order, the deviation, ratio and sensor noise finite
+    /// and >= 0.
     pub fn check(self) -> Result<Self, DetectError> {
         // finite and above (`strict`) or at least 0
         let at_least_zero = |name: &str, v: f64, strict: bool| {
@@ -707,6 +716,11 @@ impl StoredExcitation {
         positive("critical_rad_per_m", self.critical_rad_per_m)?;
         non_negative("fit_rms_db", self.fit_rms_db)?;
         non_negative("cross_level_ratio", self.cross_level_ratio)?;
+        if let Some(sigma) = self.sensor_noise {
+            for (k, v) in sigma.into_iter().enumerate() {
+                non_negative(&format!("sensor_noise[{k}]"), v)?;
+            }
+        }
         Ok(self)
     }
 }

@@ -107,6 +107,7 @@ fn valid() -> DetectorCalibration {
                 critical_rad_per_m: 0.8,
                 fit_rms_db: 0.2,
                 cross_level_ratio: 0.01,
+                sensor_noise: Some([0.2, 0.1, 0.02]),
             }),
         }),
     )

@@ -186,31 +186,14 @@ impl IdentifiedExcitation {
     /// ([`crate::SignatureRuns::add_sensor_noise`]) see what the vehicle's
     /// sensors see.
     ///
-    /// Errors: `simulated` shorter than one analysis segment or not finite.
+    /// Errors: `simulated` shorter than a second or not finite.
     pub fn sensor_noise(
         &self,
         simulated: &[Frame],
         sample_rate_hz: f64,
     ) -> Result<[f64; 3], SimError> {
-        let fs = crate::error::positive("sample_rate_hz", sample_rate_hz)?;
-        // the floor band's resolution does not need the identification's
-        // segments; a second of frames per segment is plenty
-        let segment = (fs.round() as usize).min(simulated.len());
-        let config = WelchConfig::new(fs, segment);
-        let mut sigma = [0.0; 3];
-        for (k, s) in sigma.iter_mut().enumerate() {
-            let x: Vec<f64> = simulated.iter().map(|f| f.bpr()[k]).collect();
-            let psd = welch(&x, &config).map_err(|e| bad(format!("simulated frames: {e}")))?;
-            let (model, _) = psd
-                .band_mean(self.floor_band_hz.0, self.floor_band_hz.1)
-                .ok_or_else(|| {
-                    bad(format!(
-                        "no Welch bin of {segment} samples in the floor band"
-                    ))
-                })?;
-            *s = ((self.floor_density[k] - model).max(0.0) * fs / 2.0).sqrt();
-        }
-        Ok(sigma)
+        let model = floor_density(simulated, sample_rate_hz)?;
+        Ok(noise_above_floor(self.floor_density, model, sample_rate_hz))
     }
 
     /// The identification as a calibration file stores it with the
@@ -227,6 +210,7 @@ impl IdentifiedExcitation {
             critical_rad_per_m: c,
             fit_rms_db: self.fit_rms_db,
             cross_level_ratio: self.cross_level_ratio,
+            sensor_noise: None,
         }
     }
 
@@ -257,6 +241,43 @@ impl IdentifiedExcitation {
             self.band_rad_per_m.0, self.band_rad_per_m.1, self.fit_rms_db, self.cross_level_ratio
         )
     }
+}
+
+/// Mean density of bounce, pitch and roll over [`FLOOR_BAND`] of the
+/// Nyquist frequency (Welch, one-second half-overlapping segments), per Hz
+/// in the frames' units squared. Errors: fewer frames than a second, or a
+/// frame that is not finite.
+pub fn floor_density(frames: &[Frame], sample_rate_hz: f64) -> Result<[f64; 3], SimError> {
+    let fs = crate::error::positive("sample_rate_hz", sample_rate_hz)?;
+    let segment = fs.round() as usize;
+    if frames.len() < segment || segment < 4 {
+        return Err(bad(format!(
+            "{} frames; the floor density needs at least a second ({segment})",
+            frames.len()
+        )));
+    }
+    let config = WelchConfig::new(fs, segment);
+    let (lo, hi) = (FLOOR_BAND.0 * fs / 2.0, FLOOR_BAND.1 * fs / 2.0);
+    let mut density = [0.0; 3];
+    let mut x = Vec::with_capacity(frames.len());
+    for (k, d) in density.iter_mut().enumerate() {
+        x.clear();
+        x.extend(frames.iter().map(|f| f.bpr()[k]));
+        let psd = welch(&x, &config).map_err(|e| bad(format!("floor density: {e}")))?;
+        *d = psd
+            .band_mean(lo, hi)
+            .ok_or_else(|| bad(format!("no Welch bin of {segment} samples in {lo}-{hi} Hz")))?
+            .0;
+    }
+    Ok(density)
+}
+
+/// Standard deviation of white noise on each channel from a recording's
+/// floor density above a clean simulation's (both per Hz, as
+/// [`floor_density`] gives them): `σ² = (recorded − simulated) · fs / 2`,
+/// 0 where the simulation reaches as high.
+pub fn noise_above_floor(recorded: [f64; 3], simulated: [f64; 3], sample_rate_hz: f64) -> [f64; 3] {
+    std::array::from_fn(|k| ((recorded[k] - simulated[k]).max(0.0) * sample_rate_hz / 2.0).sqrt())
 }
 
 fn bad(reason: String) -> SimError {
