@@ -308,7 +308,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 Some(id) => {
                     let sigma = id.sensor_noise(&runs.healthy, sample_rate_hz)?;
                     println!(
-                        "sensor noise identified: bounce {:.3e} m/s², pitch {:.3e} rad/s², roll {:.3e} rad/s² (white, from the recording's density over {:.0}-{:.0} Hz above the simulation's); added to the signature runs",
+                        "sensor noise identified: bounce {:.3e} m/s², pitch {:.3e} rad/s², roll {:.3e} rad/s² (white, from the recording's density over {:.0}-{:.0} Hz above the simulation's; 0 where it does not stand clear of it); added to the signature runs",
                         sigma[0], sigma[1], sigma[2], id.floor_band_hz.0, id.floor_band_hz.1
                     );
                     if let Some(e) = excitation.as_mut() {

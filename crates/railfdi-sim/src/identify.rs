@@ -274,11 +274,25 @@ pub fn floor_density(frames: &[Frame], sample_rate_hz: f64) -> Result<[f64; 3], 
 
 /// Standard deviation of white noise on each channel from a recording's
 /// floor density above a clean simulation's (both per Hz, as
-/// [`floor_density`] gives them): `σ² = (recorded − simulated) · fs / 2`,
-/// 0 where the simulation reaches as high.
+/// [`floor_density`] gives them): `σ² = (recorded − simulated) · fs / 2`
+/// where the recording's floor is at least [`FLOOR_RESOLVED`] times the
+/// simulation's; 0 (not resolved) where it is not, because there the
+/// vehicle's own response fills the band (a low sample rate, bilinear
+/// dampers' kinks) and a few per cent of identification error in it would
+/// pass for noise.
 pub fn noise_above_floor(recorded: [f64; 3], simulated: [f64; 3], sample_rate_hz: f64) -> [f64; 3] {
-    std::array::from_fn(|k| ((recorded[k] - simulated[k]).max(0.0) * sample_rate_hz / 2.0).sqrt())
+    std::array::from_fn(|k| {
+        if recorded[k] >= FLOOR_RESOLVED * simulated[k] {
+            ((recorded[k] - simulated[k]) * sample_rate_hz / 2.0).sqrt()
+        } else {
+            0.0
+        }
+    })
 }
+
+/// How far a recording's floor density must exceed a clean simulation's
+/// for [`noise_above_floor`] to read noise off the difference.
+pub const FLOOR_RESOLVED: f64 = 2.0;
 
 fn bad(reason: String) -> SimError {
     SimError::Identify { reason }

@@ -34,7 +34,7 @@ pub use error::SimError;
 pub use identify::{
     floor_density, identify_excitation, noise_above_floor, signature_speeds_mps, AccelerationBin,
     BandEstimate, ExcitationEstimator, IdentifiedExcitation, IdentifyConfig, FLOOR_BAND,
-    SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
+    FLOOR_RESOLVED, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
     calibrate_signatures, simulate_batch, Scenario, SignatureRuns, MAX_RUN_SAMPLES,

@@ -410,17 +410,16 @@ fn the_sensor_noise_is_read_off_the_floor_above_the_track_s_response() {
         println!("{v} m/s: none -> {none:?}, {truth:?} -> {got:.4?}");
         for k in 0..3 {
             // bilinear roll: the kinks' own content in the floor band
-            // (1.9e-7 per Hz of the 2.2e-7 recorded) leaves the noise a
-            // small difference
-            let tolerance = if k == 2 && v == 20.0 && law != DamperLaw::Linear {
-                0.4
+            // (1.9e-7 per Hz of the 2.2e-7 recorded) is more than half the
+            // recording's floor, so the noise is not resolved
+            if k == 2 && law != DamperLaw::Linear {
+                assert_eq!(got[k], 0.0, "{v} m/s channel {k}: {got:?}");
             } else {
-                0.03
-            };
-            assert!(
-                (got[k] / truth[k] - 1.0).abs() < tolerance,
-                "{v} m/s channel {k}: {got:?}"
-            );
+                assert!(
+                    (got[k] / truth[k] - 1.0).abs() < 0.03,
+                    "{v} m/s channel {k}: {got:?}"
+                );
+            }
             assert!(none[k] < 0.02 * truth[k], "{v} m/s channel {k}: {none:?}");
         }
     }
@@ -533,4 +532,16 @@ fn sensor_noise_of_a_bad_size_is_refused_by_channel() {
         .iter()
         .zip(&before)
         .all(|(a, b)| a.pitch_radps2 == b.pitch_radps2));
+}
+
+#[test]
+fn noise_is_read_off_a_floor_only_where_it_stands_clear_of_the_simulation_s() {
+    use railfdi_sim::{noise_above_floor, FLOOR_RESOLVED};
+    // σ² = excess · fs / 2: 2e-6 per Hz at 1 kHz is σ² = 1e-3
+    let sigma = noise_above_floor([2.0e-6 + 1e-12, 4e-6, 1e-6], [1e-12, 2.5e-6, 0.0], 1000.0);
+    assert!((sigma[0] - 1e-3f64.sqrt()).abs() < 1e-12, "{sigma:?}");
+    // under FLOOR_RESOLVED times the simulation's: not resolved
+    const { assert!(4e-6 < FLOOR_RESOLVED * 2.5e-6) };
+    assert_eq!(sigma[1], 0.0);
+    assert!((sigma[2] - 0.5e-3f64.sqrt()).abs() < 1e-12, "{sigma:?}");
 }
