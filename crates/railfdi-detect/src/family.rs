@@ -161,27 +161,6 @@ impl SignatureFamily {
         )
     }
 
-    /// [`Signatures::blend`] member by member with a family at the same
-    /// speeds.
-    pub fn blend(&self, other: &SignatureFamily, t: f64) -> Result<SignatureFamily, DetectError> {
-        if other.speeds_mps != self.speeds_mps {
-            return Err(field(
-                "signature family",
-                "blended with a family at other speeds",
-            ));
-        }
-        let members = self
-            .members
-            .iter()
-            .zip(&other.members)
-            .map(|(a, b)| a.blend(b, t))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
-            speeds_mps: self.speeds_mps.clone(),
-            members,
-        })
-    }
-
     /// The signatures at one speed.
     pub fn at(&self, speed_mps: f64) -> Signatures {
         let mut w = vec![0.0; self.members.len()];

@@ -197,43 +197,6 @@ impl Signatures {
         }
     }
 
-    /// `(1 − t)·self + t·other` in every value (healthy mean, noise scale,
-    /// each point): signatures between two conditions, noise levels say,
-    /// for `t` in [0, 1]. Errors: other indicators or levels, or `t`
-    /// outside [0, 1].
-    pub fn blend(&self, other: &Signatures, t: f64) -> Result<Signatures, DetectError> {
-        if other.names != self.names || other.levels != self.levels {
-            return Err(field(
-                "signatures",
-                "blended with signatures of other indicators or levels",
-            ));
-        }
-        if !(0.0..=1.0).contains(&t) {
-            return Err(field(
-                "signatures blend",
-                format!("weight {t} must lie within [0, 1]"),
-            ));
-        }
-        let mix = |a: &[f64], b: &[f64]| -> Vec<f64> {
-            a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect()
-        };
-        let points = std::array::from_fn(|c| {
-            self.points[c]
-                .iter()
-                .zip(&other.points[c])
-                .map(|(a, b)| mix(a, b))
-                .collect()
-        });
-        // a convex mix of checked signatures passes their checks
-        Ok(Self::from_checked_parts(
-            self.names.clone(),
-            mix(&self.healthy, &other.healthy),
-            mix(&self.scale, &other.scale),
-            self.levels.clone(),
-            points,
-        ))
-    }
-
     /// Indicator names.
     pub fn names(&self) -> &[String] {
         &self.names
@@ -438,40 +401,6 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{:?}", iso.distances);
         }
         assert!((iso.runner_up_distance - 0.5).abs() < 1e-12);
-    }
-
-    #[test]
-    fn a_blend_is_linear_in_every_value_and_refuses_a_foreign_set() {
-        let a = signatures();
-        let shifted = |d: f64| {
-            Signatures::new(
-                a.names.clone(),
-                a.healthy.iter().map(|x| x + d).collect(),
-                a.scale.iter().map(|x| x * (1.0 + d)).collect(),
-                a.levels.clone(),
-                std::array::from_fn(|c| {
-                    a.points[c]
-                        .iter()
-                        .map(|p| p.iter().map(|x| x + d).collect())
-                        .collect()
-                }),
-            )
-            .expect("valid")
-        };
-        let b = shifted(1.0);
-        assert_eq!(a.blend(&b, 0.0).expect("blends"), a);
-        assert_eq!(a.blend(&b, 1.0).expect("blends"), b);
-        assert_eq!(a.blend(&b, 0.25).expect("blends"), shifted(0.25));
-        assert!(a.blend(&b, 1.5).is_err());
-        let other = Signatures::new(
-            a.names.clone(),
-            a.healthy.clone(),
-            a.scale.clone(),
-            vec![0.5],
-            std::array::from_fn(|_| vec![vec![0.0, 0.0]]),
-        )
-        .expect("valid");
-        assert!(a.blend(&other, 0.5).is_err());
     }
 
     #[test]

@@ -181,7 +181,7 @@ impl IdentifiedExcitation {
     /// products of the CCF in expectation but adds to every channel's
     /// energy, so it pulls the CCF coefficients towards zero: clean
     /// signatures then misjudge a noisy vehicle's severity (2.5 % of each
-    /// channel's peak read a 50 % fault as 43 %, FRA class 4, 50 m/s).
+    /// channel's peak read a 50 % fault as 42 %, FRA class 4, 50 m/s).
     /// Signatures simulated with this noise added
     /// ([`crate::SignatureRuns::add_sensor_noise`]) see what the vehicle's
     /// sensors see.
@@ -257,7 +257,7 @@ pub fn floor_density(frames: &[Frame], sample_rate_hz: f64) -> Result<[f64; 3], 
         )));
     }
     let config = WelchConfig::new(fs, segment);
-    let (lo, hi) = (FLOOR_BAND.0 * fs / 2.0, FLOOR_BAND.1 * fs / 2.0);
+    let (lo, hi) = floor_band_hz(fs);
     let mut density = [0.0; 3];
     let mut x = Vec::with_capacity(frames.len());
     for (k, d) in density.iter_mut().enumerate() {
@@ -270,6 +270,12 @@ pub fn floor_density(frames: &[Frame], sample_rate_hz: f64) -> Result<[f64; 3], 
             .0;
     }
     Ok(density)
+}
+
+/// [`FLOOR_BAND`] in Hz at `sample_rate_hz`.
+fn floor_band_hz(sample_rate_hz: f64) -> (f64, f64) {
+    let nyquist = sample_rate_hz / 2.0;
+    (FLOOR_BAND.0 * nyquist, FLOOR_BAND.1 * nyquist)
 }
 
 /// Standard deviation of white noise on each channel from a recording's
@@ -506,7 +512,7 @@ impl ExcitationEstimator {
                 self.bins = (0..psd.frequency_hz.len())
                     .filter(|&i| band.contains(&psd.frequency_hz[i]))
                     .collect();
-                let (lo, hi) = self.floor_band_hz();
+                let (lo, hi) = floor_band_hz(self.welch.sample_rate_hz);
                 self.floor_bins = (0..psd.frequency_hz.len())
                     .filter(|&i| psd.frequency_hz[i] >= lo && psd.frequency_hz[i] < hi)
                     .collect();
@@ -527,18 +533,12 @@ impl ExcitationEstimator {
         self.frames
     }
 
-    /// [`FLOOR_BAND`] in Hz at this estimator's sample rate.
-    fn floor_band_hz(&self) -> (f64, f64) {
-        let nyquist = self.welch.sample_rate_hz / 2.0;
-        (FLOOR_BAND.0 * nyquist, FLOOR_BAND.1 * nyquist)
-    }
-
     /// The identified excitation: at least 8 segments of frames, every
     /// one finite and within the physical range, and at least 8 usable
     /// segments.
     pub fn finish(self) -> Result<IdentifiedExcitation, SimError> {
         let config = &self.config;
-        let floor_band_hz = self.floor_band_hz();
+        let floor_band_hz = floor_band_hz(self.welch.sample_rate_hz);
         if self.frames < 8 * self.segment {
             return Err(bad(format!(
                 "{} frames; need at least 8 segments of {} s",
