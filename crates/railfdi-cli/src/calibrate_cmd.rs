@@ -18,12 +18,12 @@ use railfdi_detect::sequential::{
 use railfdi_detect::timeline::Gap;
 use railfdi_detect::{
     CalibratedSignatures, DetectError, DetectorCalibration, DetectorConfig, DetectorKind,
-    DetectorSpec, Rule, SignatureFamily,
+    DetectorSpec, Rule, SignatureFamily, DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
     signature_speeds_mps, ExcitationEstimator, IdentifiedExcitation, IdentifyConfig, Scenario,
-    SignatureRuns, SIGNATURE_SEED,
+    SignatureRuns, SpreadRuns, SIGNATURE_SEED, SPREAD_RUN_S, SPREAD_VEHICLES,
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
 
@@ -77,6 +77,13 @@ pub(crate) struct Args {
     /// simulated on; the thesis vehicle without it.
     #[arg(long)]
     vehicle: Option<PathBuf>,
+    /// Manufacturing tolerance of the vehicle's primary springs and
+    /// dampers, ± fraction: the signatures are adapted to this vehicle,
+    /// its healthy offset from the simulated healthy point carried into
+    /// every fault point by a map fitted on vehicles spread within it (0:
+    /// the nominal vehicle's signatures).
+    #[arg(long, default_value_t = 0.05)]
+    tolerance: f64,
     /// Also write an SVG of the identified excitation: the recording's
     /// bounce, pitch and roll spectra against the model's prediction from
     /// the identified track (each 4 s segment at its own speed).
@@ -106,6 +113,13 @@ impl std::str::FromStr for Decision {
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    if !(args.tolerance.is_finite() && (0.0..0.5).contains(&args.tolerance)) {
+        return Err(format!(
+            "--tolerance {}: must be a fraction in [0, 0.5) (0.05 for ±5 %)",
+            args.tolerance
+        )
+        .into());
+    }
     let vehicle = match &args.vehicle {
         Some(path) => crate::vehicle_file::load(path)?,
         None => CheckedParams::default(),
@@ -139,6 +153,8 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut rejected = 0usize;
     let mut first_rejected: Option<DetectError> = None;
     let mut speed_sum = 0.0;
+    // speeds of the indicator rows, for the signatures they call for
+    let mut row_speeds = SpeedCounts::default();
     let frames = recording::each_frame(samples, |i, f, gap| {
         if let Some(g) = gap {
             after_gaps.push(i);
@@ -149,6 +165,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         match detector.push(f) {
             Ok(Some(v)) => {
                 baseline.push(v);
+                row_speeds.push(f.speed_mps);
                 if sequential_rule {
                     blocks.push(i, f.speed_mps, v);
                 }
@@ -340,6 +357,43 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     .unzip();
                 Some(SignatureFamily::new(speeds, members)?)
             };
+            // this vehicle's own signatures: its healthy offset carried
+            // into every point over vehicles spread within the tolerance
+            let (signatures, family) = if args.tolerance > 0.0 {
+                let map = SpreadRuns::simulate(
+                    &Scenario {
+                        duration_s: SPREAD_RUN_S,
+                        ..base.clone()
+                    },
+                    args.bogie,
+                    &levels,
+                    args.tolerance,
+                    SPREAD_VEHICLES,
+                    SIGNATURE_SEED + 100,
+                )
+                .map_err(|e| format!("--tolerance {}: {e}", args.tolerance))?
+                .map(&make, DEFAULT_SPREAD_RIDGE)?;
+                let nominal = match &family {
+                    Some(f) => f.weighted(&row_speeds.weights(f))?,
+                    None => signatures.clone(),
+                };
+                let shift = map.shift(&nominal, &cal.baseline.mean)?;
+                let offset = shift
+                    .healthy
+                    .iter()
+                    .zip(nominal.scale())
+                    .map(|(d, s)| (d / s).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                println!(
+                    "signatures adapted to this vehicle: its healthy point lies {offset:.2} noise units from the simulated one, carried into every fault point by a map fitted on {SPREAD_VEHICLES} vehicles whose primary springs and dampers spread within ±{:.1} %",
+                    100.0 * args.tolerance
+                );
+                let family = family.map(|f| f.shifted(&shift)).transpose()?;
+                (shift.apply(&signatures)?, family)
+            } else {
+                (signatures, family)
+            };
             let at = match &family {
                 Some(f) => format!(
                     "at {} m/s (isolation interpolates at each row's speed; the GLR uses {speed:.1} m/s)",
@@ -351,7 +405,15 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 ),
                 None => format!("at {speed:.1} m/s"),
             };
-            let source = format!("simulated on {on} {at} on {track}, 75/50/25/0 %");
+            let adapted = if args.tolerance > 0.0 {
+                format!(
+                    ", adapted to this vehicle's healthy running within ±{:.1} %",
+                    100.0 * args.tolerance
+                )
+            } else {
+                String::new()
+            };
+            let source = format!("simulated on {on} {at} on {track}, 75/50/25/0 %{adapted}");
             println!("fault signatures {source}");
             Some(CalibratedSignatures {
                 signatures,
@@ -398,6 +460,38 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(&args.out, text).map_err(|e| format!("{}: {e}", args.out.display()))?;
     println!("calibration written to {}", args.out.display());
     Ok(())
+}
+
+/// How many indicator rows ran at each speed, in bins of
+/// [`SpeedCounts::BIN_MPS`].
+#[derive(Debug, Default)]
+struct SpeedCounts {
+    counts: Vec<u64>,
+}
+
+impl SpeedCounts {
+    const BIN_MPS: f64 = 0.1;
+
+    fn push(&mut self, speed_mps: f64) {
+        // the detectors emit rows only at finite speeds above their minimum
+        let bin = (speed_mps / Self::BIN_MPS).round().max(0.0) as usize;
+        if bin >= self.counts.len() {
+            self.counts.resize(bin + 1, 0);
+        }
+        self.counts[bin] += 1;
+    }
+
+    /// The interpolation weights of `family`'s members summed over the
+    /// rows (at their bins' speeds).
+    fn weights(&self, family: &SignatureFamily) -> Vec<f64> {
+        let mut w = vec![0.0; family.members().len()];
+        for (bin, n) in self.counts.iter().enumerate() {
+            if *n > 0 {
+                family.add_weights(bin as f64 * Self::BIN_MPS, *n as f64, &mut w);
+            }
+        }
+        w
+    }
 }
 
 /// An identification error with the way out named.

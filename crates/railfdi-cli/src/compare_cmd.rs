@@ -93,6 +93,13 @@ pub(crate) struct Args {
     /// holds it.
     #[arg(long)]
     bootstrap_speed_held: bool,
+    /// Spread vehicles each condition fits its spread map on (their primary
+    /// springs and dampers within the suite's ±5 %): a vehicle's blind
+    /// signatures get its own healthy offset carried into every fault
+    /// point, as `calibrate --tolerance` gives them. 0: the nominal
+    /// vehicle's signatures.
+    #[arg(long, default_value_t = railfdi_sim::SPREAD_VEHICLES)]
+    spread_vehicles: usize,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -146,6 +153,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         tradeoff: args.tradeoff,
         bootstrap_run_blocks: args.bootstrap_run_blocks,
         bootstrap_speed_held: args.bootstrap_speed_held,
+        spread_vehicles: args.spread_vehicles,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

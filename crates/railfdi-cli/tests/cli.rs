@@ -495,6 +495,88 @@ fn a_user_vehicle_file_calibrates_that_vehicle() {
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 
+/// A vehicle whose primary springs and dampers are a few per cent off
+/// nominal, within a ±5 % tolerance (the user knows the tolerance, not the
+/// factors): with the nominal vehicle's signatures (`--tolerance 0`) its
+/// rear right fault at 50 % reads far too healthy; adapted to its own
+/// healthy running (the default), it reads within 0.15.
+#[test]
+fn a_vehicle_s_own_spread_is_carried_into_its_signatures() {
+    let d = dir("spread");
+    let vehicle = d.join("vehicle.toml");
+    std::fs::write(
+        &vehicle,
+        "primary_stiffness_factors = [0.96, 1.03, 1.0, 1.03, 1.0, 1.0, 1.0, 1.0]\n\
+         primary_damping_factors = [0.97, 0.98, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n",
+    )
+    .expect("written");
+    let common =
+        "[speed]\nconstant_mps = 50.0\n[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let (ht, ft) = (d.join("healthy.toml"), d.join("fault.toml"));
+    std::fs::write(&ht, format!("duration_s = 300.0\nseed = 61\n{common}")).expect("written");
+    std::fs::write(
+        &ft,
+        format!("duration_s = 60.0\nseed = 62\n{common}[[faults]]\nbogie = \"leading\"\ncorner = \"RR\"\nremaining = 0.5\nonset_s = 10.0\n"),
+    )
+    .expect("written");
+    let (healthy, run) = (d.join("healthy.csv"), d.join("run.csv"));
+    for (config, out) in [(&ht, &healthy), (&ft, &run)] {
+        let o = railfdi(&[
+            "simulate",
+            "--config",
+            p(config),
+            "--out",
+            p(out),
+            "--vehicle",
+            p(&vehicle),
+        ]);
+        assert!(o.status.success(), "{:?}", text(&o));
+    }
+    let mut read = Vec::new();
+    for tolerance in ["0", "0.05"] {
+        let cal = d.join(format!("cal_{tolerance}.toml"));
+        let o = railfdi(&[
+            "calibrate",
+            "--input",
+            p(&healthy),
+            "--out",
+            p(&cal),
+            "--tolerance",
+            tolerance,
+        ]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{err}");
+        assert_eq!(
+            out.contains("signatures adapted to this vehicle"),
+            tolerance != "0"
+        );
+        let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+        let (out, err) = text(&o);
+        assert!(o.status.success(), "{err}");
+        let found = isolated(&out).expect("an isolation");
+        println!("--tolerance {tolerance}: RR 50 % isolated as {found:?}");
+        read.push(found);
+    }
+    assert!(
+        read[0].0 != "RR" || (read[0].1 - 50.0).abs() > 15.0,
+        "{read:?}"
+    );
+    assert_eq!(read[1].0, "RR");
+    assert!((read[1].1 - 50.0).abs() <= 15.0, "{read:?}");
+    // a tolerance that is no fraction is refused by name
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&healthy),
+        "--out",
+        p(&d.join("x.toml")),
+        "--tolerance",
+        "5",
+    ]);
+    refused(&o, 1, "--tolerance 5");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
 /// Writes a "measured" profile: both rails of a random thesis-spectrum
 /// track up to 80 Hz at 50 m/s (as the thesis's own track), 0.1 m spacing.
 fn write_measured_profile(path: &Path, length_m: f64) {

@@ -33,6 +33,7 @@
 use crate::detector::IndicatorSeries;
 use crate::error::{field, DetectError};
 use crate::isolate::{Isolation, IsolationAfter, Signatures};
+use crate::spread::SpreadShift;
 
 /// Signatures at several speeds, checked to agree in indicators and levels.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,6 +167,66 @@ impl SignatureFamily {
         let mut w = vec![0.0; self.members.len()];
         self.add_weights(speed_mps, 1.0, &mut w);
         self.mixed(&w)
+    }
+
+    /// The signatures the rows of `series` from `from_s` to `to_s` call
+    /// for: the members mixed with their interpolation weights averaged
+    /// over those rows (what a mean of those rows is to be compared
+    /// with). `None` when no row lies there.
+    pub fn over_rows(
+        &self,
+        series: &IndicatorSeries,
+        from_s: f64,
+        to_s: f64,
+    ) -> Option<Signatures> {
+        let mut weights = vec![0.0; self.members.len()];
+        let mut rows = 0usize;
+        for r in 0..series.len() {
+            let t = series.time_s(r);
+            if t >= from_s && t < to_s {
+                self.add_weights(series.speed_mps[r], 1.0, &mut weights);
+                rows += 1;
+            }
+        }
+        if rows == 0 {
+            return None;
+        }
+        weights.iter_mut().for_each(|w| *w /= rows as f64);
+        Some(self.mixed(&weights))
+    }
+
+    /// The members mixed with `weights` (one per member, each >= 0, with
+    /// a positive sum; normalised here), as rows whose interpolation
+    /// weights summed to them call for ([`SignatureFamily::add_weights`]).
+    pub fn weighted(&self, weights: &[f64]) -> Result<Signatures, DetectError> {
+        let total: f64 = weights.iter().sum();
+        if weights.len() != self.members.len()
+            || weights.iter().any(|w| !(*w >= 0.0 && w.is_finite()))
+            || total <= 0.0
+        {
+            return Err(field(
+                "signature family weights",
+                format!(
+                    "{weights:?}; need {} finite weights >= 0 with a positive sum",
+                    self.members.len()
+                ),
+            ));
+        }
+        let w: Vec<f64> = weights.iter().map(|x| x / total).collect();
+        Ok(self.mixed(&w))
+    }
+
+    /// Every member shifted by `shift` ([`SpreadShift::apply`]): a
+    /// vehicle's own family. Errors: a shift of another size.
+    pub fn shifted(&self, shift: &SpreadShift) -> Result<Self, DetectError> {
+        Ok(Self {
+            speeds_mps: self.speeds_mps.clone(),
+            members: self
+                .members
+                .iter()
+                .map(|m| shift.apply(m))
+                .collect::<Result<_, _>>()?,
+        })
     }
 
     /// [`Signatures::isolate_after`] against the signatures the rows'

@@ -701,7 +701,12 @@ fn condition_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
 
 /// 50 % faults with blind signatures, by speed and track.
 fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
-    let mut md = String::from("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum. Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
+    let own = match (result.config.calibration, result.config.spread_vehicles) {
+        (CalibrationMode::Vehicle { .. }, 0) => " Each vehicle's signature runs get the sensor noise read off its own healthy running.",
+        (CalibrationMode::Vehicle { .. }, _) => " Each vehicle's signature runs get the sensor noise read off its own healthy running, and its healthy offset is carried into every fault point by the condition's spread map (fitted on simulated vehicles within the suite's tolerance).",
+        (CalibrationMode::Fleet, _) => " One set serves every vehicle (no vehicle's own running).",
+    };
+    let mut md = format!("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum.{own} Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
     md.push_str(&half_fault_tables(result, scores, &|f| {
         let right = f.iter().filter(|o| blind_right(o)).count();
         let whole = f.iter().filter(|o| blind_end_to_end(o)).count();

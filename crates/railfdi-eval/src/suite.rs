@@ -10,7 +10,10 @@
 //! simulated on the nominal vehicle for both bogies at 75/50/25/0 %. By
 //! default ([`CalibrationMode::Vehicle`]) each vehicle then learns its own
 //! healthy mean from a minute of its own running, as after installation,
-//! and keeps the nominal vehicle's noise scale and threshold; with
+//! and keeps the nominal vehicle's noise scale and threshold; its blind
+//! signatures (on the track identified from a healthy recording) get the
+//! sensor noise read off that running's floor, as `railfdi calibrate`
+//! gives them the recording's. With
 //! [`CalibrationMode::Fleet`] one fleet calibration serves every vehicle. Each run then
 //! draws a condition, a fault (any damper of either bogie at one of the
 //! levels, onset at 5 s) or none, a sensor-noise level in [0, max], a
@@ -26,9 +29,10 @@ use rayon::prelude::*;
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
-    IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures,
+    IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap,
+    DEFAULT_SPREAD_RIDGE,
 };
-use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns};
+use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns, SpreadRuns};
 use railfdi_track::{
     Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
 };
@@ -146,6 +150,11 @@ pub struct SuiteConfig {
     /// delay/false-alarm trade-off ([`CalibrationMode::Vehicle`] with at
     /// least [`MIN_SEQUENTIAL_HEALTHY_S`] of own running).
     pub tradeoff: bool,
+    /// Simulated vehicles, their primary springs and dampers spread within
+    /// `±spread`, on which each condition fits the [`SpreadMap`] that
+    /// carries a vehicle's own healthy offset into its blind signatures
+    /// ([`CalibrationMode::Vehicle`]; 0: no map, the nominal signatures).
+    pub spread_vehicles: usize,
 }
 
 /// The shortest own healthy running a vehicle's sequential decision is
@@ -194,6 +203,7 @@ impl Default for SuiteConfig {
             bootstrap_run_blocks: 1,
             bootstrap_speed_held: false,
             tradeoff: false,
+            spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
         }
     }
 }
@@ -315,6 +325,12 @@ impl SuiteConfig {
             && !matches!(self.calibration, CalibrationMode::Vehicle { healthy_s } if healthy_s >= MIN_SEQUENTIAL_HEALTHY_S)
         {
             return bad("tradeoff", format!("the trade-off fits each vehicle's decisions on its own healthy running: needs the vehicle calibration mode with at least {MIN_SEQUENTIAL_HEALTHY_S} s"));
+        }
+        if self.spread_vehicles == 1 {
+            return bad(
+                "spread_vehicles",
+                "one vehicle fits no map: need 0 (none) or at least 2".into(),
+            );
         }
         if self.bootstrap_run_blocks == 0 {
             return bad("bootstrap_run_blocks", "must be >= 1".into());
@@ -474,11 +490,17 @@ struct Calibrated {
     /// the condition's speeds ([`signature_speeds`]).
     signatures: [SignatureFamily; 2],
     /// Simulated on the track identified from the nominal vehicle's
-    /// healthy running (what a user has), over the same speeds.
+    /// healthy running (what a user has), over the same speeds, without
+    /// sensor noise: the fleet's (a vehicle with its own healthy running
+    /// gets them with its own noise, [`BlindRuns::families`]).
     blind: [SignatureFamily; 2],
     /// The sequential decision of [`CalibrationMode::Fleet`], from the
     /// fleet's healthy running.
     sequential: Option<[SequentialCalibration; 2]>,
+    /// Per bogie, how a vehicle's healthy offset carries into its blind
+    /// signatures, fitted at the condition's speed on vehicles spread
+    /// within the suite's tolerance on the identified track.
+    spread: Option<[SpreadMap; 2]>,
 }
 
 /// A damper fault of a run.
@@ -712,7 +734,7 @@ fn calibrate(
     variants: &[Variant],
     condition: &Condition,
     index: usize,
-) -> Result<Vec<Calibrated>, EvalError> {
+) -> Result<(Vec<Calibrated>, BlindRuns), EvalError> {
     let seed = 1_000_000 + 1000 * index as u64;
     // healthy running of the fleet: runs of the same length as the suite's,
     // each a vehicle with its own spread and noise level
@@ -792,6 +814,42 @@ fn calibrate(
         blind_runs.push([bl, bt]);
         sig_runs.push([sl, st]);
     }
+    // vehicles spread within the tolerance, on the identified track at
+    // the condition's own speed
+    let spread_runs = if config.spread_vehicles > 0 && config.spread > 0.0 {
+        let at_speed = Condition {
+            varying_mps: None,
+            ..condition.clone()
+        };
+        let base = Scenario {
+            profile: identified.profile_config(),
+            measured: None,
+            ..at_speed.steady_scenario(railfdi_sim::SPREAD_RUN_S, seed + 200)?
+        };
+        let bogie = |bogie: Bogie, s: u64| {
+            SpreadRuns::simulate(
+                &Scenario {
+                    seed: s,
+                    ..base.clone()
+                },
+                bogie,
+                &config.levels,
+                config.spread,
+                config.spread_vehicles,
+                s,
+            )
+        };
+        Some([
+            bogie(Bogie::Leading, seed + 200)?,
+            bogie(Bogie::Trailing, seed + 300)?,
+        ])
+    } else {
+        None
+    };
+    let own_speed = speeds
+        .iter()
+        .position(|v| *v == condition.speed_mps)
+        .unwrap_or(0);
     let family = |runs: &[[SignatureRuns; 2]],
                   b: usize,
                   make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>|
@@ -802,7 +860,7 @@ fn calibrate(
             .collect::<Result<Vec<_>, _>>()?;
         Ok(SignatureFamily::new(speeds.clone(), members)?)
     };
-    variants
+    let calibrated = variants
         .iter()
         .map(|v| {
             let make = || v.build();
@@ -844,15 +902,38 @@ fn calibrate(
                     Some([fit(0)?, fit(1)?])
                 }
             };
+            let spread = match &spread_runs {
+                Some(runs) => {
+                    let fit = |b: usize| -> Result<SpreadMap, EvalError> {
+                        Ok(runs[b].map(&make, DEFAULT_SPREAD_RIDGE)?)
+                    };
+                    Some([fit(0)?, fit(1)?])
+                }
+                None => None,
+            };
             Ok(Calibrated {
                 fleet: [cal(0)?, cal(1)?],
                 nominal: [nominal(0)?, nominal(1)?],
                 signatures: [family(&sig_runs, 0, &make)?, family(&sig_runs, 1, &make)?],
                 blind,
                 sequential,
+                spread,
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>, EvalError>>()?;
+    // the clean healthy run at the condition's own speed sets the floor
+    let floor = [
+        railfdi_sim::floor_density(&blind_runs[own_speed][0].healthy, SAMPLE_RATE_HZ)?,
+        railfdi_sim::floor_density(&blind_runs[own_speed][1].healthy, SAMPLE_RATE_HZ)?,
+    ];
+    Ok((
+        calibrated,
+        BlindRuns {
+            speeds,
+            runs: blind_runs,
+            floor,
+        },
+    ))
 }
 
 /// Seeds of the family members away from a condition's own speed start
@@ -1113,6 +1194,219 @@ fn tradeoff_points(
     Ok(out)
 }
 
+/// The clean signature runs on the identified track of one condition,
+/// shared by its variants: each vehicle's blind signatures are made from
+/// them with the vehicle's own sensor noise, as `railfdi calibrate` makes
+/// them from its healthy signature run.
+struct BlindRuns {
+    /// The family's speeds, m/s.
+    speeds: Vec<f64>,
+    /// Per speed, the leading and trailing bogie's runs.
+    runs: Vec<[SignatureRuns; 2]>,
+    /// Floor density of each bogie's clean healthy run at the condition's
+    /// speed ([`railfdi_sim::floor_density`]), against which a vehicle's
+    /// recorded floor reads its sensor noise.
+    floor: [[f64; 3]; 2],
+}
+
+/// Seeds of the noise added to a vehicle's blind signature runs start
+/// here: `NOISE_SEED + 16 · run + family member`.
+const NOISE_SEED: u64 = 2_000_000_000;
+
+impl BlindRuns {
+    /// The vehicle's blind signatures of every variant on bogie `b`: with
+    /// the sensor noise of its own healthy recording `own` read off its
+    /// floor ([`railfdi_sim::noise_above_floor`]) added to every run; the
+    /// clean ones where none stands clear of the simulation's floor.
+    fn families(
+        &self,
+        variants: &[Variant],
+        clean: &[Calibrated],
+        b: usize,
+        own: &[Frame],
+        run: usize,
+    ) -> Result<Vec<SignatureFamily>, EvalError> {
+        let recorded = railfdi_sim::floor_density(own, SAMPLE_RATE_HZ)?;
+        let sigma = railfdi_sim::noise_above_floor(recorded, self.floor[b], SAMPLE_RATE_HZ);
+        if sigma.iter().all(|s| *s == 0.0) {
+            return Ok(clean.iter().map(|c| c.blind[b].clone()).collect());
+        }
+        self.with_sigma(variants, b, sigma, run)
+    }
+
+    fn with_sigma(
+        &self,
+        variants: &[Variant],
+        b: usize,
+        sigma: [f64; 3],
+        run: usize,
+    ) -> Result<Vec<SignatureFamily>, EvalError> {
+        let members = self
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let mut noisy = r[b].clone();
+                noisy.add_sensor_noise(sigma, NOISE_SEED + 16 * run as u64 + k as u64)?;
+                Ok(noisy)
+            })
+            .collect::<Result<Vec<_>, EvalError>>()?;
+        variants
+            .iter()
+            .map(|v| {
+                let make = || v.build();
+                let signatures = members
+                    .iter()
+                    .map(|m| m.signatures(&make))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(SignatureFamily::new(self.speeds.clone(), signatures)?)
+            })
+            .collect()
+    }
+}
+
+/// Scores every variant on one run: on the faulty bogie, or on both of a
+/// healthy run. `cal` is the run's condition's calibration, `reference`
+/// that of the reference condition if it is another.
+fn score_run(
+    config: &SuiteConfig,
+    variants: &[Variant],
+    condition: &Condition,
+    run: &RunSpec,
+    cal: &[Calibrated],
+    blind_runs: &BlindRuns,
+    reference: Option<&[Calibrated]>,
+) -> Result<Vec<Outcome>, EvalError> {
+    // the run, and the vehicle's own healthy running before it
+    let (frames, own) = simulate_run(config, condition, run)?;
+    let bogies: Vec<Bogie> = match run.fault {
+        Some(f) => vec![f.bogie],
+        None => Bogie::ALL.to_vec(),
+    };
+    let mut out = Vec::new();
+    for bogie in bogies {
+        let b = bogie.index();
+        // blind signatures: with the vehicle's own noise where it has its
+        // own healthy running; the fleet's clean ones otherwise
+        let blind: Vec<SignatureFamily> = match &own {
+            Some(own) => blind_runs.families(variants, cal, b, &own[b], run.id)?,
+            None => cal.iter().map(|c| c.blind[b].clone()).collect(),
+        };
+        for (vi, v) in variants.iter().enumerate() {
+            let series = v.build()?.run(&frames[b]);
+            let c = &cal[vi];
+            let own_series = match &own {
+                Some(own) => Some(v.build()?.run(&own[b])),
+                None => None,
+            };
+            let own_mean = match &own_series {
+                Some(own) => {
+                    let (mean, rows) = own.mean_between(0.0, f64::INFINITY);
+                    if rows == 0 {
+                        return Err(EvalError::Setting {
+                            field: "calibration",
+                            reason: "the vehicle's healthy run is shorter than a window".into(),
+                        });
+                    }
+                    Some(mean)
+                }
+                None => None,
+            };
+            // the vehicle's own blind signatures: its healthy offset from
+            // the signatures its healthy rows call for, carried into every
+            // point
+            let blind_own = match (&c.spread, &own_series, &own_mean) {
+                (Some(maps), Some(series), Some(mean)) => {
+                    match blind[vi].over_rows(series, 0.0, f64::INFINITY) {
+                        Some(nominal) => blind[vi].shifted(&maps[b].shift(&nominal, mean)?)?,
+                        None => blind[vi].clone(),
+                    }
+                }
+                _ => blind[vi].clone(),
+            };
+            let blind_here = blind_own.at(condition.speed_mps);
+            // the sequential decision: fitted on the vehicle's own healthy
+            // running, or the fleet's
+            let sequential = match (config.sequential, &own_series, &c.sequential) {
+                (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
+                    own,
+                    Some(&blind_here),
+                    &config.sequential_config(statistic, config.false_alarms_per_hour),
+                )?),
+                (_, None, Some(q)) => Some(q[b].clone()),
+                _ => None,
+            };
+            let calibration = match &own_mean {
+                Some(mean) => {
+                    let mut c = c.nominal[b].clone();
+                    c.baseline.mean = mean.clone();
+                    c
+                }
+                None => c.fleet[b].clone(),
+            };
+            let tradeoff = match &own_series {
+                Some(own)
+                    if config.tradeoff
+                        && v.spec.kind == DetectorKind::CcfCoefficient
+                        && v.spec.config.prefilter == Prefilter::ThesisNotch =>
+                {
+                    tradeoff_points(config, &series, own, &blind_here)?
+                }
+                _ => Vec::new(),
+            };
+            let scored = score_one(
+                config,
+                &series,
+                &calibration,
+                sequential.as_ref(),
+                &c.signatures[b],
+            )?;
+            let isolated_blind = blind_own
+                .isolate_after(&series, config.onset_s)?
+                .map(|found| CornerLevel {
+                    corner: found.isolation.corner,
+                    remaining: found.isolation.remaining,
+                });
+            let reference = match reference {
+                Some(rc) => {
+                    let rc = &rc[vi];
+                    let s = score_one(config, &series, &rc.fleet[b], None, &rc.signatures[b])?;
+                    Some(ReferenceOutcome {
+                        alarms: s.alarms,
+                        early_alarms: s.early_alarms,
+                        delay_s: s.delay_s,
+                        isolated: s.isolated.map(|i| i.corner),
+                    })
+                }
+                None => None,
+            };
+            out.push(Outcome {
+                run: run.id,
+                variant: vi,
+                condition: run.condition,
+                bogie,
+                fault: run.fault.filter(|f| f.bogie == bogie).map(|f| CornerLevel {
+                    corner: f.corner,
+                    remaining: f.remaining,
+                }),
+                alarms: scored.alarms,
+                early_alarms: scored.early_alarms,
+                delay_s: scored.delay_s,
+                score: scored.score,
+                isolated: scored.isolated,
+                isolated_blind,
+                reference,
+                tradeoff,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// What a group of conditions leaves: each condition's calibrations (by
+/// condition index) and the outcomes of its runs, run by run.
+type GroupDone = (Vec<(usize, Vec<Calibrated>)>, Vec<Vec<Outcome>>);
+
 /// Runs the suite. `progress` is called from worker threads.
 pub fn run_suite(
     config: &SuiteConfig,
@@ -1127,20 +1421,6 @@ pub fn run_suite(
         });
     }
     let conds = conditions(config);
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let calibrated: Vec<Vec<Calibrated>> = conds
-        .par_iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let r = calibrate(config, variants, c, i);
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(Progress::Calibrated {
-                done: n,
-                total: conds.len(),
-            });
-            r
-        })
-        .collect::<Result<_, _>>()?;
     // the condition at the reference speed with the same track and law (a
     // drawn spectrum is its own condition's only)
     let reference: Vec<Option<usize>> = conds
@@ -1156,124 +1436,94 @@ pub fn run_suite(
         })
         .collect();
     let runs = draw_runs(config, conds.len());
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let per_run: Vec<Vec<Outcome>> = runs
+    // conditions of one track and damper law at a time, each group's runs
+    // right after its calibrations: the clean signature runs behind each
+    // vehicle's own blind signatures are held for one group only (a
+    // condition's reference condition is in its group)
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, c) in conds.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|g| conds[g[0]].track == c.track && conds[g[0]].damper == c.damper)
+        {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    let calibrations_done = std::sync::atomic::AtomicUsize::new(0);
+    let runs_done = std::sync::atomic::AtomicUsize::new(0);
+    let per_group = groups
         .par_iter()
-        .map(|run| -> Result<Vec<Outcome>, EvalError> {
-            // the run, and the vehicle's own healthy running before it
-            let (frames, own) = simulate_run(config, &conds[run.condition], run)?;
-            let bogies: Vec<Bogie> = match run.fault {
-                Some(f) => vec![f.bogie],
-                None => Bogie::ALL.to_vec(),
-            };
-            let mut out = Vec::new();
-            for bogie in bogies {
-                let b = bogie.index();
-                for (vi, v) in variants.iter().enumerate() {
-                    let series = v.build()?.run(&frames[b]);
-                    let cal = &calibrated[run.condition][vi];
-                    let own_series = match &own {
-                        Some(own) => Some(v.build()?.run(&own[b])),
-                        None => None,
-                    };
-                    // the sequential decision: fitted on the vehicle's own
-                    // healthy running, or the fleet's
-                    let sequential = match (config.sequential, &own_series, &cal.sequential) {
-                        (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
-                            own,
-                            Some(&cal.blind[b].at(conds[run.condition].speed_mps)),
-                            &config.sequential_config(statistic, config.false_alarms_per_hour),
-                        )?),
-                        (_, None, Some(q)) => Some(q[b].clone()),
-                        _ => None,
-                    };
-                    let calibration = match &own_series {
-                        Some(own) => {
-                            let mut c = cal.nominal[b].clone();
-                            let (mean, rows) = own.mean_between(0.0, f64::INFINITY);
-                            if rows == 0 {
-                                return Err(EvalError::Setting {
-                                    field: "calibration",
-                                    reason: "the vehicle's healthy run is shorter than a window"
-                                        .into(),
-                                });
-                            }
-                            c.baseline.mean = mean;
-                            c
-                        }
-                        None => cal.fleet[b].clone(),
-                    };
-                    let tradeoff = match &own_series {
-                        Some(own)
-                            if config.tradeoff
-                                && v.spec.kind == DetectorKind::CcfCoefficient
-                                && v.spec.config.prefilter == Prefilter::ThesisNotch =>
-                        {
-                            tradeoff_points(
-                                config,
-                                &series,
-                                own,
-                                &cal.blind[b].at(conds[run.condition].speed_mps),
-                            )?
-                        }
-                        _ => Vec::new(),
-                    };
-                    let scored = score_one(
-                        config,
-                        &series,
-                        &calibration,
-                        sequential.as_ref(),
-                        &cal.signatures[b],
-                    )?;
-                    let isolated_blind =
-                        cal.blind[b]
-                            .isolate_after(&series, config.onset_s)?
-                            .map(|found| CornerLevel {
-                                corner: found.isolation.corner,
-                                remaining: found.isolation.remaining,
-                            });
-                    let reference = match reference[run.condition] {
-                        Some(r) if r != run.condition => {
-                            let rc = &calibrated[r][vi];
-                            let s =
-                                score_one(config, &series, &rc.fleet[b], None, &rc.signatures[b])?;
-                            Some(ReferenceOutcome {
-                                alarms: s.alarms,
-                                early_alarms: s.early_alarms,
-                                delay_s: s.delay_s,
-                                isolated: s.isolated.map(|i| i.corner),
-                            })
-                        }
-                        _ => None,
-                    };
-                    out.push(Outcome {
-                        run: run.id,
-                        variant: vi,
-                        condition: run.condition,
-                        bogie,
-                        fault: run.fault.filter(|f| f.bogie == bogie).map(|f| CornerLevel {
-                            corner: f.corner,
-                            remaining: f.remaining,
-                        }),
-                        alarms: scored.alarms,
-                        early_alarms: scored.early_alarms,
-                        delay_s: scored.delay_s,
-                        score: scored.score,
-                        isolated: scored.isolated,
-                        isolated_blind,
-                        reference,
-                        tradeoff,
+        .map(|group| -> Result<GroupDone, EvalError> {
+            let calibrated: Vec<(Vec<Calibrated>, BlindRuns)> = group
+                .par_iter()
+                .map(|&i| {
+                    let r = calibrate(config, variants, &conds[i], i);
+                    let n =
+                        calibrations_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    progress(Progress::Calibrated {
+                        done: n,
+                        total: conds.len(),
                     });
-                }
-            }
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(Progress::Ran {
-                done: n,
-                total: runs.len(),
-            });
-            Ok(out)
+                    r
+                })
+                .collect::<Result<_, _>>()?;
+            let local = |i: usize| group.iter().position(|g| *g == i);
+            let outcomes = runs
+                .par_iter()
+                .filter(|run| group.contains(&run.condition))
+                .map(|run| -> Result<Vec<Outcome>, EvalError> {
+                    let here = local(run.condition).ok_or_else(|| EvalError::Setting {
+                        field: "conditions",
+                        reason: "a run outside its group".into(),
+                    })?;
+                    let reference = reference[run.condition]
+                        .filter(|r| *r != run.condition)
+                        .and_then(local)
+                        .map(|r| calibrated[r].0.as_slice());
+                    let (cal, blind) = &calibrated[here];
+                    let out = score_run(
+                        config,
+                        variants,
+                        &conds[run.condition],
+                        run,
+                        cal,
+                        blind,
+                        reference,
+                    )?;
+                    let n = runs_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    progress(Progress::Ran {
+                        done: n,
+                        total: runs.len(),
+                    });
+                    Ok(out)
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let kept = group
+                .iter()
+                .copied()
+                .zip(calibrated.into_iter().map(|(c, _)| c))
+                .collect();
+            Ok((kept, outcomes))
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut calibrated: Vec<Option<Vec<Calibrated>>> = (0..conds.len()).map(|_| None).collect();
+    let mut per_run: Vec<Vec<Outcome>> = Vec::with_capacity(runs.len());
+    for (kept, outcomes) in per_group {
+        for (i, c) in kept {
+            calibrated[i] = Some(c);
+        }
+        per_run.extend(outcomes);
+    }
+    // outcomes sorted by run, as they would be run by run
+    per_run.sort_by_key(|o| o.first().map_or(usize::MAX, |o| o.run));
+    let calibrated: Vec<Vec<Calibrated>> = calibrated.into_iter().flatten().collect();
+    if calibrated.len() != conds.len() {
+        return Err(EvalError::Setting {
+            field: "conditions",
+            reason: "a condition was not calibrated".into(),
+        });
+    }
     let thresholds = calibrated
         .iter()
         .map(|per_variant| {
@@ -1308,6 +1558,80 @@ pub fn run_suite(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A vehicle's blind signatures carry the noise of its own healthy
+    /// running: a noisy vehicle's 50 % fault reads nearer 50 % with them
+    /// than with the clean ones, and a clean vehicle gets the clean ones.
+    #[test]
+    fn blind_signatures_get_the_vehicle_s_own_noise() {
+        let config = SuiteConfig {
+            speeds_mps: vec![50.0],
+            varying_speed_mps: None,
+            tracks: vec!["fra4".parse().expect("a catalogue name")],
+            dampers: vec![DamperLaw::Linear],
+            calibration_s: 100.0,
+            run_s: 65.0,
+            ..SuiteConfig::default()
+        };
+        let variants: Vec<Variant> = default_variants()
+            .into_iter()
+            .filter(|v| v.name == "ccf_coefficient")
+            .collect();
+        let condition = conditions(&config).remove(0);
+        let (cal, blind_runs) = calibrate(&config, &variants, &condition, 0).expect("calibrates");
+        let run = |noise: f64, id: usize| RunSpec {
+            id,
+            condition: 0,
+            fault: Some(RunFault {
+                bogie: Bogie::Leading,
+                corner: Corner::FrontLeft,
+                remaining: 0.5,
+            }),
+            noise,
+            seed: 77 + id as u64,
+            stiffness: [1.0; 8],
+            damping: [1.0; 8],
+        };
+        let read = |family: &SignatureFamily, frames: &[Frame]| {
+            let series = variants[0].build().expect("builds").run(frames);
+            let found = family
+                .isolate_after(&series, config.onset_s)
+                .expect("isolates")
+                .expect("rows after the onset")
+                .isolation;
+            assert_eq!(found.corner, Corner::FrontLeft);
+            found.remaining
+        };
+        // the same runs with and without noise: the noise's pull is the
+        // difference of the readings with the clean signatures
+        let (mut pull_clean, mut pull_own) = (0.0, 0.0);
+        for id in 0..3 {
+            let (quiet, _) = simulate_run(&config, &condition, &run(0.0, id)).expect("simulates");
+            let (frames, own) =
+                simulate_run(&config, &condition, &run(0.025, id)).expect("simulates");
+            let own = own.expect("the vehicle's own healthy running");
+            let families = blind_runs
+                .families(&variants, &cal, 0, &own[0], id)
+                .expect("noisy signatures");
+            let without = read(&cal[0].blind[0], &quiet[0]);
+            let clean = read(&cal[0].blind[0], &frames[0]);
+            let with_own = read(&families[0], &frames[0]);
+            println!("vehicle {id}: no noise {without:.3}; noisy with clean signatures {clean:.3}, with its own noise {with_own:.3}");
+            pull_clean += clean - without;
+            pull_own += with_own - without;
+        }
+        assert!(pull_clean / 3.0 < -0.02, "{pull_clean}");
+        assert!(
+            pull_own.abs() < 0.3 * pull_clean.abs(),
+            "{pull_own} vs {pull_clean}"
+        );
+        // without noise nothing stands clear of the clean floor
+        let (_, own) = simulate_run(&config, &condition, &run(0.0, 9)).expect("simulates");
+        let families = blind_runs
+            .families(&variants, &cal, 0, &own.expect("own running")[0], 9)
+            .expect("clean signatures");
+        assert_eq!(families[0], cal[0].blind[0]);
+    }
 
     #[test]
     fn runs_are_drawn_reproducibly_and_cover_the_grid() {

@@ -15,6 +15,9 @@ fn small() -> SuiteConfig {
         dampers: vec![DamperLaw::bilinear_thesis()],
         runs: 32,
         calibration_s: 120.0,
+        // the spread map's path at its least (the full map is the
+        // suite's and the sim crate's tests' business)
+        spread_vehicles: 2,
         ..SuiteConfig::default()
     }
 }
@@ -122,6 +125,13 @@ fn suite_rules_are_the_suite_s_own() {
             ..small()
         },
         "bootstrap_run_blocks",
+    );
+    bad(
+        SuiteConfig {
+            spread_vehicles: 1,
+            ..small()
+        },
+        "spread_vehicles",
     );
     bad(
         SuiteConfig {

@@ -55,6 +55,13 @@ pub enum SimError {
         /// The rejected value.
         value: f64,
     },
+    /// A manufacturing tolerance outside [0, 0.5), or too few vehicles to
+    /// spread over it ([`crate::SpreadRuns::simulate`]).
+    #[error("spread vehicles: {reason}")]
+    Spread {
+        /// Why.
+        reason: String,
+    },
     /// A recording the excitation cannot be identified from.
     #[error("identification: {reason}")]
     Identify {

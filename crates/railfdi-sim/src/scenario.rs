@@ -3,7 +3,7 @@
 //! bogies; fault signatures are calibrated from such runs.
 
 use railfdi_detect::{DetectError, Detector, Frame, IndicatorSeries, Signatures};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
@@ -469,4 +469,102 @@ pub fn calibrate_signatures(
     levels: &[f64],
 ) -> Result<Signatures, SimError> {
     SignatureRuns::simulate(scenario, bogie, levels)?.signatures(make)
+}
+
+/// Spread vehicles a [`railfdi_detect::SpreadMap`] is fitted on by
+/// default (`railfdi calibrate`, the suite).
+pub const SPREAD_VEHICLES: usize = 12;
+
+/// Length of each run of the spread vehicles by default, s: on common
+/// track a 20 s run resolves a vehicle's offset (12 vehicles of 20 s fit a
+/// map as good as those of 60 s on tracks of their own).
+pub const SPREAD_RUN_S: f64 = 20.0;
+
+/// The runs a [`railfdi_detect::SpreadMap`] is fitted on: the signature
+/// runs of the nominal vehicle and of vehicles whose eight primary springs
+/// and eight primary dampers each lie anywhere within `1 ± tolerance` of
+/// the nominal's, all on the same stretches of track (common random
+/// numbers: what differs between the vehicles' points is their
+/// parameters' doing alone, so short runs resolve it).
+#[derive(Debug, Clone)]
+pub struct SpreadRuns {
+    /// The tolerance, fraction.
+    pub tolerance: f64,
+    /// The nominal vehicle's runs.
+    pub nominal: SignatureRuns,
+    /// Each spread vehicle's runs.
+    pub vehicles: Vec<SignatureRuns>,
+}
+
+impl SpreadRuns {
+    /// Simulates the nominal vehicle of `base` and `vehicles` vehicles
+    /// spread about it (uniform factors drawn from `seed`, one ChaCha8
+    /// stream per vehicle) on `base`'s track, in one batch. Errors: a
+    /// tolerance outside [0, 0.5), fewer than two vehicles, or what
+    /// [`SignatureRuns::simulate_many`] refuses.
+    pub fn simulate(
+        base: &Scenario,
+        bogie: Bogie,
+        levels: &[f64],
+        tolerance: f64,
+        vehicles: usize,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        if !(tolerance.is_finite() && (0.0..0.5).contains(&tolerance)) {
+            return Err(SimError::Spread {
+                reason: format!("tolerance {tolerance}; must be in [0, 0.5)"),
+            });
+        }
+        if vehicles < 2 {
+            return Err(SimError::Spread {
+                reason: format!("{vehicles} vehicles; need at least 2"),
+            });
+        }
+        let mut requests = vec![(base.clone(), bogie)];
+        requests.extend((0..vehicles).map(|k| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(k as u64);
+            let mut params = base.params.clone();
+            for f in params
+                .primary_stiffness_factors
+                .iter_mut()
+                .chain(params.primary_damping_factors.iter_mut())
+            {
+                *f *= 1.0 + tolerance * (2.0 * rng.random::<f64>() - 1.0);
+            }
+            (
+                Scenario {
+                    params,
+                    ..base.clone()
+                },
+                bogie,
+            )
+        }));
+        let mut all = SignatureRuns::simulate_many(&requests, levels)?.into_iter();
+        let nominal = all.next().ok_or_else(|| SimError::Spread {
+            reason: "no nominal runs came back".into(),
+        })?;
+        Ok(Self {
+            tolerance,
+            nominal,
+            vehicles: all.collect(),
+        })
+    }
+
+    /// The spread map of the detector `make` builds
+    /// ([`railfdi_detect::SpreadMap::fit`] with `ridge`), to be applied to
+    /// signatures of the same detector however long their runs.
+    pub fn map(
+        &self,
+        make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>,
+        ridge: f64,
+    ) -> Result<railfdi_detect::SpreadMap, SimError> {
+        let nominal = self.nominal.signatures(make)?;
+        let vehicles = self
+            .vehicles
+            .iter()
+            .map(|v| v.signatures(make))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(railfdi_detect::SpreadMap::fit(&nominal, &vehicles, ridge)?)
+    }
 }

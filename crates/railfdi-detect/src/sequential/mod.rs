@@ -62,7 +62,7 @@
 //! ```
 
 mod monitor;
-mod schedule;
+pub(crate) mod schedule;
 mod statistic;
 mod threshold;
 
