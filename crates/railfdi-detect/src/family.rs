@@ -238,19 +238,10 @@ impl SignatureFamily {
         event_s: f64,
     ) -> Result<Option<IsolationAfter>, DetectError> {
         let from_s = event_s + series.timing.settle_s();
-        let mut weights = vec![0.0; self.members.len()];
-        let mut rows = 0usize;
-        for r in 0..series.len() {
-            if series.time_s(r) >= from_s {
-                self.add_weights(series.speed_mps[r], 1.0, &mut weights);
-                rows += 1;
-            }
+        match self.over_rows(series, from_s, f64::INFINITY) {
+            Some(signatures) => signatures.isolate_after(series, event_s),
+            None => Ok(None),
         }
-        if rows == 0 {
-            return Ok(None);
-        }
-        weights.iter_mut().for_each(|w| *w /= rows as f64);
-        self.mixed(&weights).isolate_after(series, event_s)
     }
 
     /// Isolates a mean indicator vector whose rows' interpolation weights
