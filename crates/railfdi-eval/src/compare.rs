@@ -161,6 +161,18 @@ fn blind_end_to_end(o: &Outcome) -> bool {
         }
 }
 
+/// Detected, right damper with the true track's signatures, severity
+/// within [`SEVERITY_TOLERANCE`]: the known-spectrum bound of
+/// [`blind_end_to_end`].
+fn known_end_to_end(o: &Outcome) -> bool {
+    o.delay_s.is_some()
+        && isolated_right(o)
+        && match (o.isolated, o.fault) {
+            (Some(i), Some(f)) => (i.remaining - f.remaining).abs() <= SEVERITY_TOLERANCE,
+            _ => false,
+        }
+}
+
 /// Median of `x` (`None` when empty).
 fn median(x: &[f64]) -> Option<f64> {
     if x.is_empty() {
@@ -301,6 +313,7 @@ pub fn write_report(result: &SuiteResult, out: &Path) -> Result<CompareReport, E
     md.push_str(&level_section(result, &scores));
     md.push_str(&condition_section(result, &scores));
     md.push_str(&blind_section(result, &scores));
+    md.push_str(&family_section(result, &scores));
     md.push_str(&confusion_section(&scores));
     md.push_str(&robustness_section(result, &scores));
     md.push_str(&failures(result, &scores));
@@ -715,6 +728,152 @@ fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     md
 }
 
+/// Blind end-to-end share of the 50 % faults this family of runs has,
+/// beside the known-spectrum bound: `blind % (right of runs) · known %`.
+fn family_cell(f: &[&Outcome]) -> String {
+    if f.is_empty() {
+        return "–".into();
+    }
+    let blind = f.iter().filter(|o| blind_end_to_end(o)).count();
+    let known = f.iter().filter(|o| known_end_to_end(o)).count();
+    let n = f.len() as f64;
+    format!(
+        "{} ({blind}/{}) · {}",
+        pct(blind as f64 / n),
+        f.len(),
+        pct(known as f64 / n)
+    )
+}
+
+/// Share a family of runs must reach end to end with blind signatures
+/// before the report stops listing its misses.
+pub const FAMILY_TARGET: f64 = 0.95;
+
+/// 50 % faults end to end per track family (every speed, the varying one
+/// included, both bogies and damper laws), per damper law and per bogie:
+/// blind beside the known-spectrum bound; then every blind miss of the
+/// families below [`FAMILY_TARGET`], with what was read.
+fn family_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
+    let half = |vi: usize, keep: &dyn Fn(&Outcome) -> bool| -> Vec<&Outcome> {
+        result
+            .outcomes
+            .iter()
+            .filter(|o| o.variant == vi && o.fault.is_some_and(|x| x.remaining == 0.5) && keep(o))
+            .collect()
+    };
+    let c = &result.config;
+    let mut md = format!(
+        "## 50 % faults end to end by track family\n\nEvery speed of the grid and the varying one, both bogies, both damper laws. Each cell: blind end to end (detected, right damper and remaining damping within {SEVERITY_TOLERANCE}, signatures from what a user has) with its count, · the same with the true track's signatures (the known-spectrum bound).\n\n| runs | {} |\n| --- |{}\n",
+        scores.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(" | "),
+        " --- |".repeat(scores.len())
+    );
+    let mut rows: Vec<(String, Box<dyn Fn(&Outcome) -> bool + '_>)> = Vec::new();
+    for track in &c.tracks {
+        rows.push((
+            track.to_string(),
+            Box::new(move |o: &Outcome| result.conditions[o.condition].track == *track),
+        ));
+    }
+    for damper in &c.dampers {
+        rows.push((
+            format!("{damper} dampers"),
+            Box::new(move |o: &Outcome| result.conditions[o.condition].damper == *damper),
+        ));
+    }
+    for bogie in Bogie::ALL {
+        rows.push((
+            format!("{} bogie", bogie.name()),
+            Box::new(move |o: &Outcome| o.bogie == bogie),
+        ));
+    }
+    rows.push(("all".into(), Box::new(|_: &Outcome| true)));
+    for (name, keep) in &rows {
+        let cells: Vec<String> = (0..scores.len())
+            .map(|vi| family_cell(&half(vi, keep.as_ref())))
+            .collect();
+        let _ = writeln!(md, "| {name} | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(md);
+    for (vi, s) in scores.iter().enumerate() {
+        let mut misses = Vec::new();
+        for track in &c.tracks {
+            let f = half(vi, &|o| result.conditions[o.condition].track == *track);
+            let blind = f.iter().filter(|o| blind_end_to_end(o)).count();
+            if f.is_empty() || blind as f64 >= FAMILY_TARGET * f.len() as f64 {
+                continue;
+            }
+            let missed: Vec<&&Outcome> = f.iter().filter(|o| !blind_end_to_end(o)).collect();
+            let undetected = missed.iter().filter(|o| o.delay_s.is_none()).count();
+            let wrong = missed
+                .iter()
+                .filter(|o| o.delay_s.is_some() && !blind_right(o))
+                .count();
+            let severity = missed.len() - undetected - wrong;
+            let shown: Vec<String> = missed
+                .iter()
+                .take(MISSES_SHOWN)
+                .map(|o| miss(result, o))
+                .collect();
+            let more = match missed.len().saturating_sub(MISSES_SHOWN) {
+                0 => String::new(),
+                n => format!("; {n} more in `runs.csv`"),
+            };
+            misses.push(format!(
+                "{track} ({blind}/{}: {undetected} not detected, {wrong} wrong damper, {severity} remaining damping off by more than {SEVERITY_TOLERANCE}): {}{more}",
+                f.len(),
+                shown.join("; ")
+            ));
+        }
+        if !misses.is_empty() {
+            let _ = writeln!(
+                md,
+                "- **{}** below {} on {}.",
+                s.name,
+                pct(FAMILY_TARGET),
+                misses.join(". ")
+            );
+        }
+    }
+    let _ = writeln!(md);
+    md
+}
+
+/// Blind misses named one by one per family (the rest are counted).
+const MISSES_SHOWN: usize = 3;
+
+/// What one blind miss was: where, the true fault, what was read.
+fn miss(result: &SuiteResult, o: &Outcome) -> String {
+    let cond = &result.conditions[o.condition];
+    let speed = match cond.varying_mps {
+        Some((lo, hi)) => format!("{lo}-{hi} m/s"),
+        None => format!("{} m/s", cond.speed_mps),
+    };
+    let truth = o
+        .fault
+        .map(|f| {
+            format!(
+                "{} {} at {:.0} %",
+                o.bogie.name(),
+                f.corner,
+                100.0 * f.remaining
+            )
+        })
+        .unwrap_or_default();
+    let read = match o.isolated_blind {
+        Some(i) => format!("read {} at {:.0} %", i.corner, 100.0 * i.remaining),
+        None => "not isolated".into(),
+    };
+    let detected = if o.delay_s.is_some() {
+        ""
+    } else {
+        ", not detected"
+    };
+    format!(
+        "run {} at {speed}, {} dampers, {truth}: {read}{detected}",
+        o.run, cond.damper
+    )
+}
+
 fn confusion_section(scores: &[VariantScore]) -> String {
     let mut md = String::from(
         "## Isolation confusion, 50 % faults (rows: true damper, columns: isolated)\n\n",
@@ -1101,5 +1260,52 @@ mod tests {
         assert_eq!(median(&[]), None);
         assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
+    }
+
+    fn half_fault(
+        delay_s: Option<f64>,
+        isolated: Option<(Corner, f64)>,
+        blind: Option<(Corner, f64)>,
+    ) -> Outcome {
+        let read = |r: Option<(Corner, f64)>| {
+            r.map(|(corner, remaining)| crate::suite::CornerLevel { corner, remaining })
+        };
+        Outcome {
+            run: 7,
+            variant: 0,
+            condition: 0,
+            bogie: Bogie::Leading,
+            fault: Some(crate::suite::CornerLevel {
+                corner: Corner::FrontLeft,
+                remaining: 0.5,
+            }),
+            alarms: 1,
+            early_alarms: 0,
+            delay_s,
+            score: 1.0,
+            isolated: read(isolated),
+            isolated_blind: read(blind),
+            reference: None,
+            tradeoff: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn end_to_end_wants_detection_the_right_damper_and_the_severity() {
+        let fl = Corner::FrontLeft;
+        let right = half_fault(Some(2.0), Some((fl, 0.6)), Some((fl, 0.4)));
+        assert!(blind_end_to_end(&right) && known_end_to_end(&right));
+        // each of the three conditions alone fails it
+        let late = half_fault(None, Some((fl, 0.5)), Some((fl, 0.5)));
+        assert!(!blind_end_to_end(&late) && !known_end_to_end(&late));
+        let wrong = half_fault(Some(2.0), Some((Corner::RearLeft, 0.5)), Some((fl, 0.5)));
+        assert!(blind_end_to_end(&wrong) && !known_end_to_end(&wrong));
+        let off = half_fault(Some(2.0), Some((fl, 0.5)), Some((fl, 0.5 + 0.151)));
+        assert!(!blind_end_to_end(&off) && known_end_to_end(&off));
+        assert_eq!(
+            family_cell(&[&right, &late, &wrong, &off]),
+            "50 % (2/4) · 50 %"
+        );
+        assert_eq!(family_cell(&[]), "–");
     }
 }
