@@ -12,7 +12,9 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nalgebra::{DMatrix, DVector};
 use railfdi::sim::{simulate_batch, Scenario};
-use railfdi::track::{InputVariant, SpeedProfile};
+use railfdi::track::{
+    FraClass, Generator, InputVariant, ProfileConfig, SpeedProfile, TrackSpectrum,
+};
 use railfdi::vehicle::discretise::FirstOrderHold;
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
 use railfdi::vehicle::{
@@ -154,6 +156,45 @@ fn scenario_batch(c: &mut Criterion) {
     group.finish();
 }
 
+/// Four vehicles over one 20 s stretch of FRA class 4 track at 50 m/s
+/// (spectral generator, bilinear dampers): the nominal one and three with
+/// their primary springs and dampers spread by a few per cent, as
+/// `SpreadRuns` simulates them. [`simulate_batch`] generates the track
+/// once for all four; the baseline, [`Scenario::simulate`] on each,
+/// generates it for each.
+fn spread_batch(c: &mut Criterion) {
+    let base = Scenario {
+        profile: ProfileConfig::new(TrackSpectrum::Fra(FraClass::Class4), Generator::Spectral),
+        speed: SpeedProfile::Constant { speed_mps: 50.0 },
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    let runs: Vec<Scenario> = [1.0, 1.03, 0.97, 1.05]
+        .into_iter()
+        .map(|f| Scenario {
+            params: VehicleParams {
+                primary_stiffness_factors: [f, 1.0, 2.0 - f, 1.0, 1.0, f, 1.0, 1.0],
+                primary_damping_factors: [1.0, f, 1.0, 2.0 - f, f, 1.0, 1.0, 1.0],
+                ..VehicleParams::default()
+            },
+            ..base.clone()
+        })
+        .collect();
+    let mut group = c.benchmark_group("spread_4x20s");
+    group.throughput(Throughput::Elements(4 * SAMPLES as u64));
+    group.sample_size(10);
+    group.bench_function("simulate_batch", |b| {
+        b.iter(|| simulate_batch(black_box(&runs)).expect("simulates"))
+    });
+    group.bench_function("one_track_each_baseline", |b| {
+        b.iter(|| {
+            runs.iter()
+                .map(|s| s.simulate().expect("simulates"))
+                .collect::<Vec<_>>()
+        })
+    });
+    group.finish();
+}
+
 fn to_vector(w: &WheelInput) -> DVector<f64> {
     DVector::from_iterator(16, w.displacement_m.iter().chain(&w.velocity_mps).copied())
 }
@@ -175,5 +216,5 @@ fn construct(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, simulate, scenario_batch, construct);
+criterion_group!(benches, simulate, scenario_batch, spread_batch, construct);
 criterion_main!(benches);

@@ -187,20 +187,248 @@ impl IndicatorSeries {
     }
 }
 
-/// Mean and (population) variance of each indicator over the rows from
-/// `from_s` on, and the row count.
-pub(crate) fn moments_after(series: &IndicatorSeries, from_s: f64) -> (Vec<f64>, Vec<f64>, usize) {
-    let (mean, rows) = series.mean_between(from_s, f64::INFINITY);
-    let mut var = vec![0.0; series.names.len()];
-    for r in 0..series.len() {
-        if series.time_s(r) >= from_s {
-            for ((v, x), m) in var.iter_mut().zip(series.row(r)).zip(&mean) {
-                *v += (x - m) * (x - m);
-            }
+/// Mean and (population) variance of each indicator over the rows of a
+/// run from a given time on, gathered row by row (sums of the deviations
+/// from the first row counted and of their squares, so the variance keeps
+/// its digits when it is small against the mean), so a run's summary
+/// needs none of its rows held ([`RunMoments::of_run`]). The same rows
+/// give the same bits whether they come from a detector directly or from
+/// its [`IndicatorSeries`] ([`RunMoments::of_series`]).
+///
+/// ```
+/// use railfdi_detect::{Detector, DetectorConfig, DetectorKind, Frame, RunMoments};
+/// let frames: Vec<Frame> = (0..6000)
+///     .map(|n| {
+///         let t = n as f64 * 1e-3;
+///         Frame {
+///             bounce_mps2: (83.0 * t).sin(),
+///             pitch_radps2: (61.0 * t).cos(),
+///             roll_radps2: (97.0 * t).sin(),
+///             speed_mps: 50.0,
+///         }
+///     })
+///     .collect();
+/// let mut detector = DetectorKind::Rms.build(DetectorConfig::default())?;
+/// let streamed = RunMoments::of_run(detector.as_mut(), &frames, 3.0);
+/// detector.reset();
+/// let series = detector.run(&frames);
+/// assert_eq!(streamed, RunMoments::of_series(&series, 3.0));
+/// assert!(streamed.rows > 0 && streamed.gaps == 0);
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMoments {
+    /// Indicator names.
+    pub names: Vec<String>,
+    /// The timing of the detector that made the rows.
+    pub timing: Timing,
+    /// Mean of each indicator over the rows counted.
+    pub mean: Vec<f64>,
+    /// Population variance of each indicator over them.
+    pub variance: Vec<f64>,
+    /// Rows counted (those at or after the start time).
+    pub rows: usize,
+    /// Frames the detector rejected, over the whole run.
+    pub gaps: usize,
+}
+
+/// Sums behind [`RunMoments`] while its rows come in.
+struct MomentSums {
+    /// The first row counted: every row enters as its deviation from it.
+    shift: Vec<f64>,
+    /// Sum of the deviations, per indicator.
+    sum: Vec<f64>,
+    /// Sum of their squares.
+    squares: Vec<f64>,
+    rows: usize,
+    gaps: usize,
+}
+
+impl MomentSums {
+    fn new(n: usize) -> Self {
+        Self {
+            shift: vec![0.0; n],
+            sum: vec![0.0; n],
+            squares: vec![0.0; n],
+            rows: 0,
+            gaps: 0,
         }
     }
-    if rows > 0 {
-        var.iter_mut().for_each(|v| *v /= rows as f64);
+
+    /// Counts one row (as long as the names).
+    #[inline]
+    fn add(&mut self, row: &[f64]) {
+        if self.rows == 0 {
+            self.shift.copy_from_slice(row);
+        }
+        self.rows += 1;
+        for ((k, (s, q)), x) in self
+            .shift
+            .iter()
+            .zip(self.sum.iter_mut().zip(self.squares.iter_mut()))
+            .zip(row)
+        {
+            let d = x - k;
+            *s += d;
+            *q += d * d;
+        }
     }
-    (mean, var, rows)
+
+    fn finish(self, names: Vec<String>, timing: Timing) -> RunMoments {
+        let n = self.rows as f64;
+        let (mean, variance) = if self.rows == 0 {
+            (vec![0.0; names.len()], vec![0.0; names.len()])
+        } else {
+            self.shift
+                .iter()
+                .zip(self.sum.iter().zip(&self.squares))
+                .map(|(k, (s, q))| {
+                    let d = s / n;
+                    (k + d, (q / n - d * d).max(0.0))
+                })
+                .unzip()
+        };
+        RunMoments {
+            names,
+            timing,
+            mean,
+            variance,
+            rows: self.rows,
+            gaps: self.gaps,
+        }
+    }
+}
+
+impl RunMoments {
+    /// The moments of the rows of `series` whose time is `from_s` or later.
+    pub fn of_series(series: &IndicatorSeries, from_s: f64) -> Self {
+        let mut m = MomentSums::new(series.names.len());
+        for r in 0..series.len() {
+            if series.time_s(r) >= from_s {
+                m.add(series.row(r));
+            }
+        }
+        m.gaps = series.gaps.len();
+        m.finish(series.names.clone(), series.timing)
+    }
+
+    /// Runs `detector` over `frames` (as [`Detector::run`] does) and
+    /// returns the moments of the rows from `from_s` on, holding none of
+    /// them. Rejected frames are counted in [`RunMoments::gaps`].
+    pub fn of_run(detector: &mut dyn Detector, frames: &[Frame], from_s: f64) -> Self {
+        let fs = detector.timing().sample_rate_hz;
+        let mut m = MomentSums::new(detector.indicator_names().len());
+        for (i, f) in frames.iter().enumerate() {
+            match detector.push(f) {
+                Ok(Some(v)) if i as f64 / fs >= from_s => m.add(v),
+                Ok(_) => {}
+                Err(_) => m.gaps += 1,
+            }
+        }
+        m.finish(detector.indicator_names().to_vec(), detector.timing())
+    }
+
+    /// Several detectors over the same frames in one pass, each frame
+    /// first passed to `adjust` (sensor noise added, say) and then to
+    /// every detector: the moments of each from its own `from_s` on, as
+    /// [`RunMoments::of_run`] on the adjusted frames gives them.
+    /// `from_s` has one time per detector (missing ones count every row).
+    pub fn of_runs(
+        detectors: &mut [Box<dyn Detector>],
+        frames: &[Frame],
+        from_s: &[f64],
+        mut adjust: impl FnMut(&mut Frame),
+    ) -> Vec<Self> {
+        // the first frame each detector counts rows from
+        let first: Vec<usize> = detectors
+            .iter()
+            .enumerate()
+            .map(|(k, d)| match from_s.get(k) {
+                Some(t) => first_frame_at(*t, d.timing().sample_rate_hz, frames.len()),
+                None => 0,
+            })
+            .collect();
+        let mut sums: Vec<MomentSums> = detectors
+            .iter()
+            .map(|d| MomentSums::new(d.indicator_names().len()))
+            .collect();
+        for (i, f) in frames.iter().enumerate() {
+            let mut frame = *f;
+            adjust(&mut frame);
+            for ((d, m), first) in detectors.iter_mut().zip(&mut sums).zip(&first) {
+                match d.push(&frame) {
+                    Ok(Some(v)) if i >= *first => m.add(v),
+                    Ok(_) => {}
+                    Err(_) => m.gaps += 1,
+                }
+            }
+        }
+        detectors
+            .iter()
+            .zip(sums)
+            .map(|(d, m)| m.finish(d.indicator_names().to_vec(), d.timing()))
+            .collect()
+    }
+}
+
+/// The first of `frames` frames whose time `i / fs` is `from_s` or later
+/// (`frames` if none is).
+fn first_frame_at(from_s: f64, fs: f64, frames: usize) -> usize {
+    (0..frames)
+        .find(|&i| i as f64 / fs >= from_s)
+        .unwrap_or(frames)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two-pass mean and population variance of column `i` of `rows`.
+    fn two_pass(rows: &[[f64; 2]], i: usize) -> (f64, f64) {
+        let n = rows.len() as f64;
+        let mean = rows.iter().map(|r| r[i]).sum::<f64>() / n;
+        let var = rows.iter().map(|r| (r[i] - mean).powi(2)).sum::<f64>() / n;
+        (mean, var)
+    }
+
+    #[test]
+    fn moments_match_two_passes_and_keep_a_small_variance_under_a_large_mean() {
+        let timing = Timing {
+            sample_rate_hz: 100.0,
+            window_s: 0.5,
+        };
+        let mut series = IndicatorSeries::new(vec!["a".into(), "b".into()], timing);
+        let mut rows = Vec::new();
+        for k in 0..500 {
+            // column b: 1e6 plus a 1e-3 wobble, variance 5e-7
+            let row = [
+                (0.37 * k as f64).sin(),
+                1e6 + 1e-3 * (0.91 * k as f64).cos(),
+            ];
+            series.push_row(k, 50.0, &row);
+            if k as f64 / 100.0 >= 1.5 {
+                rows.push(row);
+            }
+        }
+        let m = RunMoments::of_series(&series, 1.5);
+        assert_eq!(m.rows, rows.len());
+        for i in 0..2 {
+            let (mean, var) = two_pass(&rows, i);
+            assert!(
+                (m.mean[i] - mean).abs() <= 1e-12 * mean.abs().max(1.0),
+                "mean {i}"
+            );
+            assert!(
+                (m.variance[i] - var).abs() <= 1e-9 * var,
+                "variance {i}: {} vs {var}",
+                m.variance[i]
+            );
+        }
+        // nothing after the start: zeros, no rows
+        let none = RunMoments::of_series(&series, 10.0);
+        assert_eq!(
+            (none.rows, none.mean.clone(), none.variance.clone()),
+            (0, vec![0.0; 2], vec![0.0; 2])
+        );
+    }
 }

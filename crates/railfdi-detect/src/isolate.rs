@@ -19,7 +19,7 @@
 
 use railfdi_vehicle::Corner;
 
-use crate::detector::{moments_after, IndicatorSeries};
+use crate::detector::{IndicatorSeries, RunMoments};
 use crate::error::{field, DetectError};
 
 /// Calibrated fault signatures of one detector at one operating condition,
@@ -137,33 +137,52 @@ impl Signatures {
         levels: &[f64],
     ) -> Result<Self, DetectError> {
         let settle_s = healthy.timing.settle_s();
-        let summary = |series: &IndicatorSeries| -> Result<(Vec<f64>, Vec<f64>), DetectError> {
-            if series.names != healthy.names || series.timing != healthy.timing {
+        let summary = |s: &IndicatorSeries| RunMoments::of_series(s, settle_s);
+        let faulty = faulty
+            .each_ref()
+            .map(|per_level| per_level.iter().map(summary).collect::<Vec<_>>());
+        Self::from_moments(&summary(healthy), &faulty, levels)
+    }
+
+    /// [`Signatures::from_runs`] from each run's moments from its
+    /// detector's settle time on ([`RunMoments::of_run`] gathers them
+    /// without holding the run's rows). Errors: runs of different
+    /// detectors, a run with fewer than two rows after the settle time, or
+    /// what [`Signatures::new`] refuses.
+    pub fn from_moments(
+        healthy: &RunMoments,
+        faulty: &[Vec<RunMoments>; 4],
+        levels: &[f64],
+    ) -> Result<Self, DetectError> {
+        let settle_s = healthy.timing.settle_s();
+        let check = |m: &RunMoments| -> Result<(), DetectError> {
+            if m.names != healthy.names || m.timing != healthy.timing {
                 return Err(DetectError::Indicators {
                     what: "signature runs of different detectors".into(),
                 });
             }
-            let (mean, var, rows) = moments_after(series, settle_s);
-            if rows < 2 {
+            if m.rows < 2 {
                 return Err(DetectError::Calibration {
                     reason: format!(
-                        "{rows} indicator rows after {settle_s} s; the signature runs are too short"
+                        "{} indicator rows after {settle_s} s; the signature runs are too short",
+                        m.rows
                     ),
                 });
             }
-            Ok((mean, var))
+            Ok(())
         };
-        let (healthy_mean, mut pooled) = summary(healthy)?;
+        check(healthy)?;
+        let mut pooled = healthy.variance.clone();
         let mut runs = 1.0;
         let mut points: [Vec<Vec<f64>>; 4] = Default::default();
         for (c, per_level) in faulty.iter().enumerate() {
-            for series in per_level {
-                let (mean, var) = summary(series)?;
-                for (p, v) in pooled.iter_mut().zip(&var) {
+            for m in per_level {
+                check(m)?;
+                for (p, v) in pooled.iter_mut().zip(&m.variance) {
                     *p += v;
                 }
                 runs += 1.0;
-                points[c].push(mean);
+                points[c].push(m.mean.clone());
             }
         }
         let scale = pooled
@@ -172,7 +191,7 @@ impl Signatures {
             .collect();
         Self::new(
             healthy.names.clone(),
-            healthy_mean,
+            healthy.mean.clone(),
             scale,
             levels.to_vec(),
             points,

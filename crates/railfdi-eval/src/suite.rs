@@ -32,7 +32,9 @@ use railfdi_detect::{
     IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap,
     DEFAULT_SPREAD_RIDGE,
 };
-use railfdi_sim::{identify_excitation, IdentifyConfig, Scenario, SignatureRuns, SpreadRuns};
+use railfdi_sim::{
+    identify_excitation, IdentifyConfig, MakeDetector, Scenario, SignatureRuns, SpreadRuns,
+};
 use railfdi_track::{
     Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
 };
@@ -1241,26 +1243,24 @@ impl BlindRuns {
         sigma: [f64; 3],
         run: usize,
     ) -> Result<Vec<SignatureFamily>, EvalError> {
-        let members = self
-            .runs
+        // every variant's signatures of a noisy copy of each speed's runs,
+        // made as the run is read (the copy is never held)
+        let makes: Vec<_> = variants.iter().map(|v| move || v.build()).collect();
+        let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
+        let mut members: Vec<Vec<Signatures>> = variants
             .iter()
-            .enumerate()
-            .map(|(k, r)| {
-                let mut noisy = r[b].clone();
-                noisy.add_sensor_noise(sigma, NOISE_SEED + 16 * run as u64 + k as u64)?;
-                Ok(noisy)
-            })
-            .collect::<Result<Vec<_>, EvalError>>()?;
-        variants
-            .iter()
-            .map(|v| {
-                let make = || v.build();
-                let signatures = members
-                    .iter()
-                    .map(|m| m.signatures(&make))
-                    .collect::<Result<Vec<_>, _>>()?;
-                Ok(SignatureFamily::new(self.speeds.clone(), signatures)?)
-            })
+            .map(|_| Vec::with_capacity(self.runs.len()))
+            .collect();
+        for (k, r) in self.runs.iter().enumerate() {
+            let seed = NOISE_SEED + 16 * run as u64 + k as u64;
+            let made = r[b].signatures_of(&makes, Some((sigma, seed)))?;
+            for (member, s) in members.iter_mut().zip(made) {
+                member.push(s);
+            }
+        }
+        members
+            .into_iter()
+            .map(|signatures| Ok(SignatureFamily::new(self.speeds.clone(), signatures)?))
             .collect()
     }
 }

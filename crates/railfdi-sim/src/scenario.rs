@@ -2,10 +2,11 @@
 //! track, speed, noise, seed) becomes the sensor-box frames of both
 //! bogies; fault signatures are calibrated from such runs.
 
-use railfdi_detect::{DetectError, Detector, Frame, IndicatorSeries, Signatures};
+use railfdi_detect::{DetectError, Detector, Frame, RunMoments, Signatures};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use railfdi_track::{
@@ -13,8 +14,8 @@ use railfdi_track::{
     TrackInput,
 };
 use railfdi_vehicle::{
-    Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Response, SensorNoise, SimConfig,
-    Simulator, VehicleModel, VehicleParams, WheelInput,
+    Bogie, CheckedParams, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Response, SensorNoise,
+    SimConfig, Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 use crate::error::{positive, SimError};
@@ -155,10 +156,24 @@ impl Scenario {
     /// The wheel inputs of the run, its speed at each sample and the
     /// checked vehicle model.
     fn track_run(&self) -> Result<TrackRun, SimError> {
-        let samples = self.samples()?;
-        let fs = self.sample_rate_hz;
         // checked once: the track's wheel positions and the model use them
         let params = self.params.clone().check()?;
+        let (inputs, speed_mps) = self.wheel_inputs(&params)?;
+        Ok(TrackRun {
+            inputs: Arc::new(inputs),
+            speed_mps: Arc::new(speed_mps),
+            model: VehicleModel::from_checked(params),
+        })
+    }
+
+    /// The wheel inputs and speeds of the run for a vehicle with (checked)
+    /// parameters `params`.
+    fn wheel_inputs(
+        &self,
+        params: &CheckedParams,
+    ) -> Result<(Vec<WheelInput>, Vec<f64>), SimError> {
+        let samples = self.samples()?;
+        let fs = self.sample_rate_hz;
         let (inputs, speed_mps) = match &self.measured {
             Some(measured) => {
                 // the file's first point under the rearmost wheelset
@@ -196,15 +211,31 @@ impl Scenario {
                     sample_rate_hz: fs,
                     variant: self.variant,
                 };
-                let run = track.generate(&params, samples)?;
+                let run = track.generate(params, samples)?;
                 (run.inputs, run.speed_mps)
             }
         };
-        Ok(TrackRun {
-            inputs,
-            speed_mps,
-            model: VehicleModel::from_checked(params),
-        })
+        Ok((inputs, speed_mps))
+    }
+
+    /// Whether `other`'s wheels see exactly the inputs of this scenario's:
+    /// the same track (random profile and seed, or the very same measured
+    /// one), speed, input variant, sample rate and length, and wheelsets
+    /// at the same places. Vehicles that differ only in their suspension
+    /// (a spread about the nominal, a fault) then share one track run
+    /// ([`simulate_batch`]).
+    fn shares_track(&self, other: &Scenario) -> bool {
+        let measured = match (&self.measured, &other.measured) {
+            (None, None) => self.profile == other.profile && self.seed == other.seed,
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        };
+        measured
+            && self.variant == other.variant
+            && self.speed == other.speed
+            && self.sample_rate_hz == other.sample_rate_hz
+            && self.duration_s == other.duration_s
+            && self.params.wheelset_offsets_m() == other.params.wheelset_offsets_m()
     }
 
     /// The sensor noise on a simulated response, then both bogies' frames.
@@ -236,20 +267,27 @@ impl Scenario {
     }
 }
 
-/// What a scenario's vehicle runs over.
+/// What a scenario's vehicle runs over (the inputs shared with the
+/// scenarios of a batch that run over the same track).
 struct TrackRun {
-    inputs: Vec<WheelInput>,
-    speed_mps: Vec<f64>,
+    inputs: Arc<Vec<WheelInput>>,
+    speed_mps: Arc<Vec<f64>>,
     model: VehicleModel,
 }
+
+/// A track run held for the scenarios of a batch that share it.
+type SharedTrack = (Arc<Vec<WheelInput>>, Arc<Vec<f64>>);
 
 /// Simulates several scenarios: for each, exactly the frames
 /// [`Scenario::simulate`] gives, in the same order. Scenarios with the same
 /// vehicle, damper law, faults, sample rate and length (one fault at
 /// several speeds or on several tracks, say) share one [`Simulator`]: its
 /// discretisations (modal bases, the matrix exponentials of every fault
-/// onset, the kink tables) are computed once for all of them. One
-/// scenario's track input is held at a time.
+/// onset, the kink tables) are computed once for all of them. Scenarios
+/// whose wheels see the same inputs (one track under vehicles that differ
+/// only in their suspension, as [`SpreadRuns`] runs them) share one track
+/// run, held until the last of them is simulated; any other scenario's
+/// track input is held only while it is simulated.
 ///
 /// A scenario that cannot be simulated is reported as
 /// [`SimError::InBatch`] with its index.
@@ -292,11 +330,49 @@ fn each_simulated(
             None => groups.push(vec![i]),
         }
     }
+    // scenarios over the same track share its run: each is named by the
+    // first that has it, and held until its last user is simulated
+    let first: Vec<usize> = (0..scenarios.len())
+        .map(|i| {
+            (0..i)
+                .find(|&j| scenarios[j].shares_track(&scenarios[i]))
+                .unwrap_or(i)
+        })
+        .collect();
+    let mut users = vec![0usize; scenarios.len()];
+    for &f in &first {
+        users[f] += 1;
+    }
+    let mut held: HashMap<usize, SharedTrack> = HashMap::new();
     for group in groups {
         let mut sim: Option<Simulator> = None;
         for &i in &group {
             let scenario = &scenarios[i];
-            let run = scenario.track_run().map_err(in_batch(i))?;
+            let f = first[i];
+            let run = match held.get(&f) {
+                Some((inputs, speed_mps)) => TrackRun {
+                    inputs: Arc::clone(inputs),
+                    speed_mps: Arc::clone(speed_mps),
+                    model: VehicleModel::from_checked(
+                        scenario
+                            .params
+                            .clone()
+                            .check()
+                            .map_err(|e| in_batch(i)(e.into()))?,
+                    ),
+                },
+                None => {
+                    let run = scenario.track_run().map_err(in_batch(i))?;
+                    if users[f] > 1 {
+                        held.insert(f, (Arc::clone(&run.inputs), Arc::clone(&run.speed_mps)));
+                    }
+                    run
+                }
+            };
+            users[f] -= 1;
+            if users[f] == 0 {
+                held.remove(&f);
+            }
             let sim = match &mut sim {
                 Some(sim) => sim,
                 None => sim.insert(
@@ -413,11 +489,7 @@ impl SignatureRuns {
     /// ([`crate::IdentifiedExcitation::sensor_noise`] estimates it from a
     /// recording). Errors: a `sigma` that is negative or not finite.
     pub fn add_sensor_noise(&mut self, sigma: [f64; 3], seed: u64) -> Result<(), SimError> {
-        for (channel, value) in ["bounce", "pitch", "roll"].into_iter().zip(sigma) {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(SimError::NoiseSigma { channel, value });
-            }
-        }
+        check_sigma(sigma)?;
         let runs = std::iter::once(&mut self.healthy).chain(
             self.faulty
                 .iter_mut()
@@ -427,10 +499,7 @@ impl SignatureRuns {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(stream as u64);
             for f in frames.iter_mut() {
-                let mut g = || -> f64 { StandardNormal.sample(&mut rng) };
-                f.bounce_mps2 += sigma[0] * g();
-                f.pitch_radps2 += sigma[1] * g();
-                f.roll_radps2 += sigma[2] * g();
+                add_noise(f, sigma, &mut rng);
             }
         }
         Ok(())
@@ -439,21 +508,88 @@ impl SignatureRuns {
     /// Signatures of the detector `make` builds (a fresh one per run),
     /// each run averaged from the detector's settle time on
     /// ([`railfdi_detect::Timing::settle_s`]).
-    pub fn signatures(
+    pub fn signatures(&self, make: &MakeDetector<'_>) -> Result<Signatures, SimError> {
+        let mut all = self.signatures_of(&[make], None)?;
+        Ok(all.remove(0))
+    }
+
+    /// [`SignatureRuns::signatures`] of several detectors (each of `makes`
+    /// builds a fresh one per run), every run read once for all of them
+    /// and its indicator rows not held. With `noise` = `(sigma, seed)`,
+    /// the signatures of the runs as [`SignatureRuns::add_sensor_noise`]
+    /// with those would leave them, bit for bit, without copying the
+    /// runs. Errors: a `sigma` that is negative or not finite, a detector
+    /// that cannot be built, or what [`Signatures::from_moments`] refuses.
+    pub fn signatures_of(
         &self,
-        make: &dyn Fn() -> Result<Box<dyn Detector>, DetectError>,
-    ) -> Result<Signatures, SimError> {
-        let run =
-            |frames: &[Frame]| -> Result<IndicatorSeries, DetectError> { Ok(make()?.run(frames)) };
-        let healthy = run(&self.healthy)?;
-        let mut faulty: [Vec<IndicatorSeries>; 4] = Default::default();
-        for (c, per_level) in self.faulty.iter().enumerate() {
-            for frames in per_level {
-                faulty[c].push(run(frames)?);
+        makes: &[&MakeDetector<'_>],
+        noise: Option<([f64; 3], u64)>,
+    ) -> Result<Vec<Signatures>, SimError> {
+        if let Some((sigma, _)) = noise {
+            check_sigma(sigma)?;
+        }
+        let runs = std::iter::once(&self.healthy)
+            .chain(self.faulty.iter().flat_map(|per_level| per_level.iter()));
+        // moments[detector][run], runs in `add_sensor_noise`'s stream order
+        let mut moments: Vec<Vec<RunMoments>> = makes.iter().map(|_| Vec::new()).collect();
+        for (stream, frames) in runs.enumerate() {
+            let mut detectors = makes.iter().map(|m| m()).collect::<Result<Vec<_>, _>>()?;
+            let settle: Vec<f64> = detectors.iter().map(|d| d.timing().settle_s()).collect();
+            let run = match noise {
+                None => RunMoments::of_runs(&mut detectors, frames, &settle, |_| {}),
+                Some((sigma, seed)) => {
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    rng.set_stream(stream as u64);
+                    RunMoments::of_runs(&mut detectors, frames, &settle, |f| {
+                        add_noise(f, sigma, &mut rng)
+                    })
+                }
+            };
+            for (per_detector, m) in moments.iter_mut().zip(run) {
+                per_detector.push(m);
             }
         }
-        Ok(Signatures::from_runs(&healthy, &faulty, &self.levels)?)
+        moments
+            .into_iter()
+            .map(|per_run| {
+                let mut per_run = per_run.into_iter();
+                let healthy = per_run.next().ok_or_else(|| {
+                    SimError::Detect(DetectError::Calibration {
+                        reason: "no healthy signature run".into(),
+                    })
+                })?;
+                let mut faulty: [Vec<RunMoments>; 4] = Default::default();
+                for per_level in &mut faulty {
+                    per_level.extend(per_run.by_ref().take(self.levels.len()));
+                }
+                Ok(Signatures::from_moments(&healthy, &faulty, &self.levels)?)
+            })
+            .collect()
     }
+}
+
+/// What builds a fresh detector for each run.
+pub type MakeDetector<'a> = dyn Fn() -> Result<Box<dyn Detector>, DetectError> + 'a;
+
+/// Refuses a noise level that is negative or not finite, naming its
+/// channel.
+fn check_sigma(sigma: [f64; 3]) -> Result<(), SimError> {
+    for (channel, value) in ["bounce", "pitch", "roll"].into_iter().zip(sigma) {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(SimError::NoiseSigma { channel, value });
+        }
+    }
+    Ok(())
+}
+
+/// White Gaussian noise of standard deviation `sigma` on a frame's
+/// bounce, pitch and roll, drawn in that order.
+#[inline]
+fn add_noise(f: &mut Frame, sigma: [f64; 3], rng: &mut ChaCha8Rng) {
+    let mut g = || -> f64 { StandardNormal.sample(&mut *rng) };
+    f.bounce_mps2 += sigma[0] * g();
+    f.pitch_radps2 += sigma[1] * g();
+    f.roll_radps2 += sigma[2] * g();
 }
 
 /// Calibrates fault signatures by simulation: a healthy run and one run

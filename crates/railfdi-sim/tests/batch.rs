@@ -77,6 +77,69 @@ fn each_scenario_of_a_batch_is_its_own_single_run() {
 }
 
 #[test]
+fn vehicles_over_one_track_are_each_their_own_single_run() {
+    // one track (seed 7) under the nominal vehicle, a spread one, a faulty
+    // one and a linear one, interleaved with runs that must not share it:
+    // another seed, wheelsets elsewhere, another speed, a shorter run
+    let track = Scenario {
+        seed: 7,
+        ..base(50.0)
+    };
+    let spread = VehicleParams {
+        primary_stiffness_factors: [0.96, 1.03, 1.0, 1.05, 1.0, 0.98, 1.0, 1.01],
+        primary_damping_factors: [1.04, 0.97, 1.0, 1.0, 1.02, 1.0, 0.99, 1.0],
+        ..VehicleParams::default()
+    };
+    let longer_bogie = VehicleParams {
+        semi_wheelbase_m: VehicleParams::default().semi_wheelbase_m + 0.1,
+        ..VehicleParams::default()
+    };
+    let scenarios = [
+        track.clone(),
+        Scenario {
+            seed: 8,
+            ..track.clone()
+        },
+        Scenario {
+            params: spread.clone(),
+            ..track.clone()
+        },
+        Scenario {
+            params: longer_bogie,
+            ..track.clone()
+        },
+        track
+            .with_fault(Bogie::Leading, Corner::FrontRight, 0.5, 0.0)
+            .expect("valid"),
+        Scenario {
+            speed: SpeedProfile::Constant { speed_mps: 60.0 },
+            ..track.clone()
+        },
+        Scenario {
+            damper_law: DamperLaw::Linear,
+            params: spread,
+            ..track.clone()
+        },
+        Scenario {
+            duration_s: 1.0,
+            ..track.clone()
+        },
+        track.clone(),
+    ];
+    let batch = simulate_batch(&scenarios).expect("simulates");
+    for (i, (s, frames)) in scenarios.iter().zip(&batch).enumerate() {
+        assert!(
+            *frames == s.simulate().expect("simulates"),
+            "scenario {i} differs from its single run"
+        );
+    }
+    // the nominal vehicle's run is its own: the others differ from it
+    for i in 1..8 {
+        assert!(batch[i] != batch[0], "scenario {i} ran the nominal vehicle");
+    }
+}
+
+#[test]
 fn a_scenario_that_cannot_be_simulated_is_named_by_its_index() {
     let scenarios = [
         base(50.0),
@@ -185,5 +248,76 @@ fn signature_runs_name_the_request_that_fails_and_one_request_its_error() {
             }
         ),
         "{alone:?}"
+    );
+}
+
+#[test]
+fn signatures_of_several_detectors_at_once_are_each_detector_s_own() {
+    use railfdi_detect::{DetectorConfig, DetectorKind, Signatures};
+    let levels = [0.5];
+    let runs = SignatureRuns::simulate(
+        &Scenario {
+            duration_s: 4.5,
+            ..base(50.0)
+        },
+        Bogie::Leading,
+        &levels,
+    )
+    .expect("simulates");
+    let kinds = [
+        DetectorKind::CcfCoefficient,
+        DetectorKind::Rms,
+        DetectorKind::RelativeVariance,
+    ];
+    let makes: Vec<_> = kinds
+        .iter()
+        .map(|k| move || k.build_default(DetectorConfig::default()))
+        .collect();
+    let makes: Vec<&railfdi_sim::MakeDetector<'_>> = makes
+        .iter()
+        .map(|m| m as &railfdi_sim::MakeDetector<'_>)
+        .collect();
+    // the old way: noise added to a copy, each detector's whole series
+    let sigma = [0.02, 0.01, 0.03];
+    let mut noisy = runs.clone();
+    noisy.add_sensor_noise(sigma, 99).expect("valid");
+    let series_of = |make: &railfdi_sim::MakeDetector<'_>, r: &SignatureRuns| {
+        let run = |f: &[railfdi_detect::Frame]| make().expect("builds").run(f);
+        let faulty = r
+            .faulty
+            .each_ref()
+            .map(|l| l.iter().map(|f| run(f)).collect());
+        Signatures::from_runs(&run(&r.healthy), &faulty, &levels).expect("signatures")
+    };
+    let together = runs
+        .signatures_of(&makes, Some((sigma, 99)))
+        .expect("signatures");
+    let clean = runs.signatures_of(&makes, None).expect("signatures");
+    for (k, make) in makes.iter().enumerate() {
+        assert!(
+            together[k] == series_of(*make, &noisy),
+            "{:?} with noise",
+            kinds[k]
+        );
+        assert!(clean[k] == series_of(*make, &runs), "{:?} clean", kinds[k]);
+        assert!(clean[k] == runs.signatures(*make).expect("signatures"));
+        assert!(
+            clean[k] != together[k],
+            "{:?}: the noise was not added",
+            kinds[k]
+        );
+    }
+    let err = runs
+        .signatures_of(&makes, Some(([0.0, f64::NAN, 0.0], 1)))
+        .expect_err("a NaN sigma");
+    assert!(
+        matches!(
+            err,
+            SimError::NoiseSigma {
+                channel: "pitch",
+                ..
+            }
+        ),
+        "{err:?}"
     );
 }
