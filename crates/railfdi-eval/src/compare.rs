@@ -10,7 +10,7 @@ use railfdi_vehicle::{Bogie, Corner};
 
 use crate::error::{create_dir, write_file, EvalError};
 use crate::plot::{figure_link, Chart, Line};
-use crate::suite::{CalibrationMode, Outcome, SuiteResult, SuiteTrack};
+use crate::suite::{CalibrationMode, CornerLevel, Outcome, SuiteResult, SuiteTrack};
 
 /// Scores of one detector at one fault level.
 #[derive(Debug, Clone, PartialEq)]
@@ -150,27 +150,27 @@ fn blind_right(o: &Outcome) -> bool {
 /// Remaining-damping error that still counts as a right severity.
 const SEVERITY_TOLERANCE: f64 = 0.15;
 
-/// Detected, right damper with blind signatures, severity within
-/// [`SEVERITY_TOLERANCE`].
-fn blind_end_to_end(o: &Outcome) -> bool {
+/// Detected, and `read` names the fault's damper with its remaining
+/// damping within [`SEVERITY_TOLERANCE`].
+fn end_to_end(o: &Outcome, read: Option<CornerLevel>) -> bool {
     o.delay_s.is_some()
-        && blind_right(o)
-        && match (o.isolated_blind, o.fault) {
-            (Some(i), Some(f)) => (i.remaining - f.remaining).abs() <= SEVERITY_TOLERANCE,
+        && match (read, o.fault) {
+            (Some(i), Some(f)) => {
+                i.corner == f.corner && (i.remaining - f.remaining).abs() <= SEVERITY_TOLERANCE
+            }
             _ => false,
         }
 }
 
-/// Detected, right damper with the true track's signatures, severity
-/// within [`SEVERITY_TOLERANCE`]: the known-spectrum bound of
-/// [`blind_end_to_end`].
+/// End to end with blind signatures: what a user gets.
+fn blind_end_to_end(o: &Outcome) -> bool {
+    end_to_end(o, o.isolated_blind)
+}
+
+/// End to end with the true track's signatures: the known-spectrum bound
+/// of [`blind_end_to_end`].
 fn known_end_to_end(o: &Outcome) -> bool {
-    o.delay_s.is_some()
-        && isolated_right(o)
-        && match (o.isolated, o.fault) {
-            (Some(i), Some(f)) => (i.remaining - f.remaining).abs() <= SEVERITY_TOLERANCE,
-            _ => false,
-        }
+    end_to_end(o, o.isolated)
 }
 
 /// Median of `x` (`None` when empty).
@@ -1268,14 +1268,14 @@ mod tests {
         blind: Option<(Corner, f64)>,
     ) -> Outcome {
         let read = |r: Option<(Corner, f64)>| {
-            r.map(|(corner, remaining)| crate::suite::CornerLevel { corner, remaining })
+            r.map(|(corner, remaining)| CornerLevel { corner, remaining })
         };
         Outcome {
             run: 7,
             variant: 0,
             condition: 0,
             bogie: Bogie::Leading,
-            fault: Some(crate::suite::CornerLevel {
+            fault: Some(CornerLevel {
                 corner: Corner::FrontLeft,
                 remaining: 0.5,
             }),
