@@ -167,8 +167,8 @@ fn blind_end_to_end(o: &Outcome) -> bool {
     end_to_end(o, o.isolated_blind)
 }
 
-/// End to end with the true track's signatures: the known-spectrum bound
-/// of [`blind_end_to_end`].
+/// End to end with the nominal vehicle's clean signatures on the true
+/// track: the known-spectrum column beside [`blind_end_to_end`].
 fn known_end_to_end(o: &Outcome) -> bool {
     end_to_end(o, o.isolated)
 }
@@ -763,7 +763,7 @@ fn family_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     };
     let c = &result.config;
     let mut md = format!(
-        "## 50 % faults end to end by track family\n\nEvery speed of the grid and the varying one, both bogies, both damper laws. Each cell: blind end to end (detected, right damper and remaining damping within {SEVERITY_TOLERANCE}, signatures from what a user has) with its count, · the same with the true track's signatures (the known-spectrum bound).\n\n| runs | {} |\n| --- |{}\n",
+        "## 50 % faults end to end by track family\n\nEvery speed of the grid and the varying one, both bogies, both damper laws. Each cell: blind end to end (detected, right damper and remaining damping within {SEVERITY_TOLERANCE}, signatures from what a user has) with its count, · the same with the nominal vehicle's clean signatures simulated on the condition's true track (the known-spectrum column: it knows the track but not the vehicle's own sensor noise and spread, which the blind signatures carry, so its severity can be the worse of the two).\n\n| runs | {} |\n| --- |{}\n",
         scores.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(" | "),
         " --- |".repeat(scores.len())
     );
