@@ -767,7 +767,7 @@ fn family_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
         scores.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(" | "),
         " --- |".repeat(scores.len())
     );
-    let mut rows: Vec<(String, Box<dyn Fn(&Outcome) -> bool + '_>)> = Vec::new();
+    let mut rows: Vec<(String, Keep<'_>)> = Vec::new();
     for track in &c.tracks {
         rows.push((
             track.to_string(),
@@ -837,6 +837,9 @@ fn family_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
     let _ = writeln!(md);
     md
 }
+
+/// Which outcomes a row of the family table counts.
+type Keep<'a> = Box<dyn Fn(&Outcome) -> bool + 'a>;
 
 /// Blind misses named one by one per family (the rest are counted).
 const MISSES_SHOWN: usize = 3;

@@ -178,11 +178,10 @@ impl Scenario {
             Some(measured) => {
                 // the file's first point under the rearmost wheelset
                 let shifted = Profile {
-                    start_m: -wheelset_offsets_m(&params)[3],
+                    start_m: -wheelset_offsets_m(params)[3],
                     ..(**measured).clone()
                 };
-                let run =
-                    run_on_profile(&shifted, &self.speed, &params, fs, samples, self.variant)?;
+                let run = run_on_profile(&shifted, &self.speed, params, fs, samples, self.variant)?;
                 let slowest = run
                     .speed_mps
                     .iter()

@@ -295,12 +295,12 @@ fn signatures_of_several_detectors_at_once_are_each_detector_s_own() {
     let clean = runs.signatures_of(&makes, None).expect("signatures");
     for (k, make) in makes.iter().enumerate() {
         assert!(
-            together[k] == series_of(*make, &noisy),
+            together[k] == series_of(make, &noisy),
             "{:?} with noise",
             kinds[k]
         );
-        assert!(clean[k] == series_of(*make, &runs), "{:?} clean", kinds[k]);
-        assert!(clean[k] == runs.signatures(*make).expect("signatures"));
+        assert!(clean[k] == series_of(make, &runs), "{:?} clean", kinds[k]);
+        assert!(clean[k] == runs.signatures(make).expect("signatures"));
         assert!(
             clean[k] != together[k],
             "{:?}: the noise was not added",
