@@ -274,6 +274,17 @@ impl MomentSums {
         }
     }
 
+    /// Takes what a detector's push gave for one frame: its row if
+    /// `counted`, a gap if the frame was rejected.
+    #[inline]
+    fn take(&mut self, pushed: Result<Option<&[f64]>, DetectError>, counted: bool) {
+        match pushed {
+            Ok(Some(v)) if counted => self.add(v),
+            Ok(_) => {}
+            Err(_) => self.gaps += 1,
+        }
+    }
+
     fn finish(self, names: Vec<String>, timing: Timing) -> RunMoments {
         let n = self.rows as f64;
         let (mean, variance) = if self.rows == 0 {
@@ -316,14 +327,10 @@ impl RunMoments {
     /// returns the moments of the rows from `from_s` on, holding none of
     /// them. Rejected frames are counted in [`RunMoments::gaps`].
     pub fn of_run(detector: &mut dyn Detector, frames: &[Frame], from_s: f64) -> Self {
-        let fs = detector.timing().sample_rate_hz;
+        let first = first_frame_at(from_s, detector.timing().sample_rate_hz, frames.len());
         let mut m = MomentSums::new(detector.indicator_names().len());
         for (i, f) in frames.iter().enumerate() {
-            match detector.push(f) {
-                Ok(Some(v)) if i as f64 / fs >= from_s => m.add(v),
-                Ok(_) => {}
-                Err(_) => m.gaps += 1,
-            }
+            m.take(detector.push(f), i >= first);
         }
         m.finish(detector.indicator_names().to_vec(), detector.timing())
     }
@@ -356,11 +363,7 @@ impl RunMoments {
             let mut frame = *f;
             adjust(&mut frame);
             for ((d, m), first) in detectors.iter_mut().zip(&mut sums).zip(&first) {
-                match d.push(&frame) {
-                    Ok(Some(v)) if i >= *first => m.add(v),
-                    Ok(_) => {}
-                    Err(_) => m.gaps += 1,
-                }
+                m.take(d.push(&frame), i >= *first);
             }
         }
         detectors

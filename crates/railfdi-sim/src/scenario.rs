@@ -527,14 +527,13 @@ impl SignatureRuns {
         if let Some((sigma, _)) = noise {
             check_sigma(sigma)?;
         }
-        let runs = std::iter::once(&self.healthy)
-            .chain(self.faulty.iter().flat_map(|per_level| per_level.iter()));
-        // moments[detector][run], runs in `add_sensor_noise`'s stream order
-        let mut moments: Vec<Vec<RunMoments>> = makes.iter().map(|_| Vec::new()).collect();
-        for (stream, frames) in runs.enumerate() {
+        // each run's moments for every detector; the runs (healthy, then
+        // corner by corner, level by level) in `add_sensor_noise`'s
+        // stream order
+        let moments_of = |stream: usize, frames: &[Frame]| -> Result<Vec<RunMoments>, SimError> {
             let mut detectors = makes.iter().map(|m| m()).collect::<Result<Vec<_>, _>>()?;
             let settle: Vec<f64> = detectors.iter().map(|d| d.timing().settle_s()).collect();
-            let run = match noise {
+            Ok(match noise {
                 None => RunMoments::of_runs(&mut detectors, frames, &settle, |_| {}),
                 Some((sigma, seed)) => {
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -543,26 +542,25 @@ impl SignatureRuns {
                         add_noise(f, sigma, &mut rng)
                     })
                 }
-            };
-            for (per_detector, m) in moments.iter_mut().zip(run) {
-                per_detector.push(m);
+            })
+        };
+        let healthy = moments_of(0, &self.healthy)?;
+        // faulty[detector][corner][level]
+        let mut faulty: Vec<[Vec<RunMoments>; 4]> =
+            makes.iter().map(|_| Default::default()).collect();
+        let mut stream = 0;
+        for (c, per_level) in self.faulty.iter().enumerate() {
+            for frames in per_level {
+                stream += 1;
+                for (per_detector, m) in faulty.iter_mut().zip(moments_of(stream, frames)?) {
+                    per_detector[c].push(m);
+                }
             }
         }
-        moments
-            .into_iter()
-            .map(|per_run| {
-                let mut per_run = per_run.into_iter();
-                let healthy = per_run.next().ok_or_else(|| {
-                    SimError::Detect(DetectError::Calibration {
-                        reason: "no healthy signature run".into(),
-                    })
-                })?;
-                let mut faulty: [Vec<RunMoments>; 4] = Default::default();
-                for per_level in &mut faulty {
-                    per_level.extend(per_run.by_ref().take(self.levels.len()));
-                }
-                Ok(Signatures::from_moments(&healthy, &faulty, &self.levels)?)
-            })
+        healthy
+            .iter()
+            .zip(&faulty)
+            .map(|(h, f)| Ok(Signatures::from_moments(h, f, &self.levels)?))
             .collect()
     }
 }
