@@ -4,7 +4,8 @@
 //! 50 m/s (simulated once), each detector with its default prefilter and a
 //! 2 s window at 1 kHz. The baseline in the same group only checks and
 //! notch-filters the three channels, the input stage every detector shares,
-//! so the difference is each detector's own kernel.
+//! so the difference is each detector's own kernel. Each detector runs
+//! frame by frame (`push`) and through `push_many`, in the same run.
 
 use std::hint::black_box;
 
@@ -45,6 +46,28 @@ fn detectors(c: &mut Criterion) {
                             acc += v[0];
                         }
                     }
+                    black_box(acc)
+                })
+            },
+        );
+    }
+    // the same through `push_many`, the path `run` and the signature
+    // moments take; the per-frame `push` above is its baseline
+    for kind in DetectorKind::ALL {
+        group.bench_with_input(
+            BenchmarkId::new("push_many", kind.name()),
+            &kind,
+            |b, kind| {
+                b.iter(|| {
+                    let mut d = kind
+                        .build_default(DetectorConfig::default())
+                        .expect("valid");
+                    let mut acc = 0.0;
+                    d.push_many(&f, &mut |_, pushed| {
+                        if let Some(v) = pushed.expect("good frame") {
+                            acc += v[0];
+                        }
+                    });
                     black_box(acc)
                 })
             },

@@ -28,7 +28,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::config::{DetectorConfig, Frame, InputStage, Prefilter, Timing};
-use crate::detector::Detector;
+use crate::detector::{Detector, PushResult};
 use crate::error::DetectError;
 
 const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
@@ -221,6 +221,12 @@ impl CornerMoments {
         Ok(Some(&self.out))
     }
 
+    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+        for (i, f) in frames.iter().enumerate() {
+            each(i, self.push(f));
+        }
+    }
+
     fn reset_windows(&mut self) {
         self.corners.iter_mut().for_each(SlidingMoments::reset);
     }
@@ -267,6 +273,13 @@ macro_rules! wrapped_detector {
             }
             fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
                 self.0.push(frame)
+            }
+            fn push_many(
+                &mut self,
+                frames: &[Frame],
+                each: &mut dyn FnMut(usize, PushResult<'_>),
+            ) {
+                self.0.push_many(frames, each)
             }
             fn reset(&mut self) {
                 self.0.reset_all();
@@ -335,6 +348,76 @@ impl Ccf {
             self.out = v;
             &self.out[..]
         }))
+    }
+
+    /// Frame by frame for the values; for the coefficients, the frames
+    /// the input stage passes go to the kernel in runs
+    /// ([`SpeedAlignedCcf::push_many`]), which forms the square roots of
+    /// several frames together. The same results, frame for frame.
+    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+        if !self.normalised {
+            for (i, f) in frames.iter().enumerate() {
+                each(i, self.push(f));
+            }
+            return;
+        }
+        const RUN: usize = 64;
+        let mut bpr = [[0.0; 3]; RUN];
+        let mut lags = [0.0; RUN];
+        let mut i = 0;
+        while i < frames.len() {
+            // a run of frames the input stage passes, up to a refused one
+            let start = i;
+            let mut refused = None;
+            while i < frames.len() && i - start < RUN {
+                match self.front.prepare(&frames[i]) {
+                    Ok(p) => {
+                        bpr[i - start] = p.bpr;
+                        lags[i - start] = p.lag_samples;
+                        i += 1;
+                    }
+                    Err(e) => {
+                        refused = Some(e);
+                        break;
+                    }
+                }
+            }
+            let mut from = 0;
+            while start + from < i {
+                let (b, l) = (&bpr[from..i - start], &lags[from..i - start]);
+                let first = start + from;
+                let before = self.kernel.frames();
+                // frames before the window is full give no row
+                let mut next = 0;
+                let pushed = self.kernel.push_many(b, l, |k, c| {
+                    while next < k {
+                        each(first + next, Ok(None));
+                        next += 1;
+                    }
+                    each(first + k, Ok(Some(&c[..])));
+                    next = k + 1;
+                });
+                let accepted = (self.kernel.frames() - before) as usize;
+                while next < accepted {
+                    each(first + next, Ok(None));
+                    next += 1;
+                }
+                match pushed {
+                    Ok(()) => from = i - start,
+                    Err(e) => {
+                        // the kernel refused one frame (as `push` reports
+                        // it) and goes on after it
+                        each(first + accepted, Err(e.into()));
+                        from += accepted + 1;
+                    }
+                }
+            }
+            if let Some(e) = refused {
+                self.kernel.reset();
+                each(i, Err(e));
+                i += 1;
+            }
+        }
     }
 
     fn reset_all(&mut self) {

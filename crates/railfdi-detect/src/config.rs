@@ -292,6 +292,9 @@ pub struct InputStage {
     filters: Option<[Biquad; 3]>,
     offered: u64,
     rejected: u64,
+    /// The last frame's speed and its lag: at a constant speed the lag's
+    /// division is done once.
+    last_lag: (f64, f64),
 }
 
 /// A checked, filtered frame.
@@ -317,6 +320,7 @@ impl InputStage {
             filters,
             offered: 0,
             rejected: 0,
+            last_lag: (f64::NAN, f64::NAN),
         })
     }
 
@@ -389,9 +393,13 @@ impl InputStage {
                 *x = f.process(*x);
             }
         }
+        let v = frame.speed_mps;
+        if v != self.last_lag.0 {
+            self.last_lag = (v, self.config.lag_samples(v));
+        }
         Ok(Prepared {
             bpr,
-            lag_samples: self.config.lag_samples(frame.speed_mps),
+            lag_samples: self.last_lag.1,
         })
     }
 

@@ -5,6 +5,10 @@ use crate::builtin::DetectorSpec;
 use crate::config::{Frame, Timing};
 use crate::error::DetectError;
 
+/// What [`Detector::push`] gives for one frame: the indicators once the
+/// window is full, `None` before, or why the frame was refused.
+pub type PushResult<'a> = Result<Option<&'a [f64]>, DetectError>;
+
 /// A fault detector: frames in, named indicators out.
 ///
 /// Contract: [`Detector::push`] takes one frame, does no allocation, and
@@ -45,6 +49,18 @@ pub trait Detector {
     /// Forgets all data (as after a gap).
     fn reset(&mut self);
 
+    /// Pushes `frames` in order and hands what [`Detector::push`] gives
+    /// for each, with the frame's index in `frames`, to `each`: the same
+    /// results, frame for frame, in order. The default calls `push` on
+    /// each frame; a detector whose kernel gains by taking frames together
+    /// overrides it (the built-in CCF coefficient forms the square roots of
+    /// several frames side by side).
+    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+        for (i, f) in frames.iter().enumerate() {
+            each(i, self.push(f));
+        }
+    }
+
     /// Runs over a whole record. Frames the detector cannot use are listed
     /// in [`IndicatorSeries::gaps`] with their error; nothing is dropped
     /// silently.
@@ -52,13 +68,11 @@ pub trait Detector {
         let mut out = IndicatorSeries::new(self.indicator_names().to_vec(), self.timing());
         // at most a row per frame: reserved once, not grown by copying
         out.reserve_rows(frames.len());
-        for (i, f) in frames.iter().enumerate() {
-            match self.push(f) {
-                Ok(Some(v)) => out.push_row(i, f.speed_mps, v),
-                Ok(None) => {}
-                Err(e) => out.gaps.push((i, e)),
-            }
-        }
+        self.push_many(frames, &mut |i, pushed| match pushed {
+            Ok(Some(v)) => out.push_row(i, frames[i].speed_mps, v),
+            Ok(None) => {}
+            Err(e) => out.gaps.push((i, e)),
+        });
         out.frames = frames.len();
         out
     }
@@ -329,9 +343,7 @@ impl RunMoments {
     pub fn of_run(detector: &mut dyn Detector, frames: &[Frame], from_s: f64) -> Self {
         let first = first_frame_at(from_s, detector.timing().sample_rate_hz, frames.len());
         let mut m = MomentSums::new(detector.indicator_names().len());
-        for (i, f) in frames.iter().enumerate() {
-            m.take(detector.push(f), i >= first);
-        }
+        detector.push_many(frames, &mut |i, pushed| m.take(pushed, i >= first));
         m.finish(detector.indicator_names().to_vec(), detector.timing())
     }
 
@@ -359,11 +371,17 @@ impl RunMoments {
             .iter()
             .map(|d| MomentSums::new(d.indicator_names().len()))
             .collect();
-        for (i, f) in frames.iter().enumerate() {
-            let mut frame = *f;
-            adjust(&mut frame);
+        // block by block, every detector over each block in turn: each
+        // keeps its own state in cache for a block, and sees the same
+        // adjusted frames in the same order as frame by frame
+        let mut block = Vec::with_capacity(RUN_BLOCK.min(frames.len()));
+        for (b, chunk) in frames.chunks(RUN_BLOCK).enumerate() {
+            block.clear();
+            block.extend_from_slice(chunk);
+            block.iter_mut().for_each(&mut adjust);
+            let start = b * RUN_BLOCK;
             for ((d, m), first) in detectors.iter_mut().zip(&mut sums).zip(&first) {
-                m.take(d.push(&frame), i >= *first);
+                d.push_many(&block, &mut |i, pushed| m.take(pushed, start + i >= *first));
             }
         }
         detectors
@@ -373,6 +391,9 @@ impl RunMoments {
             .collect()
     }
 }
+
+/// Frames [`RunMoments::of_runs`] passes to each detector at a time.
+const RUN_BLOCK: usize = 1024;
 
 /// The first of `frames` frames whose time `i / fs` is `from_s` or later
 /// (`frames` if none is).

@@ -64,7 +64,7 @@ pub use config::{
     SETTLE_MARGIN_S,
 };
 pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
-pub use detector::{Detector, IndicatorSeries, RunMoments};
+pub use detector::{Detector, IndicatorSeries, PushResult, RunMoments};
 pub use error::DetectError;
 pub use family::SignatureFamily;
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};

@@ -2,7 +2,7 @@
 
 use crate::error::SignalError;
 
-use super::{bogie_coefficients, check_window_lag, inv_sqrt, BOGIE_PAIRS};
+use super::{bogie_coefficients, check_window_lag, inverse_roots, BOGIE_PAIRS};
 
 /// The thesis's nine running coefficients of one bogie, as a fixed-size
 /// kernel: channels bounce, pitch, roll; pairs BP, BR, PR; lags `−L, 0, +L`
@@ -137,11 +137,9 @@ impl BogieCcf {
             self.e_run = self.e_fresh;
             self.e_fresh = [0.0; 3];
         }
-        let mut inv = [0.0; 3];
-        for (i, e) in inv.iter_mut().zip(&self.e_run) {
-            *i = inv_sqrt(*e);
-        }
-        self.inv_ring[t & self.inv_mask] = inv;
+        let e = self.e_run;
+        let inv = inverse_roots([e[0], e[1], e[2], 1.0]);
+        self.inv_ring[t & self.inv_mask] = [inv[0], inv[1], inv[2]];
         self.frames += 1;
         Ok(())
     }

@@ -57,14 +57,21 @@ pub use speed_aligned::SpeedAlignedCcf;
 /// The pairs of [`BogieCcf`]: (bounce, pitch), (bounce, roll), (pitch, roll).
 pub const BOGIE_PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
-/// `1 / sqrt(e)`, NaN for a silent (zero-energy) window.
+/// `1 / sqrt(e)` of each entry, NaN for a silent (zero, negative or NaN)
+/// energy. Branch-free over the whole array, so the roots and divisions
+/// of several channels or frames are taken side by side in vectors.
 #[inline(always)]
-pub(super) fn inv_sqrt(e: f64) -> f64 {
-    if e > 0.0 {
-        1.0 / e.sqrt()
-    } else {
-        f64::NAN
+pub(super) fn inverse_roots<const N: usize>(e: [f64; N]) -> [f64; N] {
+    let mut inv = [0.0; N];
+    for (i, e) in inv.iter_mut().zip(&e) {
+        *i = 1.0 / e.sqrt();
     }
+    for (i, e) in inv.iter_mut().zip(&e) {
+        if e.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            *i = f64::NAN;
+        }
+    }
+    inv
 }
 
 /// The nine coefficients from the nine running products and the inverse
