@@ -17,6 +17,8 @@ pub type PushResult<'a> = Result<Option<&'a [f64]>, DetectError>;
 /// A frame it cannot use (non-finite value, unusable speed) returns an
 /// error and is treated as a gap: the detector restarts its windows, so no
 /// window ever mixes data across the gap, and counts the frame.
+/// [`Detector::push_many`] takes a slice of frames with the same results
+/// (a detector may override it to process frames in blocks) and
 /// [`Detector::run`] is the batch form. [`Detector::timing`] says what one
 /// indicator row covers, so calibration, isolation and the alarm monitor
 /// never assume a window. A detector defined outside this crate can reuse
