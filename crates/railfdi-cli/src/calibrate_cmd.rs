@@ -23,7 +23,7 @@ use railfdi_detect::{
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_sim::{
     signature_speeds_mps, ExcitationEstimator, IdentifiedExcitation, IdentifyConfig, Scenario,
-    SignatureRuns, SpreadRuns, SIGNATURE_SEED, SPREAD_RUN_S, SPREAD_VEHICLES,
+    SignatureRuns, SpreadRuns, MIN_SPREAD_RUN_S, SIGNATURE_SEED, SPREAD_RUN_S, SPREAD_VEHICLES,
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
 
@@ -84,6 +84,10 @@ pub(crate) struct Args {
     /// the nominal vehicle's signatures).
     #[arg(long, default_value_t = 0.05)]
     tolerance: f64,
+    /// Length of each run of the vehicles the spread map is fitted on, s
+    /// (at least 5): shorter is quicker, a little less exact.
+    #[arg(long, default_value_t = SPREAD_RUN_S)]
+    spread_seconds: f64,
     /// Also write an SVG of the identified excitation: the recording's
     /// bounce, pitch and roll spectra against the model's prediction from
     /// the identified track (each 4 s segment at its own speed).
@@ -117,6 +121,13 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         return Err(format!(
             "--tolerance {}: must be a fraction in [0, 0.5) (0.05 for ±5 %)",
             args.tolerance
+        )
+        .into());
+    }
+    if !(args.spread_seconds.is_finite() && args.spread_seconds >= MIN_SPREAD_RUN_S) {
+        return Err(format!(
+            "--spread-seconds {}: a spread vehicle's run needs at least {MIN_SPREAD_RUN_S} s",
+            args.spread_seconds
         )
         .into());
     }
@@ -362,7 +373,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             let (signatures, family) = if args.tolerance > 0.0 {
                 let map = SpreadRuns::simulate(
                     &Scenario {
-                        duration_s: SPREAD_RUN_S,
+                        duration_s: args.spread_seconds,
                         ..base.clone()
                     },
                     args.bogie,

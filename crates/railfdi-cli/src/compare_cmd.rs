@@ -100,6 +100,10 @@ pub(crate) struct Args {
     /// vehicle's signatures.
     #[arg(long, default_value_t = railfdi_sim::SPREAD_VEHICLES)]
     spread_vehicles: usize,
+    /// Length of each spread vehicle's runs, s (at least 5). The spread
+    /// vehicles are most of each condition's calibration.
+    #[arg(long, default_value_t = railfdi_sim::SPREAD_RUN_S)]
+    spread_seconds: f64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -154,6 +158,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         bootstrap_run_blocks: args.bootstrap_run_blocks,
         bootstrap_speed_held: args.bootstrap_speed_held,
         spread_vehicles: args.spread_vehicles,
+        spread_run_s: args.spread_seconds,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

@@ -574,6 +574,17 @@ fn a_vehicle_s_own_spread_is_carried_into_its_signatures() {
         "5",
     ]);
     refused(&o, 1, "--tolerance 5");
+    // as is a spread run too short for the detectors' window
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&healthy),
+        "--out",
+        p(&d.join("x.toml")),
+        "--spread-seconds",
+        "2",
+    ]);
+    refused(&o, 1, "--spread-seconds 2");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 

@@ -157,6 +157,11 @@ pub struct SuiteConfig {
     /// carries a vehicle's own healthy offset into its blind signatures
     /// ([`CalibrationMode::Vehicle`]; 0: no map, the nominal signatures).
     pub spread_vehicles: usize,
+    /// Length of each spread vehicle's runs, s (at least
+    /// [`railfdi_sim::MIN_SPREAD_RUN_S`]; default [`railfdi_sim::SPREAD_RUN_S`]). The
+    /// spread vehicles are most of a condition's calibration, and their
+    /// cost is proportional to this.
+    pub spread_run_s: f64,
 }
 
 /// The shortest own healthy running a vehicle's sequential decision is
@@ -206,6 +211,7 @@ impl Default for SuiteConfig {
             bootstrap_speed_held: false,
             tradeoff: false,
             spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
+            spread_run_s: railfdi_sim::SPREAD_RUN_S,
         }
     }
 }
@@ -332,6 +338,16 @@ impl SuiteConfig {
             return bad(
                 "spread_vehicles",
                 "one vehicle fits no map: need 0 (none) or at least 2".into(),
+            );
+        }
+        let shortest = railfdi_sim::MIN_SPREAD_RUN_S;
+        if !(self.spread_run_s.is_finite() && self.spread_run_s >= shortest) {
+            return bad(
+                "spread_run_s",
+                format!(
+                    "{} s; a spread vehicle's run needs at least {shortest} s",
+                    self.spread_run_s
+                ),
             );
         }
         if self.bootstrap_run_blocks == 0 {
@@ -819,15 +835,7 @@ fn calibrate(
     // vehicles spread within the tolerance, on the identified track at
     // the condition's own speed
     let spread_runs = if config.spread_vehicles > 0 && config.spread > 0.0 {
-        let at_speed = Condition {
-            varying_mps: None,
-            ..condition.clone()
-        };
-        let base = Scenario {
-            profile: identified.profile_config(),
-            measured: None,
-            ..at_speed.steady_scenario(railfdi_sim::SPREAD_RUN_S, seed + 200)?
-        };
+        let base = spread_base(config, condition, identified.profile_config(), seed + 200)?;
         let bogie = |bogie: Bogie, s: u64| {
             SpreadRuns::simulate(
                 &Scenario {
@@ -1555,6 +1563,26 @@ pub fn run_suite(
     })
 }
 
+/// The scenario a condition's spread vehicles run: on the track `profile`
+/// (the identified one) at the condition's own speed, held constant for a
+/// varying one, for [`SuiteConfig::spread_run_s`].
+fn spread_base(
+    config: &SuiteConfig,
+    condition: &Condition,
+    profile: ProfileConfig,
+    seed: u64,
+) -> Result<Scenario, EvalError> {
+    let at_speed = Condition {
+        varying_mps: None,
+        ..condition.clone()
+    };
+    Ok(Scenario {
+        profile,
+        measured: None,
+        ..at_speed.steady_scenario(config.spread_run_s, seed)?
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1562,6 +1590,32 @@ mod tests {
     /// A vehicle's blind signatures carry the noise of its own healthy
     /// running: a noisy vehicle's 50 % fault reads nearer 50 % with them
     /// than with the clean ones, and a clean vehicle gets the clean ones.
+    #[test]
+    fn spread_vehicles_run_for_the_configured_seconds_at_the_condition_s_speed() {
+        let config = SuiteConfig {
+            spread_run_s: 7.5,
+            ..SuiteConfig::default()
+        };
+        let condition = Condition {
+            speed_mps: 50.0,
+            track: SuiteTrack::Spectrum(TrackSpectrum::Fra(railfdi_track::FraClass::Class4)),
+            spectrum: TrackSpectrum::Fra(railfdi_track::FraClass::Class4),
+            features: TrackFeatures::default(),
+            damper: DamperLaw::bilinear_thesis(),
+            varying_mps: Some((30.0, 70.0)),
+        };
+        let profile = ProfileConfig::new(condition.spectrum, Generator::Spectral);
+        let base = spread_base(&config, &condition, profile, 9).expect("valid");
+        assert_eq!(base.duration_s, 7.5);
+        assert_eq!(base.seed, 9);
+        assert_eq!(base.profile, profile);
+        assert_eq!(
+            base.speed,
+            railfdi_track::SpeedProfile::Constant { speed_mps: 50.0 }
+        );
+        assert_eq!(base.damper_law, DamperLaw::bilinear_thesis());
+    }
+
     #[test]
     fn blind_signatures_get_the_vehicle_s_own_noise() {
         let config = SuiteConfig {

@@ -133,6 +133,15 @@ fn suite_rules_are_the_suite_s_own() {
         },
         "spread_vehicles",
     );
+    for spread_run_s in [0.0, 4.9, f64::NAN, f64::INFINITY] {
+        bad(
+            SuiteConfig {
+                spread_run_s,
+                ..small()
+            },
+            "spread_run_s",
+        );
+    }
     bad(
         SuiteConfig {
             reference_speed_mps: 40.0,

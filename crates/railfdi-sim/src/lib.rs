@@ -38,5 +38,5 @@ pub use identify::{
 };
 pub use scenario::{
     calibrate_signatures, simulate_batch, MakeDetector, Scenario, SignatureRuns, SpreadRuns,
-    MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ, SPREAD_RUN_S, SPREAD_VEHICLES,
+    MAX_RUN_SAMPLES, MIN_PROFILE_NYQUIST_HZ, MIN_SPREAD_RUN_S, SPREAD_RUN_S, SPREAD_VEHICLES,
 };

@@ -613,6 +613,11 @@ pub const SPREAD_VEHICLES: usize = 12;
 /// map as good as those of 60 s on tracks of their own).
 pub const SPREAD_RUN_S: f64 = 20.0;
 
+/// The shortest spread vehicle run `railfdi calibrate` and the suite take,
+/// s: the detectors' 2 s window, their settling and a few seconds of rows
+/// to average.
+pub const MIN_SPREAD_RUN_S: f64 = 5.0;
+
 /// The runs a [`railfdi_detect::SpreadMap`] is fitted on: the signature
 /// runs of the nominal vehicle and of vehicles whose eight primary springs
 /// and eight primary dampers each lie anywhere within `1 ± tolerance` of
