@@ -104,6 +104,13 @@ pub(crate) struct Args {
     /// vehicles are most of each condition's calibration.
     #[arg(long, default_value_t = railfdi_sim::SPREAD_RUN_S)]
     spread_seconds: f64,
+    /// Seconds at the start of each blind signature run over which a
+    /// vehicle's own sensor noise is read, the clean whole runs serving as
+    /// control variate; `full`: the whole runs with the noise, as
+    /// `calibrate` makes them. These noisy signatures are most of a run's
+    /// work.
+    #[arg(long, default_value_t = SecondsOrFull(Some(railfdi_eval::suite::NOISE_ESTIMATE_S)), value_parser = seconds_or_full)]
+    noise_estimate_seconds: SecondsOrFull,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -159,6 +166,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         bootstrap_speed_held: args.bootstrap_speed_held,
         spread_vehicles: args.spread_vehicles,
         spread_run_s: args.spread_seconds,
+        noise_estimate_s: args.noise_estimate_seconds.0,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()
@@ -206,4 +214,26 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         args.out.display()
     );
     Ok(())
+}
+
+/// A number of seconds, or `full` (`None`).
+#[derive(Debug, Clone, Copy)]
+struct SecondsOrFull(Option<f64>);
+
+impl std::fmt::Display for SecondsOrFull {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(s) => write!(f, "{s}"),
+            None => f.write_str("full"),
+        }
+    }
+}
+
+fn seconds_or_full(text: &str) -> Result<SecondsOrFull, String> {
+    if text == "full" {
+        return Ok(SecondsOrFull(None));
+    }
+    text.parse::<f64>()
+        .map(|s| SecondsOrFull(Some(s)))
+        .map_err(|_| format!("expected seconds or `full`, got `{text}`"))
 }

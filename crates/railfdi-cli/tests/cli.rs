@@ -326,6 +326,11 @@ fn rules_and_calibration_modes() {
     }
     let o = railfdi(&["compare", "--calibration", "sometimes"]);
     assert!(text(&o).1.contains("unknown calibration `sometimes`"));
+    // the part of each signature run noise is read over: seconds or `full`
+    let o = railfdi(&["compare", "--noise-estimate-seconds", "most"]);
+    refused(&o, 2, "expected seconds or `full`, got `most`");
+    let o = railfdi(&["compare", "--noise-estimate-seconds", "25"]);
+    refused(&o, 1, "noise_estimate_s");
     let out = d.join("cmp");
     let o = railfdi(&[
         "compare",

@@ -719,7 +719,11 @@ fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
         (CalibrationMode::Vehicle { .. }, _) => " Each vehicle's signature runs get the sensor noise read off its own healthy running, and its healthy offset is carried into every fault point by the condition's spread map (fitted on simulated vehicles within the suite's tolerance).",
         (CalibrationMode::Fleet, _) => " One set serves every vehicle (no vehicle's own running).",
     };
-    let mut md = format!("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum.{own} Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
+    let estimate = match (result.config.calibration, result.config.noise_estimate_s) {
+        (CalibrationMode::Vehicle { .. }, Some(s)) => format!(" What the noise moves is read over the first {s} s of each signature run and added to the clean whole run's moments (a control variate: the scatter it adds is about that of another noise seed)."),
+        _ => String::new(),
+    };
+    let mut md = format!("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum.{own}{estimate} Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");
     md.push_str(&half_fault_tables(result, scores, &|f| {
         let right = f.iter().filter(|o| blind_right(o)).count();
         let whole = f.iter().filter(|o| blind_end_to_end(o)).count();

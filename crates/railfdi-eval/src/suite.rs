@@ -33,7 +33,8 @@ use railfdi_detect::{
     DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_sim::{
-    identify_excitation, IdentifyConfig, MakeDetector, Scenario, SignatureRuns, SpreadRuns,
+    identify_excitation, IdentifyConfig, MakeDetector, NoiseEstimateBase, Scenario, SignatureRuns,
+    SpreadRuns,
 };
 use railfdi_track::{
     Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
@@ -162,7 +163,20 @@ pub struct SuiteConfig {
     /// spread vehicles are most of a condition's calibration, and their
     /// cost is proportional to this.
     pub spread_run_s: f64,
+    /// Seconds at the start of each blind signature run over which a
+    /// vehicle's own sensor noise is read, the clean whole runs serving
+    /// as control variate ([`SignatureRuns::estimated_signatures_of`]);
+    /// `None`: the whole runs with the noise, as `railfdi calibrate`
+    /// makes them. These noisy signatures are most of a run's work.
+    pub noise_estimate_s: Option<f64>,
 }
+
+/// Default [`SuiteConfig::noise_estimate_s`], s: with the 2 s window,
+/// 5.8 s of rows of each 20 s signature run (settle 2.2 s). Over the default suite's
+/// conditions it moves a blind reading about as much as another noise
+/// seed for the whole runs does (BENCHMARKS.md, "Noisy signatures from a
+/// part of each run").
+pub const NOISE_ESTIMATE_S: f64 = 8.0;
 
 /// The shortest own healthy running a vehicle's sequential decision is
 /// fitted on, s (100 blocks of 2 s).
@@ -212,6 +226,7 @@ impl Default for SuiteConfig {
             tradeoff: false,
             spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
             spread_run_s: railfdi_sim::SPREAD_RUN_S,
+            noise_estimate_s: Some(NOISE_ESTIMATE_S),
         }
     }
 }
@@ -349,6 +364,17 @@ impl SuiteConfig {
                     self.spread_run_s
                 ),
             );
+        }
+        if let Some(t) = self.noise_estimate_s {
+            if !(t.is_finite() && t > 0.0 && t <= self.run_s) {
+                return bad(
+                    "noise_estimate_s",
+                    format!(
+                        "{t} s; must be > 0 and at most a signature run's {} s",
+                        self.run_s
+                    ),
+                );
+            }
         }
         if self.bootstrap_run_blocks == 0 {
             return bad("bootstrap_run_blocks", "must be >= 1".into());
@@ -870,9 +896,37 @@ fn calibrate(
             .collect::<Result<Vec<_>, _>>()?;
         Ok(SignatureFamily::new(speeds.clone(), members)?)
     };
+    // with noise estimated against the clean runs, their moments serve
+    // for the clean blind families too (one pass over the runs)
+    let bases = match config.noise_estimate_s {
+        Some(prefix_s) => {
+            let makes: Vec<_> = variants.iter().map(|v| move || v.build()).collect();
+            let makes: Vec<&MakeDetector<'_>> =
+                makes.iter().map(|m| m as &MakeDetector<'_>).collect();
+            let base = |r: &SignatureRuns| r.noise_estimate_base(&makes, prefix_s);
+            Some(
+                blind_runs
+                    .iter()
+                    .map(|[l, t]| Ok([base(l)?, base(t)?]))
+                    .collect::<Result<Vec<_>, EvalError>>()?,
+            )
+        }
+        None => None,
+    };
+    // clean blind signatures per speed and bogie, by variant
+    let clean_blind: Option<Vec<[Vec<Signatures>; 2]>> = match &bases {
+        Some(bases) => Some(
+            bases
+                .iter()
+                .map(|[l, t]| Ok([l.clean_signatures()?, t.clean_signatures()?]))
+                .collect::<Result<Vec<_>, EvalError>>()?,
+        ),
+        None => None,
+    };
     let calibrated = variants
         .iter()
-        .map(|v| {
+        .enumerate()
+        .map(|(vi, v)| {
             let make = || v.build();
             let cal = |b: usize| -> Result<Calibration, DetectError> {
                 let mut series = make()?.run(&healthy[0][b]);
@@ -885,10 +939,19 @@ fn calibrate(
                 let series = make()?.run(&nominal_run[b]);
                 Calibration::fit(&series, config.rule, config.false_alarms_per_hour)
             };
-            let blind = [
-                family(&blind_runs, 0, &make)?,
-                family(&blind_runs, 1, &make)?,
-            ];
+            let blind = match &clean_blind {
+                Some(clean) => {
+                    let of = |b: usize| {
+                        let members = clean.iter().map(|c| c[b][vi].clone()).collect();
+                        SignatureFamily::new(speeds.clone(), members)
+                    };
+                    [of(0)?, of(1)?]
+                }
+                None => [
+                    family(&blind_runs, 0, &make)?,
+                    family(&blind_runs, 1, &make)?,
+                ],
+            };
             // per condition only for the fleet; each vehicle fits its own
             let sequential = match (config.sequential, config.calibration) {
                 (None, _) | (_, CalibrationMode::Vehicle { .. }) => None,
@@ -941,6 +1004,7 @@ fn calibrate(
         BlindRuns {
             speeds,
             runs: blind_runs,
+            bases,
             floor,
         },
     ))
@@ -1213,6 +1277,9 @@ struct BlindRuns {
     speeds: Vec<f64>,
     /// Per speed, the leading and trailing bogie's runs.
     runs: Vec<[SignatureRuns; 2]>,
+    /// Per speed and bogie, the clean moments a vehicle's noisy
+    /// signatures are estimated against ([`SuiteConfig::noise_estimate_s`]).
+    bases: Option<Vec<[NoiseEstimateBase; 2]>>,
     /// Floor density of each bogie's clean healthy run at the condition's
     /// speed ([`railfdi_sim::floor_density`]), against which a vehicle's
     /// recorded floor reads its sensor noise.
@@ -1261,7 +1328,10 @@ impl BlindRuns {
             .collect();
         for (k, r) in self.runs.iter().enumerate() {
             let seed = NOISE_SEED + 16 * run as u64 + k as u64;
-            let made = r[b].signatures_of(&makes, Some((sigma, seed)))?;
+            let made = match &self.bases {
+                Some(bases) => r[b].estimated_signatures_of(&bases[k][b], &makes, sigma, seed)?,
+                None => r[b].signatures_of(&makes, Some((sigma, seed)))?,
+            };
             for (member, s) in members.iter_mut().zip(made) {
                 member.push(s);
             }

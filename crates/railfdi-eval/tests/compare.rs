@@ -142,6 +142,24 @@ fn suite_rules_are_the_suite_s_own() {
             "spread_run_s",
         );
     }
+    // the part of a signature run noise is read over: inside the run
+    for t in [0.0, -1.0, 20.5, f64::NAN] {
+        bad(
+            SuiteConfig {
+                noise_estimate_s: Some(t),
+                ..small()
+            },
+            "noise_estimate_s",
+        );
+    }
+    for noise_estimate_s in [None, Some(20.0)] {
+        assert!(SuiteConfig {
+            noise_estimate_s,
+            ..small()
+        }
+        .check()
+        .is_ok());
+    }
     bad(
         SuiteConfig {
             reference_speed_mps: 40.0,

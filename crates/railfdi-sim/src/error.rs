@@ -55,6 +55,17 @@ pub enum SimError {
         /// The rejected value.
         value: f64,
     },
+    /// A part of each signature run too short to estimate noisy
+    /// signatures from ([`crate::SignatureRuns::noise_estimate_base`]).
+    #[error("noise estimate over the first {prefix_s} s of each run: a detector settles for {settle_s} s and needs {rows} rows after that")]
+    NoisePrefix {
+        /// The part asked for, s.
+        prefix_s: f64,
+        /// The detector's settle time, s.
+        settle_s: f64,
+        /// Rows it needs after that.
+        rows: usize,
+    },
     /// A manufacturing tolerance outside [0, 0.5), or too few vehicles to
     /// spread over it ([`crate::SpreadRuns::simulate`]).
     #[error("spread vehicles: {reason}")]

@@ -527,18 +527,40 @@ impl SignatureRuns {
         if let Some((sigma, _)) = noise {
             check_sigma(sigma)?;
         }
+        self.moments_of(makes, noise, usize::MAX)?
+            .iter()
+            .map(|m| {
+                Ok(Signatures::from_moments(
+                    &m.healthy,
+                    &m.faulty,
+                    &self.levels,
+                )?)
+            })
+            .collect()
+    }
+
+    /// Every detector's moments of each run's first `frames` frames (all
+    /// of a shorter run), with `noise` as [`SignatureRuns::signatures_of`]
+    /// adds it.
+    fn moments_of(
+        &self,
+        makes: &[&MakeDetector<'_>],
+        noise: Option<([f64; 3], u64)>,
+        frames: usize,
+    ) -> Result<Vec<SetMoments>, SimError> {
         // each run's moments for every detector; the runs (healthy, then
         // corner by corner, level by level) in `add_sensor_noise`'s
         // stream order
-        let moments_of = |stream: usize, frames: &[Frame]| -> Result<Vec<RunMoments>, SimError> {
+        let moments_of = |stream: usize, run: &[Frame]| -> Result<Vec<RunMoments>, SimError> {
+            let run = &run[..frames.min(run.len())];
             let mut detectors = makes.iter().map(|m| m()).collect::<Result<Vec<_>, _>>()?;
             let settle: Vec<f64> = detectors.iter().map(|d| d.timing().settle_s()).collect();
             Ok(match noise {
-                None => RunMoments::of_runs(&mut detectors, frames, &settle, |_| {}),
+                None => RunMoments::of_runs(&mut detectors, run, &settle, |_| {}),
                 Some((sigma, seed)) => {
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream(stream as u64);
-                    RunMoments::of_runs(&mut detectors, frames, &settle, |f| {
+                    RunMoments::of_runs(&mut detectors, run, &settle, |f| {
                         add_noise(f, sigma, &mut rng)
                     })
                 }
@@ -550,18 +572,183 @@ impl SignatureRuns {
             makes.iter().map(|_| Default::default()).collect();
         let mut stream = 0;
         for (c, per_level) in self.faulty.iter().enumerate() {
-            for frames in per_level {
+            for run in per_level {
                 stream += 1;
-                for (per_detector, m) in faulty.iter_mut().zip(moments_of(stream, frames)?) {
+                for (per_detector, m) in faulty.iter_mut().zip(moments_of(stream, run)?) {
                     per_detector[c].push(m);
                 }
             }
         }
-        healthy
+        Ok(healthy
+            .into_iter()
+            .zip(faulty)
+            .map(|(healthy, faulty)| SetMoments { healthy, faulty })
+            .collect())
+    }
+
+    /// What [`SignatureRuns::estimated_signatures_of`] needs of the clean
+    /// runs: every detector of `makes` over each whole run and over its
+    /// first `prefix_s` seconds (which must leave every detector at least
+    /// [`MIN_NOISE_PREFIX_ROWS`] rows after its settle time). Errors: a
+    /// `prefix_s` that is not finite and positive or too short, a
+    /// detector that cannot be built.
+    pub fn noise_estimate_base(
+        &self,
+        makes: &[&MakeDetector<'_>],
+        prefix_s: f64,
+    ) -> Result<NoiseEstimateBase, SimError> {
+        positive("noise estimate prefix_s", prefix_s)?;
+        let mut prefix_frames = 0;
+        for make in makes {
+            let timing = make()?.timing();
+            let frames = (prefix_s * timing.sample_rate_hz).ceil();
+            let needed =
+                (timing.settle_s() * timing.sample_rate_hz).ceil() + MIN_NOISE_PREFIX_ROWS as f64;
+            if frames < needed {
+                return Err(SimError::NoisePrefix {
+                    prefix_s,
+                    settle_s: timing.settle_s(),
+                    rows: MIN_NOISE_PREFIX_ROWS,
+                });
+            }
+            prefix_frames = prefix_frames.max(frames as usize);
+        }
+        Ok(NoiseEstimateBase {
+            prefix_frames,
+            levels: self.levels.clone(),
+            full: self.moments_of(makes, None, usize::MAX)?,
+            prefix: self.moments_of(makes, None, prefix_frames)?,
+        })
+    }
+
+    /// The signatures [`SignatureRuns::signatures_of`] gives with noise
+    /// `(sigma, seed)`, estimated from a part of each run with the clean
+    /// runs as a control variate. Every detector of `makes` (those `base`
+    /// was made with, in the same order) reads only the first
+    /// [`NoiseEstimateBase::prefix_frames`] of each run with the noise
+    /// added (the same noise the whole run would get), and each mean and
+    /// variance of its rows is the clean whole run's plus what the noise
+    /// moved it by over that part:
+    ///
+    /// `m = m_clean,whole + (m_noisy,part - m_clean,part)`
+    ///
+    /// (a variance not below 0). The clean run's own scatter, the largest
+    /// part of a signature point's, is the whole run's; only the noise's
+    /// share is read off the shorter part, so the estimate is close to the
+    /// whole noisy run's at a fraction of its work. With a part as long
+    /// as the runs it is the whole noisy runs' result up to rounding.
+    ///
+    /// Errors: a `sigma` that is negative or not finite, `makes` not the
+    /// detectors of `base`, or what [`Signatures::from_moments`] refuses.
+    pub fn estimated_signatures_of(
+        &self,
+        base: &NoiseEstimateBase,
+        makes: &[&MakeDetector<'_>],
+        sigma: [f64; 3],
+        seed: u64,
+    ) -> Result<Vec<Signatures>, SimError> {
+        check_sigma(sigma)?;
+        let noisy = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
+        if noisy.len() != base.full.len()
+            || noisy.iter().zip(&base.full).any(|(n, f)| {
+                n.healthy.names != f.healthy.names || n.healthy.timing != f.healthy.timing
+            })
+        {
+            return Err(SimError::Detect(DetectError::Indicators {
+                what: "detectors other than those the noise estimate's base was made with".into(),
+            }));
+        }
+        noisy
             .iter()
-            .zip(&faulty)
-            .map(|(h, f)| Ok(Signatures::from_moments(h, f, &self.levels)?))
+            .zip(base.full.iter().zip(&base.prefix))
+            .map(|(noisy, (full, clean))| {
+                let healthy = noise_shifted(&full.healthy, &clean.healthy, &noisy.healthy);
+                let mut faulty: [Vec<RunMoments>; 4] = Default::default();
+                for (c, out) in faulty.iter_mut().enumerate() {
+                    *out = (0..full.faulty[c].len())
+                        .map(|l| {
+                            noise_shifted(
+                                &full.faulty[c][l],
+                                &clean.faulty[c][l],
+                                &noisy.faulty[c][l],
+                            )
+                        })
+                        .collect();
+                }
+                Ok(Signatures::from_moments(&healthy, &faulty, &self.levels)?)
+            })
             .collect()
+    }
+}
+
+/// Rows after the settle time a noise estimate's part of each run must
+/// leave every detector ([`SignatureRuns::noise_estimate_base`]).
+pub const MIN_NOISE_PREFIX_ROWS: usize = 100;
+
+/// One detector's moments of every run of a [`SignatureRuns`].
+#[derive(Debug, Clone, PartialEq)]
+struct SetMoments {
+    healthy: RunMoments,
+    /// `faulty[corner][level]`.
+    faulty: [Vec<RunMoments>; 4],
+}
+
+/// The clean runs' moments behind
+/// [`SignatureRuns::estimated_signatures_of`]
+/// ([`SignatureRuns::noise_estimate_base`] makes it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseEstimateBase {
+    prefix_frames: usize,
+    levels: Vec<f64>,
+    /// Per detector, over the whole runs.
+    full: Vec<SetMoments>,
+    /// Per detector, over the part the noisy runs are read over.
+    prefix: Vec<SetMoments>,
+}
+
+impl NoiseEstimateBase {
+    /// Frames at the start of each run read with noise.
+    pub fn prefix_frames(&self) -> usize {
+        self.prefix_frames
+    }
+
+    /// The clean runs' signatures of every detector, bit for bit
+    /// [`SignatureRuns::signatures_of`] without noise (made from the
+    /// moments this holds, with no second pass over the runs).
+    pub fn clean_signatures(&self) -> Result<Vec<Signatures>, SimError> {
+        self.full
+            .iter()
+            .map(|m| {
+                Ok(Signatures::from_moments(
+                    &m.healthy,
+                    &m.faulty,
+                    &self.levels,
+                )?)
+            })
+            .collect()
+    }
+}
+
+/// The whole clean run's moments `full` moved by what noise moved those
+/// of a part of it (`clean` to `noisy`).
+fn noise_shifted(full: &RunMoments, clean: &RunMoments, noisy: &RunMoments) -> RunMoments {
+    let moved = |f: &[f64], c: &[f64], n: &[f64]| -> Vec<f64> {
+        f.iter()
+            .zip(c)
+            .zip(n)
+            .map(|((f, c), n)| f + (n - c))
+            .collect()
+    };
+    RunMoments {
+        names: full.names.clone(),
+        timing: full.timing,
+        mean: moved(&full.mean, &clean.mean, &noisy.mean),
+        variance: moved(&full.variance, &clean.variance, &noisy.variance)
+            .into_iter()
+            .map(|v| v.max(0.0))
+            .collect(),
+        rows: full.rows,
+        gaps: full.gaps + noisy.gaps.saturating_sub(clean.gaps),
     }
 }
 
