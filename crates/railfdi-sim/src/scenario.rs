@@ -529,13 +529,7 @@ impl SignatureRuns {
         }
         self.moments_of(makes, noise, usize::MAX)?
             .iter()
-            .map(|m| {
-                Ok(Signatures::from_moments(
-                    &m.healthy,
-                    &m.faulty,
-                    &self.levels,
-                )?)
-            })
+            .map(|m| m.signatures(&self.levels))
             .collect()
     }
 
@@ -675,7 +669,7 @@ impl SignatureRuns {
                         })
                         .collect();
                 }
-                Ok(Signatures::from_moments(&healthy, &faulty, &self.levels)?)
+                SetMoments { healthy, faulty }.signatures(&self.levels)
             })
             .collect()
     }
@@ -691,6 +685,17 @@ struct SetMoments {
     healthy: RunMoments,
     /// `faulty[corner][level]`.
     faulty: [Vec<RunMoments>; 4],
+}
+
+impl SetMoments {
+    /// The signatures at `levels` these moments make.
+    fn signatures(&self, levels: &[f64]) -> Result<Signatures, SimError> {
+        Ok(Signatures::from_moments(
+            &self.healthy,
+            &self.faulty,
+            levels,
+        )?)
+    }
 }
 
 /// The clean runs' moments behind
@@ -718,13 +723,7 @@ impl NoiseEstimateBase {
     pub fn clean_signatures(&self) -> Result<Vec<Signatures>, SimError> {
         self.full
             .iter()
-            .map(|m| {
-                Ok(Signatures::from_moments(
-                    &m.healthy,
-                    &m.faulty,
-                    &self.levels,
-                )?)
-            })
+            .map(|m| m.signatures(&self.levels))
             .collect()
     }
 }
