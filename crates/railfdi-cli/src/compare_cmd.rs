@@ -100,9 +100,10 @@ pub(crate) struct Args {
     /// vehicle's signatures.
     #[arg(long, default_value_t = railfdi_sim::SPREAD_VEHICLES)]
     spread_vehicles: usize,
-    /// Length of each spread vehicle's runs, s (at least 5). The spread
-    /// vehicles are most of each condition's calibration.
-    #[arg(long, default_value_t = railfdi_sim::SPREAD_RUN_S)]
+    /// Length of each spread vehicle's runs, s (at least 5; `calibrate`'s
+    /// default is 20). The spread vehicles are most of each condition's
+    /// calibration.
+    #[arg(long, default_value_t = railfdi_eval::suite::SUITE_SPREAD_RUN_S)]
     spread_seconds: f64,
     /// Seconds at the start of each blind signature run over which a
     /// vehicle's own sensor noise is read, the clean whole runs serving as

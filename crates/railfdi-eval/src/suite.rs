@@ -159,7 +159,8 @@ pub struct SuiteConfig {
     /// ([`CalibrationMode::Vehicle`]; 0: no map, the nominal signatures).
     pub spread_vehicles: usize,
     /// Length of each spread vehicle's runs, s (at least
-    /// [`railfdi_sim::MIN_SPREAD_RUN_S`]; default [`railfdi_sim::SPREAD_RUN_S`]). The
+    /// [`railfdi_sim::MIN_SPREAD_RUN_S`]; default [`SUITE_SPREAD_RUN_S`],
+    /// half of `railfdi calibrate`'s [`railfdi_sim::SPREAD_RUN_S`]). The
     /// spread vehicles are most of a condition's calibration, and their
     /// cost is proportional to this.
     pub spread_run_s: f64,
@@ -170,6 +171,13 @@ pub struct SuiteConfig {
     /// makes them. These noisy signatures are most of a run's work.
     pub noise_estimate_s: Option<f64>,
 }
+
+/// Default [`SuiteConfig::spread_run_s`], s: half of `railfdi
+/// calibrate`'s. On the default suite the 12 spread vehicles' runs of
+/// 10 s leave every share of `summary.csv` within a run or two of those
+/// with 20 s (none differs at p < 0.05) for two thirds of the CPU time
+/// (BENCHMARKS.md, "Noisy signatures from a part of each run").
+pub const SUITE_SPREAD_RUN_S: f64 = 10.0;
 
 /// Default [`SuiteConfig::noise_estimate_s`], s: with the 2 s window,
 /// 5.8 s of rows of each 20 s signature run (settle 2.2 s). Over the default suite's
@@ -225,7 +233,7 @@ impl Default for SuiteConfig {
             bootstrap_speed_held: false,
             tradeoff: false,
             spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
-            spread_run_s: railfdi_sim::SPREAD_RUN_S,
+            spread_run_s: SUITE_SPREAD_RUN_S,
             noise_estimate_s: Some(NOISE_ESTIMATE_S),
         }
     }
