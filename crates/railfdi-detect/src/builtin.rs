@@ -22,12 +22,12 @@
 
 use railfdi_signal::ccf::SpeedAlignedCcf;
 use railfdi_signal::rv::RelativeVariance;
-use railfdi_signal::sliding::SlidingMoments;
+use railfdi_signal::sliding::SlidingMoments4;
 
 use std::fmt;
 use std::str::FromStr;
 
-use crate::config::{DetectorConfig, Frame, InputStage, Prefilter, Timing};
+use crate::config::{DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing};
 use crate::detector::{Detector, PushResult};
 use crate::error::DetectError;
 
@@ -179,7 +179,7 @@ impl DetectorSpec {
 #[derive(Debug, Clone)]
 struct CornerMoments {
     front: InputStage,
-    corners: [SlidingMoments; 4],
+    corners: SlidingMoments4,
     out: [f64; 4],
     names: Vec<String>,
     rms: bool,
@@ -190,10 +190,9 @@ impl CornerMoments {
 
     fn new(config: DetectorConfig, rms: bool) -> Result<Self, DetectError> {
         let front = InputStage::new(config)?;
-        let m = SlidingMoments::new(config.window_samples())?;
         Ok(Self {
             front,
-            corners: [m.clone(), m.clone(), m.clone(), m],
+            corners: SlidingMoments4::new(config.window_samples())?,
             out: [0.0; 4],
             names: names(if rms { "rms" } else { "var" }, &CORNERS),
             rms,
@@ -208,27 +207,28 @@ impl CornerMoments {
                 return Err(e);
             }
         };
-        let c = self.front.config().geometry.to_corners(p.bpr);
-        for (m, x) in self.corners.iter_mut().zip(c) {
-            m.push(x)?;
-        }
-        if !self.corners[0].is_full() {
-            return Ok(None);
-        }
-        for (o, m) in self.out.iter_mut().zip(&self.corners) {
-            *o = if self.rms { m.rms() } else { m.variance() }.unwrap_or(f64::NAN);
-        }
-        Ok(Some(&self.out))
+        Ok(self.take(&p)?.map(|out| {
+            self.out = out;
+            &self.out[..]
+        }))
     }
 
-    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
-        for (i, f) in frames.iter().enumerate() {
-            each(i, self.push(f));
-        }
+    /// The windows' step for a frame the input stage passed, and the
+    /// frame's row once they are full. (The windows refuse a non-finite
+    /// corner, which the input stage's bounds leave no way to reach.)
+    #[inline(always)]
+    fn take(&mut self, p: &Prepared) -> Result<Option<[f64; 4]>, DetectError> {
+        let c = self.front.config().geometry.to_corners(p.bpr);
+        self.corners.push(c)?;
+        Ok(if self.rms {
+            self.corners.rms()
+        } else {
+            self.corners.variance()
+        })
     }
 
     fn reset_windows(&mut self) {
-        self.corners.iter_mut().for_each(SlidingMoments::reset);
+        self.corners.reset();
     }
 
     fn reset_all(&mut self) {
@@ -243,7 +243,7 @@ impl CornerMoments {
 
 /// A public detector wrapping one of the shared implementations.
 macro_rules! wrapped_detector {
-    ($(#[$doc:meta])* $name:ident, $inner:ident, $flag:expr, $label:expr) => {
+    ($(#[$doc:meta])* $name:ident, $inner:ident, $flag:expr, $label:expr $(, $many:ident)?) => {
         $(#[$doc])*
         #[derive(Debug, Clone)]
         pub struct $name($inner);
@@ -274,13 +274,15 @@ macro_rules! wrapped_detector {
             fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
                 self.0.push(frame)
             }
-            fn push_many(
-                &mut self,
-                frames: &[Frame],
-                each: &mut dyn FnMut(usize, PushResult<'_>),
-            ) {
-                self.0.push_many(frames, each)
-            }
+            $(
+                fn $many(
+                    &mut self,
+                    frames: &[Frame],
+                    each: &mut dyn FnMut(usize, PushResult<'_>),
+                ) {
+                    self.0.$many(frames, each)
+                }
+            )?
             fn reset(&mut self) {
                 self.0.reset_all();
             }
@@ -350,57 +352,53 @@ impl Ccf {
         }))
     }
 
-    /// Frame by frame for the values; for the coefficients, the frames
-    /// the input stage passes go to the kernel in runs
-    /// ([`SpeedAlignedCcf::push_many`]), which forms the square roots of
-    /// several frames together. The same results, frame for frame.
+    /// The frames the input stage passes go to the kernel in runs
+    /// ([`SpeedAlignedCcf::push_many`], or
+    /// [`SpeedAlignedCcf::push_many_values`] for the values), which keeps
+    /// its sums in vectors over the run. The same results, frame for
+    /// frame.
     fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
-        if !self.normalised {
-            for (i, f) in frames.iter().enumerate() {
-                each(i, self.push(f));
-            }
-            return;
-        }
         const RUN: usize = 64;
         let mut bpr = [[0.0; 3]; RUN];
         let mut lags = [0.0; RUN];
+        let mut rows = [[0.0; 9]; RUN];
+        let mut prepared = [Prepared {
+            bpr: [0.0; 3],
+            lag_samples: 0.0,
+        }; RUN];
         let mut i = 0;
         while i < frames.len() {
             // a run of frames the input stage passes, up to a refused one
             let start = i;
-            let mut refused = None;
-            while i < frames.len() && i - start < RUN {
-                match self.front.prepare(&frames[i]) {
-                    Ok(p) => {
-                        bpr[i - start] = p.bpr;
-                        lags[i - start] = p.lag_samples;
-                        i += 1;
-                    }
-                    Err(e) => {
-                        refused = Some(e);
-                        break;
-                    }
-                }
+            let end = frames.len().min(start + RUN);
+            let (passed, refused) = self.front.prepare_many(&frames[start..end], &mut prepared);
+            for (k, p) in prepared[..passed].iter().enumerate() {
+                bpr[k] = p.bpr;
+                lags[k] = p.lag_samples;
             }
+            i += passed;
             let mut from = 0;
             while start + from < i {
                 let (b, l) = (&bpr[from..i - start], &lags[from..i - start]);
                 let first = start + from;
                 let before = self.kernel.frames();
-                // frames before the window is full give no row
-                let mut next = 0;
-                let pushed = self.kernel.push_many(b, l, |k, c| {
-                    while next < k {
-                        each(first + next, Ok(None));
-                        next += 1;
-                    }
-                    each(first + k, Ok(Some(&c[..])));
-                    next = k + 1;
-                });
+                // the kernel's rows are kept and handed on after it
+                // returns, so its loop makes no call per frame; they start
+                // once the window is full and then come at every frame
+                let mut first_row = usize::MAX;
+                let mut keep = |k: usize, c: &[f64; 9]| {
+                    rows[k] = *c;
+                    first_row = first_row.min(k);
+                };
+                let pushed = if self.normalised {
+                    self.kernel.push_many(b, l, &mut keep)
+                } else {
+                    self.kernel.push_many_values(b, l, &mut keep)
+                };
                 let accepted = (self.kernel.frames() - before) as usize;
-                while next < accepted {
-                    each(first + next, Ok(None));
-                    next += 1;
+                for (k, row) in rows.iter().enumerate().take(accepted) {
+                    let pushed = if k < first_row { None } else { Some(&row[..]) };
+                    each(first + k, Ok(pushed));
                 }
                 match pushed {
                     Ok(()) => from = i - start,
@@ -437,7 +435,8 @@ wrapped_detector!(
     CcfValueDetector,
     Ccf,
     false,
-    "ccf_value"
+    "ccf_value",
+    push_many
 );
 wrapped_detector!(
     /// Running CCF coefficients `C_xy(−T), C_xy(0), C_xy(+T)` (eq 3.42-3.44),
@@ -445,7 +444,8 @@ wrapped_detector!(
     CcfCoefficientDetector,
     Ccf,
     true,
-    "ccf_coefficient"
+    "ccf_coefficient",
+    push_many
 );
 
 /// Relative variances of the four corners, front and rear aligned by the
@@ -499,9 +499,7 @@ impl Detector for RelativeVarianceDetector {
                 return Err(e);
             }
         };
-        let c = self.front.config().geometry.to_corners(p.bpr);
-        let m = p.lag_samples.round() as usize;
-        Ok(self.kernel.push_aligned(c, m)?.map(|v| {
+        Ok(self.take(&p)?.map(|v| {
             self.out = v;
             &self.out[..]
         }))
@@ -509,5 +507,16 @@ impl Detector for RelativeVarianceDetector {
     fn reset(&mut self) {
         self.kernel.reset();
         self.front.reset();
+    }
+}
+
+impl RelativeVarianceDetector {
+    /// The kernel's step for a frame the input stage passed: front and
+    /// rear aligned by its wheelbase delay rounded to a sample.
+    #[inline(always)]
+    fn take(&mut self, p: &Prepared) -> Result<Option<[f64; 4]>, DetectError> {
+        let c = self.front.config().geometry.to_corners(p.bpr);
+        let m = p.lag_samples.round() as usize;
+        Ok(self.kernel.push_aligned(c, m)?)
     }
 }

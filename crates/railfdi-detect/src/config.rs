@@ -11,7 +11,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use railfdi_signal::corners::BogieGeometry;
-use railfdi_signal::iir::{AnalogSection, Biquad};
+use railfdi_signal::iir::{AnalogSection, Biquad, Biquad3};
 use railfdi_vehicle::CheckedParams;
 
 use crate::error::{positive, DetectError};
@@ -289,7 +289,7 @@ impl Timing {
 #[derive(Debug, Clone)]
 pub struct InputStage {
     config: DetectorConfig,
-    filters: Option<[Biquad; 3]>,
+    filters: Option<Biquad3>,
     offered: u64,
     rejected: u64,
     /// The last frame's speed and its lag: at a constant speed the lag's
@@ -314,7 +314,7 @@ impl InputStage {
         let filters = config
             .prefilter
             .build(config.sample_rate_hz)?
-            .map(|f| [f; 3]);
+            .map(|f| Biquad3::new(*f.coefficients()));
         Ok(Self {
             config,
             filters,
@@ -387,26 +387,108 @@ impl InputStage {
             self.reset();
             return Err(e);
         }
+        Ok(self.filter(frame))
+    }
+
+    /// The prefilter and the lag of a frame that passed the checks.
+    #[inline(always)]
+    fn filter(&mut self, frame: &Frame) -> Prepared {
         let mut bpr = frame.bpr();
         if let Some(f) = &mut self.filters {
-            for (x, f) in bpr.iter_mut().zip(f.iter_mut()) {
-                *x = f.process(*x);
-            }
+            bpr = f.process(bpr);
         }
         let v = frame.speed_mps;
         if v != self.last_lag.0 {
             self.last_lag = (v, self.config.lag_samples(v));
         }
-        Ok(Prepared {
+        Prepared {
             bpr,
             lag_samples: self.last_lag.1,
-        })
+        }
+    }
+
+    /// [`prepare`](Self::prepare) over `frames` in order, the results
+    /// into `out`, up to the first frame it refuses: returns how many
+    /// passed (at most `out.len()`) and the refused frame's error, if one
+    /// was. The same results, bit for bit, as frame by frame; on a
+    /// processor with AVX2 (chosen at run time) the three channels are
+    /// filtered side by side.
+    ///
+    /// ```
+    /// use railfdi_detect::{DetectorConfig, Frame, InputStage};
+    /// use railfdi_detect::config::Prepared;
+    /// let f = |n: usize| Frame { bounce_mps2: (n as f64).sin(), pitch_radps2: 0.1, roll_radps2: 0.0, speed_mps: 50.0 };
+    /// let mut frames: Vec<Frame> = (0..10).map(f).collect();
+    /// frames[7].speed_mps = 1.0; // below the minimum speed
+    /// let (mut one, mut many) = (InputStage::new(DetectorConfig::default())?, InputStage::new(DetectorConfig::default())?);
+    /// let mut out = [Prepared { bpr: [0.0; 3], lag_samples: 0.0 }; 16];
+    /// let (passed, refused) = many.prepare_many(&frames, &mut out);
+    /// assert_eq!(passed, 7);
+    /// assert!(refused.is_some());
+    /// for (frame, p) in frames.iter().zip(&out[..passed]) {
+    ///     assert_eq!(one.prepare(frame)?, *p);
+    /// }
+    /// assert_eq!(many.offered(), 8);
+    /// # Ok::<(), railfdi_detect::DetectError>(())
+    /// ```
+    pub fn prepare_many(
+        &mut self,
+        frames: &[Frame],
+        out: &mut [Prepared],
+    ) -> (usize, Option<DetectError>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked just above).
+            return unsafe { self.prepare_many_avx2(frames, out) };
+        }
+        self.prepare_many_body(frames, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn prepare_many_avx2(
+        &mut self,
+        frames: &[Frame],
+        out: &mut [Prepared],
+    ) -> (usize, Option<DetectError>) {
+        self.prepare_many_body(frames, out)
+    }
+
+    #[inline(always)]
+    fn prepare_many_body(
+        &mut self,
+        frames: &[Frame],
+        out: &mut [Prepared],
+    ) -> (usize, Option<DetectError>) {
+        let min_speed = self.config.min_speed_mps;
+        for (i, (frame, p)) in frames.iter().zip(out.iter_mut()).enumerate() {
+            let a = frame.bpr();
+            let fine = a.iter().all(|v| v.abs() <= MAX_ACCELERATION)
+                && frame.speed_mps >= min_speed
+                && frame.speed_mps.is_finite();
+            // (a NaN fails every comparison, an infinity the bound)
+            if !fine {
+                self.offered += i as u64;
+                return match self.prepare(frame) {
+                    Err(e) => (i, Some(e)),
+                    // not reached: `prepare` refuses what fails the above
+                    Ok(q) => {
+                        *p = q;
+                        (i + 1, None)
+                    }
+                };
+            }
+            *p = self.filter(frame);
+        }
+        let passed = frames.len().min(out.len());
+        self.offered += passed as u64;
+        (passed, None)
     }
 
     /// Clears the prefilter's state (the counters are kept).
     pub fn reset(&mut self) {
         if let Some(f) = &mut self.filters {
-            f.iter_mut().for_each(Biquad::reset);
+            f.reset();
         }
     }
 }

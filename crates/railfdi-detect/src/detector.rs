@@ -55,8 +55,8 @@ pub trait Detector {
     /// for each, with the frame's index in `frames`, to `each`: the same
     /// results, frame for frame, in order. The default calls `push` on
     /// each frame; a detector whose kernel gains by taking frames together
-    /// overrides it (the built-in CCF coefficient forms the square roots of
-    /// several frames side by side).
+    /// overrides it (the built-in CCF detectors filter a run of frames,
+    /// then keep their sums in vectors over it).
     fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
         for (i, f) in frames.iter().enumerate() {
             each(i, self.push(f));

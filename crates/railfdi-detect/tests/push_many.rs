@@ -4,7 +4,7 @@
 //! into calls.
 
 use proptest::prelude::*;
-use railfdi_detect::{DetectError, DetectorConfig, DetectorKind, Frame};
+use railfdi_detect::{DetectError, DetectorConfig, DetectorKind, DetectorSpec, Frame, Prefilter};
 
 /// A deterministic pseudo-random record with bad frames at `bad` (every
 /// third one non-finite, the others below the minimum speed) and a speed
@@ -74,10 +74,23 @@ proptest! {
     ) {
         let frames = record(seed, 1500, &bad, varying);
         let config = DetectorConfig { window_s: 0.3, ..DetectorConfig::default() };
-        for kind in DetectorKind::ALL {
-            let mut one = kind.build_default(config).expect("valid");
+        // every built-in with its own prefilter, and the CCF kernels also
+        // without one and behind a band-pass
+        let bandpass = Prefilter::BandPass { low_hz: 0.5, high_hz: 60.0 };
+        let specs = DetectorKind::ALL
+            .into_iter()
+            .map(|kind| DetectorSpec::with_default_prefilter(kind, config))
+            .chain([DetectorKind::CcfValue, DetectorKind::CcfCoefficient].into_iter().flat_map(|kind| {
+                [Prefilter::None, bandpass].map(|prefilter| DetectorSpec {
+                    kind,
+                    config: DetectorConfig { prefilter, ..config },
+                })
+            }));
+        for spec in specs {
+            let kind = spec.kind;
+            let mut one = spec.build().expect("valid");
             let expected: Vec<Pushed> = frames.iter().map(|f| Pushed::of(one.push(f))).collect();
-            let mut many = kind.build_default(config).expect("valid");
+            let mut many = spec.build().expect("valid");
             let mut got: Vec<(usize, Pushed)> = Vec::new();
             let mut start = 0;
             for len in splits.iter().cycle() {
@@ -93,7 +106,7 @@ proptest! {
                 prop_assert_eq!(*i, k, "{}: results in frame order", kind.name());
                 prop_assert_eq!(g, e, "{}: frame {}", kind.name(), k);
             }
-            let series = kind.build_default(config).expect("valid").run(&frames);
+            let series = spec.build().expect("valid").run(&frames);
             prop_assert_eq!(series.gaps.len(), expected.iter().filter(|p| matches!(p, Pushed::Error(_))).count());
         }
     }

@@ -273,9 +273,109 @@ impl Biquad {
     }
 }
 
+/// One biquad design on three channels (bounce, pitch, roll), each with
+/// its own state, the states side by side in four lanes (the fourth
+/// unused) so that a frame's three outputs are formed together: the same
+/// operations, in the same order, as three [`Biquad`]s, so the same bits
+/// (tested).
+///
+/// ```
+/// use railfdi_signal::iir::{Biquad, Biquad3};
+/// let one = Biquad::thesis_notch(1000.0)?;
+/// let (mut three, mut each) = (Biquad3::new(*one.coefficients()), [one; 3]);
+/// for n in 0..100 {
+///     let x = [(n as f64).sin(), (0.3 * n as f64).cos(), 0.01 * n as f64];
+///     let y = three.process(x);
+///     for c in 0..3 {
+///         assert_eq!(y[c], each[c].process(x[c]));
+///     }
+/// }
+/// # Ok::<(), railfdi_signal::SignalError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Biquad3 {
+    coef: BiquadCoefficients,
+    x1: [f64; 4],
+    x2: [f64; 4],
+    y1: [f64; 4],
+    y2: [f64; 4],
+}
+
+impl Biquad3 {
+    /// Three channels through `coef`, states zero.
+    pub fn new(coef: BiquadCoefficients) -> Self {
+        Self {
+            coef,
+            x1: [0.0; 4],
+            x2: [0.0; 4],
+            y1: [0.0; 4],
+            y2: [0.0; 4],
+        }
+    }
+
+    /// The coefficients.
+    pub fn coefficients(&self) -> &BiquadCoefficients {
+        &self.coef
+    }
+
+    /// One frame of the three channels in, one out.
+    #[inline(always)]
+    pub fn process(&mut self, x: [f64; 3]) -> [f64; 3] {
+        let BiquadCoefficients { b, a } = self.coef;
+        let x = [x[0], x[1], x[2], 0.0];
+        let mut y = [0.0; 4];
+        // lane by lane as `Biquad::process`, written over four lanes so
+        // that the compiler forms them in one vector
+        for c in 0..4 {
+            y[c] = (b[0] * x[c] + b[1] * self.x1[c] + b[2] * self.x2[c] - a[2] * self.y2[c])
+                - a[1] * self.y1[c];
+        }
+        self.x2 = self.x1;
+        self.x1 = x;
+        self.y2 = self.y1;
+        self.y1 = y;
+        [y[0], y[1], y[2]]
+    }
+
+    /// Clears the three states.
+    pub fn reset(&mut self) {
+        *self = Self::new(self.coef);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Three channels side by side give three biquads' bits, for a notch
+    /// and a band-pass, across a reset.
+    #[test]
+    fn three_lanes_are_three_biquads() {
+        let band = AnalogSection::bandpass(0.5, 60.0).expect("valid");
+        for one in [
+            Biquad::thesis_notch(1000.0).expect("valid"),
+            Biquad::from_analog(&band, 1000.0).expect("valid"),
+        ] {
+            let mut three = Biquad3::new(*one.coefficients());
+            let mut each = [one; 3];
+            let mut state = 7u64;
+            for n in 0..3000 {
+                if n == 1700 {
+                    three.reset();
+                    each.iter_mut().for_each(Biquad::reset);
+                }
+                let mut x = [0.0; 3];
+                for v in &mut x {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    *v = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                }
+                let y = three.process(x);
+                for c in 0..3 {
+                    assert_eq!(y[c].to_bits(), each[c].process(x[c]).to_bits());
+                }
+            }
+        }
+    }
 
     #[test]
     fn notch_gain_at_dc_centre_and_edges() {

@@ -33,12 +33,12 @@
 //! ```
 
 use crate::error::SignalError;
-use crate::sliding::SlidingMoments;
+use crate::sliding::SlidingMoments4;
 
 /// Streaming relative variance over a window with alignment `m`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RelativeVariance {
-    corners: [SlidingMoments; 4],
+    corners: SlidingMoments4,
     alignment: usize,
     /// past front variances, `alignment + 1` slots
     front: Vec<[f64; 2]>,
@@ -60,9 +60,8 @@ impl RelativeVariance {
     /// samples may be given with each frame (it follows the speed). Output
     /// starts once `window + max_alignment` frames are in.
     pub fn with_max_alignment(window: usize, max_alignment: usize) -> Result<Self, SignalError> {
-        let m = SlidingMoments::new(window)?;
         Ok(Self {
-            corners: [m.clone(), m.clone(), m.clone(), m],
+            corners: SlidingMoments4::new(window)?,
             alignment: max_alignment,
             front: vec![[0.0; 2]; max_alignment + 1],
             full_frames: 0,
@@ -98,7 +97,7 @@ impl RelativeVariance {
     /// As [`Self::push`] with this frame's alignment `m` (at most the
     /// maximum given at construction, else an error and the frame is
     /// rejected). Output starts once `window + max alignment` frames are in.
-    #[inline]
+    #[inline(always)]
     pub fn push_aligned(
         &mut self,
         corners: [f64; 4],
@@ -120,13 +119,10 @@ impl RelativeVariance {
                 value,
             });
         }
-        for (m, x) in self.corners.iter_mut().zip(corners) {
-            m.push(x)?;
-        }
-        if !self.corners[0].is_full() {
+        self.corners.push(corners)?;
+        let Some(v) = self.corners.variance() else {
             return Ok(None);
-        }
-        let v = self.corners.each_ref().map(|m| m.variance().unwrap_or(0.0));
+        };
         let slots = self.front.len() as u64;
         let k = self.full_frames;
         self.front[(k % slots) as usize] = [v[0], v[1]];
@@ -147,7 +143,7 @@ impl RelativeVariance {
 
     /// Empties the windows (counts are kept).
     pub fn reset(&mut self) {
-        self.corners.iter_mut().for_each(SlidingMoments::reset);
+        self.corners.reset();
         self.front.iter_mut().for_each(|f| *f = [0.0; 2]);
         self.full_frames = 0;
     }

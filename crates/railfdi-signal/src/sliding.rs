@@ -209,6 +209,196 @@ impl SlidingMoments {
     }
 }
 
+/// Four [`SlidingMoments`] in lockstep (the four corners of a bogie): one
+/// window, the samples of a frame side by side in four lanes, so that a
+/// frame's four updates are formed together. Lane by lane the same
+/// operations as [`SlidingMoments`], so the same bits (tested); a frame
+/// with a non-finite value is refused whole.
+///
+/// ```
+/// use railfdi_signal::sliding::{SlidingMoments, SlidingMoments4};
+/// let mut four = SlidingMoments4::new(50)?;
+/// let mut each = [(); 4].map(|_| SlidingMoments::new(50).unwrap());
+/// for n in 0..200 {
+///     let x = [n as f64, (n as f64).sin(), 1e6 + (n % 7) as f64, -0.5];
+///     four.push(x)?;
+///     for (m, v) in each.iter_mut().zip(x) {
+///         m.push(v)?;
+///     }
+/// }
+/// let v = four.variance().unwrap();
+/// for c in 0..4 {
+///     assert_eq!(v[c], each[c].variance().unwrap());
+///     assert_eq!(four.rms().unwrap()[c], each[c].rms().unwrap());
+/// }
+/// # Ok::<(), railfdi_signal::SignalError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlidingMoments4 {
+    window: usize,
+    buf: Vec<[f64; 4]>,
+    pos: usize,
+    filled: usize,
+    since_rebase: usize,
+    shift: [f64; 4],
+    s1_running: [f64; 4],
+    s1_fresh: [f64; 4],
+    s2_running: [f64; 4],
+    s2_fresh: [f64; 4],
+    accepted: u64,
+    rejected: u64,
+}
+
+impl SlidingMoments4 {
+    /// A window of `window` samples (at least 2).
+    pub fn new(window: usize) -> Result<Self, SignalError> {
+        SlidingMoments::new(window)?;
+        Ok(Self {
+            window,
+            buf: vec![[0.0; 4]; window],
+            pos: 0,
+            filled: 0,
+            since_rebase: 0,
+            shift: [0.0; 4],
+            s1_running: [0.0; 4],
+            s1_fresh: [0.0; 4],
+            s2_running: [0.0; 4],
+            s2_fresh: [0.0; 4],
+            accepted: 0,
+            rejected: 0,
+        })
+    }
+
+    /// Window length, samples.
+    pub fn window(&self) -> usize {
+        self.window
+    }
+
+    /// Adds one frame of four samples (removing the oldest once the
+    /// window is full); refuses it whole if a value is not finite.
+    #[inline(always)]
+    pub fn push(&mut self, x: [f64; 4]) -> Result<(), SignalError> {
+        if let Some(&value) = x.iter().find(|v| !v.is_finite()) {
+            self.rejected += 1;
+            return Err(SignalError::NonFinite {
+                index: self.accepted + self.rejected - 1,
+                value,
+            });
+        }
+        let old = std::mem::replace(&mut self.buf[self.pos], x);
+        self.pos = if self.pos + 1 == self.window {
+            0
+        } else {
+            self.pos + 1
+        };
+        if self.filled == 0 {
+            self.shift = x;
+        }
+        let full = self.filled == self.window;
+        if !full {
+            self.filled += 1;
+        }
+        // lane by lane as `SlidingMoments::push`, written over the four
+        // lanes so that the compiler forms them in one vector
+        let mut d_new = [0.0; 4];
+        let mut o1 = [0.0; 4];
+        let mut o2 = [0.0; 4];
+        for c in 0..4 {
+            d_new[c] = x[c] - self.shift[c];
+            let d = old[c] - self.shift[c];
+            o1[c] = if full { d } else { 0.0 };
+            o2[c] = if full { d * d } else { 0.0 };
+        }
+        for c in 0..4 {
+            let sq = d_new[c] * d_new[c];
+            self.s1_running[c] += d_new[c] - o1[c];
+            self.s1_fresh[c] += d_new[c];
+            self.s2_running[c] += sq - o2[c];
+            self.s2_fresh[c] += sq;
+        }
+        self.accepted += 1;
+        self.since_rebase += 1;
+        if self.since_rebase == self.window {
+            self.rebase();
+        }
+        Ok(())
+    }
+
+    fn rebase(&mut self) {
+        self.since_rebase = 0;
+        let n = self.window as f64;
+        for c in 0..4 {
+            self.s1_running[c] = self.s1_fresh[c];
+            self.s1_fresh[c] = 0.0;
+            self.s2_running[c] = self.s2_fresh[c];
+            self.s2_fresh[c] = 0.0;
+            let d = self.s1_running[c] / n;
+            self.shift[c] += d;
+            self.s2_running[c] -= self.s1_running[c] * d;
+            self.s1_running[c] = 0.0;
+        }
+    }
+
+    /// `true` once `window` frames are in.
+    pub fn is_full(&self) -> bool {
+        self.filled == self.window
+    }
+
+    /// Frames accepted so far.
+    pub fn accepted(&self) -> u64 {
+        self.accepted
+    }
+
+    /// Frames refused so far.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// The four window means, once full.
+    pub fn mean(&self) -> Option<[f64; 4]> {
+        let n = self.window as f64;
+        self.is_full()
+            .then(|| std::array::from_fn(|c| self.shift[c] + self.s1_running[c] / n))
+    }
+
+    /// The four window variances `Σ (x − x̄)² / n`, once full.
+    #[inline(always)]
+    pub fn variance(&self) -> Option<[f64; 4]> {
+        let n = self.window as f64;
+        self.is_full().then(|| {
+            std::array::from_fn(|c| {
+                let s1 = self.s1_running[c];
+                (self.s2_running[c] - s1 * s1 / n).max(0.0) / n
+            })
+        })
+    }
+
+    /// The four window RMS values `sqrt(Σ x² / n)`, once full.
+    #[inline(always)]
+    pub fn rms(&self) -> Option<[f64; 4]> {
+        let n = self.window as f64;
+        self.is_full().then(|| {
+            std::array::from_fn(|c| {
+                let (s1, s2, k) = (self.s1_running[c], self.s2_running[c], self.shift[c]);
+                ((s2 + 2.0 * k * s1 + n * k * k).max(0.0) / n).sqrt()
+            })
+        })
+    }
+
+    /// Empties the window (counts are kept).
+    pub fn reset(&mut self) {
+        self.buf.iter_mut().for_each(|v| *v = [0.0; 4]);
+        self.pos = 0;
+        self.filled = 0;
+        self.since_rebase = 0;
+        self.shift = [0.0; 4];
+        self.s1_running = [0.0; 4];
+        self.s1_fresh = [0.0; 4];
+        self.s2_running = [0.0; 4];
+        self.s2_fresh = [0.0; 4];
+    }
+}
+
 /// Exact two-pass mean and population variance of a slice.
 pub fn two_pass_variance(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;

@@ -3,12 +3,12 @@
 //! sum to 4, corner maps invert, drift stays below 1e-9 over 10^7 samples.
 
 use proptest::prelude::*;
-use railfdi_signal::ccf::{coefficient_direct, SlidingCcf};
+use railfdi_signal::ccf::{coefficient_direct, SlidingCcf, SpeedAlignedCcf};
 use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::correlate::{cross_correlation, cross_correlation_direct};
 use railfdi_signal::resample::resample_to_distance;
 use railfdi_signal::rv::relative_variance;
-use railfdi_signal::sliding::{two_pass_variance, SlidingMoments};
+use railfdi_signal::sliding::{two_pass_variance, SlidingMoments, SlidingMoments4};
 use railfdi_signal::SignalError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -497,5 +497,141 @@ fn the_first_windows_far_from_zero_are_exact() {
             let got = m.variance().expect("full");
             assert!((got - var).abs() < 1e-11, "k {k}: {got} vs {var}");
         }
+    }
+}
+
+/// What a speed-aligned kernel hands on for one frame: its nine outputs'
+/// bits, nothing yet, or the refusal's text.
+#[derive(Debug, Clone, PartialEq)]
+enum Handed {
+    Out(Vec<u64>),
+    Nothing,
+    Refused(String),
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `push_many` and `push_many_values` (the AVX2 kernel where the
+    /// processor has it) hand on what `push` then `coefficients` or
+    /// `values` give, to the bit: over frames and lags it refuses, any
+    /// split of the record into calls, and calls of `push` in between.
+    #[test]
+    fn speed_aligned_push_many_is_push_frame_by_frame(
+        seed in 0u64..1000,
+        window in 4usize..120,
+        bad in proptest::collection::vec(0usize..600, 0..5),
+        splits in proptest::collection::vec(1usize..90, 1..8),
+        values in any::<bool>(),
+    ) {
+        let max_lag = (window - 1).min(40);
+        let n = 600;
+        let ch: Vec<Vec<f64>> = (0..3).map(|s| signal(seed * 7 + s, n, 1.0 + s as f64)).collect();
+        let mut frames: Vec<[f64; 3]> = (0..n).map(|k| [ch[0][k], ch[1][k], ch[2][k]]).collect();
+        // a lag that changes at every frame, across whole samples
+        let mut lags: Vec<f64> = (0..n)
+            .map(|k| max_lag as f64 * (0.5 + 0.5 * (k as f64 * 0.05).sin()))
+            .collect();
+        for (j, &b) in bad.iter().enumerate() {
+            match j % 3 {
+                0 => frames[b][j % 3] = f64::NAN,
+                1 => lags[b] = max_lag as f64 + 0.5,
+                _ => frames[b][2] = f64::INFINITY,
+            }
+        }
+        let output = |k: &SpeedAlignedCcf| if values { k.values() } else { k.coefficients() };
+        let mut one = SpeedAlignedCcf::new(window, max_lag).expect("valid");
+        let expected: Vec<Handed> = frames
+            .iter()
+            .zip(&lags)
+            .map(|(f, l)| match one.push(*f, *l) {
+                Ok(()) => output(&one).map_or(Handed::Nothing, |c| Handed::Out(c.iter().map(|x| x.to_bits()).collect())),
+                Err(e) => Handed::Refused(e.to_string()),
+            })
+            .collect();
+        let mut many = SpeedAlignedCcf::new(window, max_lag).expect("valid");
+        let mut got: Vec<Handed> = Vec::with_capacity(n);
+        let mut at = 0;
+        let mut s = 0;
+        while at < n {
+            let len = splits[s % splits.len()].min(n - at);
+            s += 1;
+            if s % 4 == 0 {
+                // a frame by `push` between the calls
+                got.push(match many.push(frames[at], lags[at]) {
+                    Ok(()) => output(&many).map_or(Handed::Nothing, |c| Handed::Out(c.iter().map(|x| x.to_bits()).collect())),
+                    Err(e) => Handed::Refused(e.to_string()),
+                });
+                at += 1;
+                continue;
+            }
+            let mut handed = vec![Handed::Nothing; len];
+            let mut keep = |k: usize, c: &[f64; 9]| handed[k] = Handed::Out(c.iter().map(|x| x.to_bits()).collect());
+            let (f, l) = (&frames[at..at + len], &lags[at..at + len]);
+            let pushed = if values { many.push_many_values(f, l, &mut keep) } else { many.push_many(f, l, &mut keep) };
+            match pushed {
+                Ok(()) => {
+                    got.extend(handed);
+                    at += len;
+                }
+                Err(e) => {
+                    // stopped at the refused frame, the ones before it in
+                    let taken = (0..len).find(|&k| {
+                        !(f[k].iter().all(|v| v.is_finite()) && l[k] >= 0.0 && l[k] <= max_lag as f64)
+                    }).expect("a refusal has a frame");
+                    got.extend(handed.into_iter().take(taken));
+                    got.push(Handed::Refused(e.to_string()));
+                    at += taken + 1;
+                }
+            }
+        }
+        prop_assert_eq!(got, expected);
+        prop_assert_eq!((many.offered(), many.rejected(), many.frames()), (one.offered(), one.rejected(), one.frames()));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Four lanes in lockstep give four `SlidingMoments`' bits (mean,
+    /// variance, RMS) on every frame, across rebases, offsets far from
+    /// zero, refused frames and a reset.
+    #[test]
+    fn four_lanes_are_four_sliding_moments(
+        seed in 0u64..1000,
+        window in 2usize..120,
+        offset in -1e4f64..1e4,
+        bad in proptest::collection::vec(0usize..900, 0..4),
+        reset_at in 0usize..900,
+    ) {
+        let n = 900;
+        let ch: Vec<Vec<f64>> = (0..4).map(|s| signal(seed * 11 + s, n, 1.0 + s as f64)).collect();
+        let mut four = SlidingMoments4::new(window).expect("valid");
+        let mut each: Vec<SlidingMoments> = (0..4).map(|_| SlidingMoments::new(window).expect("valid")).collect();
+        for k in 0..n {
+            if k == reset_at {
+                four.reset();
+                each.iter_mut().for_each(SlidingMoments::reset);
+            }
+            let mut x = [ch[0][k] + offset, ch[1][k], ch[2][k] * 1e-3, ch[3][k] - offset];
+            if bad.contains(&k) {
+                x[k % 4] = f64::NAN;
+                prop_assert!(four.push(x).is_err());
+                continue;
+            }
+            four.push(x).expect("finite");
+            for (m, v) in each.iter_mut().zip(x) {
+                m.push(v).expect("finite");
+            }
+            let bits = |v: Option<[f64; 4]>| v.map(|v| v.map(f64::to_bits));
+            let of = |f: &dyn Fn(&SlidingMoments) -> Option<f64>| {
+                let v: Vec<Option<f64>> = each.iter().map(f).collect();
+                v.iter().all(Option::is_some).then(|| [0, 1, 2, 3].map(|c| v[c].expect("some").to_bits()))
+            };
+            prop_assert_eq!(bits(four.mean()), of(&SlidingMoments::mean));
+            prop_assert_eq!(bits(four.variance()), of(&SlidingMoments::variance));
+            prop_assert_eq!(bits(four.rms()), of(&SlidingMoments::rms));
+        }
+        prop_assert_eq!(four.rejected() as usize, bad.iter().collect::<std::collections::BTreeSet<_>>().len());
     }
 }

@@ -5,6 +5,9 @@ use crate::error::SignalError;
 
 use super::{bogie_coefficients, check_window_lag, inverse_roots, BOGIE_PAIRS};
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// [`BogieCcf`](super::BogieCcf) with a lag that may change at every frame (the wheelbase
 /// delay `T_shift = 2 L_bx / V` follows the speed).
 ///
@@ -34,11 +37,13 @@ use super::{bogie_coefficients, check_window_lag, inverse_roots, BOGIE_PAIRS};
 pub struct SpeedAlignedCcf {
     window: usize,
     max_lag: usize,
-    history: Vec<[f64; 3]>,
+    /// the last samples, each padded with a zero to four lanes (one
+    /// vector load in the AVX2 kernel)
+    history: Vec<[f64; 4]>,
     mask: usize,
     /// what entered the window, per frame: the sample and its delayed
-    /// partner (zero before the first frames)
-    entered: Vec<[[f64; 3]; 2]>,
+    /// partner (zero before the first frames), padded as `history`
+    entered: Vec<[[f64; 4]; 2]>,
     pos: usize,
     sums: Sums,
     frames: u64,
@@ -63,9 +68,9 @@ impl SpeedAlignedCcf {
         Ok(Self {
             window,
             max_lag,
-            history: vec![[0.0; 3]; slots],
+            history: vec![[0.0; 4]; slots],
             mask: slots - 1,
-            entered: vec![[[0.0; 3]; 2]; window],
+            entered: vec![[[0.0; 4]; 2]; window],
             pos: 0,
             sums: Sums {
                 run: [0.0; 15],
@@ -140,7 +145,7 @@ impl SpeedAlignedCcf {
         }
         let t = self.frames as usize;
         let m = self.mask;
-        self.history[t & m] = frame;
+        self.history[t & m] = [frame[0], frame[1], frame[2], 0.0];
         // the lag is checked non-negative, so truncation is its floor (and
         // no call to `floor`, which baseline x86-64 has no instruction for)
         let whole = lag as usize;
@@ -149,15 +154,16 @@ impl SpeedAlignedCcf {
         let b = self.history[t.wrapping_sub(whole + 1) & m];
         // loops, not `array::map`: the compiler left those out of line
         // (a third of the CCF detector's time)
-        let mut d = [0.0; 3];
+        let mut d = [0.0; 4];
         for c in 0..3 {
             d[c] = a[c] + frac * (b[c] - a[c]);
         }
-        let q = products(frame, d);
+        let h = [frame[0], frame[1], frame[2], 0.0];
+        let q = products(&h, &d);
         // what leaves the window: the products of the pair that entered
         // `window` frames ago, formed again (the same bits)
-        let [h_old, d_old] = std::mem::replace(&mut self.entered[self.pos], [frame, d]);
-        let old = products(h_old, d_old);
+        let [h_old, d_old] = std::mem::replace(&mut self.entered[self.pos], [h, d]);
+        let old = products(&h_old, &d_old);
         self.pos = if self.pos + 1 == self.window {
             0
         } else {
@@ -177,17 +183,13 @@ impl SpeedAlignedCcf {
         Ok(())
     }
 
-    /// Frames whose coefficients [`push_many`](Self::push_many) forms
-    /// together, after their sums.
-    pub const BLOCK: usize = 16;
-
     /// Pushes `frames[i]` with lag `lags[i]` in order and hands each
     /// frame's nine coefficients, once ready, to `each` with the frame's
     /// index: the same values, bit for bit, as [`push`](Self::push) then
-    /// [`coefficients`](Self::coefficients) frame by frame. The sums of a
-    /// [`BLOCK`](Self::BLOCK) of frames are formed first and the block's
-    /// square roots and divisions after them, so those of successive
-    /// frames overlap instead of each waiting on the last.
+    /// [`coefficients`](Self::coefficients) frame by frame. On a processor
+    /// with AVX2 (chosen at run time) the 15 sums are kept in five vectors
+    /// and a frame's terms are formed in them, the same operations lane by
+    /// lane as the scalar path.
     ///
     /// Stops at the first frame [`push`](Self::push) refuses (non-finite
     /// value or lag out of range), with its error; the frames before it
@@ -220,29 +222,21 @@ impl SpeedAlignedCcf {
         lags: &[f64],
         mut each: impl FnMut(usize, &[f64; 9]),
     ) -> Result<(), SignalError> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2 (checked just above).
-            return unsafe { self.push_many_avx2(frames, lags, &mut each) };
-        }
-        self.push_many_body(frames, lags, &mut each)
+        self.push_many_as::<true>(frames, lags, &mut each)
     }
 
-    /// [`SpeedAlignedCcf::push_many`] compiled for AVX2 (no fused
-    /// multiply-add, so the same bits).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn push_many_avx2(
+    /// [`push_many`](Self::push_many) handing on the nine CCF values
+    /// ([`values`](Self::values)) instead of the coefficients.
+    pub fn push_many_values(
         &mut self,
         frames: &[[f64; 3]],
         lags: &[f64],
-        each: &mut impl FnMut(usize, &[f64; 9]),
+        mut each: impl FnMut(usize, &[f64; 9]),
     ) -> Result<(), SignalError> {
-        self.push_many_body(frames, lags, each)
+        self.push_many_as::<false>(frames, lags, &mut each)
     }
 
-    #[inline(always)]
-    fn push_many_body(
+    fn push_many_as<const COEFFICIENTS: bool>(
         &mut self,
         frames: &[[f64; 3]],
         lags: &[f64],
@@ -255,35 +249,35 @@ impl SpeedAlignedCcf {
                 right: lags.len(),
             });
         }
-        const B: usize = SpeedAlignedCcf::BLOCK;
-        let ready_at = (self.window + self.max_lag) as u64;
-        let mut runs = [[0.0; 15]; B];
-        let mut sums = self.sums;
-        let mut result = Ok(());
-        for (c, (chunk, lag_chunk)) in frames.chunks(B).zip(lags.chunks(B)).enumerate() {
-            let mut taken = 0;
-            let mut refused = None;
-            let first = self.frames;
-            for (k, (f, l)) in chunk.iter().zip(lag_chunk).enumerate() {
-                if let Err(e) = self.take(&mut sums, *f, *l) {
-                    refused = Some(e);
-                    break;
-                }
-                runs[k] = sums.run;
-                taken = k + 1;
-            }
-            for (k, run) in runs.iter().enumerate().take(taken) {
-                if first + k as u64 + 1 >= ready_at {
-                    each(c * B + k, &coefficients_of(run));
-                }
-            }
-            if let Some(e) = refused {
-                result = Err(e);
-                break;
+        // (the vector kernel converts lags through i32)
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && i32::try_from(self.max_lag).is_ok() {
+            // SAFETY: the processor has AVX2 (checked just above).
+            return unsafe { avx2::push_many::<COEFFICIENTS>(self, frames, lags, each) };
+        }
+        self.push_many_scalar::<COEFFICIENTS>(frames, lags, each)
+    }
+
+    /// The portable path of [`push_many`](Self::push_many): frame by
+    /// frame through [`push`](Self::push).
+    fn push_many_scalar<const COEFFICIENTS: bool>(
+        &mut self,
+        frames: &[[f64; 3]],
+        lags: &[f64],
+        each: &mut impl FnMut(usize, &[f64; 9]),
+    ) -> Result<(), SignalError> {
+        for (i, (f, l)) in frames.iter().zip(lags).enumerate() {
+            self.push(*f, *l)?;
+            let out = if COEFFICIENTS {
+                self.coefficients()
+            } else {
+                self.values()
+            };
+            if let Some(out) = out {
+                each(i, &out);
             }
         }
-        self.sums = sums;
-        result
+        Ok(())
     }
 
     /// The nine CCF values, once ready.
@@ -307,8 +301,8 @@ impl SpeedAlignedCcf {
 
     /// Forgets every frame (counts of offered and rejected frames kept).
     pub fn reset(&mut self) {
-        self.history.iter_mut().for_each(|h| *h = [0.0; 3]);
-        self.entered.iter_mut().for_each(|e| *e = [[0.0; 3]; 2]);
+        self.history.iter_mut().for_each(|h| *h = [0.0; 4]);
+        self.entered.iter_mut().for_each(|e| *e = [[0.0; 4]; 2]);
         self.pos = 0;
         self.sums = Sums {
             run: [0.0; 15],
@@ -322,7 +316,7 @@ impl SpeedAlignedCcf {
 /// The 15 sums' terms of sample `h` and its delayed partner `d`: the nine
 /// products (pairs at lags −, 0, +), then the energies of `h` and of `d`.
 #[inline(always)]
-fn products(h: [f64; 3], d: [f64; 3]) -> [f64; 15] {
+fn products(h: &[f64; 4], d: &[f64; 4]) -> [f64; 15] {
     let mut q = [0.0; 15];
     for (p, (x, y)) in BOGIE_PAIRS.into_iter().enumerate() {
         q[3 * p] = d[x] * h[y];
@@ -344,4 +338,54 @@ fn coefficients_of(run: &[f64; 15]) -> [f64; 9] {
     let i0 = [inv[0], inv[1], inv[2]];
     let il = [inv[3], inv[4], inv[5]];
     bogie_coefficients(run, i0, il)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What one path of `push_many` did on a fresh kernel: its result,
+    /// the outputs handed on and the kernel's counts after it.
+    type Pass = (String, Vec<(usize, [f64; 9])>, (u64, u64, u64));
+
+    fn pass<const COEFFICIENTS: bool>(portable: bool, frames: &[[f64; 3]], lags: &[f64]) -> Pass {
+        let mut k = SpeedAlignedCcf::new(300, 20).expect("valid");
+        let mut out = Vec::new();
+        let mut keep = |i: usize, c: &[f64; 9]| out.push((i, *c));
+        let r = if portable {
+            k.push_many_scalar::<COEFFICIENTS>(frames, lags, &mut keep)
+        } else {
+            k.push_many_as::<COEFFICIENTS>(frames, lags, &mut keep)
+        };
+        (
+            format!("{r:?}"),
+            out,
+            (k.frames(), k.offered(), k.rejected()),
+        )
+    }
+
+    /// The portable path (what a processor without AVX2 runs) hands on
+    /// what the one chosen here does, and stops at the same refusal.
+    #[test]
+    fn the_portable_block_path_equals_the_chosen_one() {
+        let n = 700;
+        let mut frames: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                [(31.0 * t).sin(), (47.0 * t).cos(), (77.0 * t).sin() + 0.1]
+            })
+            .collect();
+        frames[650][1] = f64::NAN;
+        let lags: Vec<f64> = (0..n)
+            .map(|k| 10.0 + 9.5 * (k as f64 * 0.01).sin())
+            .collect();
+        let coefficients = pass::<true>(true, &frames, &lags);
+        assert_eq!(coefficients, pass::<true>(false, &frames, &lags));
+        let values = pass::<false>(true, &frames, &lags);
+        assert_eq!(values, pass::<false>(false, &frames, &lags));
+        // ready from frame 319 (window + max lag), refused at 650
+        assert!(coefficients.0.contains("NonFinite"));
+        assert_eq!(coefficients.1.len(), 650 - 319);
+        assert_eq!(coefficients.2, (650, 651, 1));
+    }
 }

@@ -1,0 +1,238 @@
+//! [`SpeedAlignedCcf::push_many`] in AVX2 vectors: the same operations as
+//! the scalar [`SpeedAlignedCcf::push`] lane by lane (no fused
+//! multiply-add, no reassociation), so the same bits.
+//!
+//! The 15 running sums sit in five vectors of four lanes, one per kind of
+//! term, the lanes being the pairs BP, BR, PR (or the channels bounce,
+//! pitch, roll) and a zero: products at lag −, 0, +, energies of the
+//! samples and of their delayed partners. Each kind is a product of two
+//! lane permutations of a sample, so a frame's 15 terms are five
+//! multiplies after four permutations, and the same again for the terms
+//! leaving the window.
+
+use std::arch::x86_64::{
+    __m256d, _mm256_add_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd,
+    _mm256_mul_pd, _mm256_permute4x64_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sqrt_pd,
+    _mm256_storeu_pd, _mm256_sub_pd, _CMP_GT_OQ,
+};
+
+use super::{SpeedAlignedCcf, Sums};
+use crate::error::SignalError;
+
+/// Lanes `[x(BP), x(BR), x(PR), pad]` = channels `[0, 0, 1, 3]`.
+const X: i32 = 0b11_01_00_00;
+/// Lanes `[y(BP), y(BR), y(PR), pad]` = channels `[1, 2, 2, 3]`.
+const Y: i32 = 0b11_10_10_01;
+
+/// The five sums of one kind each: lag −, lag 0, lag +, energies of the
+/// samples, energies of the delayed partners.
+#[derive(Clone, Copy)]
+struct Lanes([__m256d; 5]);
+
+impl Lanes {
+    /// From the scalar layout (the nine products pair by pair, then the
+    /// six energies).
+    #[target_feature(enable = "avx2")]
+    fn from_sums(s: &[f64; 15]) -> Self {
+        let v = |a: f64, b: f64, c: f64| load(&[a, b, c, 0.0]);
+        Self([
+            v(s[0], s[3], s[6]),
+            v(s[1], s[4], s[7]),
+            v(s[2], s[5], s[8]),
+            v(s[9], s[10], s[11]),
+            v(s[12], s[13], s[14]),
+        ])
+    }
+
+    /// Back to the scalar layout.
+    #[target_feature(enable = "avx2")]
+    fn to_sums(self) -> [f64; 15] {
+        let l = self.0.map(store);
+        let mut s = [0.0; 15];
+        for p in 0..3 {
+            s[3 * p] = l[0][p];
+            s[3 * p + 1] = l[1][p];
+            s[3 * p + 2] = l[2][p];
+            s[9 + p] = l[3][p];
+            s[12 + p] = l[4][p];
+        }
+        s
+    }
+}
+
+#[inline(always)]
+fn load(a: &[f64; 4]) -> __m256d {
+    // SAFETY: `a` is four readable f64 (AVX is enabled wherever this is
+    // inlined: only into the `avx2` functions of this module).
+    unsafe { _mm256_loadu_pd(a.as_ptr()) }
+}
+
+#[inline(always)]
+fn store(v: __m256d) -> [f64; 4] {
+    let mut a = [0.0; 4];
+    // SAFETY: `a` is four writable f64.
+    unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
+    a
+}
+
+/// The five kinds of term of sample `h` and its delayed partner `d`,
+/// as [`super::products`] forms them.
+#[inline(always)]
+fn terms(h: __m256d, d: __m256d) -> [__m256d; 5] {
+    // SAFETY (all intrinsics here): register operations, AVX2 enabled
+    // by the caller.
+    unsafe {
+        let (hx, hy) = (_mm256_permute4x64_pd::<X>(h), _mm256_permute4x64_pd::<Y>(h));
+        let (dx, dy) = (_mm256_permute4x64_pd::<X>(d), _mm256_permute4x64_pd::<Y>(d));
+        [
+            _mm256_mul_pd(dx, hy),
+            _mm256_mul_pd(hx, hy),
+            _mm256_mul_pd(hx, dy),
+            _mm256_mul_pd(h, h),
+            _mm256_mul_pd(d, d),
+        ]
+    }
+}
+
+/// `1 / sqrt(e)` lane by lane, NaN where `e` is not positive.
+#[inline(always)]
+fn inverse_roots(e: __m256d) -> __m256d {
+    // SAFETY: register operations, AVX2 enabled by the caller.
+    unsafe {
+        let inv = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(e));
+        let positive = _mm256_cmp_pd::<_CMP_GT_OQ>(e, _mm256_setzero_pd());
+        _mm256_blendv_pd(_mm256_set1_pd(f64::NAN), inv, positive)
+    }
+}
+
+/// The nine outputs in the library's order (pair by pair, lags −, 0, +)
+/// from the three vectors of lag −, 0, + (lanes: pairs).
+#[inline(always)]
+fn interleave(m: __m256d, z: __m256d, p: __m256d) -> [f64; 9] {
+    let (m, z, p) = (store(m), store(z), store(p));
+    [m[0], z[0], p[0], m[1], z[1], p[1], m[2], z[2], p[2]]
+}
+
+/// How many frames from the start [`SpeedAlignedCcf::push`] would take:
+/// every value finite and the lag within `0 ..= max_lag`.
+#[target_feature(enable = "avx2")]
+fn acceptable(frames: &[[f64; 3]], lags: &[f64], max_lag: f64) -> usize {
+    frames
+        .iter()
+        .zip(lags)
+        .position(|(f, &lag)| {
+            let finite = f[0].is_finite() & f[1].is_finite() & f[2].is_finite();
+            !(finite & (lag >= 0.0) & (lag <= max_lag))
+        })
+        .unwrap_or(frames.len())
+}
+
+/// [`SpeedAlignedCcf::push_many`] (`COEFFICIENTS`) or
+/// [`SpeedAlignedCcf::push_many_values`]; `lags` already checked to be
+/// as long as `frames`.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn push_many<const COEFFICIENTS: bool>(
+    ccf: &mut SpeedAlignedCcf,
+    frames: &[[f64; 3]],
+    lags: &[f64],
+    each: &mut impl FnMut(usize, &[f64; 9]),
+) -> Result<(), SignalError> {
+    // the frames before the first one `push` refuses go through the
+    // vectors unchecked; that one then goes to `push` for its error
+    let taken = acceptable(frames, lags, ccf.max_lag as f64);
+    let ready_at = (ccf.window + ccf.max_lag) as u64;
+    let window = ccf.window;
+    let mut run = Lanes::from_sums(&ccf.sums.run);
+    let mut fresh = Lanes::from_sums(&ccf.sums.fresh);
+    let mut since_rebase = ccf.sums.since_rebase;
+    let mut t = ccf.frames;
+    let mut pos = ccf.pos;
+    let mask = ccf.mask;
+    debug_assert_eq!(ccf.history.len(), mask + 1);
+    debug_assert_eq!(ccf.entered.len(), window);
+    debug_assert!(i32::try_from(ccf.max_lag).is_ok());
+    let history = ccf.history.as_mut_ptr();
+    let entered = ccf.entered.as_mut_ptr();
+    for (i, (f, &lag)) in frames[..taken].iter().zip(&lags[..taken]).enumerate() {
+        let h = load(&[f[0], f[1], f[2], 0.0]);
+        let slot = t as usize;
+        // SAFETY: `history` has `mask + 1` entries (a power of two), so
+        // every index masked by `mask` is in it; `pos < window`, the
+        // length of `entered`; the lag is finite and within
+        // `0 ..= max_lag` (`acceptable`), so its truncation is an integer
+        // that fits.
+        let (a, b, old_pair) = unsafe {
+            *history.add(slot & mask) = store(h);
+            // through i32: one instruction each way (the caller checks
+            // that `max_lag` fits)
+            let whole_i32: i32 = lag.to_int_unchecked();
+            let frac = _mm256_set1_pd(lag - f64::from(whole_i32));
+            let whole = whole_i32 as usize;
+            let a = load(&*history.add(slot.wrapping_sub(whole) & mask));
+            let b = load(&*history.add(slot.wrapping_sub(whole + 1) & mask));
+            (
+                a,
+                _mm256_mul_pd(frac, _mm256_sub_pd(b, a)),
+                &mut *entered.add(pos),
+            )
+        };
+        let d = _mm256_add_pd(a, b);
+        let (h_old, d_old) = (load(&old_pair[0]), load(&old_pair[1]));
+        *old_pair = [store(h), store(d)];
+        pos = if pos + 1 == window { 0 } else { pos + 1 };
+        let q = terms(h, d);
+        let old = terms(h_old, d_old);
+        for k in 0..5 {
+            run.0[k] = _mm256_add_pd(run.0[k], _mm256_sub_pd(q[k], old[k]));
+            fresh.0[k] = _mm256_add_pd(fresh.0[k], q[k]);
+        }
+        since_rebase += 1;
+        if since_rebase == window {
+            since_rebase = 0;
+            run = fresh;
+            fresh = Lanes([_mm256_setzero_pd(); 5]);
+        }
+        t += 1;
+        if t >= ready_at {
+            let [r_m, r_0, r_p, e_h, e_d] = run.0;
+            let out = if COEFFICIENTS {
+                let (i0, il) = (inverse_roots(e_h), inverse_roots(e_d));
+                let (i0x, i0y) = (
+                    _mm256_permute4x64_pd::<X>(i0),
+                    _mm256_permute4x64_pd::<Y>(i0),
+                );
+                let (ilx, ily) = (
+                    _mm256_permute4x64_pd::<X>(il),
+                    _mm256_permute4x64_pd::<Y>(il),
+                );
+                interleave(
+                    _mm256_mul_pd(_mm256_mul_pd(r_m, ilx), i0y),
+                    _mm256_mul_pd(_mm256_mul_pd(r_0, i0x), i0y),
+                    _mm256_mul_pd(_mm256_mul_pd(r_p, i0x), ily),
+                )
+            } else {
+                interleave(r_m, r_0, r_p)
+            };
+            each(i, &out);
+        }
+    }
+    ccf.offered += t - ccf.frames;
+    ccf.frames = t;
+    ccf.pos = pos;
+    ccf.sums = Sums {
+        run: run.to_sums(),
+        fresh: fresh.to_sums(),
+        since_rebase,
+    };
+    match frames.get(taken) {
+        Some(f) => {
+            let refused = ccf.push(*f, lags[taken]);
+            debug_assert!(refused.is_err());
+            refused
+        }
+        None => Ok(()),
+    }
+}
