@@ -7,17 +7,21 @@
 //!   of `scipy.signal.lfilter`;
 //! * `running_ccf_3x3`: coefficients for bounce/pitch, bounce/roll,
 //!   pitch/roll at lags −50, 0, +50 over a 2000-sample window, every frame:
-//!   the fixed-size `BogieCcf` kernel and the general `SlidingCcf`, against
-//!   the naive O(window) recomputation at every frame;
-//! * `running_variance`: window 2000, against a two-pass recomputation of
-//!   the window at every sample.
+//!   the fixed-size `BogieCcf` kernel frame by frame (`push`) and in
+//!   blocks (`push_many`, AVX2 where the processor has it), the
+//!   speed-aligned kernel of the CCF detectors both ways, and the general
+//!   `SlidingCcf`, against the naive O(window) recomputation at every
+//!   frame;
+//! * `running_variance`: window 2000, one channel, and four in lockstep
+//!   (`SlidingMoments4`, the corners) beside four separate windows, against
+//!   a two-pass recomputation of the window at every sample.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use railfdi::signal::ccf::{coefficient_direct, BogieCcf, SlidingCcf};
+use railfdi::signal::ccf::{coefficient_direct, BogieCcf, SlidingCcf, SpeedAlignedCcf};
 use railfdi::signal::iir::{Biquad, BiquadCoefficients};
-use railfdi::signal::sliding::{two_pass_variance, SlidingMoments};
+use railfdi::signal::sliding::{two_pass_variance, SlidingMoments, SlidingMoments4};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -88,6 +92,41 @@ fn running_ccf(c: &mut Criterion) {
             black_box(acc)
         })
     });
+    group.bench_function("railfdi_bogie_kernel_push_many", |b| {
+        b.iter(|| {
+            let mut ccf = BogieCcf::new(WINDOW, 50).expect("valid");
+            let mut acc = 0.0;
+            ccf.push_many(&frames, |_, c| acc += c[4]).expect("finite");
+            black_box(acc)
+        })
+    });
+    // the lag that follows the speed (the CCF detectors' kernel), here
+    // drifting across whole samples, frame by frame and in blocks
+    let lags: Vec<f64> = (0..N)
+        .map(|k| 50.0 + 3.0 * (k as f64 * 1e-4).sin())
+        .collect();
+    group.bench_function("railfdi_speed_aligned_push", |b| {
+        b.iter(|| {
+            let mut ccf = SpeedAlignedCcf::new(WINDOW, 60).expect("valid");
+            let mut acc = 0.0;
+            for (f, l) in frames.iter().zip(&lags) {
+                ccf.push(*f, *l).expect("finite");
+                if let Some(c) = ccf.coefficients() {
+                    acc += c[4];
+                }
+            }
+            black_box(acc)
+        })
+    });
+    group.bench_function("railfdi_speed_aligned_push_many", |b| {
+        b.iter(|| {
+            let mut ccf = SpeedAlignedCcf::new(WINDOW, 60).expect("valid");
+            let mut acc = 0.0;
+            ccf.push_many(&frames, &lags, |_, c| acc += c[4])
+                .expect("finite");
+            black_box(acc)
+        })
+    });
     group.bench_function("railfdi_general_pairs_lags", |b| {
         let mut out = [0.0; 9];
         b.iter(|| {
@@ -131,6 +170,37 @@ fn running_variance(c: &mut Criterion) {
             for v in &x {
                 m.push(*v).expect("finite");
                 acc += m.variance().unwrap_or(0.0);
+            }
+            black_box(acc)
+        })
+    });
+    // four corners: four windows side by side against four separate ones
+    // (throughput in samples, four a frame)
+    let frames: Vec<[f64; 4]> = x
+        .chunks_exact(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect();
+    group.bench_function("railfdi_sliding_four_lanes", |b| {
+        b.iter(|| {
+            let mut m = SlidingMoments4::new(WINDOW).expect("valid");
+            let mut acc = 0.0;
+            for f in &frames {
+                m.push(*f).expect("finite");
+                acc += m.variance().map_or(0.0, |v| v[2]);
+            }
+            black_box(acc)
+        })
+    });
+    group.bench_function("railfdi_sliding_four_separate", |b| {
+        b.iter(|| {
+            let mut m: [SlidingMoments; 4] =
+                std::array::from_fn(|_| SlidingMoments::new(WINDOW).expect("valid"));
+            let mut acc = 0.0;
+            for f in &frames {
+                for (m, v) in m.iter_mut().zip(f) {
+                    m.push(*v).expect("finite");
+                }
+                acc += m[2].variance().unwrap_or(0.0);
             }
             black_box(acc)
         })

@@ -635,3 +635,68 @@ proptest! {
         prop_assert_eq!(four.rejected() as usize, bad.iter().collect::<std::collections::BTreeSet<_>>().len());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `BogieCcf::push_many` (the AVX2 kernel where the processor has it)
+    /// hands on what `push` then `coefficients` give, to the bit: over
+    /// non-finite frames, any split of the record into calls, and calls of
+    /// `push` in between.
+    #[test]
+    fn bogie_push_many_is_push_frame_by_frame(
+        seed in 0u64..1000,
+        window in 2usize..120,
+        lag in 0usize..40,
+        bad in proptest::collection::vec(0usize..600, 0..5),
+        splits in proptest::collection::vec(1usize..90, 1..8),
+    ) {
+        let lag = lag.min(window - 1);
+        let n = 600;
+        let ch: Vec<Vec<f64>> = (0..3).map(|s| signal(seed * 13 + s, n, 1.0 + s as f64)).collect();
+        let mut frames: Vec<[f64; 3]> = (0..n).map(|k| [ch[0][k], ch[1][k], ch[2][k]]).collect();
+        for (j, &b) in bad.iter().enumerate() {
+            frames[b][j % 3] = if j % 2 == 0 { f64::NAN } else { f64::NEG_INFINITY };
+        }
+        let bits = |c: [f64; 9]| Handed::Out(c.iter().map(|x| x.to_bits()).collect());
+        let mut one = railfdi_signal::ccf::BogieCcf::new(window, lag).expect("valid");
+        let expected: Vec<Handed> = frames
+            .iter()
+            .map(|f| match one.push(*f) {
+                Ok(()) => one.coefficients().map_or(Handed::Nothing, bits),
+                Err(e) => Handed::Refused(e.to_string()),
+            })
+            .collect();
+        let mut many = railfdi_signal::ccf::BogieCcf::new(window, lag).expect("valid");
+        let mut got: Vec<Handed> = Vec::with_capacity(n);
+        let (mut at, mut s) = (0, 0);
+        while at < n {
+            let len = splits[s % splits.len()].min(n - at);
+            s += 1;
+            if s % 4 == 0 {
+                got.push(match many.push(frames[at]) {
+                    Ok(()) => many.coefficients().map_or(Handed::Nothing, bits),
+                    Err(e) => Handed::Refused(e.to_string()),
+                });
+                at += 1;
+                continue;
+            }
+            let mut handed = vec![Handed::Nothing; len];
+            let f = &frames[at..at + len];
+            match many.push_many(f, |k, c| handed[k] = bits(*c)) {
+                Ok(()) => {
+                    got.extend(handed);
+                    at += len;
+                }
+                Err(e) => {
+                    let taken = (0..len).find(|&k| !f[k].iter().all(|v| v.is_finite())).expect("a refusal has a frame");
+                    got.extend(handed.into_iter().take(taken));
+                    got.push(Handed::Refused(e.to_string()));
+                    at += taken + 1;
+                }
+            }
+        }
+        prop_assert_eq!(got, expected);
+        prop_assert_eq!((many.offered(), many.rejected(), many.frames()), (one.offered(), one.rejected(), one.frames()));
+    }
+}

@@ -48,6 +48,8 @@ use crate::error::SignalError;
 
 mod bogie;
 mod general;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 mod speed_aligned;
 
 pub use bogie::BogieCcf;

@@ -3,26 +3,18 @@
 //! multiply-add, no reassociation), so the same bits.
 //!
 //! The 15 running sums sit in five vectors of four lanes, one per kind of
-//! term, the lanes being the pairs BP, BR, PR (or the channels bounce,
-//! pitch, roll) and a zero: products at lag −, 0, +, energies of the
-//! samples and of their delayed partners. Each kind is a product of two
-//! lane permutations of a sample, so a frame's 15 terms are five
+//! term ([`super::super::lanes`]): products at lag −, 0, +, energies of
+//! the samples and of their delayed partners. A frame's 15 terms are five
 //! multiplies after four permutations, and the same again for the terms
 //! leaving the window.
 
 use std::arch::x86_64::{
-    __m256d, _mm256_add_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd, _mm256_loadu_pd,
-    _mm256_mul_pd, _mm256_permute4x64_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sqrt_pd,
-    _mm256_storeu_pd, _mm256_sub_pd, _CMP_GT_OQ,
+    __m256d, _mm256_add_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd,
 };
 
+use super::super::lanes::{coefficients, firsts, interleave, inverse_roots, load, seconds, store};
 use super::{SpeedAlignedCcf, Sums};
 use crate::error::SignalError;
-
-/// Lanes `[x(BP), x(BR), x(PR), pad]` = channels `[0, 0, 1, 3]`.
-const X: i32 = 0b11_01_00_00;
-/// Lanes `[y(BP), y(BR), y(PR), pad]` = channels `[1, 2, 2, 3]`.
-const Y: i32 = 0b11_10_10_01;
 
 /// The five sums of one kind each: lag −, lag 0, lag +, energies of the
 /// samples, energies of the delayed partners.
@@ -60,21 +52,6 @@ impl Lanes {
     }
 }
 
-#[inline(always)]
-fn load(a: &[f64; 4]) -> __m256d {
-    // SAFETY: `a` is four readable f64 (AVX is enabled wherever this is
-    // inlined: only into the `avx2` functions of this module).
-    unsafe { _mm256_loadu_pd(a.as_ptr()) }
-}
-
-#[inline(always)]
-fn store(v: __m256d) -> [f64; 4] {
-    let mut a = [0.0; 4];
-    // SAFETY: `a` is four writable f64.
-    unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
-    a
-}
-
 /// The five kinds of term of sample `h` and its delayed partner `d`,
 /// as [`super::products`] forms them.
 #[inline(always)]
@@ -82,8 +59,8 @@ fn terms(h: __m256d, d: __m256d) -> [__m256d; 5] {
     // SAFETY (all intrinsics here): register operations, AVX2 enabled
     // by the caller.
     unsafe {
-        let (hx, hy) = (_mm256_permute4x64_pd::<X>(h), _mm256_permute4x64_pd::<Y>(h));
-        let (dx, dy) = (_mm256_permute4x64_pd::<X>(d), _mm256_permute4x64_pd::<Y>(d));
+        let (hx, hy) = (firsts(h), seconds(h));
+        let (dx, dy) = (firsts(d), seconds(d));
         [
             _mm256_mul_pd(dx, hy),
             _mm256_mul_pd(hx, hy),
@@ -92,25 +69,6 @@ fn terms(h: __m256d, d: __m256d) -> [__m256d; 5] {
             _mm256_mul_pd(d, d),
         ]
     }
-}
-
-/// `1 / sqrt(e)` lane by lane, NaN where `e` is not positive.
-#[inline(always)]
-fn inverse_roots(e: __m256d) -> __m256d {
-    // SAFETY: register operations, AVX2 enabled by the caller.
-    unsafe {
-        let inv = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(e));
-        let positive = _mm256_cmp_pd::<_CMP_GT_OQ>(e, _mm256_setzero_pd());
-        _mm256_blendv_pd(_mm256_set1_pd(f64::NAN), inv, positive)
-    }
-}
-
-/// The nine outputs in the library's order (pair by pair, lags −, 0, +)
-/// from the three vectors of lag −, 0, + (lanes: pairs).
-#[inline(always)]
-fn interleave(m: __m256d, z: __m256d, p: __m256d) -> [f64; 9] {
-    let (m, z, p) = (store(m), store(z), store(p));
-    [m[0], z[0], p[0], m[1], z[1], p[1], m[2], z[2], p[2]]
 }
 
 /// How many frames from the start [`SpeedAlignedCcf::push`] would take:
@@ -199,20 +157,7 @@ pub(super) unsafe fn push_many<const COEFFICIENTS: bool>(
         if t >= ready_at {
             let [r_m, r_0, r_p, e_h, e_d] = run.0;
             let out = if COEFFICIENTS {
-                let (i0, il) = (inverse_roots(e_h), inverse_roots(e_d));
-                let (i0x, i0y) = (
-                    _mm256_permute4x64_pd::<X>(i0),
-                    _mm256_permute4x64_pd::<Y>(i0),
-                );
-                let (ilx, ily) = (
-                    _mm256_permute4x64_pd::<X>(il),
-                    _mm256_permute4x64_pd::<Y>(il),
-                );
-                interleave(
-                    _mm256_mul_pd(_mm256_mul_pd(r_m, ilx), i0y),
-                    _mm256_mul_pd(_mm256_mul_pd(r_0, i0x), i0y),
-                    _mm256_mul_pd(_mm256_mul_pd(r_p, i0x), ily),
-                )
+                coefficients(r_m, r_0, r_p, inverse_roots(e_h), inverse_roots(e_d))
             } else {
                 interleave(r_m, r_0, r_p)
             };
