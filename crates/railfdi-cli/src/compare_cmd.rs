@@ -112,6 +112,12 @@ pub(crate) struct Args {
     /// work.
     #[arg(long, default_value_t = SecondsOrFull(Some(railfdi_eval::suite::NOISE_ESTIMATE_S)), value_parser = seconds_or_full)]
     noise_estimate_seconds: SecondsOrFull,
+    /// First seed of the sensor noise added to the blind signature runs.
+    /// Another value draws only that noise again (every run, and every
+    /// column but the blind ones, stays as it is): how far the blind
+    /// readings move with the noise alone.
+    #[arg(long, default_value_t = railfdi_eval::suite::SIGNATURE_NOISE_SEED)]
+    signature_noise_seed: u64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -168,6 +174,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         spread_vehicles: args.spread_vehicles,
         spread_run_s: args.spread_seconds,
         noise_estimate_s: args.noise_estimate_seconds.0,
+        signature_noise_seed: args.signature_noise_seed,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,
         ..SuiteConfig::default()

@@ -170,6 +170,12 @@ pub struct SuiteConfig {
     /// `None`: the whole runs with the noise, as `railfdi calibrate`
     /// makes them. These noisy signatures are most of a run's work.
     pub noise_estimate_s: Option<f64>,
+    /// First seed of the sensor noise added to the blind signature runs
+    /// (run `r`, family speed `k`: this + 16 r + k; default
+    /// [`SIGNATURE_NOISE_SEED`]). Another value draws that noise again and
+    /// leaves every run, and every column but the blind ones, as it is:
+    /// the scale of the blind readings' scatter from the noise alone.
+    pub signature_noise_seed: u64,
 }
 
 /// Default [`SuiteConfig::spread_run_s`], s: half of `railfdi
@@ -235,6 +241,7 @@ impl Default for SuiteConfig {
             spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
             spread_run_s: SUITE_SPREAD_RUN_S,
             noise_estimate_s: Some(NOISE_ESTIMATE_S),
+            signature_noise_seed: SIGNATURE_NOISE_SEED,
         }
     }
 }
@@ -1014,6 +1021,7 @@ fn calibrate(
             runs: blind_runs,
             bases,
             floor,
+            noise_seed: config.signature_noise_seed,
         },
     ))
 }
@@ -1292,11 +1300,14 @@ struct BlindRuns {
     /// speed ([`railfdi_sim::floor_density`]), against which a vehicle's
     /// recorded floor reads its sensor noise.
     floor: [[f64; 3]; 2],
+    /// [`SuiteConfig::signature_noise_seed`].
+    noise_seed: u64,
 }
 
-/// Seeds of the noise added to a vehicle's blind signature runs start
-/// here: `NOISE_SEED + 16 · run + family member`.
-const NOISE_SEED: u64 = 2_000_000_000;
+/// Default [`SuiteConfig::signature_noise_seed`]: the seeds of the noise
+/// added to a vehicle's blind signature runs start here (`+ 16 · run +
+/// family member`), far from the runs' own seeds.
+pub const SIGNATURE_NOISE_SEED: u64 = 2_000_000_000;
 
 impl BlindRuns {
     /// The vehicle's blind signatures of every variant on bogie `b`: with
@@ -1335,7 +1346,10 @@ impl BlindRuns {
             .map(|_| Vec::with_capacity(self.runs.len()))
             .collect();
         for (k, r) in self.runs.iter().enumerate() {
-            let seed = NOISE_SEED + 16 * run as u64 + k as u64;
+            let seed = self
+                .noise_seed
+                .wrapping_add(16 * run as u64)
+                .wrapping_add(k as u64);
             let made = match &self.bases {
                 Some(bases) => r[b].estimated_signatures_of(&bases[k][b], &makes, sigma, seed)?,
                 None => r[b].signatures_of(&makes, Some((sigma, seed)))?,

@@ -84,6 +84,49 @@ fn a_small_suite_scores_every_detector() {
     std::fs::remove_dir_all(&out).expect("cleaned");
 }
 
+/// Another seed of the blind signature runs' noise moves the blind
+/// readings and nothing else; the default is the seed named.
+#[test]
+fn the_signature_noise_seed_moves_only_the_blind_readings() {
+    use railfdi_eval::suite::SIGNATURE_NOISE_SEED;
+    let config = |signature_noise_seed| SuiteConfig {
+        speeds_mps: vec![50.0],
+        varying_speed_mps: None,
+        tracks: vec!["fra4".parse().expect("a catalogue name")],
+        runs: 10,
+        signature_noise_seed,
+        ..small()
+    };
+    assert_eq!(
+        SuiteConfig::default().signature_noise_seed,
+        SIGNATURE_NOISE_SEED
+    );
+    let variants: Vec<_> = default_variants()
+        .into_iter()
+        .filter(|v| v.name == "ccf_coefficient")
+        .collect();
+    let run = |seed| run_suite(&config(seed), &variants, &|_| {}).expect("runs");
+    let (a, b) = (run(SIGNATURE_NOISE_SEED), run(SIGNATURE_NOISE_SEED + 1));
+    assert_eq!(a.outcomes.len(), b.outcomes.len());
+    let mut moved = 0;
+    for (x, y) in a.outcomes.iter().zip(&b.outcomes) {
+        let blind = |o: &railfdi_eval::suite::Outcome| o.isolated_blind;
+        let rest = |o: &railfdi_eval::suite::Outcome| {
+            let mut o = o.clone();
+            o.isolated_blind = None;
+            o
+        };
+        assert_eq!(
+            rest(x),
+            rest(y),
+            "run {}: more than the blind readings moved",
+            x.run
+        );
+        moved += usize::from(blind(x) != blind(y));
+    }
+    assert!(moved > 0, "another noise seed moved no blind reading");
+}
+
 #[test]
 fn auc_of_separated_and_identical_scores() {
     assert_eq!(auc(&[3.0, 4.0], &[1.0, 2.0]), 1.0);
