@@ -331,7 +331,7 @@ fn rules_and_calibration_modes() {
     refused(&o, 2, "expected seconds or `full`, got `most`");
     let o = railfdi(&["compare", "--noise-estimate-seconds", "25"]);
     refused(&o, 1, "noise_estimate_s");
-    let o = railfdi(&["compare", "--signature-noise-seed", "-1"]);
+    let o = railfdi(&["compare", "--signature-noise-seed", "ten"]);
     refused(&o, 2, "--signature-noise-seed");
     let out = d.join("cmp");
     let o = railfdi(&[
