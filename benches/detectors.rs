@@ -6,11 +6,19 @@
 //! notch-filters the three channels, the input stage every detector shares,
 //! so the difference is each detector's own kernel. Each detector runs
 //! frame by frame (`push`) and through `push_many`, in the same run.
+//!
+//! Group `detector_set`: the six detectors the scenario suite scores (the
+//! five with their default prefilters and the CCF coefficient behind a
+//! 20-60 Hz band-pass), one after the other through `push_many` (the
+//! baseline) and as one `DetectorSet`, which makes one pass for RMS and
+//! variance and one for the CCF values and coefficients.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use railfdi::detect::{DetectorConfig, DetectorKind, Frame};
+use railfdi::detect::{
+    Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Prefilter,
+};
 use railfdi::signal::iir::Biquad;
 use railfdi::sim::Scenario;
 use railfdi::track::InputVariant;
@@ -91,5 +99,57 @@ fn detectors(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, detectors);
+/// The suite's six detectors, fresh.
+fn suite_six() -> Vec<Box<dyn Detector>> {
+    let config = DetectorConfig::default();
+    DetectorKind::ALL
+        .into_iter()
+        .map(|kind| DetectorSpec::with_default_prefilter(kind, config))
+        .chain([DetectorSpec {
+            kind: DetectorKind::CcfCoefficient,
+            config: DetectorConfig {
+                prefilter: Prefilter::BandPass {
+                    low_hz: 20.0,
+                    high_hz: 60.0,
+                },
+                ..config
+            },
+        }])
+        .map(|spec| spec.build().expect("valid"))
+        .collect()
+}
+
+fn detector_set(c: &mut Criterion) {
+    let f = frames();
+    let mut group = c.benchmark_group("detector_set");
+    group.throughput(Throughput::Elements(FRAMES as u64));
+    group.sample_size(10);
+    group.bench_function("six_one_after_the_other", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for mut d in suite_six() {
+                d.push_many(&f, &mut |_, pushed| {
+                    if let Some(v) = pushed.expect("good frame") {
+                        acc += v[0];
+                    }
+                });
+            }
+            black_box(acc)
+        })
+    });
+    group.bench_function("six_as_one_set", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            DetectorSet::new(suite_six()).push_many(&f, &mut |_, _, pushed| {
+                if let Some(v) = pushed.expect("good frame") {
+                    acc += v[0];
+                }
+            });
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, detectors, detector_set);
 criterion_main!(benches);

@@ -41,6 +41,52 @@ fn names(prefix: &str, suffixes: &[&str]) -> Vec<String> {
     suffixes.iter().map(|s| format!("{prefix}_{s}")).collect()
 }
 
+/// Frames the input stage prepares at a time in the built-ins' block paths.
+const RUN: usize = 64;
+
+/// What [`for_prepared`] hands on: a run of frames the input stage passed
+/// (the index of its first frame in the block, and the prepared frames),
+/// or the one it refused (its index and why).
+pub(crate) enum Passed<'a> {
+    Run(usize, &'a [Prepared]),
+    Refused(usize, DetectError),
+}
+
+/// `frames` through the input stage `front` in runs of up to [`RUN`],
+/// each run of passed frames and each refused frame to `on`, in order:
+/// what [`InputStage::prepare`] frame by frame gives, with the channels
+/// filtered side by side ([`InputStage::prepare_many`]).
+#[inline(always)]
+pub(crate) fn for_prepared(
+    front: &mut InputStage,
+    frames: &[Frame],
+    mut on: impl FnMut(Passed<'_>),
+) {
+    let mut prepared = [Prepared {
+        bpr: [0.0; 3],
+        lag_samples: 0.0,
+    }; RUN];
+    let mut i = 0;
+    while i < frames.len() {
+        let end = frames.len().min(i + RUN);
+        let (passed, refused) = front.prepare_many(&frames[i..end], &mut prepared);
+        if passed > 0 {
+            on(Passed::Run(i, &prepared[..passed]));
+        }
+        i += passed;
+        if let Some(e) = refused {
+            on(Passed::Refused(i, e));
+            i += 1;
+        }
+    }
+}
+
+/// A frame's rows of two detectors that share a kernel, for
+/// [`crate::DetectorSet`]: both rows once the window is full, `None`
+/// before, or why the frame was refused (for both).
+pub(crate) type PairRows<'a, const N: usize> =
+    Result<Option<(&'a [f64; N], &'a [f64; N])>, DetectError>;
+
 /// Which built-in detector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DetectorKind {
@@ -177,7 +223,7 @@ impl DetectorSpec {
 /// Running moments of the four corner accelerations; `rms` picks RMS or
 /// variance.
 #[derive(Debug, Clone)]
-struct CornerMoments {
+pub(crate) struct CornerMoments {
     front: InputStage,
     corners: SlidingMoments4,
     out: [f64; 4],
@@ -188,7 +234,7 @@ struct CornerMoments {
 impl CornerMoments {
     const KIND: [DetectorKind; 2] = [DetectorKind::Variance, DetectorKind::Rms];
 
-    fn new(config: DetectorConfig, rms: bool) -> Result<Self, DetectError> {
+    pub(crate) fn new(config: DetectorConfig, rms: bool) -> Result<Self, DetectError> {
         let front = InputStage::new(config)?;
         Ok(Self {
             front,
@@ -227,11 +273,61 @@ impl CornerMoments {
         })
     }
 
+    /// The block path: the input stage in runs ([`for_prepared`]), each
+    /// frame's RMS (if `RMS`, zeros otherwise) and variance (if
+    /// `VARIANCE`) of one step of the windows to `each`. The same rows,
+    /// frame for frame, as [`push`](Self::push).
+    #[inline(always)]
+    pub(crate) fn push_many_rows<const RMS: bool, const VARIANCE: bool>(
+        &mut self,
+        frames: &[Frame],
+        each: &mut impl FnMut(usize, PairRows<'_, 4>),
+    ) {
+        let geometry = self.front.config().geometry;
+        let corners = &mut self.corners;
+        for_prepared(&mut self.front, frames, |passed| match passed {
+            Passed::Run(start, prepared) => {
+                for (k, p) in prepared.iter().enumerate() {
+                    if let Err(e) = corners.push(geometry.to_corners(p.bpr)) {
+                        each(start + k, Err(e.into()));
+                        continue;
+                    }
+                    let rms = if RMS { corners.rms() } else { Some([0.0; 4]) };
+                    let variance = if VARIANCE {
+                        corners.variance()
+                    } else {
+                        Some([0.0; 4])
+                    };
+                    match (rms, variance) {
+                        (Some(r), Some(v)) => each(start + k, Ok(Some((&r, &v)))),
+                        _ => each(start + k, Ok(None)),
+                    }
+                }
+            }
+            Passed::Refused(i, e) => {
+                corners.reset();
+                each(i, Err(e));
+            }
+        });
+    }
+
+    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+        if self.rms {
+            self.push_many_rows::<true, false>(frames, &mut |i, r| {
+                each(i, r.map(|r| r.map(|(rms, _)| &rms[..])))
+            });
+        } else {
+            self.push_many_rows::<false, true>(frames, &mut |i, r| {
+                each(i, r.map(|r| r.map(|(_, variance)| &variance[..])))
+            });
+        }
+    }
+
     fn reset_windows(&mut self) {
         self.corners.reset();
     }
 
-    fn reset_all(&mut self) {
+    pub(crate) fn reset_all(&mut self) {
         self.reset_windows();
         self.front.reset();
     }
@@ -296,7 +392,8 @@ wrapped_detector!(
     RmsDetector,
     CornerMoments,
     true,
-    "rms"
+    "rms",
+    push_many
 );
 wrapped_detector!(
     /// Running variance of the corner accelerations (eq 5.16-5.19). Its
@@ -304,12 +401,13 @@ wrapped_detector!(
     VarianceDetector,
     CornerMoments,
     false,
-    "variance"
+    "variance",
+    push_many
 );
 
 /// Nine running CCF quantities; `normalised` picks coefficient or value.
 #[derive(Debug, Clone)]
-struct Ccf {
+pub(crate) struct Ccf {
     front: InputStage,
     kernel: SpeedAlignedCcf,
     out: [f64; 9],
@@ -320,7 +418,7 @@ struct Ccf {
 impl Ccf {
     const KIND: [DetectorKind; 2] = [DetectorKind::CcfValue, DetectorKind::CcfCoefficient];
 
-    fn new(config: DetectorConfig, normalised: bool) -> Result<Self, DetectError> {
+    pub(crate) fn new(config: DetectorConfig, normalised: bool) -> Result<Self, DetectError> {
         let front = InputStage::new(config)?;
         let kernel = SpeedAlignedCcf::new(config.window_samples(), config.max_lag_samples())?;
         Ok(Self {
@@ -358,67 +456,87 @@ impl Ccf {
     /// its sums in vectors over the run. The same results, frame for
     /// frame.
     fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
-        const RUN: usize = 64;
-        let mut bpr = [[0.0; 3]; RUN];
-        let mut lags = [0.0; RUN];
-        let mut rows = [[0.0; 9]; RUN];
-        let mut prepared = [Prepared {
-            bpr: [0.0; 3],
-            lag_samples: 0.0,
-        }; RUN];
-        let mut i = 0;
-        while i < frames.len() {
-            // a run of frames the input stage passes, up to a refused one
-            let start = i;
-            let end = frames.len().min(start + RUN);
-            let (passed, refused) = self.front.prepare_many(&frames[start..end], &mut prepared);
-            for (k, p) in prepared[..passed].iter().enumerate() {
-                bpr[k] = p.bpr;
-                lags[k] = p.lag_samples;
-            }
-            i += passed;
-            let mut from = 0;
-            while start + from < i {
-                let (b, l) = (&bpr[from..i - start], &lags[from..i - start]);
-                let first = start + from;
-                let before = self.kernel.frames();
-                // the kernel's rows are kept and handed on after it
-                // returns, so its loop makes no call per frame; they start
-                // once the window is full and then come at every frame
-                let mut first_row = usize::MAX;
-                let mut keep = |k: usize, c: &[f64; 9]| {
-                    rows[k] = *c;
-                    first_row = first_row.min(k);
-                };
-                let pushed = if self.normalised {
-                    self.kernel.push_many(b, l, &mut keep)
-                } else {
-                    self.kernel.push_many_values(b, l, &mut keep)
-                };
-                let accepted = (self.kernel.frames() - before) as usize;
-                for (k, row) in rows.iter().enumerate().take(accepted) {
-                    let pushed = if k < first_row { None } else { Some(&row[..]) };
-                    each(first + k, Ok(pushed));
-                }
-                match pushed {
-                    Ok(()) => from = i - start,
-                    Err(e) => {
-                        // the kernel refused one frame (as `push` reports
-                        // it) and goes on after it
-                        each(first + accepted, Err(e.into()));
-                        from += accepted + 1;
-                    }
-                }
-            }
-            if let Some(e) = refused {
-                self.kernel.reset();
-                each(i, Err(e));
-                i += 1;
-            }
+        if self.normalised {
+            self.push_many_rows::<false, true>(frames, &mut |i, r| {
+                each(i, r.map(|r| r.map(|(_, c)| &c[..])))
+            });
+        } else {
+            self.push_many_rows::<true, false>(frames, &mut |i, r| {
+                each(i, r.map(|r| r.map(|(v, _)| &v[..])))
+            });
         }
     }
 
-    fn reset_all(&mut self) {
+    /// The block path: each frame's CCF values (if `VALUES`, zeros
+    /// otherwise) and coefficients (if `COEFFICIENTS`) to `each`, both
+    /// from one pass of the kernel ([`SpeedAlignedCcf::push_many_both`]).
+    #[inline(always)]
+    pub(crate) fn push_many_rows<const VALUES: bool, const COEFFICIENTS: bool>(
+        &mut self,
+        frames: &[Frame],
+        each: &mut impl FnMut(usize, PairRows<'_, 9>),
+    ) {
+        let mut bpr = [[0.0; 3]; RUN];
+        let mut lags = [0.0; RUN];
+        let mut values = [[0.0; 9]; RUN];
+        let mut coefficients = [[0.0; 9]; RUN];
+        let kernel = &mut self.kernel;
+        for_prepared(&mut self.front, frames, |passed| match passed {
+            Passed::Run(start, prepared) => {
+                for (k, p) in prepared.iter().enumerate() {
+                    bpr[k] = p.bpr;
+                    lags[k] = p.lag_samples;
+                }
+                let n = prepared.len();
+                let mut from = 0;
+                while from < n {
+                    let (b, l) = (&bpr[from..n], &lags[from..n]);
+                    let first = start + from;
+                    let before = kernel.frames();
+                    // the kernel's rows are kept and handed on after it
+                    // returns, so its loop makes no call per frame; they
+                    // start once the window is full and then come at
+                    // every frame
+                    let mut first_row = usize::MAX;
+                    let pushed = match (VALUES, COEFFICIENTS) {
+                        (true, true) => kernel.push_many_both(b, l, |k, v, c| {
+                            values[k] = *v;
+                            coefficients[k] = *c;
+                            first_row = first_row.min(k);
+                        }),
+                        (true, false) => kernel.push_many_values(b, l, |k, v| {
+                            values[k] = *v;
+                            first_row = first_row.min(k);
+                        }),
+                        _ => kernel.push_many(b, l, |k, c| {
+                            coefficients[k] = *c;
+                            first_row = first_row.min(k);
+                        }),
+                    };
+                    let accepted = (kernel.frames() - before) as usize;
+                    for k in 0..accepted {
+                        let rows = (k >= first_row).then(|| (&values[k], &coefficients[k]));
+                        each(first + k, Ok(rows));
+                    }
+                    match pushed {
+                        Ok(()) => from = n,
+                        Err(e) => {
+                            // the kernel refused one frame (as `push`
+                            // reports it) and goes on after it
+                            each(first + accepted, Err(e.into()));
+                            from += accepted + 1;
+                        }
+                    }
+                }
+            }
+            Passed::Refused(i, e) => {
+                kernel.reset();
+                each(i, Err(e));
+            }
+        });
+    }
+
+    pub(crate) fn reset_all(&mut self) {
         self.kernel.reset();
         self.front.reset();
     }
@@ -503,6 +621,29 @@ impl Detector for RelativeVarianceDetector {
             self.out = v;
             &self.out[..]
         }))
+    }
+    /// The input stage in runs ([`InputStage::prepare_many`]), then the
+    /// kernel's step frame by frame: the same rows as [`Detector::push`].
+    fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+        let geometry = self.front.config().geometry;
+        let kernel = &mut self.kernel;
+        for_prepared(&mut self.front, frames, |passed| match passed {
+            Passed::Run(start, prepared) => {
+                for (k, p) in prepared.iter().enumerate() {
+                    let c = geometry.to_corners(p.bpr);
+                    let m = p.lag_samples.round() as usize;
+                    match kernel.push_aligned(c, m) {
+                        Ok(Some(v)) => each(start + k, Ok(Some(&v[..]))),
+                        Ok(None) => each(start + k, Ok(None)),
+                        Err(e) => each(start + k, Err(e.into())),
+                    }
+                }
+            }
+            Passed::Refused(i, e) => {
+                kernel.reset();
+                each(i, Err(e));
+            }
+        });
     }
     fn reset(&mut self) {
         self.kernel.reset();

@@ -4,6 +4,7 @@
 use crate::builtin::DetectorSpec;
 use crate::config::{Frame, Timing};
 use crate::error::DetectError;
+use crate::set::DetectorSet;
 
 /// What [`Detector::push`] gives for one frame: the indicators once the
 /// window is full, `None` before, or why the frame was refused.
@@ -250,12 +251,10 @@ pub struct RunMoments {
 
 /// Sums behind [`RunMoments`] while its rows come in.
 struct MomentSums {
-    /// The first row counted: every row enters as its deviation from it.
-    shift: Vec<f64>,
-    /// Sum of the deviations, per indicator.
-    sum: Vec<f64>,
-    /// Sum of their squares.
-    squares: Vec<f64>,
+    /// Per indicator: the first row's value counted (every row enters as
+    /// its deviation from it), the sum of the deviations and the sum of
+    /// their squares, side by side so a row is one pass over them.
+    acc: Vec<[f64; 3]>,
     rows: usize,
     gaps: usize,
 }
@@ -263,9 +262,7 @@ struct MomentSums {
 impl MomentSums {
     fn new(n: usize) -> Self {
         Self {
-            shift: vec![0.0; n],
-            sum: vec![0.0; n],
-            squares: vec![0.0; n],
+            acc: vec![[0.0; 3]; n],
             rows: 0,
             gaps: 0,
         }
@@ -275,18 +272,15 @@ impl MomentSums {
     #[inline]
     fn add(&mut self, row: &[f64]) {
         if self.rows == 0 {
-            self.shift.copy_from_slice(row);
+            for (a, x) in self.acc.iter_mut().zip(row) {
+                a[0] = *x;
+            }
         }
         self.rows += 1;
-        for ((k, (s, q)), x) in self
-            .shift
-            .iter()
-            .zip(self.sum.iter_mut().zip(self.squares.iter_mut()))
-            .zip(row)
-        {
-            let d = x - k;
-            *s += d;
-            *q += d * d;
+        for (a, x) in self.acc.iter_mut().zip(row) {
+            let d = x - a[0];
+            a[1] += d;
+            a[2] += d * d;
         }
     }
 
@@ -306,10 +300,9 @@ impl MomentSums {
         let (mean, variance) = if self.rows == 0 {
             (vec![0.0; names.len()], vec![0.0; names.len()])
         } else {
-            self.shift
+            self.acc
                 .iter()
-                .zip(self.sum.iter().zip(&self.squares))
-                .map(|(k, (s, q))| {
+                .map(|[k, s, q]| {
                     let d = s / n;
                     (k + d, (q / n - d * d).max(0.0))
                 })
@@ -349,29 +342,46 @@ impl RunMoments {
         m.finish(detector.indicator_names().to_vec(), detector.timing())
     }
 
-    /// Several detectors over the same frames in one pass, each frame
-    /// first passed to `adjust` (sensor noise added, say) and then to
-    /// every detector: the moments of each from its own `from_s` on, as
-    /// [`RunMoments::of_run`] on the adjusted frames gives them.
-    /// `from_s` has one time per detector (missing ones count every row).
+    /// The detectors of `set` over the same frames in one pass, each
+    /// frame first passed to `adjust` (sensor noise added, say) and then
+    /// to every detector: the moments of each from its own `from_s` on, as
+    /// [`RunMoments::of_run`] on the adjusted frames gives them. `from_s`
+    /// has one time per detector (missing ones count every row). A set
+    /// computes the built-ins that share their sums once
+    /// ([`DetectorSet`]).
+    ///
+    /// ```
+    /// use railfdi_detect::{Detector, DetectorConfig, DetectorKind, DetectorSet, Frame, RunMoments};
+    /// let frames: Vec<Frame> = (0..5000)
+    ///     .map(|n| {
+    ///         let t = n as f64 * 1e-3;
+    ///         Frame { bounce_mps2: (83.0 * t).sin(), pitch_radps2: (61.0 * t).cos(), roll_radps2: 0.3, speed_mps: 40.0 }
+    ///     })
+    ///     .collect();
+    /// let kinds = [DetectorKind::Rms, DetectorKind::Variance];
+    /// let build = |k: DetectorKind| k.build(DetectorConfig::default());
+    /// let mut set = DetectorSet::new(vec![build(kinds[0])?, build(kinds[1])?]);
+    /// let both = RunMoments::of_runs(&mut set, &frames, &[2.5, 2.5], |_| {});
+    /// for (k, m) in kinds.into_iter().zip(&both) {
+    ///     assert_eq!(*m, RunMoments::of_run(build(k)?.as_mut(), &frames, 2.5));
+    /// }
+    /// # Ok::<(), railfdi_detect::DetectError>(())
+    /// ```
     pub fn of_runs(
-        detectors: &mut [Box<dyn Detector>],
+        set: &mut DetectorSet,
         frames: &[Frame],
         from_s: &[f64],
         mut adjust: impl FnMut(&mut Frame),
     ) -> Vec<Self> {
         // the first frame each detector counts rows from
-        let first: Vec<usize> = detectors
-            .iter()
-            .enumerate()
-            .map(|(k, d)| match from_s.get(k) {
-                Some(t) => first_frame_at(*t, d.timing().sample_rate_hz, frames.len()),
+        let first: Vec<usize> = (0..set.len())
+            .map(|k| match from_s.get(k) {
+                Some(t) => first_frame_at(*t, set.timing(k).sample_rate_hz, frames.len()),
                 None => 0,
             })
             .collect();
-        let mut sums: Vec<MomentSums> = detectors
-            .iter()
-            .map(|d| MomentSums::new(d.indicator_names().len()))
+        let mut sums: Vec<MomentSums> = (0..set.len())
+            .map(|k| MomentSums::new(set.indicator_names(k).len()))
             .collect();
         // block by block, every detector over each block in turn: each
         // keeps its own state in cache for a block, and sees the same
@@ -382,14 +392,13 @@ impl RunMoments {
             block.extend_from_slice(chunk);
             block.iter_mut().for_each(&mut adjust);
             let start = b * RUN_BLOCK;
-            for ((d, m), first) in detectors.iter_mut().zip(&mut sums).zip(&first) {
-                d.push_many(&block, &mut |i, pushed| m.take(pushed, start + i >= *first));
-            }
+            set.push_many(&block, &mut |k, i, pushed| {
+                sums[k].take(pushed, start + i >= first[k])
+            });
         }
-        detectors
-            .iter()
-            .zip(sums)
-            .map(|(d, m)| m.finish(d.indicator_names().to_vec(), d.timing()))
+        sums.into_iter()
+            .enumerate()
+            .map(|(k, m)| m.finish(set.indicator_names(k).to_vec(), set.timing(k)))
             .collect()
     }
 }

@@ -51,6 +51,7 @@ pub mod family;
 pub mod isolate;
 pub mod pipeline;
 pub mod sequential;
+mod set;
 pub mod spread;
 pub mod stored;
 pub mod timeline;
@@ -68,6 +69,7 @@ pub use detector::{Detector, IndicatorSeries, PushResult, RunMoments};
 pub use error::DetectError;
 pub use family::SignatureFamily;
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
+pub use set::DetectorSet;
 pub use spread::{SpreadMap, SpreadShift, DEFAULT_SPREAD_RIDGE};
 pub use stored::{
     CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation, StoredMember,

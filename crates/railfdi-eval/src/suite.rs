@@ -28,8 +28,8 @@ use rayon::prelude::*;
 
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
-    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSpec, Frame,
-    IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap,
+    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec,
+    Frame, IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap,
     DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_sim::{
@@ -1392,13 +1392,24 @@ fn score_run(
             Some(own) => blind_runs.families(variants, cal, b, &own[b], run.id)?,
             None => cal.iter().map(|c| c.blind[b].clone()).collect(),
         };
+        // every variant's series of the run and of the own running, the
+        // built-ins that share their sums in one pass
+        let run_all = |frames: &[Frame]| -> Result<Vec<IndicatorSeries>, EvalError> {
+            let detectors = variants
+                .iter()
+                .map(|v| v.build())
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(DetectorSet::new(detectors).run(frames))
+        };
+        let run_series = run_all(&frames[b])?;
+        let own_all = match &own {
+            Some(own) => Some(run_all(&own[b])?),
+            None => None,
+        };
         for (vi, v) in variants.iter().enumerate() {
-            let series = v.build()?.run(&frames[b]);
+            let series = &run_series[vi];
             let c = &cal[vi];
-            let own_series = match &own {
-                Some(own) => Some(v.build()?.run(&own[b])),
-                None => None,
-            };
+            let own_series = own_all.as_ref().map(|all| &all[vi]);
             let own_mean = match &own_series {
                 Some(own) => {
                     let (mean, rows) = own.mean_between(0.0, f64::INFINITY);
@@ -1450,19 +1461,19 @@ fn score_run(
                         && v.spec.kind == DetectorKind::CcfCoefficient
                         && v.spec.config.prefilter == Prefilter::ThesisNotch =>
                 {
-                    tradeoff_points(config, &series, own, &blind_here)?
+                    tradeoff_points(config, series, own, &blind_here)?
                 }
                 _ => Vec::new(),
             };
             let scored = score_one(
                 config,
-                &series,
+                series,
                 &calibration,
                 sequential.as_ref(),
                 &c.signatures[b],
             )?;
             let isolated_blind = blind_own
-                .isolate_after(&series, config.onset_s)?
+                .isolate_after(series, config.onset_s)?
                 .map(|found| CornerLevel {
                     corner: found.isolation.corner,
                     remaining: found.isolation.remaining,
@@ -1470,7 +1481,7 @@ fn score_run(
             let reference = match reference {
                 Some(rc) => {
                     let rc = &rc[vi];
-                    let s = score_one(config, &series, &rc.fleet[b], None, &rc.signatures[b])?;
+                    let s = score_one(config, series, &rc.fleet[b], None, &rc.signatures[b])?;
                     Some(ReferenceOutcome {
                         alarms: s.alarms,
                         early_alarms: s.early_alarms,

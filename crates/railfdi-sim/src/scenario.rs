@@ -2,7 +2,7 @@
 //! track, speed, noise, seed) becomes the sensor-box frames of both
 //! bogies; fault signatures are calibrated from such runs.
 
-use railfdi_detect::{DetectError, Detector, Frame, RunMoments, Signatures};
+use railfdi_detect::{DetectError, Detector, DetectorSet, Frame, RunMoments, Signatures};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -547,16 +547,17 @@ impl SignatureRuns {
         // stream order
         let moments_of = |stream: usize, run: &[Frame]| -> Result<Vec<RunMoments>, SimError> {
             let run = &run[..frames.min(run.len())];
-            let mut detectors = makes.iter().map(|m| m()).collect::<Result<Vec<_>, _>>()?;
+            let detectors = makes.iter().map(|m| m()).collect::<Result<Vec<_>, _>>()?;
             let settle: Vec<f64> = detectors.iter().map(|d| d.timing().settle_s()).collect();
+            // built-ins that share their sums (RMS and variance, CCF
+            // values and coefficients) make one pass for both
+            let mut set = DetectorSet::new(detectors);
             Ok(match noise {
-                None => RunMoments::of_runs(&mut detectors, run, &settle, |_| {}),
+                None => RunMoments::of_runs(&mut set, run, &settle, |_| {}),
                 Some((sigma, seed)) => {
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     rng.set_stream(stream as u64);
-                    RunMoments::of_runs(&mut detectors, run, &settle, |f| {
-                        add_noise(f, sigma, &mut rng)
-                    })
+                    RunMoments::of_runs(&mut set, run, &settle, |f| add_noise(f, sigma, &mut rng))
                 }
             })
         };

@@ -222,7 +222,7 @@ impl SpeedAlignedCcf {
         lags: &[f64],
         mut each: impl FnMut(usize, &[f64; 9]),
     ) -> Result<(), SignalError> {
-        self.push_many_as::<true>(frames, lags, &mut each)
+        self.push_many_as::<false, true>(frames, lags, &mut |i, _, c| each(i, c))
     }
 
     /// [`push_many`](Self::push_many) handing on the nine CCF values
@@ -233,14 +233,53 @@ impl SpeedAlignedCcf {
         lags: &[f64],
         mut each: impl FnMut(usize, &[f64; 9]),
     ) -> Result<(), SignalError> {
-        self.push_many_as::<false>(frames, lags, &mut each)
+        self.push_many_as::<true, false>(frames, lags, &mut |i, v, _| each(i, v))
     }
 
-    fn push_many_as<const COEFFICIENTS: bool>(
+    /// [`push_many`](Self::push_many) handing on both the nine CCF values
+    /// and the nine coefficients of each frame (`each(index, values,
+    /// coefficients)`), from one pass over the frames: what
+    /// [`push_many_values`](Self::push_many_values) and
+    /// [`push_many`](Self::push_many) each give, bit for bit, for the
+    /// work of the second alone.
+    ///
+    /// ```
+    /// use railfdi_signal::ccf::SpeedAlignedCcf;
+    /// let frames: Vec<[f64; 3]> = (0..800)
+    ///     .map(|n| {
+    ///         let t = n as f64 * 1e-3;
+    ///         [(31.0 * t).sin(), (47.0 * t).sin(), (77.0 * t).cos()]
+    ///     })
+    ///     .collect();
+    /// let lags = vec![12.5; frames.len()];
+    /// let mut values = Vec::new();
+    /// SpeedAlignedCcf::new(500, 20)?.push_many_values(&frames, &lags, |_, v| values.push(*v))?;
+    /// let mut coefficients = Vec::new();
+    /// SpeedAlignedCcf::new(500, 20)?.push_many(&frames, &lags, |_, c| coefficients.push(*c))?;
+    /// let mut both = (Vec::new(), Vec::new());
+    /// SpeedAlignedCcf::new(500, 20)?.push_many_both(&frames, &lags, |_, v, c| {
+    ///     both.0.push(*v);
+    ///     both.1.push(*c);
+    /// })?;
+    /// assert_eq!(both, (values, coefficients));
+    /// # Ok::<(), railfdi_signal::SignalError>(())
+    /// ```
+    pub fn push_many_both(
         &mut self,
         frames: &[[f64; 3]],
         lags: &[f64],
-        each: &mut impl FnMut(usize, &[f64; 9]),
+        mut each: impl FnMut(usize, &[f64; 9], &[f64; 9]),
+    ) -> Result<(), SignalError> {
+        self.push_many_as::<true, true>(frames, lags, &mut each)
+    }
+
+    /// The block paths: each ready frame's values (if `VALUES`, zeros
+    /// otherwise) and coefficients (if `COEFFICIENTS`) to `each`.
+    fn push_many_as<const VALUES: bool, const COEFFICIENTS: bool>(
+        &mut self,
+        frames: &[[f64; 3]],
+        lags: &[f64],
+        each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
     ) -> Result<(), SignalError> {
         if lags.len() != frames.len() {
             return Err(SignalError::Mismatch {
@@ -253,28 +292,32 @@ impl SpeedAlignedCcf {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && i32::try_from(self.max_lag).is_ok() {
             // SAFETY: the processor has AVX2 (checked just above).
-            return unsafe { avx2::push_many::<COEFFICIENTS>(self, frames, lags, each) };
+            return unsafe { avx2::push_many::<VALUES, COEFFICIENTS>(self, frames, lags, each) };
         }
-        self.push_many_scalar::<COEFFICIENTS>(frames, lags, each)
+        self.push_many_scalar::<VALUES, COEFFICIENTS>(frames, lags, each)
     }
 
     /// The portable path of [`push_many`](Self::push_many): frame by
     /// frame through [`push`](Self::push).
-    fn push_many_scalar<const COEFFICIENTS: bool>(
+    fn push_many_scalar<const VALUES: bool, const COEFFICIENTS: bool>(
         &mut self,
         frames: &[[f64; 3]],
         lags: &[f64],
-        each: &mut impl FnMut(usize, &[f64; 9]),
+        each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
     ) -> Result<(), SignalError> {
         for (i, (f, l)) in frames.iter().zip(lags).enumerate() {
             self.push(*f, *l)?;
-            let out = if COEFFICIENTS {
-                self.coefficients()
-            } else {
-                self.values()
-            };
-            if let Some(out) = out {
-                each(i, &out);
+            if self.is_ready() {
+                let none = || Some([0.0; 9]);
+                let values = if VALUES { self.values() } else { none() };
+                let coefficients = if COEFFICIENTS {
+                    self.coefficients()
+                } else {
+                    none()
+                };
+                if let (Some(v), Some(c)) = (values, coefficients) {
+                    each(i, &v, &c);
+                }
             }
         }
         Ok(())
@@ -346,16 +389,26 @@ mod tests {
 
     /// What one path of `push_many` did on a fresh kernel: its result,
     /// the outputs handed on and the kernel's counts after it.
-    type Pass = (String, Vec<(usize, [f64; 9])>, (u64, u64, u64));
+    type Pass = (String, Vec<(usize, [f64; 18])>, (u64, u64, u64));
 
-    fn pass<const COEFFICIENTS: bool>(portable: bool, frames: &[[f64; 3]], lags: &[f64]) -> Pass {
+    fn pass<const VALUES: bool, const COEFFICIENTS: bool>(
+        portable: bool,
+        frames: &[[f64; 3]],
+        lags: &[f64],
+    ) -> Pass {
         let mut k = SpeedAlignedCcf::new(300, 20).expect("valid");
         let mut out = Vec::new();
-        let mut keep = |i: usize, c: &[f64; 9]| out.push((i, *c));
+        // both halves kept: the one not asked for must be zeros
+        let mut keep = |i: usize, v: &[f64; 9], c: &[f64; 9]| {
+            let mut row = [0.0; 18];
+            row[..9].copy_from_slice(v);
+            row[9..].copy_from_slice(c);
+            out.push((i, row))
+        };
         let r = if portable {
-            k.push_many_scalar::<COEFFICIENTS>(frames, lags, &mut keep)
+            k.push_many_scalar::<VALUES, COEFFICIENTS>(frames, lags, &mut keep)
         } else {
-            k.push_many_as::<COEFFICIENTS>(frames, lags, &mut keep)
+            k.push_many_as::<VALUES, COEFFICIENTS>(frames, lags, &mut keep)
         };
         (
             format!("{r:?}"),
@@ -379,10 +432,19 @@ mod tests {
         let lags: Vec<f64> = (0..n)
             .map(|k| 10.0 + 9.5 * (k as f64 * 0.01).sin())
             .collect();
-        let coefficients = pass::<true>(true, &frames, &lags);
-        assert_eq!(coefficients, pass::<true>(false, &frames, &lags));
-        let values = pass::<false>(true, &frames, &lags);
-        assert_eq!(values, pass::<false>(false, &frames, &lags));
+        let coefficients = pass::<false, true>(true, &frames, &lags);
+        assert_eq!(coefficients, pass::<false, true>(false, &frames, &lags));
+        let values = pass::<true, false>(true, &frames, &lags);
+        assert_eq!(values, pass::<true, false>(false, &frames, &lags));
+        let both = pass::<true, true>(true, &frames, &lags);
+        assert_eq!(both, pass::<true, true>(false, &frames, &lags));
+        // both halves are the two single passes' halves
+        for (((i, b), (iv, v)), (ic, c)) in both.1.iter().zip(&values.1).zip(&coefficients.1) {
+            assert_eq!((i, &b[..9], &b[9..]), (iv, &v[..9], &c[9..]));
+            assert_eq!(i, ic);
+            assert!(v[9..].iter().chain(&c[..9]).all(|x| *x == 0.0));
+        }
+        assert_eq!(both.1.len(), values.1.len());
         // ready from frame 319 (window + max lag), refused at 650
         assert!(coefficients.0.contains("NonFinite"));
         assert_eq!(coefficients.1.len(), 650 - 319);

@@ -85,18 +85,19 @@ fn acceptable(frames: &[[f64; 3]], lags: &[f64], max_lag: f64) -> usize {
         .unwrap_or(frames.len())
 }
 
-/// [`SpeedAlignedCcf::push_many`] (`COEFFICIENTS`) or
-/// [`SpeedAlignedCcf::push_many_values`]; `lags` already checked to be
-/// as long as `frames`.
+/// [`SpeedAlignedCcf::push_many`] (`COEFFICIENTS`),
+/// [`SpeedAlignedCcf::push_many_values`] (`VALUES`) or both
+/// ([`SpeedAlignedCcf::push_many_both`]; what is not asked for is zeros);
+/// `lags` already checked to be as long as `frames`.
 ///
 /// # Safety
 /// The processor must have AVX2.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn push_many<const COEFFICIENTS: bool>(
+pub(super) unsafe fn push_many<const VALUES: bool, const COEFFICIENTS: bool>(
     ccf: &mut SpeedAlignedCcf,
     frames: &[[f64; 3]],
     lags: &[f64],
-    each: &mut impl FnMut(usize, &[f64; 9]),
+    each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
 ) -> Result<(), SignalError> {
     // the frames before the first one `push` refuses go through the
     // vectors unchecked; that one then goes to `push` for its error
@@ -156,12 +157,17 @@ pub(super) unsafe fn push_many<const COEFFICIENTS: bool>(
         t += 1;
         if t >= ready_at {
             let [r_m, r_0, r_p, e_h, e_d] = run.0;
-            let out = if COEFFICIENTS {
+            let values = if VALUES {
+                interleave(r_m, r_0, r_p)
+            } else {
+                [0.0; 9]
+            };
+            let normalised = if COEFFICIENTS {
                 coefficients(r_m, r_0, r_p, inverse_roots(e_h), inverse_roots(e_d))
             } else {
-                interleave(r_m, r_0, r_p)
+                [0.0; 9]
             };
-            each(i, &out);
+            each(i, &values, &normalised);
         }
     }
     ccf.offered += t - ccf.frames;
