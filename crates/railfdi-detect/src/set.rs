@@ -1,7 +1,7 @@
 //! [`DetectorSet`]: several detectors over the same frames, the built-ins
 //! that share their work computed once.
 
-use crate::builtin::{Ccf, CornerMoments, DetectorKind, DetectorSpec};
+use crate::builtin::{Ccf, CornerMoments, DetectorKind, DetectorSpec, PairRows};
 use crate::config::{Frame, Timing};
 use crate::detector::{Detector, IndicatorSeries, PushResult};
 
@@ -207,20 +207,9 @@ impl DetectorSet {
                     variance,
                     shared,
                 } => {
-                    let (a, b) = (*rms, *variance);
-                    shared.push_many_rows::<true, true>(frames, &mut |i, rows| match rows {
-                        Ok(Some((r, v))) => {
-                            each(a, i, Ok(Some(&r[..])));
-                            each(b, i, Ok(Some(&v[..])));
-                        }
-                        Ok(None) => {
-                            each(a, i, Ok(None));
-                            each(b, i, Ok(None));
-                        }
-                        Err(e) => {
-                            each(a, i, Err(e.clone()));
-                            each(b, i, Err(e));
-                        }
+                    let pair = (*rms, *variance);
+                    shared.push_many_rows::<true, true>(frames, &mut |i, rows| {
+                        hand_on(pair, i, rows, &mut *each)
                     });
                 }
                 Member::Ccf {
@@ -228,20 +217,9 @@ impl DetectorSet {
                     coefficients,
                     shared,
                 } => {
-                    let (a, b) = (*values, *coefficients);
-                    shared.push_many_rows::<true, true>(frames, &mut |i, rows| match rows {
-                        Ok(Some((v, c))) => {
-                            each(a, i, Ok(Some(&v[..])));
-                            each(b, i, Ok(Some(&c[..])));
-                        }
-                        Ok(None) => {
-                            each(a, i, Ok(None));
-                            each(b, i, Ok(None));
-                        }
-                        Err(e) => {
-                            each(a, i, Err(e.clone()));
-                            each(b, i, Err(e));
-                        }
+                    let pair = (*values, *coefficients);
+                    shared.push_many_rows::<true, true>(frames, &mut |i, rows| {
+                        hand_on(pair, i, rows, &mut *each)
                     });
                 }
             }
@@ -280,6 +258,31 @@ impl DetectorSet {
                 Member::Corners { shared, .. } => shared.reset_all(),
                 Member::Ccf { shared, .. } => shared.reset_all(),
             }
+        }
+    }
+}
+
+/// A joined pair's result for frame `i` to each of its two detectors
+/// (`pair`: their places in the set, in the order of the rows).
+#[inline(always)]
+fn hand_on<const N: usize>(
+    (a, b): (usize, usize),
+    i: usize,
+    rows: PairRows<'_, N>,
+    each: &mut dyn FnMut(usize, usize, PushResult<'_>),
+) {
+    match rows {
+        Ok(Some((first, second))) => {
+            each(a, i, Ok(Some(&first[..])));
+            each(b, i, Ok(Some(&second[..])));
+        }
+        Ok(None) => {
+            each(a, i, Ok(None));
+            each(b, i, Ok(None));
+        }
+        Err(e) => {
+            each(a, i, Err(e.clone()));
+            each(b, i, Err(e));
         }
     }
 }
