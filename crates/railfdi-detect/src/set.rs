@@ -105,33 +105,21 @@ impl DetectorSet {
                     && specs[j].is_some_and(|s| s.kind == partner && s.config == spec.config)
             });
             let Some(j) = found else { continue };
-            let (first, second) = (spec.kind, partner);
-            let member = match (first, second) {
-                (DetectorKind::Rms, _) | (DetectorKind::Variance, _) => {
-                    CornerMoments::new(spec.config, true).ok().map(|shared| {
-                        let (rms, variance) = if first == DetectorKind::Rms {
-                            (i, j)
-                        } else {
-                            (j, i)
-                        };
-                        Member::Corners {
-                            rms,
-                            variance,
-                            shared,
-                        }
-                    })
-                }
-                _ => Ccf::new(spec.config, true).ok().map(|shared| {
-                    let (values, coefficients) = if first == DetectorKind::CcfValue {
-                        (i, j)
-                    } else {
-                        (j, i)
-                    };
-                    Member::Ccf {
-                        values,
-                        coefficients,
+            // `i` and `j` in the order of the rows the pair hands on
+            let first = matches!(spec.kind, DetectorKind::Rms | DetectorKind::CcfValue);
+            let (one, two) = if first { (i, j) } else { (j, i) };
+            let member = match spec.kind {
+                DetectorKind::Rms | DetectorKind::Variance => CornerMoments::new(spec.config, true)
+                    .ok()
+                    .map(|shared| Member::Corners {
+                        rms: one,
+                        variance: two,
                         shared,
-                    }
+                    }),
+                _ => Ccf::new(spec.config, true).ok().map(|shared| Member::Ccf {
+                    values: one,
+                    coefficients: two,
+                    shared,
                 }),
             };
             if let Some(m) = member {
