@@ -11,13 +11,15 @@
 //! five with their default prefilters and the CCF coefficient behind a
 //! 20-60 Hz band-pass), one after the other through `push_many` (the
 //! baseline) and as one `DetectorSet`, which makes one pass for RMS and
-//! variance and one for the CCF values and coefficients.
+//! variance and one for the CCF values and coefficients; and the set's
+//! rows gathered into each detector's moments (`RunMoments::of_runs`, the
+//! signature runs' path).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use railfdi::detect::{
-    Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Prefilter,
+    Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Prefilter, RunMoments,
 };
 use railfdi::signal::iir::Biquad;
 use railfdi::sim::Scenario;
@@ -146,6 +148,14 @@ fn detector_set(c: &mut Criterion) {
                 }
             });
             black_box(acc)
+        })
+    });
+    // the signature moments' path: every row gathered into each
+    // detector's mean and variance
+    group.bench_function("six_moments_of_runs", |b| {
+        b.iter(|| {
+            let mut set = DetectorSet::new(suite_six());
+            black_box(RunMoments::of_runs(&mut set, &f, &[2.2; 6], |_| {}))
         })
     });
     group.finish();
