@@ -6,6 +6,9 @@
 //! * [`builtin`]: running RMS, running variance, CCF value, CCF coefficient
 //!   and relative variance, each with a [`DetectorConfig`] (sample rate,
 //!   window, bogie geometry, prefilter, minimum speed).
+//! * [`DetectorSet`]: several detectors over the same frames, the
+//!   built-ins that share their sums (RMS and variance, CCF values and
+//!   coefficients) in one pass, each detector's rows its own to the bit.
 //! * [`decision`]: healthy baseline, threshold calibrated for a target
 //!   false-alarm rate per hour, persistence or CUSUM rules, alarm events.
 //! * [`sequential`]: decisions that accumulate evidence over independent
