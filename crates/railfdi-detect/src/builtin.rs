@@ -21,6 +21,7 @@
 //! detectors (RMS, variance, RV) without a prefilter.
 
 use railfdi_signal::ccf::SpeedAlignedCcf;
+use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::rv::RelativeVariance;
 use railfdi_signal::sliding::SlidingMoments4;
 
@@ -339,7 +340,7 @@ impl CornerMoments {
 
 /// A public detector wrapping one of the shared implementations.
 macro_rules! wrapped_detector {
-    ($(#[$doc:meta])* $name:ident, $inner:ident, $flag:expr, $label:expr $(, $many:ident)?) => {
+    ($(#[$doc:meta])* $name:ident, $inner:ident, $flag:expr, $label:expr) => {
         $(#[$doc])*
         #[derive(Debug, Clone)]
         pub struct $name($inner);
@@ -370,15 +371,9 @@ macro_rules! wrapped_detector {
             fn push(&mut self, frame: &Frame) -> Result<Option<&[f64]>, DetectError> {
                 self.0.push(frame)
             }
-            $(
-                fn $many(
-                    &mut self,
-                    frames: &[Frame],
-                    each: &mut dyn FnMut(usize, PushResult<'_>),
-                ) {
-                    self.0.$many(frames, each)
-                }
-            )?
+            fn push_many(&mut self, frames: &[Frame], each: &mut dyn FnMut(usize, PushResult<'_>)) {
+                self.0.push_many(frames, each)
+            }
             fn reset(&mut self) {
                 self.0.reset_all();
             }
@@ -392,8 +387,7 @@ wrapped_detector!(
     RmsDetector,
     CornerMoments,
     true,
-    "rms",
-    push_many
+    "rms"
 );
 wrapped_detector!(
     /// Running variance of the corner accelerations (eq 5.16-5.19). Its
@@ -401,8 +395,7 @@ wrapped_detector!(
     VarianceDetector,
     CornerMoments,
     false,
-    "variance",
-    push_many
+    "variance"
 );
 
 /// Nine running CCF quantities; `normalised` picks coefficient or value.
@@ -553,8 +546,7 @@ wrapped_detector!(
     CcfValueDetector,
     Ccf,
     false,
-    "ccf_value",
-    push_many
+    "ccf_value"
 );
 wrapped_detector!(
     /// Running CCF coefficients `C_xy(−T), C_xy(0), C_xy(+T)` (eq 3.42-3.44),
@@ -562,8 +554,7 @@ wrapped_detector!(
     CcfCoefficientDetector,
     Ccf,
     true,
-    "ccf_coefficient",
-    push_many
+    "ccf_coefficient"
 );
 
 /// Relative variances of the four corners, front and rear aligned by the
@@ -617,10 +608,12 @@ impl Detector for RelativeVarianceDetector {
                 return Err(e);
             }
         };
-        Ok(self.take(&p)?.map(|v| {
-            self.out = v;
-            &self.out[..]
-        }))
+        Ok(
+            Self::step(&mut self.kernel, &self.front.config().geometry, &p)?.map(|v| {
+                self.out = v;
+                &self.out[..]
+            }),
+        )
     }
     /// The input stage in runs ([`InputStage::prepare_many`]), then the
     /// kernel's step frame by frame: the same rows as [`Detector::push`].
@@ -630,12 +623,9 @@ impl Detector for RelativeVarianceDetector {
         for_prepared(&mut self.front, frames, |passed| match passed {
             Passed::Run(start, prepared) => {
                 for (k, p) in prepared.iter().enumerate() {
-                    let c = geometry.to_corners(p.bpr);
-                    let m = p.lag_samples.round() as usize;
-                    match kernel.push_aligned(c, m) {
-                        Ok(Some(v)) => each(start + k, Ok(Some(&v[..]))),
-                        Ok(None) => each(start + k, Ok(None)),
-                        Err(e) => each(start + k, Err(e.into())),
+                    match Self::step(kernel, &geometry, p) {
+                        Ok(v) => each(start + k, Ok(v.as_ref().map(|v| &v[..]))),
+                        Err(e) => each(start + k, Err(e)),
                     }
                 }
             }
@@ -655,9 +645,13 @@ impl RelativeVarianceDetector {
     /// The kernel's step for a frame the input stage passed: front and
     /// rear aligned by its wheelbase delay rounded to a sample.
     #[inline(always)]
-    fn take(&mut self, p: &Prepared) -> Result<Option<[f64; 4]>, DetectError> {
-        let c = self.front.config().geometry.to_corners(p.bpr);
+    fn step(
+        kernel: &mut RelativeVariance,
+        geometry: &BogieGeometry,
+        p: &Prepared,
+    ) -> Result<Option<[f64; 4]>, DetectError> {
+        let c = geometry.to_corners(p.bpr);
         let m = p.lag_samples.round() as usize;
-        Ok(self.kernel.push_aligned(c, m)?)
+        Ok(kernel.push_aligned(c, m)?)
     }
 }
