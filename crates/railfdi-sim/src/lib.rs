@@ -37,7 +37,7 @@ pub use identify::{
     FLOOR_RESOLVED, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
-    calibrate_signatures, simulate_batch, MakeDetector, NoiseEstimateBase, Scenario, SignatureRuns,
-    SpreadRuns, MAX_RUN_SAMPLES, MIN_NOISE_PREFIX_ROWS, MIN_PROFILE_NYQUIST_HZ, MIN_SPREAD_RUN_S,
-    SPREAD_RUN_S, SPREAD_VEHICLES,
+    calibrate_signatures, simulate_batch, MakeDetector, NoiseEstimateBase, NoiseResponse, Scenario,
+    SignatureRuns, SpreadRuns, MAX_RUN_SAMPLES, MIN_NOISE_PREFIX_ROWS, MIN_PROFILE_NYQUIST_HZ,
+    MIN_SPREAD_RUN_S, SPREAD_RUN_S, SPREAD_VEHICLES,
 };

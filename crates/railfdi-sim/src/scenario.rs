@@ -644,15 +644,7 @@ impl SignatureRuns {
     ) -> Result<Vec<Signatures>, SimError> {
         check_sigma(sigma)?;
         let noisy = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
-        if noisy.len() != base.full.len()
-            || noisy.iter().zip(&base.full).any(|(n, f)| {
-                n.healthy.names != f.healthy.names || n.healthy.timing != f.healthy.timing
-            })
-        {
-            return Err(SimError::Detect(DetectError::Indicators {
-                what: "detectors other than those the noise estimate's base was made with".into(),
-            }));
-        }
+        base.check_made_by(&noisy)?;
         noisy
             .iter()
             .zip(base.full.iter().zip(&base.prefix))
@@ -676,6 +668,133 @@ impl SignatureRuns {
     }
 }
 
+impl SignatureRuns {
+    /// How the sensor noise moves every detector's signatures, fitted on
+    /// these runs so that a vehicle's noisy signatures come at any noise
+    /// level without another pass over the runs
+    /// ([`NoiseResponse::signatures_at`]).
+    ///
+    /// Each channel `i` in turn gets white noise of standard deviation
+    /// `design_sigma[i]` over the first [`NoiseEstimateBase::prefix_frames`]
+    /// of each run, once as drawn from `seed` and once with every draw's
+    /// sign turned (an antithetic pair). Half the sum of the pair's
+    /// moments, less the clean part's, keeps the terms of even order in
+    /// the noise: the terms of odd order (the noise times the signal,
+    /// most of one draw's scatter) cancel draw by draw. Divided by
+    /// `design_sigma[i]²` it is that channel's slope, and at a vehicle's
+    /// noise `σ` each mean and variance is the clean whole run's plus
+    /// `Σ slope_i σ_i²`: the noise's expected effect to second order, the
+    /// channels' noises being independent. Six passes over the part of
+    /// each run in all, for any number of vehicles.
+    ///
+    /// Take `design_sigma` at the top of the noise levels to be met (the
+    /// fit interpolates below it, and the terms of fourth order it leaves
+    /// out grow with the level). Errors: a `design_sigma` not finite and
+    /// positive, `makes` not the detectors of `base`.
+    ///
+    /// ```
+    /// use railfdi_detect::{DetectorConfig, DetectorKind};
+    /// use railfdi_sim::{MakeDetector, Scenario, SignatureRuns};
+    /// use railfdi_track::InputVariant;
+    /// use railfdi_vehicle::Bogie;
+    /// let scenario = Scenario { duration_s: 4.0, ..Scenario::thesis(50.0, InputVariant::Consistent)? };
+    /// let runs = SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5])?;
+    /// let rms = || DetectorKind::Rms.build_default(DetectorConfig::default());
+    /// let makes: [&MakeDetector<'_>; 1] = [&rms];
+    /// let base = runs.noise_estimate_base(&makes, 4.0)?;
+    /// let response = runs.noise_response(&base, &makes, [0.05, 0.02, 0.02], 7)?;
+    /// // without noise, the clean signatures; with it, the RMS grows
+    /// assert!(response.signatures_at([0.0; 3])? == base.clean_signatures()?);
+    /// let noisy = response.signatures_at([0.05, 0.0, 0.0])?;
+    /// assert!(noisy[0].healthy()[0] > base.clean_signatures()?[0].healthy()[0]);
+    /// # Ok::<(), railfdi_sim::SimError>(())
+    /// ```
+    pub fn noise_response(
+        &self,
+        base: &NoiseEstimateBase,
+        makes: &[&MakeDetector<'_>],
+        design_sigma: [f64; 3],
+        seed: u64,
+    ) -> Result<NoiseResponse, SimError> {
+        for (field, d) in [
+            "noise response design sigma (bounce)",
+            "noise response design sigma (pitch)",
+            "noise response design sigma (roll)",
+        ]
+        .into_iter()
+        .zip(design_sigma)
+        {
+            positive(field, d)?;
+        }
+        let mut slopes: Vec<[SetMoments; 3]> = Vec::with_capacity(base.full.len());
+        let mut per_channel: [Vec<SetMoments>; 3] = Default::default();
+        for (i, out) in per_channel.iter_mut().enumerate() {
+            let mut sigma = [0.0; 3];
+            sigma[i] = design_sigma[i];
+            let plus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
+            base.check_made_by(&plus)?;
+            sigma[i] = -design_sigma[i];
+            let minus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
+            let scale = 1.0 / (design_sigma[i] * design_sigma[i]);
+            *out = plus
+                .iter()
+                .zip(&minus)
+                .zip(&base.prefix)
+                .map(|((p, m), c)| p.even_slope(m, c, scale))
+                .collect();
+        }
+        let [b, p, r] = per_channel;
+        for ((b, p), r) in b.into_iter().zip(p).zip(r) {
+            slopes.push([b, p, r]);
+        }
+        Ok(NoiseResponse {
+            levels: self.levels.clone(),
+            design_sigma,
+            full: base.full.clone(),
+            slopes,
+        })
+    }
+}
+
+/// How sensor noise moves every detector's signatures of a set of
+/// [`SignatureRuns`], to second order in the noise
+/// ([`SignatureRuns::noise_response`] fits it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseResponse {
+    levels: Vec<f64>,
+    design_sigma: [f64; 3],
+    /// Per detector, the clean whole runs' moments.
+    full: Vec<SetMoments>,
+    /// Per detector and channel (bounce, pitch, roll), each mean's and
+    /// variance's change per unit noise variance; the gaps, those the
+    /// noise added.
+    slopes: Vec<[SetMoments; 3]>,
+}
+
+impl NoiseResponse {
+    /// The noise levels the response was fitted at (bounce m/s², pitch
+    /// and roll rad/s²).
+    pub fn design_sigma(&self) -> [f64; 3] {
+        self.design_sigma
+    }
+
+    /// Every detector's signatures with white noise of standard deviation
+    /// `sigma` on bounce, pitch and roll: each mean and variance of the
+    /// clean whole runs moved by `Σ slope_i σ_i²` (a variance not below
+    /// 0). At `[0.0; 3]` they are the clean signatures bit for bit.
+    /// Errors: a `sigma` that is negative or not finite, or what
+    /// [`Signatures::from_moments`] refuses.
+    pub fn signatures_at(&self, sigma: [f64; 3]) -> Result<Vec<Signatures>, SimError> {
+        check_sigma(sigma)?;
+        let variance = sigma.map(|s| s * s);
+        self.full
+            .iter()
+            .zip(&self.slopes)
+            .map(|(full, slopes)| full.moved(slopes, variance).signatures(&self.levels))
+            .collect()
+    }
+}
+
 /// Rows after the settle time a noise estimate's part of each run must
 /// leave every detector ([`SignatureRuns::noise_estimate_base`]).
 pub const MIN_NOISE_PREFIX_ROWS: usize = 100;
@@ -689,6 +808,41 @@ struct SetMoments {
 }
 
 impl SetMoments {
+    /// Every run's even slope (`even_slope`) against `minus` and `clean`.
+    fn even_slope(&self, minus: &SetMoments, clean: &SetMoments, scale: f64) -> SetMoments {
+        let faulty = std::array::from_fn(|c| {
+            self.faulty[c]
+                .iter()
+                .zip(&minus.faulty[c])
+                .zip(&clean.faulty[c])
+                .map(|((p, m), k)| even_slope(p, m, k, scale))
+                .collect()
+        });
+        SetMoments {
+            healthy: even_slope(&self.healthy, &minus.healthy, &clean.healthy, scale),
+            faulty,
+        }
+    }
+
+    /// These moments moved by `Σ slopes[i] · variance[i]`.
+    fn moved(&self, slopes: &[SetMoments; 3], variance: [f64; 3]) -> SetMoments {
+        let faulty = std::array::from_fn(|c| {
+            self.faulty[c]
+                .iter()
+                .enumerate()
+                .map(|(l, full)| moved(full, slopes.each_ref().map(|s| &s.faulty[c][l]), variance))
+                .collect()
+        });
+        SetMoments {
+            healthy: moved(
+                &self.healthy,
+                slopes.each_ref().map(|s| &s.healthy),
+                variance,
+            ),
+            faulty,
+        }
+    }
+
     /// The signatures at `levels` these moments make.
     fn signatures(&self, levels: &[f64]) -> Result<Signatures, SimError> {
         Ok(Signatures::from_moments(
@@ -716,6 +870,20 @@ impl NoiseEstimateBase {
     /// Frames at the start of each run read with noise.
     pub fn prefix_frames(&self) -> usize {
         self.prefix_frames
+    }
+
+    /// Refuses moments made by detectors other than this base's.
+    fn check_made_by(&self, noisy: &[SetMoments]) -> Result<(), SimError> {
+        if noisy.len() != self.full.len()
+            || noisy.iter().zip(&self.full).any(|(n, f)| {
+                n.healthy.names != f.healthy.names || n.healthy.timing != f.healthy.timing
+            })
+        {
+            return Err(SimError::Detect(DetectError::Indicators {
+                what: "detectors other than those the noise estimate's base was made with".into(),
+            }));
+        }
+        Ok(())
     }
 
     /// The clean runs' signatures of every detector, bit for bit
@@ -749,6 +917,54 @@ fn noise_shifted(full: &RunMoments, clean: &RunMoments, noisy: &RunMoments) -> R
             .collect(),
         rows: full.rows,
         gaps: full.gaps + noisy.gaps.saturating_sub(clean.gaps),
+    }
+}
+
+/// What an antithetic pair (`plus`, `minus`) moved the `clean` moments by,
+/// its terms of even order in the noise (half the pair's sum less the
+/// clean), times `scale`; the gaps, those either added.
+fn even_slope(plus: &RunMoments, minus: &RunMoments, clean: &RunMoments, scale: f64) -> RunMoments {
+    let even = |p: &[f64], m: &[f64], c: &[f64]| -> Vec<f64> {
+        p.iter()
+            .zip(m)
+            .zip(c)
+            .map(|((p, m), c)| (0.5 * (p + m) - c) * scale)
+            .collect()
+    };
+    RunMoments {
+        names: clean.names.clone(),
+        timing: clean.timing,
+        mean: even(&plus.mean, &minus.mean, &clean.mean),
+        variance: even(&plus.variance, &minus.variance, &clean.variance),
+        rows: clean.rows,
+        gaps: plus.gaps.max(minus.gaps).saturating_sub(clean.gaps),
+    }
+}
+
+/// The clean whole run's moments `full` moved by `Σ slopes[i] ·
+/// variance[i]` (a variance not below 0); the gaps, the most any channel's
+/// noise added.
+fn moved(full: &RunMoments, slopes: [&RunMoments; 3], variance: [f64; 3]) -> RunMoments {
+    let at = |k: usize, of: fn(&RunMoments) -> &[f64]| -> f64 {
+        // zero noise leaves the clean value as it is, bit for bit
+        (0..3)
+            .filter(|&i| variance[i] > 0.0)
+            .fold(of(full)[k], |m, i| m + of(slopes[i])[k] * variance[i])
+    };
+    RunMoments {
+        names: full.names.clone(),
+        timing: full.timing,
+        mean: (0..full.mean.len()).map(|k| at(k, |m| &m.mean)).collect(),
+        variance: (0..full.variance.len())
+            .map(|k| at(k, |m| &m.variance).max(0.0))
+            .collect(),
+        rows: full.rows,
+        gaps: full.gaps
+            + (0..3)
+                .filter(|&i| variance[i] > 0.0)
+                .map(|i| slopes[i].gaps)
+                .max()
+                .unwrap_or(0),
     }
 }
 

@@ -1,0 +1,278 @@
+//! The noise's effect on signatures fitted from antithetic pairs: at a
+//! vehicle's noise level it gives what noisy runs give on average over
+//! their draws, it scales with the noise variance, and it leaves the
+//! clean signatures as they are without noise.
+
+use railfdi_detect::{DetectorConfig, DetectorKind, Signatures};
+use railfdi_sim::{MakeDetector, Scenario, SignatureRuns, SimError};
+use railfdi_track::InputVariant;
+use railfdi_vehicle::Bogie;
+
+const KINDS: [DetectorKind; 4] = [
+    DetectorKind::CcfCoefficient,
+    DetectorKind::CcfValue,
+    DetectorKind::Rms,
+    DetectorKind::RelativeVariance,
+];
+
+fn runs(duration_s: f64) -> SignatureRuns {
+    let scenario = Scenario {
+        duration_s,
+        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+    };
+    SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates")
+}
+
+/// Noise of `share` of each channel's standard deviation on the healthy
+/// run, times `weights`.
+fn sigma(runs: &SignatureRuns, share: f64, weights: [f64; 3]) -> [f64; 3] {
+    let n = runs.healthy.len() as f64;
+    let sd = |get: fn(&railfdi_detect::Frame) -> f64| {
+        let mean = runs.healthy.iter().map(get).sum::<f64>() / n;
+        (runs
+            .healthy
+            .iter()
+            .map(|f| (get(f) - mean).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    };
+    [
+        weights[0] * share * sd(|f| f.bounce_mps2),
+        weights[1] * share * sd(|f| f.pitch_radps2),
+        weights[2] * share * sd(|f| f.roll_radps2),
+    ]
+}
+
+/// Every number of the signatures: the scales, the healthy means, the
+/// points.
+fn numbers(s: &Signatures) -> Vec<f64> {
+    let mut out = s.scale().to_vec();
+    out.extend_from_slice(s.healthy());
+    for per_level in s.points() {
+        for point in per_level {
+            out.extend_from_slice(point);
+        }
+    }
+    out
+}
+
+fn with_makes<T>(f: impl FnOnce(&[&MakeDetector<'_>]) -> T) -> T {
+    let makes: Vec<_> = KINDS
+        .iter()
+        .map(|k| move || k.build_default(DetectorConfig::default()))
+        .collect();
+    let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
+    f(&makes)
+}
+
+#[test]
+fn without_noise_the_response_gives_the_clean_signatures() {
+    let runs = runs(4.0);
+    with_makes(|makes| {
+        let base = runs.noise_estimate_base(makes, 3.0).expect("long enough");
+        let response = runs
+            .noise_response(&base, makes, sigma(&runs, 0.2, [1.0; 3]), 3)
+            .expect("fits");
+        assert!(
+            response.signatures_at([0.0; 3]).expect("signatures")
+                == base.clean_signatures().expect("signatures")
+        );
+    });
+}
+
+/// How one detector's signatures `fit` stand against the mean effect of
+/// noisy `draws` over `clean`: how many numbers lie within 3 standard
+/// errors of the draws' mean, how many the noise moves by more than that,
+/// the worst distance in standard errors, and the distance summed over
+/// the numbers as a share of the mean effect summed.
+struct Against {
+    within: usize,
+    moved: usize,
+    worst: f64,
+    off_share: f64,
+}
+
+fn against(fit: &[f64], clean: &[f64], draws: &[Vec<f64>]) -> Against {
+    let n = draws.len() as f64;
+    let mut out = Against {
+        within: 0,
+        moved: 0,
+        worst: 0.0,
+        off_share: 0.0,
+    };
+    let (mut off_sum, mut effect_sum) = (0.0, 0.0);
+    for j in 0..clean.len() {
+        let effects: Vec<f64> = draws.iter().map(|e| e[j] - clean[j]).collect();
+        let mean = effects.iter().sum::<f64>() / n;
+        let sd = (effects.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let error = sd / n.sqrt();
+        let off = (fit[j] - clean[j] - mean).abs();
+        off_sum += off;
+        effect_sum += mean.abs();
+        out.worst = out.worst.max(off / error);
+        if off <= 3.0 * error {
+            out.within += 1;
+        }
+        if mean.abs() > 3.0 * error {
+            out.moved += 1;
+        }
+    }
+    out.off_share = off_sum / effect_sum;
+    out
+}
+
+/// Over many draws of the noise on the whole runs, the effect of each
+/// draw scatters around the response's; the response, from one
+/// antithetic pair per channel over the same runs, lies within that
+/// scatter's error of the draws' mean. Fitted over a part of each run it
+/// is nearer that mean than one draw's estimate over the same part
+/// ([`SignatureRuns::estimated_signatures_of`]).
+#[test]
+fn the_response_is_what_noisy_runs_give_on_average() {
+    let runs = runs(10.0);
+    let design = sigma(&runs, 0.2, [1.0; 3]);
+    // another mix of the channels than the design's, below it
+    let at = sigma(&runs, 0.2, [0.9, 0.5, 0.7]);
+    let draws = 12;
+    with_makes(|makes| {
+        let base = runs.noise_estimate_base(makes, 10.0).expect("long enough");
+        let part = runs.noise_estimate_base(makes, 6.0).expect("long enough");
+        let fitted = runs
+            .noise_response(&base, makes, design, 1_000)
+            .expect("fits")
+            .signatures_at(at)
+            .expect("signatures");
+        let fitted_part = runs
+            .noise_response(&part, makes, design, 1_000)
+            .expect("fits")
+            .signatures_at(at)
+            .expect("signatures");
+        let estimated_part = runs
+            .estimated_signatures_of(&part, makes, at, 1_000)
+            .expect("signatures");
+        let clean = base.clean_signatures().expect("signatures");
+        let noisy: Vec<Vec<Signatures>> = (0..draws)
+            .map(|seed| {
+                runs.signatures_of(makes, Some((at, seed)))
+                    .expect("signatures")
+            })
+            .collect();
+        for k in 0..KINDS.len() {
+            let clean = numbers(&clean[k]);
+            let each: Vec<Vec<f64>> = noisy.iter().map(|n| numbers(&n[k])).collect();
+            let whole = against(&numbers(&fitted[k]), &clean, &each);
+            let part = against(&numbers(&fitted_part[k]), &clean, &each);
+            let one_draw = against(&numbers(&estimated_part[k]), &clean, &each);
+            println!(
+                "{:?}: {} of {} within 3 standard errors of the draws' mean effect (worst {:.2}), {} moved clearly; off by {:.1} % of the effect; over a part {:.1} %, one draw over it {:.1} %",
+                KINDS[k],
+                whole.within,
+                clean.len(),
+                whole.worst,
+                whole.moved,
+                100.0 * whole.off_share,
+                100.0 * part.off_share,
+                100.0 * one_draw.off_share,
+            );
+            assert!(
+                whole.within * 10 >= clean.len() * 9,
+                "{:?}: {} of {}",
+                KINDS[k],
+                whole.within,
+                clean.len()
+            );
+            if KINDS[k] != DetectorKind::CcfValue {
+                // noise independent across channels leaves the mean of a
+                // cross-correlation where it is, and moves only its scale
+                assert!(
+                    whole.moved * 3 >= clean.len(),
+                    "{:?}: the noise moves only {}",
+                    KINDS[k],
+                    whole.moved
+                );
+                assert!(
+                    part.off_share < one_draw.off_share,
+                    "{:?}: over a part {} against one draw's {}",
+                    KINDS[k],
+                    part.off_share,
+                    one_draw.off_share
+                );
+            }
+        }
+    });
+}
+
+/// Fitted at twice the level it is read at, the response gives what one
+/// fitted at that level gives: the effect goes with the noise variance.
+#[test]
+fn the_response_goes_with_the_noise_variance() {
+    let runs = runs(8.0);
+    let low = sigma(&runs, 0.1, [1.0; 3]);
+    let high = sigma(&runs, 0.2, [1.0; 3]);
+    with_makes(|makes| {
+        let base = runs.noise_estimate_base(makes, 8.0).expect("long enough");
+        let clean = base.clean_signatures().expect("signatures");
+        let from_high = runs
+            .noise_response(&base, makes, high, 5)
+            .expect("fits")
+            .signatures_at(low)
+            .expect("signatures");
+        let from_low = runs
+            .noise_response(&base, makes, low, 5)
+            .expect("fits")
+            .signatures_at(low)
+            .expect("signatures");
+        for k in 0..KINDS.len() {
+            let c = numbers(&clean[k]);
+            let (a, b) = (numbers(&from_high[k]), numbers(&from_low[k]));
+            let effect: f64 = c.iter().zip(&b).map(|(c, b)| (b - c).abs()).sum();
+            let apart: f64 = a.iter().zip(&b).map(|(a, b)| (a - b).abs()).sum();
+            println!("{:?}: effect {effect:.3e}, apart {apart:.3e}", KINDS[k]);
+            assert!(effect > 0.0, "{:?}", KINDS[k]);
+            assert!(
+                apart < 0.1 * effect,
+                "{:?}: {apart} against {effect}",
+                KINDS[k]
+            );
+        }
+    });
+}
+
+#[test]
+fn a_design_level_not_positive_or_other_detectors_are_refused() {
+    let runs = runs(3.0);
+    with_makes(|makes| {
+        let base = runs.noise_estimate_base(makes, 3.0).expect("long enough");
+        for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let err = runs
+                .noise_response(&base, makes, [0.1, bad, 0.1], 1)
+                .expect_err("not positive");
+            assert!(
+                matches!(err, SimError::NotPositive { field, .. } if field.contains("pitch")),
+                "{err:?}"
+            );
+        }
+        let err = runs
+            .noise_response(&base, &makes[1..], [0.1; 3], 1)
+            .expect_err("other detectors");
+        assert!(err.to_string().contains("noise estimate"), "{err}");
+        let response = runs
+            .noise_response(&base, makes, [0.1; 3], 1)
+            .expect("fits");
+        assert_eq!(response.design_sigma(), [0.1; 3]);
+        let err = response
+            .signatures_at([0.0, 0.0, f64::NAN])
+            .expect_err("not finite");
+        assert!(
+            matches!(
+                err,
+                SimError::NoiseSigma {
+                    channel: "roll",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    });
+}
