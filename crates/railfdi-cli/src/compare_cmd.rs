@@ -7,7 +7,8 @@ use railfdi_detect::sequential::Statistic;
 use railfdi_detect::Rule;
 use railfdi_eval::compare::write_report;
 use railfdi_eval::suite::{
-    conditions, default_variants, run_suite, CalibrationMode, Progress, SuiteConfig, SuiteTrack,
+    conditions, default_variants, run_suite, BlindNoise, CalibrationMode, Progress, SuiteConfig,
+    SuiteTrack,
 };
 use railfdi_vehicle::DamperLaw;
 
@@ -105,13 +106,21 @@ pub(crate) struct Args {
     /// calibration.
     #[arg(long, default_value_t = railfdi_eval::suite::SUITE_SPREAD_RUN_S)]
     spread_seconds: f64,
-    /// Seconds at the start of each blind signature run over which a
-    /// vehicle's own sensor noise is read, the clean whole runs serving as
-    /// control variate; `full`: the whole runs with the noise, as
-    /// `calibrate` makes them. These noisy signatures are most of a run's
-    /// work.
+    /// Seconds at the start of each blind signature run over which the
+    /// sensor noise's effect is read, the clean whole runs serving as
+    /// control variate; `full`: the whole runs.
     #[arg(long, default_value_t = SecondsOrFull(Some(railfdi_eval::suite::NOISE_ESTIMATE_S)), value_parser = seconds_or_full)]
     noise_estimate_seconds: SecondsOrFull,
+    /// How each vehicle's blind signatures get the sensor noise read off
+    /// its own healthy running: `drawn`, the vehicle's noise drawn onto
+    /// the signature runs, as `calibrate` does (one draw's scatter, and a
+    /// pass over the runs per vehicle); `fitted`, the noise's effect fitted
+    /// once per condition (an antithetic pair of draws per channel at the
+    /// highest noise level) and read at the vehicle's level: faster, but
+    /// the blind readings lose at 20 m/s on the FRA/ERRI tracks, where the
+    /// noise's effect is far from proportional to its variance.
+    #[arg(long, default_value = "drawn", value_parser = ["drawn", "fitted"])]
+    blind_noise: String,
     /// First seed of the sensor noise added to the blind signature runs.
     /// Another value draws only that noise again (every run, and every
     /// column but the blind ones, stays as it is): how far the blind
@@ -174,6 +183,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         spread_vehicles: args.spread_vehicles,
         spread_run_s: args.spread_seconds,
         noise_estimate_s: args.noise_estimate_seconds.0,
+        blind_noise: match args.blind_noise.as_str() {
+            "fitted" => BlindNoise::Fitted,
+            _ => BlindNoise::Drawn,
+        },
         signature_noise_seed: args.signature_noise_seed,
         run_s: args.run_seconds,
         healthy_run_s: args.healthy_run_seconds,

@@ -333,6 +333,8 @@ fn rules_and_calibration_modes() {
     refused(&o, 1, "noise_estimate_s");
     let o = railfdi(&["compare", "--signature-noise-seed", "ten"]);
     refused(&o, 2, "--signature-noise-seed");
+    let o = railfdi(&["compare", "--blind-noise", "sometimes"]);
+    refused(&o, 2, "--blind-noise");
     let out = d.join("cmp");
     let o = railfdi(&[
         "compare",

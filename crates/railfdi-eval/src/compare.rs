@@ -10,7 +10,7 @@ use railfdi_vehicle::{Bogie, Corner};
 
 use crate::error::{create_dir, write_file, EvalError};
 use crate::plot::{figure_link, Chart, Line};
-use crate::suite::{CalibrationMode, CornerLevel, Outcome, SuiteResult, SuiteTrack};
+use crate::suite::{BlindNoise, CalibrationMode, CornerLevel, Outcome, SuiteResult, SuiteTrack};
 
 /// Scores of one detector at one fault level.
 #[derive(Debug, Clone, PartialEq)]
@@ -719,8 +719,19 @@ fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
         (CalibrationMode::Vehicle { .. }, _) => " Each vehicle's signature runs get the sensor noise read off its own healthy running, and its healthy offset is carried into every fault point by the condition's spread map (fitted on simulated vehicles within the suite's tolerance).",
         (CalibrationMode::Fleet, _) => " One set serves every vehicle (no vehicle's own running).",
     };
-    let estimate = match (result.config.calibration, result.config.noise_estimate_s) {
-        (CalibrationMode::Vehicle { .. }, Some(s)) => format!(" What the noise moves is read over the first {s} s of each signature run and added to the clean whole run's moments (a control variate: the scatter it adds is about that of another noise seed)."),
+    let estimate = match (
+        result.config.calibration,
+        result.config.blind_noise,
+        result.config.noise_estimate_s,
+    ) {
+        (CalibrationMode::Vehicle { .. }, BlindNoise::Fitted, part) => format!(
+            " What the noise moves is fitted once per condition, speed and bogie from an antithetic pair of draws per channel at the highest noise level ({}), and read at each vehicle's noise level: its expected effect, to second order in the noise.",
+            match part {
+                Some(s) => format!("over the first {s} s of each signature run, added to the clean whole run's moments"),
+                None => "over the whole signature runs".into(),
+            }
+        ),
+        (CalibrationMode::Vehicle { .. }, BlindNoise::Drawn, Some(s)) => format!(" What the noise moves is read over the first {s} s of each signature run and added to the clean whole run's moments (a control variate: the scatter it adds is about that of another noise seed)."),
         _ => String::new(),
     };
     let mut md = format!("## 50 % faults with blind signatures, by speed and track\n\nSignatures simulated on the track identified from the nominal vehicle's healthy running at each condition (its spectrum fitted by the FRA shape over 2-40 Hz, and its cross-level), not on the condition's true spectrum.{own}{estimate} Each cell: isolated right / detected, right and remaining damping within 0.15 / runs.\n\n");

@@ -33,8 +33,8 @@ use railfdi_detect::{
     DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_sim::{
-    identify_excitation, IdentifyConfig, MakeDetector, NoiseEstimateBase, Scenario, SignatureRuns,
-    SpreadRuns,
+    identify_excitation, IdentifyConfig, MakeDetector, NoiseEstimateBase, NoiseResponse, Scenario,
+    SignatureRuns, SpreadRuns,
 };
 use railfdi_track::{
     Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
@@ -168,14 +168,43 @@ pub struct SuiteConfig {
     /// vehicle's own sensor noise is read, the clean whole runs serving
     /// as control variate ([`SignatureRuns::estimated_signatures_of`]);
     /// `None`: the whole runs with the noise, as `railfdi calibrate`
-    /// makes them. These noisy signatures are most of a run's work.
+    /// makes them. With [`BlindNoise::Fitted`], the part the noise's effect
+    /// is fitted over (`None`: the whole runs).
     pub noise_estimate_s: Option<f64>,
+    /// How each vehicle's blind signatures get its own sensor noise
+    /// ([`CalibrationMode::Vehicle`]).
+    pub blind_noise: BlindNoise,
     /// First seed of the sensor noise added to the blind signature runs
-    /// (run `r`, family speed `k`: this + 16 r + k; default
-    /// [`SIGNATURE_NOISE_SEED`]). Another value draws that noise again and
-    /// leaves every run, and every column but the blind ones, as it is:
-    /// the scale of the blind readings' scatter from the noise alone.
+    /// (with [`BlindNoise::Drawn`], run `r`, family speed `k`:
+    /// `this + 16 r + k`; with [`BlindNoise::Fitted`], condition `c`'s
+    /// speed `k`: `this - 1 - 16 c - k`; default [`SIGNATURE_NOISE_SEED`]). Another value
+    /// draws that noise again and leaves every run, and every column but
+    /// the blind ones, as it is: the scale of the blind readings' scatter
+    /// from the noise alone.
     pub signature_noise_seed: u64,
+}
+
+/// How the suite gives each vehicle's blind signatures the sensor noise
+/// read off its own healthy running.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BlindNoise {
+    /// Each vehicle's noise drawn and added to the signature runs (over
+    /// [`SuiteConfig::noise_estimate_s`] of each, the clean whole runs as
+    /// control variate, or over the whole runs as `railfdi calibrate`
+    /// does): one draw's scatter in every vehicle's signatures, and a pass
+    /// over the runs per vehicle, most of a run's work.
+    #[default]
+    Drawn,
+    /// The noise's effect on every signature fitted once per condition,
+    /// speed and bogie from an antithetic pair of draws per channel at the
+    /// suite's highest noise level ([`SignatureRuns::noise_response`]),
+    /// then read at each vehicle's noise: no pass over the runs per
+    /// vehicle, and no one draw's scatter. Not the default: where the
+    /// noise moves the CCF coefficient's signatures by several times their
+    /// scatter (20 m/s on the FRA/ERRI tracks), the effect is no longer
+    /// proportional to the noise variance and the blind readings lose
+    /// (BENCHMARKS.md, "Noisy signatures fitted once per condition").
+    Fitted,
 }
 
 /// Default [`SuiteConfig::spread_run_s`], s: half of `railfdi
@@ -241,6 +270,7 @@ impl Default for SuiteConfig {
             spread_vehicles: railfdi_sim::SPREAD_VEHICLES,
             spread_run_s: SUITE_SPREAD_RUN_S,
             noise_estimate_s: Some(NOISE_ESTIMATE_S),
+            blind_noise: BlindNoise::Drawn,
             signature_noise_seed: SIGNATURE_NOISE_SEED,
         }
     }
@@ -541,8 +571,11 @@ impl Condition {
 /// A detector calibrated for one condition, per bogie.
 #[derive(Debug, Clone)]
 struct Calibrated {
-    /// From the fleet's healthy running.
-    fleet: [Calibration; 2],
+    /// From the fleet's healthy running: where a run has no own healthy
+    /// running ([`CalibrationMode::Fleet`]), or the condition is the
+    /// reference of another (`None` otherwise, its healthy running not
+    /// simulated).
+    fleet: Option<[Calibration; 2]>,
     /// From the nominal vehicle's healthy running.
     nominal: [Calibration; 2],
     /// Simulated on the condition's true track (the upper bound), over
@@ -793,11 +826,16 @@ fn calibrate(
     variants: &[Variant],
     condition: &Condition,
     index: usize,
+    with_fleet: bool,
 ) -> Result<(Vec<Calibrated>, BlindRuns), EvalError> {
     let seed = 1_000_000 + 1000 * index as u64;
     // healthy running of the fleet: runs of the same length as the suite's,
     // each a vehicle with its own spread and noise level
-    let pieces = (config.calibration_s / config.run_s).ceil().max(1.0) as usize;
+    let pieces = if with_fleet {
+        (config.calibration_s / config.run_s).ceil().max(1.0) as usize
+    } else {
+        0
+    };
     let healthy: Vec<[Vec<Frame>; 2]> = (0..pieces)
         .map(|k| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -913,20 +951,48 @@ fn calibrate(
     };
     // with noise estimated against the clean runs, their moments serve
     // for the clean blind families too (one pass over the runs)
-    let bases = match config.noise_estimate_s {
-        Some(prefix_s) => {
-            let makes: Vec<_> = variants.iter().map(|v| move || v.build()).collect();
-            let makes: Vec<&MakeDetector<'_>> =
-                makes.iter().map(|m| m as &MakeDetector<'_>).collect();
-            let base = |r: &SignatureRuns| r.noise_estimate_base(&makes, prefix_s);
+    let fitted = config.blind_noise == BlindNoise::Fitted
+        && matches!(config.calibration, CalibrationMode::Vehicle { .. });
+    let makes: Vec<_> = variants.iter().map(|v| move || v.build()).collect();
+    let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
+    let bases = match (config.noise_estimate_s, fitted) {
+        (Some(prefix_s), _) => Some(prefix_s),
+        // fitted over the whole runs
+        (None, true) => Some(config.run_s),
+        (None, false) => None,
+    }
+    .map(|prefix_s| {
+        let base = |r: &SignatureRuns| r.noise_estimate_base(&makes, prefix_s);
+        blind_runs
+            .iter()
+            .map(|[l, t]| Ok([base(l)?, base(t)?]))
+            .collect::<Result<Vec<_>, EvalError>>()
+    })
+    .transpose()?;
+    // the noise's effect, fitted at the highest level a vehicle has
+    let responses = match (&bases, fitted) {
+        (Some(bases), true) => {
+            let level = if config.max_noise > 0.0 {
+                config.max_noise
+            } else {
+                SuiteConfig::default().max_noise
+            };
+            let respond = |r: &SignatureRuns, base: &NoiseEstimateBase, k: usize| {
+                let seed = config
+                    .signature_noise_seed
+                    .wrapping_sub(1 + 16 * index as u64 + k as u64);
+                r.noise_response(base, &makes, peaks(&r.healthy).map(|p| level * p), seed)
+            };
             Some(
                 blind_runs
                     .iter()
-                    .map(|[l, t]| Ok([base(l)?, base(t)?]))
+                    .zip(bases)
+                    .enumerate()
+                    .map(|(k, ([l, t], [bl, bt]))| Ok([respond(l, bl, k)?, respond(t, bt, k)?]))
                     .collect::<Result<Vec<_>, EvalError>>()?,
             )
         }
-        None => None,
+        _ => None,
     };
     // clean blind signatures per speed and bogie, by variant
     let clean_blind: Option<Vec<[Vec<Signatures>; 2]>> = match &bases {
@@ -1000,7 +1066,11 @@ fn calibrate(
                 None => None,
             };
             Ok(Calibrated {
-                fleet: [cal(0)?, cal(1)?],
+                fleet: if with_fleet {
+                    Some([cal(0)?, cal(1)?])
+                } else {
+                    None
+                },
                 nominal: [nominal(0)?, nominal(1)?],
                 signatures: [family(&sig_runs, 0, &make)?, family(&sig_runs, 1, &make)?],
                 blind,
@@ -1018,8 +1088,13 @@ fn calibrate(
         calibrated,
         BlindRuns {
             speeds,
-            runs: blind_runs,
-            bases,
+            noisy: match (responses, bases) {
+                (Some(responses), _) => NoisyBlind::Fitted(responses),
+                (None, bases) => NoisyBlind::Drawn {
+                    runs: blind_runs,
+                    bases,
+                },
+            },
             floor,
             noise_seed: config.signature_noise_seed,
         },
@@ -1291,17 +1366,40 @@ fn tradeoff_points(
 struct BlindRuns {
     /// The family's speeds, m/s.
     speeds: Vec<f64>,
-    /// Per speed, the leading and trailing bogie's runs.
-    runs: Vec<[SignatureRuns; 2]>,
-    /// Per speed and bogie, the clean moments a vehicle's noisy
-    /// signatures are estimated against ([`SuiteConfig::noise_estimate_s`]).
-    bases: Option<Vec<[NoiseEstimateBase; 2]>>,
+    /// What a vehicle's noisy signatures are made from.
+    noisy: NoisyBlind,
     /// Floor density of each bogie's clean healthy run at the condition's
     /// speed ([`railfdi_sim::floor_density`]), against which a vehicle's
     /// recorded floor reads its sensor noise.
     floor: [[f64; 3]; 2],
     /// [`SuiteConfig::signature_noise_seed`].
     noise_seed: u64,
+}
+
+/// What a vehicle's noisy blind signatures are made from
+/// ([`SuiteConfig::blind_noise`]).
+enum NoisyBlind {
+    /// Per speed and bogie, the noise's fitted effect.
+    Fitted(Vec<[NoiseResponse; 2]>),
+    /// Per speed and bogie, the runs the noise is drawn onto, and the
+    /// clean moments a part's noise is estimated against
+    /// ([`SuiteConfig::noise_estimate_s`]).
+    Drawn {
+        runs: Vec<[SignatureRuns; 2]>,
+        bases: Option<Vec<[NoiseEstimateBase; 2]>>,
+    },
+}
+
+/// The largest magnitude of each channel (bounce, pitch, roll) of
+/// `frames`, as [`NoiseScale::Peak`] reads a record's.
+fn peaks(frames: &[Frame]) -> [f64; 3] {
+    frames.iter().fold([0.0_f64; 3], |[b, p, r], f| {
+        [
+            b.max(f.bounce_mps2.abs()),
+            p.max(f.pitch_radps2.abs()),
+            r.max(f.roll_radps2.abs()),
+        ]
+    })
 }
 
 /// Default [`SuiteConfig::signature_noise_seed`]: the seeds of the noise
@@ -1343,16 +1441,22 @@ impl BlindRuns {
         let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
         let mut members: Vec<Vec<Signatures>> = variants
             .iter()
-            .map(|_| Vec::with_capacity(self.runs.len()))
+            .map(|_| Vec::with_capacity(self.speeds.len()))
             .collect();
-        for (k, r) in self.runs.iter().enumerate() {
+        for k in 0..self.speeds.len() {
             let seed = self
                 .noise_seed
                 .wrapping_add(16 * run as u64)
                 .wrapping_add(k as u64);
-            let made = match &self.bases {
-                Some(bases) => r[b].estimated_signatures_of(&bases[k][b], &makes, sigma, seed)?,
-                None => r[b].signatures_of(&makes, Some((sigma, seed)))?,
+            let made = match &self.noisy {
+                NoisyBlind::Fitted(responses) => responses[k][b].signatures_at(sigma)?,
+                NoisyBlind::Drawn {
+                    runs,
+                    bases: Some(bases),
+                } => runs[k][b].estimated_signatures_of(&bases[k][b], &makes, sigma, seed)?,
+                NoisyBlind::Drawn { runs, bases: None } => {
+                    runs[k][b].signatures_of(&makes, Some((sigma, seed)))?
+                }
             };
             for (member, s) in members.iter_mut().zip(made) {
                 member.push(s);
@@ -1363,6 +1467,15 @@ impl BlindRuns {
             .map(|signatures| Ok(SignatureFamily::new(self.speeds.clone(), signatures)?))
             .collect()
     }
+}
+
+/// A condition's fleet calibration, which [`run_suite`] makes wherever a
+/// run reads it.
+fn fleet(c: &Calibrated) -> Result<&[Calibration; 2], EvalError> {
+    c.fleet.as_ref().ok_or_else(|| EvalError::Setting {
+        field: "calibration",
+        reason: "a condition's fleet calibration was read but not made".into(),
+    })
 }
 
 /// Scores every variant on one run: on the faulty bogie, or on both of a
@@ -1453,7 +1566,7 @@ fn score_run(
                     c.baseline.mean = mean.clone();
                     c
                 }
-                None => c.fleet[b].clone(),
+                None => fleet(c)?[b].clone(),
             };
             let tradeoff = match &own_series {
                 Some(own)
@@ -1481,7 +1594,7 @@ fn score_run(
             let reference = match reference {
                 Some(rc) => {
                     let rc = &rc[vi];
-                    let s = score_one(config, series, &rc.fleet[b], None, &rc.signatures[b])?;
+                    let s = score_one(config, series, &fleet(rc)?[b], None, &rc.signatures[b])?;
                     Some(ReferenceOutcome {
                         alarms: s.alarms,
                         early_alarms: s.early_alarms,
@@ -1546,6 +1659,21 @@ pub fn run_suite(
             })
         })
         .collect();
+    // the fleet's calibration serves the runs without their own healthy
+    // running, and the runs of the conditions a condition is reference of
+    let own_running = match config.calibration {
+        CalibrationMode::Vehicle { healthy_s } => healthy_s > 0.0,
+        CalibrationMode::Fleet => false,
+    };
+    let with_fleet: Vec<bool> = (0..conds.len())
+        .map(|i| {
+            !own_running
+                || reference
+                    .iter()
+                    .enumerate()
+                    .any(|(j, r)| j != i && *r == Some(i))
+        })
+        .collect();
     let runs = draw_runs(config, conds.len());
     // conditions of one track and damper law at a time, each group's runs
     // right after its calibrations: the clean signature runs behind each
@@ -1569,7 +1697,7 @@ pub fn run_suite(
             let calibrated: Vec<(Vec<Calibrated>, BlindRuns)> = group
                 .par_iter()
                 .map(|&i| {
-                    let r = calibrate(config, variants, &conds[i], i);
+                    let r = calibrate(config, variants, &conds[i], i, with_fleet[i]);
                     let n =
                         calibrations_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     progress(Progress::Calibrated {
@@ -1647,11 +1775,15 @@ pub fn run_suite(
                     if config.sequential.is_some() {
                         return [f64::NAN; 2];
                     }
-                    let used = match config.calibration {
-                        CalibrationMode::Fleet => &c.fleet,
-                        CalibrationMode::Vehicle { .. } => &c.nominal,
-                    };
-                    [used[0].threshold, used[1].threshold]
+                    match (config.calibration, &c.fleet) {
+                        (CalibrationMode::Fleet, Some(used)) => {
+                            [used[0].threshold, used[1].threshold]
+                        }
+                        (CalibrationMode::Fleet, None) => [f64::NAN; 2],
+                        (CalibrationMode::Vehicle { .. }, _) => {
+                            [c.nominal[0].threshold, c.nominal[1].threshold]
+                        }
+                    }
                 })
                 .collect()
         })
@@ -1721,7 +1853,14 @@ mod tests {
 
     #[test]
     fn blind_signatures_get_the_vehicle_s_own_noise() {
+        for blind_noise in [BlindNoise::Fitted, BlindNoise::Drawn] {
+            blind_signatures_get_the_vehicle_s_own_noise_when(blind_noise);
+        }
+    }
+
+    fn blind_signatures_get_the_vehicle_s_own_noise_when(blind_noise: BlindNoise) {
         let config = SuiteConfig {
+            blind_noise,
             speeds_mps: vec![50.0],
             varying_speed_mps: None,
             tracks: vec!["fra4".parse().expect("a catalogue name")],
@@ -1735,7 +1874,8 @@ mod tests {
             .filter(|v| v.name == "ccf_coefficient")
             .collect();
         let condition = conditions(&config).remove(0);
-        let (cal, blind_runs) = calibrate(&config, &variants, &condition, 0).expect("calibrates");
+        let (cal, blind_runs) =
+            calibrate(&config, &variants, &condition, 0, false).expect("calibrates");
         let run = |noise: f64, id: usize| RunSpec {
             id,
             condition: 0,
@@ -1773,7 +1913,7 @@ mod tests {
             let without = read(&cal[0].blind[0], &quiet[0]);
             let clean = read(&cal[0].blind[0], &frames[0]);
             let with_own = read(&families[0], &frames[0]);
-            println!("vehicle {id}: no noise {without:.3}; noisy with clean signatures {clean:.3}, with its own noise {with_own:.3}");
+            println!("{blind_noise:?}, vehicle {id}: no noise {without:.3}; noisy with clean signatures {clean:.3}, with its own noise {with_own:.3}");
             pull_clean += clean - without;
             pull_own += with_own - without;
         }
