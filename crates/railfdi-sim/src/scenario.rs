@@ -677,19 +677,25 @@ impl SignatureRuns {
     /// Each channel `i` in turn gets white noise of standard deviation
     /// `design_sigma[i]` over the first [`NoiseEstimateBase::prefix_frames`]
     /// of each run, once as drawn from `seed` and once with every draw's
-    /// sign turned (an antithetic pair). Half the sum of the pair's
-    /// moments, less the clean part's, keeps the terms of even order in
-    /// the noise: the terms of odd order (the noise times the signal,
-    /// most of one draw's scatter) cancel draw by draw. Divided by
-    /// `design_sigma[i]²` it is that channel's slope, and at a vehicle's
-    /// noise `σ` each mean and variance is the clean whole run's plus
-    /// `Σ slope_i σ_i²`: the noise's expected effect to second order, the
-    /// channels' noises being independent. Six passes over the part of
-    /// each run in all, for any number of vehicles.
+    /// sign turned (an antithetic pair), and the same at half that
+    /// level from the same draws. Half the sum of a pair's moments, less
+    /// the clean part's, keeps the terms of even order in the noise: the
+    /// terms of odd order (the noise times the signal, most of one draw's
+    /// scatter) cancel draw by draw. Through the two levels' effects goes
+    /// `A_i x_i + B_i x_i²`, `x_i = σ_i² / design_sigma[i]²`, and at a
+    /// vehicle's noise `σ` each mean and variance is the clean whole run's
+    /// plus `Σ_i A_i x_i + B_i x_i²`: the noise's expected effect to fourth
+    /// order, the channels' noises being independent. The `x²` term
+    /// matters where the noise moves a detector by several times a
+    /// signature point's scatter (the CCF coefficient at 20 m/s, whose
+    /// healthy values it shrinks by a quarter at 2.5 % of peak). Twelve
+    /// passes over the part of each run in all, for any number of
+    /// vehicles.
     ///
     /// Take `design_sigma` at the top of the noise levels to be met (the
-    /// fit interpolates below it, and the terms of fourth order it leaves
-    /// out grow with the level). Errors: a `design_sigma` not finite and
+    /// fit interpolates below it). The fit is one draw for every vehicle:
+    /// its scatter, small against one vehicle's draw, is shared by them
+    /// all. Errors: a `design_sigma` not finite and
     /// positive, `makes` not the detectors of `base`.
     ///
     /// ```
@@ -726,32 +732,50 @@ impl SignatureRuns {
         {
             positive(field, d)?;
         }
-        let mut slopes: Vec<[SetMoments; 3]> = Vec::with_capacity(base.full.len());
-        let mut per_channel: [Vec<SetMoments>; 3] = Default::default();
-        for (i, out) in per_channel.iter_mut().enumerate() {
-            let mut sigma = [0.0; 3];
-            sigma[i] = design_sigma[i];
-            let plus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
-            base.check_made_by(&plus)?;
-            sigma[i] = -design_sigma[i];
-            let minus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
-            let scale = 1.0 / (design_sigma[i] * design_sigma[i]);
-            *out = plus
-                .iter()
-                .zip(&minus)
-                .zip(&base.prefix)
-                .map(|((p, m), c)| p.even_slope(m, c, scale))
-                .collect();
+        // per channel, the noise's even effect at the design level and at
+        // half of it, from the same draws (so their scatter is shared)
+        let mut at_design: [Vec<SetMoments>; 3] = Default::default();
+        let mut at_half: [Vec<SetMoments>; 3] = Default::default();
+        for i in 0..3 {
+            for (share, out) in [(1.0, &mut at_design[i]), (0.5, &mut at_half[i])] {
+                let mut sigma = [0.0; 3];
+                sigma[i] = share * design_sigma[i];
+                let plus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
+                base.check_made_by(&plus)?;
+                sigma[i] = -sigma[i];
+                let minus = self.moments_of(makes, Some((sigma, seed)), base.prefix_frames)?;
+                *out = plus
+                    .iter()
+                    .zip(&minus)
+                    .zip(&base.prefix)
+                    .map(|((p, m), c)| p.even_effect(m, c))
+                    .collect();
+            }
         }
-        let [b, p, r] = per_channel;
-        for ((b, p), r) in b.into_iter().zip(p).zip(r) {
-            slopes.push([b, p, r]);
-        }
+        // `A x + B x²` through both, x the noise variance over the design's
+        let terms = (0..base.full.len())
+            .map(|k| {
+                let linear = |i: usize| {
+                    at_half[i][k].combined(&[&at_design[i][k]], &[-1.0 / 3.0], false, 16.0 / 3.0)
+                };
+                let square = |i: usize| {
+                    at_design[i][k].combined(&[&at_half[i][k]], &[-16.0 / 3.0], false, 4.0 / 3.0)
+                };
+                [
+                    linear(0),
+                    linear(1),
+                    linear(2),
+                    square(0),
+                    square(1),
+                    square(2),
+                ]
+            })
+            .collect();
         Ok(NoiseResponse {
             levels: self.levels.clone(),
             design_sigma,
             full: base.full.clone(),
-            slopes,
+            terms,
         })
     }
 }
@@ -765,10 +789,11 @@ pub struct NoiseResponse {
     design_sigma: [f64; 3],
     /// Per detector, the clean whole runs' moments.
     full: Vec<SetMoments>,
-    /// Per detector and channel (bounce, pitch, roll), each mean's and
-    /// variance's change per unit noise variance; the gaps, those the
-    /// noise added.
-    slopes: Vec<[SetMoments; 3]>,
+    /// Per detector, each mean's and variance's change `A_i` and `B_i` of
+    /// `Σ A_i x_i + B_i x_i²` with `x_i` channel `i`'s noise variance over
+    /// its design level's (bounce, pitch, roll; then the same for `B`);
+    /// the gaps, those the noise added.
+    terms: Vec<[SetMoments; 6]>,
 }
 
 impl NoiseResponse {
@@ -780,17 +805,22 @@ impl NoiseResponse {
 
     /// Every detector's signatures with white noise of standard deviation
     /// `sigma` on bounce, pitch and roll: each mean and variance of the
-    /// clean whole runs moved by `Σ slope_i σ_i²` (a variance not below
-    /// 0). At `[0.0; 3]` they are the clean signatures bit for bit.
+    /// clean whole runs moved by `Σ_i A_i x_i + B_i x_i²` (a variance not
+    /// below 0). At `[0.0; 3]` they are the clean signatures bit for bit.
     /// Errors: a `sigma` that is negative or not finite, or what
     /// [`Signatures::from_moments`] refuses.
     pub fn signatures_at(&self, sigma: [f64; 3]) -> Result<Vec<Signatures>, SimError> {
         check_sigma(sigma)?;
-        let variance = sigma.map(|s| s * s);
+        let x: [f64; 3] = std::array::from_fn(|i| (sigma[i] / self.design_sigma[i]).powi(2));
+        let weights = [x[0], x[1], x[2], x[0] * x[0], x[1] * x[1], x[2] * x[2]];
         self.full
             .iter()
-            .zip(&self.slopes)
-            .map(|(full, slopes)| full.moved(slopes, variance).signatures(&self.levels))
+            .zip(&self.terms)
+            .map(|(full, terms)| {
+                let terms: Vec<&SetMoments> = terms.iter().collect();
+                full.combined(&terms, &weights, true, 1.0)
+                    .signatures(&self.levels)
+            })
             .collect()
     }
 }
@@ -808,37 +838,44 @@ struct SetMoments {
 }
 
 impl SetMoments {
-    /// Every run's even slope (`even_slope`) against `minus` and `clean`.
-    fn even_slope(&self, minus: &SetMoments, clean: &SetMoments, scale: f64) -> SetMoments {
+    /// Every run's even effect (`even_effect`) against `minus` and
+    /// `clean`.
+    fn even_effect(&self, minus: &SetMoments, clean: &SetMoments) -> SetMoments {
         let faulty = std::array::from_fn(|c| {
             self.faulty[c]
                 .iter()
                 .zip(&minus.faulty[c])
                 .zip(&clean.faulty[c])
-                .map(|((p, m), k)| even_slope(p, m, k, scale))
+                .map(|((p, m), k)| even_effect(p, m, k))
                 .collect()
         });
         SetMoments {
-            healthy: even_slope(&self.healthy, &minus.healthy, &clean.healthy, scale),
+            healthy: even_effect(&self.healthy, &minus.healthy, &clean.healthy),
             faulty,
         }
     }
 
-    /// These moments moved by `Σ slopes[i] · variance[i]`.
-    fn moved(&self, slopes: &[SetMoments; 3], variance: [f64; 3]) -> SetMoments {
+    /// Every run's `combined` with the same runs of `terms`.
+    fn combined(
+        &self,
+        terms: &[&SetMoments],
+        weights: &[f64],
+        floor: bool,
+        own_weight: f64,
+    ) -> SetMoments {
         let faulty = std::array::from_fn(|c| {
             self.faulty[c]
                 .iter()
                 .enumerate()
-                .map(|(l, full)| moved(full, slopes.each_ref().map(|s| &s.faulty[c][l]), variance))
+                .map(|(l, base)| {
+                    let runs: Vec<&RunMoments> = terms.iter().map(|t| &t.faulty[c][l]).collect();
+                    combined(base, own_weight, &runs, weights, floor)
+                })
                 .collect()
         });
+        let healthy: Vec<&RunMoments> = terms.iter().map(|t| &t.healthy).collect();
         SetMoments {
-            healthy: moved(
-                &self.healthy,
-                slopes.each_ref().map(|s| &s.healthy),
-                variance,
-            ),
+            healthy: combined(&self.healthy, own_weight, &healthy, weights, floor),
             faulty,
         }
     }
@@ -921,14 +958,14 @@ fn noise_shifted(full: &RunMoments, clean: &RunMoments, noisy: &RunMoments) -> R
 }
 
 /// What an antithetic pair (`plus`, `minus`) moved the `clean` moments by,
-/// its terms of even order in the noise (half the pair's sum less the
-/// clean), times `scale`; the gaps, those either added.
-fn even_slope(plus: &RunMoments, minus: &RunMoments, clean: &RunMoments, scale: f64) -> RunMoments {
+/// its terms of even order in the noise: half the pair's sum less the
+/// clean; the gaps, those either added.
+fn even_effect(plus: &RunMoments, minus: &RunMoments, clean: &RunMoments) -> RunMoments {
     let even = |p: &[f64], m: &[f64], c: &[f64]| -> Vec<f64> {
         p.iter()
             .zip(m)
             .zip(c)
-            .map(|((p, m), c)| (0.5 * (p + m) - c) * scale)
+            .map(|((p, m), c)| 0.5 * (p + m) - c)
             .collect()
     };
     RunMoments {
@@ -941,28 +978,50 @@ fn even_slope(plus: &RunMoments, minus: &RunMoments, clean: &RunMoments, scale: 
     }
 }
 
-/// The clean whole run's moments `full` moved by `Σ slopes[i] ·
-/// variance[i]` (a variance not below 0); the gaps, the most any channel's
-/// noise added.
-fn moved(full: &RunMoments, slopes: [&RunMoments; 3], variance: [f64; 3]) -> RunMoments {
+/// `base · own_weight + Σ terms[i] · weights[i]` over the non-zero
+/// weights (with `own_weight` 1, `base` itself where every weight is 0,
+/// bit for bit), a variance not below 0 where `floor`; the gaps, `base`'s
+/// plus the most any of those terms has.
+fn combined(
+    base: &RunMoments,
+    own_weight: f64,
+    terms: &[&RunMoments],
+    weights: &[f64],
+    floor: bool,
+) -> RunMoments {
     let at = |k: usize, of: fn(&RunMoments) -> &[f64]| -> f64 {
-        // zero noise leaves the clean value as it is, bit for bit
-        (0..3)
-            .filter(|&i| variance[i] > 0.0)
-            .fold(of(full)[k], |m, i| m + of(slopes[i])[k] * variance[i])
+        let own = if own_weight == 1.0 {
+            of(base)[k]
+        } else {
+            of(base)[k] * own_weight
+        };
+        terms
+            .iter()
+            .zip(weights)
+            .filter(|(_, w)| **w != 0.0)
+            .fold(own, |m, (t, w)| m + of(t)[k] * w)
     };
     RunMoments {
-        names: full.names.clone(),
-        timing: full.timing,
-        mean: (0..full.mean.len()).map(|k| at(k, |m| &m.mean)).collect(),
-        variance: (0..full.variance.len())
-            .map(|k| at(k, |m| &m.variance).max(0.0))
+        names: base.names.clone(),
+        timing: base.timing,
+        mean: (0..base.mean.len()).map(|k| at(k, |m| &m.mean)).collect(),
+        variance: (0..base.variance.len())
+            .map(|k| {
+                let v = at(k, |m| &m.variance);
+                if floor {
+                    v.max(0.0)
+                } else {
+                    v
+                }
+            })
             .collect(),
-        rows: full.rows,
-        gaps: full.gaps
-            + (0..3)
-                .filter(|&i| variance[i] > 0.0)
-                .map(|i| slopes[i].gaps)
+        rows: base.rows,
+        gaps: base.gaps
+            + terms
+                .iter()
+                .zip(weights)
+                .filter(|(_, w)| **w != 0.0)
+                .map(|(t, _)| t.gaps)
                 .max()
                 .unwrap_or(0),
     }

@@ -203,29 +203,54 @@ fn the_response_is_what_noisy_runs_give_on_average() {
     });
 }
 
-/// Fitted at twice the level it is read at, the response gives what one
-/// fitted at that level gives: the effect goes with the noise variance.
+/// Read between its two design levels, the response gives what one
+/// fitted at that level gives: the effect follows `A x + B x²` in the
+/// noise variance `x`. At 20 m/s on an FRA class 6 track the noise moves
+/// the notched CCF coefficient by several times its scatter, and `A x`
+/// alone would be off.
 #[test]
-fn the_response_goes_with_the_noise_variance() {
-    let runs = runs(8.0);
-    let low = sigma(&runs, 0.1, [1.0; 3]);
-    let high = sigma(&runs, 0.2, [1.0; 3]);
+fn the_response_follows_the_noise_variance() {
+    let scenario = Scenario {
+        duration_s: 10.0,
+        damper_law: railfdi_vehicle::DamperLaw::Linear,
+        profile: railfdi_track::ProfileConfig::new(
+            "fra6".parse().expect("a spectrum"),
+            railfdi_track::Generator::ShapingFilter,
+        ),
+        ..Scenario::thesis(20.0, InputVariant::Consistent).expect("valid")
+    };
+    let runs = SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates");
+    let between = sigma(&runs, 0.07, [1.0; 3]);
+    let high = sigma(&runs, 0.1, [1.0; 3]);
     with_makes(|makes| {
         let base = runs.noise_estimate_base(makes, 8.0).expect("long enough");
         let clean = base.clean_signatures().expect("signatures");
         let from_high = runs
             .noise_response(&base, makes, high, 5)
             .expect("fits")
-            .signatures_at(low)
+            .signatures_at(between)
             .expect("signatures");
-        let from_low = runs
-            .noise_response(&base, makes, low, 5)
+        let there = runs
+            .noise_response(&base, makes, between, 5)
             .expect("fits")
-            .signatures_at(low)
+            .signatures_at(between)
+            .expect("signatures");
+        // at half its design level, the response is the pair drawn there:
+        // what one fitted at that level gives at its own
+        let half = high.map(|s| 0.5 * s);
+        let from_high_at_half = runs
+            .noise_response(&base, makes, high, 5)
+            .expect("fits")
+            .signatures_at(half)
+            .expect("signatures");
+        let at_half = runs
+            .noise_response(&base, makes, half, 5)
+            .expect("fits")
+            .signatures_at(half)
             .expect("signatures");
         for k in 0..KINDS.len() {
             let c = numbers(&clean[k]);
-            let (a, b) = (numbers(&from_high[k]), numbers(&from_low[k]));
+            let (a, b) = (numbers(&from_high[k]), numbers(&there[k]));
             let effect: f64 = c.iter().zip(&b).map(|(c, b)| (b - c).abs()).sum();
             let apart: f64 = a.iter().zip(&b).map(|(a, b)| (a - b).abs()).sum();
             println!("{:?}: effect {effect:.3e}, apart {apart:.3e}", KINDS[k]);
@@ -235,6 +260,14 @@ fn the_response_goes_with_the_noise_variance() {
                 "{:?}: {apart} against {effect}",
                 KINDS[k]
             );
+            let (a, b) = (numbers(&from_high_at_half[k]), numbers(&at_half[k]));
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x - y).abs() <= 1e-9 * y.abs().max(1e-6),
+                    "{:?}: {x} against {y}",
+                    KINDS[k]
+                );
+            }
         }
     });
 }
