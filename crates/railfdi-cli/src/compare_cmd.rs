@@ -115,10 +115,11 @@ pub(crate) struct Args {
     /// its own healthy running: `drawn`, the vehicle's noise drawn onto
     /// the signature runs, as `calibrate` does (one draw's scatter, and a
     /// pass over the runs per vehicle); `fitted`, the noise's effect fitted
-    /// once per condition (an antithetic pair of draws per channel at the
+    /// once per condition (antithetic pairs of draws per channel at the
     /// highest noise level) and read at the vehicle's level: faster, but
-    /// the blind readings lose at 20 m/s on the FRA/ERRI tracks, where the
-    /// noise's effect is far from proportional to its variance.
+    /// the CCF coefficient loses a few blind readings at 20 m/s on the
+    /// FRA/ERRI tracks, where the noise moves it by several times its
+    /// scatter.
     #[arg(long, default_value = "drawn", value_parser = ["drawn", "fitted"])]
     blind_noise: String,
     /// First seed of the sensor noise added to the blind signature runs.

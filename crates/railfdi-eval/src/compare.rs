@@ -725,7 +725,7 @@ fn blind_section(result: &SuiteResult, scores: &[VariantScore]) -> String {
         result.config.noise_estimate_s,
     ) {
         (CalibrationMode::Vehicle { .. }, BlindNoise::Fitted, part) => format!(
-            " What the noise moves is fitted once per condition, speed and bogie from an antithetic pair of draws per channel at the highest noise level ({}), and read at each vehicle's noise level: its expected effect, to second order in the noise.",
+            " What the noise moves is fitted once per condition, speed and bogie from antithetic pairs of draws per channel at the highest noise level and at half of it ({}), and read at each vehicle's noise level: its expected effect, to fourth order in the noise.",
             match part {
                 Some(s) => format!("over the first {s} s of each signature run, added to the clean whole run's moments"),
                 None => "over the whole signature runs".into(),

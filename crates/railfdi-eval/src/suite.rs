@@ -196,13 +196,13 @@ pub enum BlindNoise {
     #[default]
     Drawn,
     /// The noise's effect on every signature fitted once per condition,
-    /// speed and bogie from an antithetic pair of draws per channel at the
+    /// speed and bogie from antithetic pairs of draws per channel at the
     /// suite's highest noise level ([`SignatureRuns::noise_response`]),
     /// then read at each vehicle's noise: no pass over the runs per
     /// vehicle, and no one draw's scatter. Not the default: where the
     /// noise moves the CCF coefficient's signatures by several times their
-    /// scatter (20 m/s on the FRA/ERRI tracks), the effect is no longer
-    /// proportional to the noise variance and the blind readings lose
+    /// scatter (20 m/s on the FRA/ERRI tracks) the fit's own error, shared
+    /// by every vehicle of the condition, costs a few blind readings
     /// (BENCHMARKS.md, "Noisy signatures fitted once per condition").
     Fitted,
 }
