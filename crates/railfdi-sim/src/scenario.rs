@@ -990,11 +990,8 @@ fn combined(
     floor: bool,
 ) -> RunMoments {
     let at = |k: usize, of: fn(&RunMoments) -> &[f64]| -> f64 {
-        let own = if own_weight == 1.0 {
-            of(base)[k]
-        } else {
-            of(base)[k] * own_weight
-        };
+        // a weight of 1 is exact, so `base` with no other term is itself
+        let own = of(base)[k] * own_weight;
         terms
             .iter()
             .zip(weights)

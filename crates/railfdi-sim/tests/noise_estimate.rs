@@ -3,45 +3,17 @@
 //! runs' result; over a part it keeps most of what the noise moves, which
 //! the clean signatures miss.
 
-use railfdi_detect::{DetectorConfig, DetectorKind, Signatures};
-use railfdi_sim::{MakeDetector, Scenario, SignatureRuns, SimError, MIN_NOISE_PREFIX_ROWS};
-use railfdi_track::InputVariant;
-use railfdi_vehicle::Bogie;
+mod common;
+
+use common::{runs, sigma, with_makes};
+use railfdi_detect::{DetectorKind, Signatures};
+use railfdi_sim::{SimError, MIN_NOISE_PREFIX_ROWS};
 
 const KINDS: [DetectorKind; 3] = [
     DetectorKind::CcfCoefficient,
     DetectorKind::Rms,
     DetectorKind::RelativeVariance,
 ];
-
-fn runs(duration_s: f64) -> SignatureRuns {
-    let scenario = Scenario {
-        duration_s,
-        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
-    };
-    SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates")
-}
-
-/// Noise of `share` of each channel's standard deviation on the healthy
-/// run.
-fn sigma(runs: &SignatureRuns, share: f64) -> [f64; 3] {
-    let n = runs.healthy.len() as f64;
-    let sd = |get: fn(&railfdi_detect::Frame) -> f64| {
-        let mean = runs.healthy.iter().map(get).sum::<f64>() / n;
-        (runs
-            .healthy
-            .iter()
-            .map(|f| (get(f) - mean).powi(2))
-            .sum::<f64>()
-            / n)
-            .sqrt()
-    };
-    [
-        share * sd(|f| f.bounce_mps2),
-        share * sd(|f| f.pitch_radps2),
-        share * sd(|f| f.roll_radps2),
-    ]
-}
 
 /// Every number of the signatures (healthy, points), each divided by its
 /// indicator's scale in `by`.
@@ -68,20 +40,11 @@ fn distance(a: &Signatures, b: &Signatures, by: &Signatures) -> f64 {
         .sum()
 }
 
-fn with_makes<T>(f: impl FnOnce(&[&MakeDetector<'_>]) -> T) -> T {
-    let makes: Vec<_> = KINDS
-        .iter()
-        .map(|k| move || k.build_default(DetectorConfig::default()))
-        .collect();
-    let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
-    f(&makes)
-}
-
 #[test]
 fn over_the_whole_runs_the_estimate_is_the_noisy_runs_result() {
     let runs = runs(6.0);
-    let sigma = sigma(&runs, 0.5);
-    with_makes(|makes| {
+    let sigma = sigma(&runs, 0.5, [1.0; 3]);
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 6.0).expect("long enough");
         assert_eq!(base.prefix_frames(), runs.healthy.len());
         let estimated = runs
@@ -112,8 +75,8 @@ fn over_the_whole_runs_the_estimate_is_the_noisy_runs_result() {
 #[test]
 fn over_a_part_the_estimate_keeps_most_of_what_the_noise_moves() {
     let runs = runs(14.0);
-    let sigma = sigma(&runs, 0.5);
-    with_makes(|makes| {
+    let sigma = sigma(&runs, 0.5, [1.0; 3]);
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 6.0).expect("long enough");
         assert_eq!(base.prefix_frames(), 6000);
         let clean = runs.signatures_of(makes, None).expect("signatures");
@@ -145,7 +108,7 @@ fn over_a_part_the_estimate_keeps_most_of_what_the_noise_moves() {
 #[test]
 fn a_part_too_short_or_other_detectors_are_refused() {
     let runs = runs(3.0);
-    with_makes(|makes| {
+    with_makes(&KINDS, |makes| {
         // the window (2 s) and its margin leave no rows in 2 s
         let err = runs.noise_estimate_base(makes, 2.0).expect_err("too short");
         assert!(

@@ -3,8 +3,11 @@
 //! their draws, it scales with the noise variance, and it leaves the
 //! clean signatures as they are without noise.
 
-use railfdi_detect::{DetectorConfig, DetectorKind, Signatures};
-use railfdi_sim::{MakeDetector, Scenario, SignatureRuns, SimError};
+mod common;
+
+use common::{runs, sigma, with_makes};
+use railfdi_detect::{DetectorKind, Signatures};
+use railfdi_sim::{Scenario, SignatureRuns, SimError};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::Bogie;
 
@@ -14,35 +17,6 @@ const KINDS: [DetectorKind; 4] = [
     DetectorKind::Rms,
     DetectorKind::RelativeVariance,
 ];
-
-fn runs(duration_s: f64) -> SignatureRuns {
-    let scenario = Scenario {
-        duration_s,
-        ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
-    };
-    SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates")
-}
-
-/// Noise of `share` of each channel's standard deviation on the healthy
-/// run, times `weights`.
-fn sigma(runs: &SignatureRuns, share: f64, weights: [f64; 3]) -> [f64; 3] {
-    let n = runs.healthy.len() as f64;
-    let sd = |get: fn(&railfdi_detect::Frame) -> f64| {
-        let mean = runs.healthy.iter().map(get).sum::<f64>() / n;
-        (runs
-            .healthy
-            .iter()
-            .map(|f| (get(f) - mean).powi(2))
-            .sum::<f64>()
-            / n)
-            .sqrt()
-    };
-    [
-        weights[0] * share * sd(|f| f.bounce_mps2),
-        weights[1] * share * sd(|f| f.pitch_radps2),
-        weights[2] * share * sd(|f| f.roll_radps2),
-    ]
-}
 
 /// Every number of the signatures: the scales, the healthy means, the
 /// points.
@@ -57,19 +31,10 @@ fn numbers(s: &Signatures) -> Vec<f64> {
     out
 }
 
-fn with_makes<T>(f: impl FnOnce(&[&MakeDetector<'_>]) -> T) -> T {
-    let makes: Vec<_> = KINDS
-        .iter()
-        .map(|k| move || k.build_default(DetectorConfig::default()))
-        .collect();
-    let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
-    f(&makes)
-}
-
 #[test]
 fn without_noise_the_response_gives_the_clean_signatures() {
     let runs = runs(4.0);
-    with_makes(|makes| {
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 3.0).expect("long enough");
         let response = runs
             .noise_response(&base, makes, sigma(&runs, 0.2, [1.0; 3]), 3)
@@ -135,7 +100,7 @@ fn the_response_is_what_noisy_runs_give_on_average() {
     // another mix of the channels than the design's, below it
     let at = sigma(&runs, 0.2, [0.9, 0.5, 0.7]);
     let draws = 12;
-    with_makes(|makes| {
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 10.0).expect("long enough");
         let part = runs.noise_estimate_base(makes, 6.0).expect("long enough");
         let fitted = runs
@@ -222,7 +187,7 @@ fn the_response_follows_the_noise_variance() {
     let runs = SignatureRuns::simulate(&scenario, Bogie::Leading, &[0.5]).expect("simulates");
     let between = sigma(&runs, 0.07, [1.0; 3]);
     let high = sigma(&runs, 0.1, [1.0; 3]);
-    with_makes(|makes| {
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 8.0).expect("long enough");
         let clean = base.clean_signatures().expect("signatures");
         let from_high = runs
@@ -275,7 +240,7 @@ fn the_response_follows_the_noise_variance() {
 #[test]
 fn a_design_level_not_positive_or_other_detectors_are_refused() {
     let runs = runs(3.0);
-    with_makes(|makes| {
+    with_makes(&KINDS, |makes| {
         let base = runs.noise_estimate_base(makes, 3.0).expect("long enough");
         for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
             let err = runs
