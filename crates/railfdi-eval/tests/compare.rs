@@ -1,4 +1,4 @@
-//! A small suite end to end: every detector scored, files written, the
+//! A small suite end to end: every detector scored, files written; the
 //! thread count does not change the result.
 
 use railfdi_eval::compare::{auc, write_report};
@@ -22,9 +22,17 @@ fn small() -> SuiteConfig {
     }
 }
 
+/// One worker and three give the same outcomes, run for run (two
+/// conditions at one speed, a few runs each: the order of the parallel
+/// work, not its amount, is what could differ).
 #[test]
-fn a_small_suite_scores_every_detector() {
-    let config = small();
+fn the_thread_count_does_not_change_the_result() {
+    let config = SuiteConfig {
+        speeds_mps: vec![50.0],
+        varying_speed_mps: None,
+        runs: 8,
+        ..small()
+    };
     let variants = default_variants();
     let pool = |n| {
         rayon::ThreadPoolBuilder::new()
@@ -38,7 +46,15 @@ fn a_small_suite_scores_every_detector() {
     let b = pool(3)
         .install(|| run_suite(&config, &variants, &|_| {}))
         .expect("runs");
+    assert!(!a.outcomes.is_empty());
     assert_eq!(a.outcomes, b.outcomes, "thread count changed the result");
+}
+
+#[test]
+fn a_small_suite_scores_every_detector() {
+    let config = small();
+    let variants = default_variants();
+    let a = run_suite(&config, &variants, &|_| {}).expect("runs");
     let out = std::env::temp_dir().join(format!("railfdi-compare-{}", std::process::id()));
     let report = write_report(&a, &out).expect("writes");
     assert_eq!(report.scores.len(), variants.len());

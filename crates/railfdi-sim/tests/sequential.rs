@@ -62,8 +62,12 @@ fn the_false_alarm_count_on_independent_simulated_running_matches_a_high_target(
     // re-arm of 2 blocks: the default minute would merge alarms that come
     // a minute apart, the target's own spacing
     let constant = SpeedProfile::Constant { speed_mps: 50.0 };
-    let healthy = ccf_series(&fra4(7200.0, 11, constant.clone()));
-    let other = ccf_series(&fra4(7200.0, 12, constant));
+    // the two records simulated side by side: each is minutes of one core
+    let (healthy, other) = std::thread::scope(|scope| {
+        let healthy = scope.spawn(|| ccf_series(&fra4(7200.0, 11, constant.clone())));
+        let other = ccf_series(&fra4(7200.0, 12, constant.clone()));
+        (healthy.join().expect("simulates"), other)
+    });
     let hours = 2.0;
     let target = 60.0;
     for statistic in [

@@ -107,19 +107,23 @@ fn band_variance_is_within_5_percent_of_the_integral() {
                 detrend: Detrend::Linear,
                 ..WelchConfig::new(1.0 / cfg.spacing_m, POINTS)
             };
-            (0..seeds)
-                .map(|seed| {
-                    let p = ProfileConfig {
-                        seed: cfg.seed * 1000 + seed,
-                        ..cfg
-                    }
-                    .generate(0.0, length)
-                    .expect("valid");
-                    let psd = welch(&p.left.elevation_m, &w).expect("valid");
-                    band_variance(&psd, lo / (2.0 * PI), hi / (2.0 * PI))
-                })
-                .sum::<f64>()
-                / seeds as f64
+            let in_band = |seed| {
+                let p = ProfileConfig {
+                    seed: cfg.seed * 1000 + seed,
+                    ..cfg
+                }
+                .generate(0.0, length)
+                .expect("valid");
+                let psd = welch(&p.left.elevation_m, &w).expect("valid");
+                band_variance(&psd, lo / (2.0 * PI), hi / (2.0 * PI))
+            };
+            // the odd seeds on a second thread: the records are long
+            let (odd, even) = std::thread::scope(|scope| {
+                let odd = scope.spawn(|| (1..seeds).step_by(2).map(in_band).sum::<f64>());
+                let even = (0..seeds).step_by(2).map(in_band).sum::<f64>();
+                (odd.join().expect("generates"), even)
+            });
+            (even + odd) / seeds as f64
         };
         let err = got / want - 1.0;
         println!(
