@@ -51,6 +51,11 @@ fn cases() -> [(&'static str, DamperLaw, FaultSchedule); 3] {
 }
 
 fn simulate(c: &mut Criterion) {
+    eprintln!(
+        "simulator kernels: fastest here {}, widest {}",
+        Kernel::fastest(),
+        Kernel::best()
+    );
     let model = VehicleModel::new(VehicleParams::default()).expect("valid");
     let inputs = WhiteVelocityTrack::default()
         .generate(model.params(), SAMPLES)
@@ -69,13 +74,16 @@ fn simulate(c: &mut Criterion) {
             },
         )
         .expect("valid");
-        // the modal form on the widest kernel this processor runs; as
-        // baselines of the same run, the physical form (the step before
-        // the modal one) and the portable kernel (baseline x86-64: SSE2)
+        // the modal form on the kernel a new simulator takes (the fastest
+        // here); as baselines of the same run, the physical form (the step
+        // before the modal one), the portable kernel (baseline x86-64:
+        // SSE2) and the widest kernel this processor runs (what a new
+        // simulator took before it timed them)
         for (group_name, kernel, modal) in [
-            ("railfdi", Kernel::best(), true),
-            ("physical_form_baseline", Kernel::best(), false),
+            ("railfdi", Kernel::fastest(), true),
+            ("physical_form_baseline", Kernel::fastest(), false),
             ("portable_kernel_baseline", Kernel::Portable, true),
+            ("widest_kernel_baseline", Kernel::best(), true),
         ] {
             sim.set_kernel(kernel).expect("available");
             sim.set_modal_form(modal);

@@ -11,6 +11,16 @@
 //! multiply-add is enabled and the compiler does not reassociate floating
 //! point, so a wider kernel gives bit-for-bit the same accelerations as the
 //! portable one (tested), only sooner.
+//!
+//! Wider is not always sooner: on AMD's Zen 4, which splits a 512-bit
+//! operation into two 256-bit halves, the AVX2 copy steps 1.3-1.5x faster
+//! than the AVX-512 one (`cargo bench --bench vehicle`). So a new
+//! [`Simulator`](crate::Simulator) takes [`Kernel::fastest`], which times
+//! each kernel on a short run once per process; since they all give the
+//! same bits, which one wins changes only the speed.
+
+use std::sync::OnceLock;
+use std::time::Duration;
 
 /// The instruction set of the simulator's per-step kernels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -34,6 +44,36 @@ impl Kernel {
             .rev()
             .find(|k| k.is_available())
             .unwrap_or(Kernel::Portable)
+    }
+
+    /// The kernel that steps fastest on this processor: each available one
+    /// times the thesis vehicle with bilinear dampers over a short white
+    /// track (500 steps, the best of five rounds, the kernels taking turns),
+    /// once per process; later calls return the same kernel. About 5 ms.
+    ///
+    /// ```
+    /// use railfdi_vehicle::Kernel;
+    /// let k = Kernel::fastest();
+    /// assert!(k.is_available());
+    /// assert_eq!(k, Kernel::fastest());
+    /// ```
+    pub fn fastest() -> Self {
+        static FASTEST: OnceLock<Kernel> = OnceLock::new();
+        *FASTEST.get_or_init(|| {
+            let available: Vec<Kernel> =
+                Self::ALL.into_iter().filter(|k| k.is_available()).collect();
+            if available.len() == 1 {
+                return available[0];
+            }
+            crate::simulate::time_kernels(&available, 500, 5)
+                .and_then(|times| {
+                    times
+                        .into_iter()
+                        .min_by_key(|&(_, t): &(Kernel, Duration)| t)
+                        .map(|(k, _)| k)
+                })
+                .unwrap_or_else(Self::best)
+        })
     }
 
     /// Whether this processor runs the kernel.
@@ -68,6 +108,20 @@ impl std::fmt::Display for Kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fastest_kernel_is_available_and_stays_the_same() {
+        let k = Kernel::fastest();
+        assert!(k.is_available());
+        assert_eq!(k, Kernel::fastest());
+        let available: Vec<Kernel> = Kernel::ALL
+            .into_iter()
+            .filter(|k| k.is_available())
+            .collect();
+        let times = crate::simulate::time_kernels(&available, 50, 2).expect("the thesis vehicle");
+        assert_eq!(times.iter().map(|(k, _)| *k).collect::<Vec<_>>(), available);
+        assert!(times.iter().all(|(_, t)| *t > Duration::ZERO));
+    }
 
     #[test]
     fn the_best_kernel_is_available_and_portable_always_is() {

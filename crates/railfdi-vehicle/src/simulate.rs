@@ -320,8 +320,17 @@ pub struct Simulator {
 
 impl Simulator {
     /// Builds the simulator: validates the options and precomputes every
-    /// discretisation the run will need.
+    /// discretisation the run will need. Its kernel is
+    /// [`Kernel::fastest`].
     pub fn new(model: &VehicleModel, config: SimConfig) -> Result<Self, VehicleError> {
+        let mut sim = Self::with_portable_kernel(model, config)?;
+        sim.kernel = Kernel::fastest();
+        Ok(sim)
+    }
+
+    /// [`Simulator::new`] on the portable kernel (what
+    /// [`Kernel::fastest`] builds its timing runs with).
+    fn with_portable_kernel(model: &VehicleModel, config: SimConfig) -> Result<Self, VehicleError> {
         let fs = config.sample_rate_hz;
         if !(fs.is_finite() && fs > 0.0) {
             return Err(VehicleError::SampleRate(fs));
@@ -518,12 +527,12 @@ impl Simulator {
             samples: 0,
             segment: 0,
             next_event: 0,
-            kernel: Kernel::best(),
+            kernel: Kernel::Portable,
         })
     }
 
-    /// The instruction set the per-step kernels use: the widest this
-    /// processor runs ([`Kernel::best`]) unless set otherwise.
+    /// The instruction set the per-step kernels use: the fastest on this
+    /// processor ([`Kernel::fastest`]) unless set otherwise.
     pub fn kernel(&self) -> Kernel {
         self.kernel
     }
@@ -822,6 +831,42 @@ impl Simulator {
         out.carbody = body(0);
         out.bogies = [body(3), body(6)];
     }
+}
+
+/// The best of `rounds` times of `steps` steps of the thesis vehicle with
+/// bilinear dampers over a white track, for each of `kernels` (each
+/// available), the kernels taking turns within a round; `None` if that
+/// vehicle cannot be built or simulated. For [`Kernel::fastest`].
+pub(crate) fn time_kernels(
+    kernels: &[Kernel],
+    steps: usize,
+    rounds: usize,
+) -> Option<Vec<(Kernel, std::time::Duration)>> {
+    use crate::excitation::WhiteVelocityTrack;
+    let model = VehicleModel::new(crate::VehicleParams::default()).ok()?;
+    let config = SimConfig {
+        damper_law: crate::DamperLaw::bilinear_thesis(),
+        ..SimConfig::default()
+    };
+    let inputs = WhiteVelocityTrack::default()
+        .generate(model.params(), steps)
+        .ok()?;
+    let mut sim = Simulator::with_portable_kernel(&model, config).ok()?;
+    let mut best = vec![std::time::Duration::MAX; kernels.len()];
+    let mut out = Accelerations::default();
+    for _ in 0..rounds {
+        for (k, t) in kernels.iter().zip(best.iter_mut()) {
+            sim.set_kernel(*k).ok()?;
+            sim.reset();
+            let start = std::time::Instant::now();
+            for w in &inputs {
+                sim.push(w, &mut out).ok()?;
+            }
+            *t = (*t).min(start.elapsed());
+        }
+    }
+    std::hint::black_box(out);
+    Some(kernels.iter().copied().zip(best).collect())
 }
 
 /// Bounce, pitch and roll acceleration histories of one body.
