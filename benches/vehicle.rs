@@ -131,6 +131,37 @@ fn simulate(c: &mut Criterion) {
     group.finish();
 }
 
+/// The two sensor boxes alone ([`Simulator::run_bogies`], what the
+/// scenarios simulate) against the whole response ([`Simulator::run`],
+/// the baseline), both on the kernel a new simulator takes.
+fn sensor_boxes(c: &mut Criterion) {
+    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+    let inputs = WhiteVelocityTrack::default()
+        .generate(model.params(), SAMPLES)
+        .expect("valid");
+    let mut group = c.benchmark_group("sensor_boxes_20s_1khz");
+    group.throughput(Throughput::Elements(SAMPLES as u64));
+    group.sample_size(30);
+    for (name, law, faults) in cases() {
+        let mut sim = Simulator::new(
+            &model,
+            SimConfig {
+                damper_law: law,
+                faults,
+                ..SimConfig::default()
+            },
+        )
+        .expect("valid");
+        group.bench_function(BenchmarkId::new("run_bogies", name), |b| {
+            b.iter(|| black_box(sim.run_bogies(black_box(&inputs)).expect("finite")))
+        });
+        group.bench_function(BenchmarkId::new("whole_run_baseline", name), |b| {
+            b.iter(|| black_box(sim.run(black_box(&inputs)).expect("finite")))
+        });
+    }
+    group.finish();
+}
+
 /// Scenarios of one vehicle and fault schedule on different tracks (the
 /// shape of a signature family): [`simulate_batch`], which builds their
 /// simulator once, against [`Scenario::simulate`] on each (one simulator
@@ -224,5 +255,12 @@ fn construct(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, simulate, scenario_batch, spread_batch, construct);
+criterion_group!(
+    benches,
+    simulate,
+    sensor_boxes,
+    scenario_batch,
+    spread_batch,
+    construct
+);
 criterion_main!(benches);

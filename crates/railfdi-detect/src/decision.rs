@@ -119,11 +119,30 @@ impl Baseline {
     /// The statistic `max |z|` and the indicator that gives it.
     #[inline]
     pub fn deviation(&self, values: &[f64]) -> (f64, usize) {
+        // the |z| of up to eight indicators first, with no branch between
+        // them so their divisions go side by side, then the choice
+        const LANES: usize = 8;
         let mut best = (0.0f64, 0usize);
-        for (i, ((v, m), s)) in values.iter().zip(&self.mean).zip(&self.std).enumerate() {
-            let z = ((v - m) / s).abs();
-            if z > best.0 || z.is_nan() {
-                best = (z, i);
+        let mut z = [0.0f64; LANES];
+        let chunks = values
+            .chunks(LANES)
+            .zip(self.mean.chunks(LANES))
+            .zip(self.std.chunks(LANES));
+        for (c, ((v, m), s)) in chunks.enumerate() {
+            let n = v.len().min(m.len()).min(s.len());
+            if n == LANES {
+                for i in 0..LANES {
+                    z[i] = ((v[i] - m[i]) / s[i]).abs();
+                }
+            } else {
+                for i in 0..n {
+                    z[i] = ((v[i] - m[i]) / s[i]).abs();
+                }
+            }
+            for (i, &z) in z[..n].iter().enumerate() {
+                if z > best.0 || z.is_nan() {
+                    best = (z, c * LANES + i);
+                }
             }
         }
         best
@@ -795,6 +814,36 @@ mod tests {
     }
 
     proptest! {
+        /// The statistic and its indicator, taken eight at a time, are
+        /// what one pass over the indicators gives: the first largest |z|,
+        /// the last NaN if there is one, over as many indicators as the
+        /// shortest of values, means and deviations.
+        #[test]
+        fn the_deviation_is_the_first_largest_z(
+            values in proptest::collection::vec(
+                prop_oneof![8 => -5.0f64..5.0, 1 => Just(f64::NAN), 1 => Just(1.0)],
+                0..21,
+            ),
+            mean in proptest::collection::vec(prop_oneof![4 => -1.0f64..1.0, 1 => Just(0.0)], 0..21),
+            std in proptest::collection::vec(0.1f64..3.0, 0..21),
+        ) {
+            let baseline = super::Baseline {
+                names: Vec::new(),
+                mean: mean.clone(),
+                std: std.clone(),
+                rows: 2,
+            };
+            let mut want = (0.0f64, 0usize);
+            for (i, ((v, m), s)) in values.iter().zip(&mean).zip(&std).enumerate() {
+                let z = ((v - m) / s).abs();
+                if z > want.0 || z.is_nan() {
+                    want = (z, i);
+                }
+            }
+            let got = baseline.deviation(&values);
+            prop_assert_eq!((got.0.to_bits(), got.1), (want.0.to_bits(), want.1));
+        }
+
         /// Welford's one-pass update against the textbook two passes (the
         /// mean, then the squared deviations from it), on indicators with a
         /// large offset where a naive sum of squares would lose every digit.

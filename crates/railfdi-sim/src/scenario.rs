@@ -14,8 +14,8 @@ use railfdi_track::{
     TrackInput,
 };
 use railfdi_vehicle::{
-    Bogie, CheckedParams, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Response, SensorNoise,
-    SimConfig, Simulator, VehicleModel, VehicleParams, WheelInput,
+    Bogie, BogieResponse, CheckedParams, Corner, DamperId, DamperLaw, Fault, FaultSchedule,
+    SensorNoise, SimConfig, Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 use crate::error::{positive, SimError};
@@ -129,7 +129,7 @@ impl Scenario {
     pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
         let run = self.track_run()?;
         let mut sim = Simulator::new(&run.model, self.sim_config())?;
-        let response = sim.run(&run.inputs)?;
+        let response = sim.run_bogies(&run.inputs)?;
         self.frames(response, &run.speed_mps)
     }
 
@@ -240,7 +240,7 @@ impl Scenario {
     /// The sensor noise on a simulated response, then both bogies' frames.
     fn frames(
         &self,
-        mut response: Response,
+        mut response: BogieResponse,
         speed_mps: &[f64],
     ) -> Result<[Vec<Frame>; 2], SimError> {
         if let Some(noise) = self.noise {
@@ -379,7 +379,9 @@ fn each_simulated(
                         .map_err(|e| in_batch(i)(e.into()))?,
                 ),
             };
-            let response = sim.run(&run.inputs).map_err(|e| in_batch(i)(e.into()))?;
+            let response = sim
+                .run_bogies(&run.inputs)
+                .map_err(|e| in_batch(i)(e.into()))?;
             take(
                 i,
                 scenario

@@ -38,5 +38,6 @@ pub use model::{Output, RailPattern, StateSpace, TrackTransfer, VehicleModel};
 pub use noise::{NoiseScale, SensorNoise};
 pub use params::{CheckedParams, VehicleParams};
 pub use simulate::{
-    Accelerations, BodyAcceleration, BodySeries, Response, SimConfig, Simulator, WheelInput,
+    Accelerations, BodyAcceleration, BodySeries, BogieResponse, Response, SimConfig, Simulator,
+    WheelInput,
 };

@@ -636,38 +636,45 @@ impl Simulator {
         out: &mut Accelerations,
     ) -> Result<(), VehicleError> {
         input.check(self.samples)?;
-        let u1 = input.to_array();
+        self.dispatch::<true>(&input.to_array(), out);
+        Ok(())
+    }
+
+    /// [`Simulator::step`] on the chosen kernel; with `CARBODY` false
+    /// only the sensor boxes' accelerations are written.
+    #[inline(always)]
+    fn dispatch<const CARBODY: bool>(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
         match self.kernel {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `set_kernel` and `new` only choose a kernel the
             // processor runs (`Kernel::is_available`).
-            Kernel::Avx512 => unsafe { self.step_avx512(&u1, out) },
+            Kernel::Avx512 => unsafe { self.step_avx512::<CARBODY>(u1, out) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
-            Kernel::Avx2 => unsafe { self.step_avx2(&u1, out) },
-            _ => self.step(&u1, out),
+            Kernel::Avx2 => unsafe { self.step_avx2::<CARBODY>(u1, out) },
+            _ => self.step::<CARBODY>(u1, out),
         }
-        Ok(())
     }
 
     /// [`Simulator::step`] compiled for AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn step_avx512(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
-        self.step(u1, out)
+    fn step_avx512<const CARBODY: bool>(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+        self.step::<CARBODY>(u1, out)
     }
 
     /// [`Simulator::step`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn step_avx2(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
-        self.step(u1, out)
+    fn step_avx2<const CARBODY: bool>(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+        self.step::<CARBODY>(u1, out)
     }
 
     /// The step to the next sample (input `u1`, already checked) and the
-    /// accelerations there; inlined into each kernel's copy.
+    /// accelerations there (the sensor boxes' alone unless `CARBODY`);
+    /// inlined into each kernel's copy.
     #[inline(always)]
-    fn step(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
+    fn step<const CARBODY: bool>(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
         let u1 = *u1;
         if self.samples > 0 {
             let step = self.samples - 1;
@@ -726,7 +733,7 @@ impl Simulator {
         }
         self.samples += 1;
         self.settle_coords();
-        self.write_outputs(out);
+        self.write_outputs::<CARBODY>(out);
     }
 
     /// Simulates from rest over `inputs` (sample 0 at `t = 0`) and returns
@@ -737,6 +744,32 @@ impl Simulator {
         let mut a = Accelerations::default();
         for input in inputs {
             self.push(input, &mut a)?;
+            r.push(&a);
+        }
+        Ok(r)
+    }
+
+    /// [`Simulator::run`] for the two sensor boxes alone: their
+    /// accelerations are the same, bit for bit, as `run`'s bogies, and the
+    /// carbody's outputs are not formed (about a fifth of a linear step's
+    /// work; `cargo bench --bench vehicle -- sensor_boxes`).
+    ///
+    /// ```
+    /// use railfdi_vehicle::{excitation::WhiteVelocityTrack, SimConfig, Simulator, VehicleModel, VehicleParams};
+    /// let model = VehicleModel::new(VehicleParams::default())?;
+    /// let inputs = WhiteVelocityTrack::default().generate(model.params(), 2000)?;
+    /// let mut sim = Simulator::new(&model, SimConfig::default())?;
+    /// let boxes = sim.run_bogies(&inputs)?;
+    /// assert_eq!(boxes.bogies, sim.run(&inputs)?.bogies);
+    /// # Ok::<(), railfdi_vehicle::VehicleError>(())
+    /// ```
+    pub fn run_bogies(&mut self, inputs: &[WheelInput]) -> Result<BogieResponse, VehicleError> {
+        self.reset();
+        let mut r = BogieResponse::with_capacity(1.0 / self.dt_s, inputs.len());
+        let mut a = Accelerations::default();
+        for input in inputs {
+            input.check(self.samples)?;
+            self.dispatch::<false>(&input.to_array(), &mut a);
             r.push(&a);
         }
         Ok(r)
@@ -804,9 +837,22 @@ impl Simulator {
     }
 
     #[inline(always)]
-    fn write_outputs(&self, out: &mut Accelerations) {
+    fn write_outputs<const CARBODY: bool>(&self, out: &mut Accelerations) {
         let seg = &self.segments[self.segment];
         let fast = self.coords.and_then(|g| self.segments[g].fast.as_ref());
+        if !CARBODY {
+            if let Some(fast) = fast {
+                let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
+                let y = fast.bogie_outputs(&self.x, &self.u, f.as_ref());
+                let body = |i: usize| BodyAcceleration {
+                    bounce_mps2: y[i],
+                    pitch_radps2: y[i + 1],
+                    roll_radps2: y[i + 2],
+                };
+                out.bogies = [body(0), body(3)];
+                return;
+            }
+        }
         let y = match fast {
             Some(fast) => {
                 let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
@@ -828,8 +874,63 @@ impl Simulator {
             pitch_radps2: y[i + 1],
             roll_radps2: y[i + 2],
         };
-        out.carbody = body(0);
+        if CARBODY {
+            out.carbody = body(0);
+        }
         out.bogies = [body(3), body(6)];
+    }
+}
+
+/// The two sensor boxes' accelerations of a run, without the carbody's
+/// ([`Simulator::run_bogies`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BogieResponse {
+    /// Sample rate, Hz; sample `i` is at `t = i / sample_rate_hz`.
+    pub sample_rate_hz: f64,
+    /// Sensor-box accelerations of the leading (`[0]`) and trailing (`[1]`) bogie.
+    pub bogies: [BodySeries; 2],
+}
+
+impl BogieResponse {
+    fn with_capacity(sample_rate_hz: f64, n: usize) -> Self {
+        Self {
+            sample_rate_hz,
+            bogies: [BodySeries::with_capacity(n), BodySeries::with_capacity(n)],
+        }
+    }
+
+    fn push(&mut self, a: &Accelerations) {
+        self.bogies[0].push(&a.bogies[0]);
+        self.bogies[1].push(&a.bogies[1]);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.bogies[0].bounce.len()
+    }
+
+    /// True when no sample was simulated.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// One bogie's sensor box.
+    pub fn bogie(&self, bogie: Bogie) -> &BodySeries {
+        &self.bogies[bogie.index()]
+    }
+
+    /// Adds sensor noise to the six channels: each channel the same noise
+    /// as [`Response::add_noise`] adds to it (the same streams), so a
+    /// run's noisy sensor boxes are the same either way.
+    pub fn add_noise(&mut self, noise: &SensorNoise) -> Result<(), VehicleError> {
+        let [lead, trail] = &mut self.bogies;
+        let [d, e, f] = lead.channels_mut();
+        let [g, h, i] = trail.channels_mut();
+        // streams 0-2 are the carbody's in a whole response
+        for (stream, ch) in (3u64..).zip([d, e, f, g, h, i]) {
+            noise.apply(ch, stream)?;
+        }
+        Ok(())
     }
 }
 
@@ -1080,6 +1181,59 @@ mod tests {
                 assert!(sim.run(&u).expect("finite") == reference, "{kernel}");
             }
         }
+    }
+
+    /// The sensor boxes alone are `run`'s, bit for bit, on every kernel,
+    /// in modal and physical form, linear and bilinear, across fault
+    /// onsets (one inside a step); and so is their noise. A bad input is
+    /// refused with its sample.
+    #[test]
+    fn the_sensor_boxes_alone_are_the_whole_runs_to_the_last_bit() {
+        let m = model();
+        let mut u = inputs(3000);
+        let lead = |c| DamperId::new(Bogie::Leading, c);
+        let faults = FaultSchedule::new(vec![
+            Fault::new(lead(Corner::RearLeft), 0.5, 0.7004),
+            Fault::new(DamperId::new(Bogie::Trailing, Corner::FrontRight), 0.2, 1.5),
+        ])
+        .expect("valid");
+        for law in [DamperLaw::Linear, DamperLaw::bilinear_thesis()] {
+            let config = SimConfig {
+                damper_law: law,
+                faults: faults.clone(),
+                ..SimConfig::default()
+            };
+            let mut sim = Simulator::new(&m, config).expect("valid");
+            for modal in [true, false] {
+                sim.set_modal_form(modal);
+                for kernel in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+                    sim.set_kernel(kernel).expect("available");
+                    let mut whole = sim.run(&u).expect("finite");
+                    let mut boxes = sim.run_bogies(&u).expect("finite");
+                    assert_eq!(boxes.len(), u.len());
+                    assert_eq!(boxes.sample_rate_hz, whole.sample_rate_hz);
+                    assert!(boxes.bogies == whole.bogies, "{kernel}, modal {modal}");
+                    let noise = SensorNoise::thesis(11);
+                    whole.add_noise(&noise).expect("valid level");
+                    boxes.add_noise(&noise).expect("valid level");
+                    assert!(
+                        boxes.bogies == whole.bogies,
+                        "{kernel}, modal {modal}, noisy"
+                    );
+                    assert!(boxes.bogie(Bogie::Trailing) == whole.bogie(Bogie::Trailing));
+                }
+            }
+        }
+        u[1200].velocity_mps[5] = f64::INFINITY;
+        let mut sim = Simulator::new(&m, SimConfig::default()).expect("valid");
+        assert!(matches!(
+            sim.run_bogies(&u),
+            Err(VehicleError::NonFiniteInput {
+                sample: 1200,
+                contact: 5,
+                ..
+            })
+        ));
     }
 
     #[test]

@@ -37,6 +37,13 @@ pub(crate) const PO: usize = 16;
 /// Outputs computed each step (carbody, leading and trailing bogie bounce,
 /// pitch, roll).
 pub(crate) const N_OUT: usize = 9;
+/// Padded length of the two sensor boxes' outputs alone (rows
+/// [`BOGIE_ROW`].. of the outputs, then two zeros): one 512-bit or two
+/// 256-bit vectors, half the work of all nine.
+pub(crate) const PB: usize = 8;
+/// The leading bogie's first row in the outputs (the carbody's three come
+/// first).
+pub(crate) const BOGIE_ROW: usize = 3;
 
 /// Largest 1-norm condition number of the modal basis that is used.
 pub(crate) const MAX_CONDITION: f64 = 1e6;
@@ -71,6 +78,17 @@ pub(crate) fn mul_acc_split<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mu
 /// Whether every entry of fixed-length columns is finite.
 pub(crate) fn all_finite<const R: usize>(cols: &[[f64; R]]) -> bool {
     cols.iter().flatten().all(|v| v.is_finite())
+}
+
+/// The sensor boxes' rows of output columns, padded to [`PB`].
+fn bogie_rows(cols: &[[f64; PO]]) -> Vec<[f64; PB]> {
+    cols.iter()
+        .map(|c| {
+            let mut b = [0.0; PB];
+            b[..N_OUT - BOGIE_ROW].copy_from_slice(&c[BOGIE_ROW..N_OUT]);
+            b
+        })
+        .collect()
 }
 
 /// Column-major copy of `m`'s columns `range`, rows padded to `R`.
@@ -133,6 +151,10 @@ pub(crate) struct ModalStep {
     out_z: Vec<[f64; PO]>,
     out_u: Vec<[f64; PO]>,
     out_f: Vec<[f64; PO]>,
+    /// The same columns' sensor-box rows alone.
+    bogie_z: Vec<[f64; PB]>,
+    bogie_u: Vec<[f64; PB]>,
+    bogie_f: Vec<[f64; PB]>,
     /// Damper velocities: `L T` (26 columns of 8) and `L G₁ − S` (16).
     vel_z: Vec<[f64; N_DAMPER]>,
     vel_u: Vec<[f64; N_DAMPER]>,
@@ -276,6 +298,11 @@ impl ModalStep {
             kink_z.push(kz);
             kink_v.push(kv);
         }
+        let (out_z, out_u, out_f) = (
+            columns(&out_z, 0..N_STATE),
+            columns(&out_u, 0..N_INPUT),
+            columns(s.f, 0..N_DAMPER),
+        );
         let step = Self {
             diag,
             upper,
@@ -283,9 +310,12 @@ impl ModalStep {
             input: columns(&input, 0..N_INPUT),
             force0: columns(&force0, 0..N_DAMPER),
             force1: columns(&force1, 0..N_DAMPER),
-            out_z: columns(&out_z, 0..N_STATE),
-            out_u: columns(&out_u, 0..N_INPUT),
-            out_f: columns(s.f, 0..N_DAMPER),
+            bogie_z: bogie_rows(&out_z),
+            bogie_u: bogie_rows(&out_u),
+            bogie_f: bogie_rows(&out_f),
+            out_z,
+            out_u,
+            out_f,
             vel_z: columns(&vel_z, 0..N_STATE),
             vel_u: columns(&vel_u, 0..N_INPUT),
             vel_f1: columns(&vel_f1, 0..N_DAMPER),
@@ -311,6 +341,9 @@ impl ModalStep {
             .into_iter()
             .all(|cols| all_finite(cols))
             && [&self.out_z, &self.out_u, &self.out_f]
+                .into_iter()
+                .all(|cols| all_finite(cols))
+            && [&self.bogie_z, &self.bogie_u, &self.bogie_f]
                 .into_iter()
                 .all(|cols| all_finite(cols))
             && [&self.vel_z, &self.vel_u, &self.vel_f1]
@@ -368,6 +401,25 @@ impl ModalStep {
             mul_acc(&self.out_f, f, &mut y);
         }
         mul_acc_split(&self.out_z, &z[..N_STATE], &mut y);
+        y
+    }
+
+    /// The sensor boxes' outputs alone ([`BOGIE_ROW`].. of
+    /// [`outputs`](Self::outputs), then zeros): each row's sums in the
+    /// same order as there, so the same bits.
+    #[inline(always)]
+    pub(crate) fn bogie_outputs(
+        &self,
+        z: &[f64; P],
+        u: &[f64; N_INPUT],
+        f: Option<&[f64; N_DAMPER]>,
+    ) -> [f64; PB] {
+        let mut y = [0.0; PB];
+        mul_acc(&self.bogie_u, u, &mut y);
+        if let Some(f) = f {
+            mul_acc(&self.bogie_f, f, &mut y);
+        }
+        mul_acc_split(&self.bogie_z, &z[..N_STATE], &mut y);
         y
     }
 
