@@ -651,7 +651,60 @@ impl RelativeVarianceDetector {
         p: &Prepared,
     ) -> Result<Option<[f64; 4]>, DetectError> {
         let c = geometry.to_corners(p.bpr);
-        let m = p.lag_samples.round() as usize;
+        let m = nearest_sample(p.lag_samples);
         Ok(kernel.push_aligned(c, m)?)
+    }
+}
+
+/// `x.round() as usize` (halves away from zero, saturating, NaN to 0)
+/// without a call to `round`, which baseline x86-64 has no instruction
+/// for: the truncation is one, and `x − trunc(x)` is exact.
+#[inline(always)]
+fn nearest_sample(x: f64) -> usize {
+    let whole = x as usize;
+    whole.saturating_add(usize::from(x - whole as f64 >= 0.5))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nearest_sample;
+    use proptest::prelude::*;
+
+    #[test]
+    fn the_nearest_sample_is_the_rounded_one_at_the_edges() {
+        let edges = [
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            0.49999999999999994,
+            1.4999999999999998,
+            -0.5,
+            -0.7,
+            -3.0,
+            4503599627370495.5,
+            9007199254740993.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ];
+        for x in edges {
+            assert_eq!(nearest_sample(x), x.round() as usize, "{x}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_nearest_sample_is_the_rounded_one(
+            whole in 0u32..100_000,
+            frac in prop_oneof![0.0f64..1.0, Just(0.5), Just(0.0)],
+        ) {
+            let x = f64::from(whole) + frac;
+            prop_assert_eq!(nearest_sample(x), x.round() as usize);
+        }
     }
 }

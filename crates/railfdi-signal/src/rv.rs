@@ -40,7 +40,8 @@ use crate::sliding::SlidingMoments4;
 pub struct RelativeVariance {
     corners: SlidingMoments4,
     alignment: usize,
-    /// past front variances, `alignment + 1` slots
+    /// past front variances: at least `alignment + 1` slots, a power of
+    /// two (a frame's slot is its count masked, not divided)
     front: Vec<[f64; 2]>,
     full_frames: u64,
     offered: u64,
@@ -63,7 +64,7 @@ impl RelativeVariance {
         Ok(Self {
             corners: SlidingMoments4::new(window)?,
             alignment: max_alignment,
-            front: vec![[0.0; 2]; max_alignment + 1],
+            front: vec![[0.0; 2]; (max_alignment + 1).next_power_of_two()],
             full_frames: 0,
             offered: 0,
             rejected: 0,
@@ -104,7 +105,8 @@ impl RelativeVariance {
         alignment: usize,
     ) -> Result<Option<[f64; 4]>, SignalError> {
         self.offered += 1;
-        if alignment >= self.front.len() {
+        // `self.alignment` is the largest (for `new`, the only) one
+        if alignment > self.alignment {
             self.rejected += 1;
             return Err(SignalError::Length {
                 field: "alignment",
@@ -123,14 +125,16 @@ impl RelativeVariance {
         let Some(v) = self.corners.variance() else {
             return Ok(None);
         };
-        let slots = self.front.len() as u64;
+        let mask = self.front.len() - 1;
         let k = self.full_frames;
-        self.front[(k % slots) as usize] = [v[0], v[1]];
+        self.front[k as usize & mask] = [v[0], v[1]];
         self.full_frames += 1;
         if k < self.alignment as u64 {
             return Ok(None);
         }
-        let [fl, fr] = self.front[((k - alignment as u64) % slots) as usize];
+        // written `alignment` frames ago and not since: the ring has more
+        // than `self.alignment >= alignment` slots
+        let [fl, fr] = self.front[(k - alignment as u64) as usize & mask];
         let d = fl + fr + v[2] + v[3];
         let r = if d > 0.0 {
             let s = 4.0 / d;

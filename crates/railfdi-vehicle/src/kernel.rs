@@ -13,7 +13,7 @@
 //! portable one (tested), only sooner.
 //!
 //! Wider is not always sooner: on AMD's Zen 4, which splits a 512-bit
-//! operation into two 256-bit halves, the AVX2 copy steps 1.3-1.5x faster
+//! operation into two 256-bit halves, the AVX2 copy steps 1.2-1.6x faster
 //! than the AVX-512 one (`cargo bench --bench vehicle`). So a new
 //! [`Simulator`](crate::Simulator) takes [`Kernel::fastest`], which times
 //! each kernel on a short run once per process; since they all give the
