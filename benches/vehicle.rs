@@ -50,30 +50,41 @@ fn cases() -> [(&'static str, DamperLaw, FaultSchedule); 3] {
     ]
 }
 
+/// The thesis vehicle and 20 s of white track under it.
+fn thesis_on_white_track() -> (VehicleModel, Vec<WheelInput>) {
+    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+    let inputs = WhiteVelocityTrack::default()
+        .generate(model.params(), SAMPLES)
+        .expect("valid");
+    (model, inputs)
+}
+
+/// A simulator of `model` with the damper law and faults of a case.
+fn simulator(model: &VehicleModel, damper_law: DamperLaw, faults: FaultSchedule) -> Simulator {
+    Simulator::new(
+        model,
+        SimConfig {
+            damper_law,
+            faults,
+            ..SimConfig::default()
+        },
+    )
+    .expect("valid")
+}
+
 fn simulate(c: &mut Criterion) {
     eprintln!(
         "simulator kernels: fastest here {}, widest {}",
         Kernel::fastest(),
         Kernel::best()
     );
-    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
-    let inputs = WhiteVelocityTrack::default()
-        .generate(model.params(), SAMPLES)
-        .expect("valid");
+    let (model, inputs) = thesis_on_white_track();
     let mut group = c.benchmark_group("simulate_20s_1khz");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.sample_size(30);
 
     for (name, law, faults) in cases() {
-        let mut sim = Simulator::new(
-            &model,
-            SimConfig {
-                damper_law: law,
-                faults,
-                ..SimConfig::default()
-            },
-        )
-        .expect("valid");
+        let mut sim = simulator(&model, law, faults);
         // the modal form on the kernel a new simulator takes (the fastest
         // here); as baselines of the same run, the physical form (the step
         // before the modal one), the portable kernel (baseline x86-64:
@@ -135,23 +146,12 @@ fn simulate(c: &mut Criterion) {
 /// scenarios simulate) against the whole response ([`Simulator::run`],
 /// the baseline), both on the kernel a new simulator takes.
 fn sensor_boxes(c: &mut Criterion) {
-    let model = VehicleModel::new(VehicleParams::default()).expect("valid");
-    let inputs = WhiteVelocityTrack::default()
-        .generate(model.params(), SAMPLES)
-        .expect("valid");
+    let (model, inputs) = thesis_on_white_track();
     let mut group = c.benchmark_group("sensor_boxes_20s_1khz");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.sample_size(30);
     for (name, law, faults) in cases() {
-        let mut sim = Simulator::new(
-            &model,
-            SimConfig {
-                damper_law: law,
-                faults,
-                ..SimConfig::default()
-            },
-        )
-        .expect("valid");
+        let mut sim = simulator(&model, law, faults);
         group.bench_function(BenchmarkId::new("run_bogies", name), |b| {
             b.iter(|| black_box(sim.run_bogies(black_box(&inputs)).expect("finite")))
         });

@@ -394,14 +394,7 @@ impl ModalStep {
         u: &[f64; N_INPUT],
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PO] {
-        // the input's part first: it does not wait for the state
-        let mut y = [0.0; PO];
-        mul_acc(&self.out_u, u, &mut y);
-        if let Some(f) = f {
-            mul_acc(&self.out_f, f, &mut y);
-        }
-        mul_acc_split(&self.out_z, &z[..N_STATE], &mut y);
-        y
+        output_rows([&self.out_u, &self.out_f, &self.out_z], z, u, f)
     }
 
     /// The sensor boxes' outputs alone ([`BOGIE_ROW`].. of
@@ -414,13 +407,7 @@ impl ModalStep {
         u: &[f64; N_INPUT],
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PB] {
-        let mut y = [0.0; PB];
-        mul_acc(&self.bogie_u, u, &mut y);
-        if let Some(f) = f {
-            mul_acc(&self.bogie_f, f, &mut y);
-        }
-        mul_acc_split(&self.bogie_z, &z[..N_STATE], &mut y);
-        y
+        output_rows([&self.bogie_u, &self.bogie_f, &self.bogie_z], z, u, f)
     }
 
     /// The linear part of a step: `Λ z₀ + T⁻¹(Φ G₁ + G₀) u₀`.
@@ -503,6 +490,24 @@ impl ModalStep {
         }
         (z1, v)
     }
+}
+
+/// Output rows from their input, force and state columns (`[u, f, z]`):
+/// the input's part first, as it does not wait for the state.
+#[inline(always)]
+fn output_rows<const R: usize>(
+    [cols_u, cols_f, cols_z]: [&[[f64; R]]; 3],
+    z: &[f64; P],
+    u: &[f64; N_INPUT],
+    f: Option<&[f64; N_DAMPER]>,
+) -> [f64; R] {
+    let mut y = [0.0; R];
+    mul_acc(cols_u, u, &mut y);
+    if let Some(f) = f {
+        mul_acc(cols_f, f, &mut y);
+    }
+    mul_acc_split(cols_z, &z[..N_STATE], &mut y);
+    y
 }
 
 /// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
