@@ -75,16 +75,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     *y = out.bogies[0].bounce_mps2;
                 }
                 *b = b.min(t.elapsed().as_secs_f64());
-                match &reference {
-                    None => reference = Some(trace.clone()),
-                    Some(r)
-                        if r.iter()
-                            .zip(&trace)
-                            .any(|(a, b)| a.to_bits() != b.to_bits()) =>
-                    {
-                        return Err(format!("the {k} kernel's accelerations differ").into());
-                    }
-                    Some(_) => {}
+                let first = reference.get_or_insert_with(|| trace.clone());
+                if first
+                    .iter()
+                    .zip(&trace)
+                    .any(|(a, b)| a.to_bits() != b.to_bits())
+                {
+                    return Err(format!("the {k} kernel's accelerations differ").into());
                 }
             }
         }

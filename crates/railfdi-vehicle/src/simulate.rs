@@ -635,8 +635,19 @@ impl Simulator {
         input: &WheelInput,
         out: &mut Accelerations,
     ) -> Result<(), VehicleError> {
+        self.push_checked::<true>(input, out)
+    }
+
+    /// [`Simulator::push`], writing the carbody's accelerations only if
+    /// `CARBODY`.
+    #[inline(always)]
+    fn push_checked<const CARBODY: bool>(
+        &mut self,
+        input: &WheelInput,
+        out: &mut Accelerations,
+    ) -> Result<(), VehicleError> {
         input.check(self.samples)?;
-        self.dispatch::<true>(&input.to_array(), out);
+        self.dispatch::<CARBODY>(&input.to_array(), out);
         Ok(())
     }
 
@@ -768,8 +779,7 @@ impl Simulator {
         let mut r = BogieResponse::with_capacity(1.0 / self.dt_s, inputs.len());
         let mut a = Accelerations::default();
         for input in inputs {
-            input.check(self.samples)?;
-            self.dispatch::<false>(&input.to_array(), &mut a);
+            self.push_checked::<false>(input, &mut a)?;
             r.push(&a);
         }
         Ok(r)
@@ -844,12 +854,7 @@ impl Simulator {
             if let Some(fast) = fast {
                 let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
                 let y = fast.bogie_outputs(&self.x, &self.u, f.as_ref());
-                let body = |i: usize| BodyAcceleration {
-                    bounce_mps2: y[i],
-                    pitch_radps2: y[i + 1],
-                    roll_radps2: y[i + 2],
-                };
-                out.bogies = [body(0), body(3)];
+                out.bogies = [body_at(&y, 0), body_at(&y, 3)];
                 return;
             }
         }
@@ -869,16 +874,33 @@ impl Simulator {
                 y
             }
         };
-        let body = |i: usize| BodyAcceleration {
-            bounce_mps2: y[i],
-            pitch_radps2: y[i + 1],
-            roll_radps2: y[i + 2],
-        };
         if CARBODY {
-            out.carbody = body(0);
+            out.carbody = body_at(&y, 0);
         }
-        out.bogies = [body(3), body(6)];
+        out.bogies = [body_at(&y, 3), body_at(&y, 6)];
     }
+}
+
+/// The body whose bounce, pitch and roll are `y[i..i + 3]`.
+#[inline(always)]
+fn body_at(y: &[f64], i: usize) -> BodyAcceleration {
+    BodyAcceleration {
+        bounce_mps2: y[i],
+        pitch_radps2: y[i + 1],
+        roll_radps2: y[i + 2],
+    }
+}
+
+/// Sensor noise on the two sensor boxes' six channels, streams 3-8 (0-2
+/// are the carbody's in a whole [`Response`]).
+fn add_bogie_noise(bogies: &mut [BodySeries; 2], noise: &SensorNoise) -> Result<(), VehicleError> {
+    let [lead, trail] = bogies;
+    let [d, e, f] = lead.channels_mut();
+    let [g, h, i] = trail.channels_mut();
+    for (stream, ch) in (3u64..).zip([d, e, f, g, h, i]) {
+        noise.apply(ch, stream)?;
+    }
+    Ok(())
 }
 
 /// The two sensor boxes' accelerations of a run, without the carbody's
@@ -923,14 +945,7 @@ impl BogieResponse {
     /// as [`Response::add_noise`] adds to it (the same streams), so a
     /// run's noisy sensor boxes are the same either way.
     pub fn add_noise(&mut self, noise: &SensorNoise) -> Result<(), VehicleError> {
-        let [lead, trail] = &mut self.bogies;
-        let [d, e, f] = lead.channels_mut();
-        let [g, h, i] = trail.channels_mut();
-        // streams 0-2 are the carbody's in a whole response
-        for (stream, ch) in (3u64..).zip([d, e, f, g, h, i]) {
-            noise.apply(ch, stream)?;
-        }
-        Ok(())
+        add_bogie_noise(&mut self.bogies, noise)
     }
 }
 
@@ -1061,14 +1076,10 @@ impl Response {
     /// (channel `c` draws from stream `c` of the noise's seed: carbody
     /// bounce, pitch, roll = 0, 1, 2, then leading and trailing bogie).
     pub fn add_noise(&mut self, noise: &SensorNoise) -> Result<(), VehicleError> {
-        let [a, b, c] = self.carbody.channels_mut();
-        let [lead, trail] = &mut self.bogies;
-        let [d, e, f] = lead.channels_mut();
-        let [g, h, i] = trail.channels_mut();
-        for (stream, ch) in [a, b, c, d, e, f, g, h, i].into_iter().enumerate() {
-            noise.apply(ch, stream as u64)?;
+        for (stream, ch) in (0u64..).zip(self.carbody.channels_mut()) {
+            noise.apply(ch, stream)?;
         }
-        Ok(())
+        add_bogie_noise(&mut self.bogies, noise)
     }
 }
 

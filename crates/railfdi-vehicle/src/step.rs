@@ -151,7 +151,8 @@ pub(crate) struct ModalStep {
     out_z: Vec<[f64; PO]>,
     out_u: Vec<[f64; PO]>,
     out_f: Vec<[f64; PO]>,
-    /// The same columns' sensor-box rows alone.
+    /// The same columns' sensor-box rows alone (copies, so finite when
+    /// those are).
     bogie_z: Vec<[f64; PB]>,
     bogie_u: Vec<[f64; PB]>,
     bogie_f: Vec<[f64; PB]>,
@@ -341,9 +342,6 @@ impl ModalStep {
             .into_iter()
             .all(|cols| all_finite(cols))
             && [&self.out_z, &self.out_u, &self.out_f]
-                .into_iter()
-                .all(|cols| all_finite(cols))
-            && [&self.bogie_z, &self.bogie_u, &self.bogie_f]
                 .into_iter()
                 .all(|cols| all_finite(cols))
             && [&self.vel_z, &self.vel_u, &self.vel_f1]
