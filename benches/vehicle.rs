@@ -144,7 +144,11 @@ fn simulate(c: &mut Criterion) {
 
 /// The two sensor boxes alone ([`Simulator::run_bogies`], what the
 /// scenarios simulate) against the whole response ([`Simulator::run`],
-/// the baseline), both on the kernel a new simulator takes.
+/// a baseline), both on the kernel a new simulator takes; and against
+/// the sensor boxes gathered sample by sample through
+/// [`Simulator::push`] (the other baseline: a call and a check per
+/// sample, as `run_bogies` stepped before it ran its loop inside the
+/// kernel's copy).
 fn sensor_boxes(c: &mut Criterion) {
     let (model, inputs) = thesis_on_white_track();
     let mut group = c.benchmark_group("sensor_boxes_20s_1khz");
@@ -157,6 +161,25 @@ fn sensor_boxes(c: &mut Criterion) {
         });
         group.bench_function(BenchmarkId::new("whole_run_baseline", name), |b| {
             b.iter(|| black_box(sim.run(black_box(&inputs)).expect("finite")))
+        });
+        group.bench_function(BenchmarkId::new("push_per_sample_baseline", name), |b| {
+            b.iter(|| {
+                sim.reset();
+                let mut out = Accelerations::default();
+                let mut boxes: [[Vec<f64>; 3]; 2] = Default::default();
+                for series in boxes.iter_mut().flatten() {
+                    series.reserve(inputs.len());
+                }
+                for w in black_box(&inputs) {
+                    sim.push(w, &mut out).expect("finite");
+                    for (series, body) in boxes.iter_mut().zip(&out.bogies) {
+                        series[0].push(body.bounce_mps2);
+                        series[1].push(body.pitch_radps2);
+                        series[2].push(body.roll_radps2);
+                    }
+                }
+                black_box(boxes)
+            })
         });
     }
     group.finish();

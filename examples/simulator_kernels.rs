@@ -8,6 +8,10 @@
 //! each (on a shared machine the best of alternating rounds is steadier
 //! than a mean over a stretch in which the clock changed). Every kernel
 //! gives the same accelerations to the last bit, which the example checks.
+//! Then, on the kernel a new simulator takes, the sensor boxes of a whole
+//! run (`Simulator::run_bogies`) against the same gathered sample by
+//! sample through `Simulator::push`, also taking turns and checked bit
+//! for bit.
 //! `cargo bench --bench vehicle` measures the same with criterion.
 
 use std::process::ExitCode;
@@ -16,7 +20,7 @@ use std::time::Instant;
 use clap::Parser;
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
 use railfdi::vehicle::{
-    Accelerations, DamperLaw, Kernel, SimConfig, Simulator, VehicleModel, VehicleParams,
+    Accelerations, DamperLaw, Kernel, SimConfig, Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 #[derive(Debug, Parser)]
@@ -94,6 +98,55 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 seconds / b
             );
         }
+        sensor_boxes(&mut sim, &inputs, name, args.rounds)?;
     }
+    Ok(())
+}
+
+/// The two sensor boxes of a whole run ([`Simulator::run_bogies`], its
+/// loop inside the kernel's copy) against the same gathered sample by
+/// sample through [`Simulator::push`], on the kernel a new simulator
+/// takes, taking turns; both must give the same bits.
+fn sensor_boxes(
+    sim: &mut Simulator,
+    inputs: &[WheelInput],
+    name: &str,
+    rounds: usize,
+) -> Result<(), Box<dyn std::error::Error>> {
+    sim.set_kernel(Kernel::fastest())?;
+    let mut best = [f64::INFINITY; 2];
+    let mut out = Accelerations::default();
+    for _ in 0..rounds.max(1) {
+        let t = Instant::now();
+        let whole = sim.run_bogies(inputs)?;
+        best[0] = best[0].min(t.elapsed().as_secs_f64());
+        sim.reset();
+        let t = Instant::now();
+        let mut boxes: [[Vec<f64>; 3]; 2] = Default::default();
+        for series in boxes.iter_mut().flatten() {
+            series.reserve(inputs.len());
+        }
+        for w in inputs {
+            sim.push(w, &mut out)?;
+            for (series, body) in boxes.iter_mut().zip(&out.bogies) {
+                series[0].push(body.bounce_mps2);
+                series[1].push(body.pitch_radps2);
+                series[2].push(body.roll_radps2);
+            }
+        }
+        best[1] = best[1].min(t.elapsed().as_secs_f64());
+        for (series, body) in boxes.iter().zip(&whole.bogies) {
+            if series[0] != body.bounce || series[1] != body.pitch || series[2] != body.roll {
+                return Err("run_bogies and push differ".into());
+            }
+        }
+    }
+    println!(
+        "{name:>8} sensor boxes on {}: run_bogies {:6.2} ms, push per sample {:6.2} ms, {:.2}x",
+        Kernel::fastest(),
+        best[0] * 1e3,
+        best[1] * 1e3,
+        best[1] / best[0]
+    );
     Ok(())
 }

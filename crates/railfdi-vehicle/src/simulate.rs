@@ -51,6 +51,10 @@ use crate::step::{all_finite, columns, deviation, mul_acc, ModalStep, PhysicalSt
 /// Inputs to the discretised model: 16 track inputs then 8 corner forces.
 const N_W: usize = N_INPUT + N_DAMPER;
 
+/// Inputs checked at a time before a whole-run loop steps over them
+/// (32 KiB of them).
+const CHECKED_BLOCK: usize = 256;
+
 /// Track input at one instant: vertical displacement and velocity at the
 /// eight wheel-rail contacts, in [`crate::DamperId::ALL`] order.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -68,6 +72,16 @@ impl WheelInput {
         u[..N_DAMPER].copy_from_slice(&self.displacement_m);
         u[N_DAMPER..].copy_from_slice(&self.velocity_mps);
         u
+    }
+
+    /// True when every displacement and velocity is finite.
+    #[inline(always)]
+    fn is_finite(&self) -> bool {
+        let mut finite = true;
+        for v in self.displacement_m.iter().chain(&self.velocity_mps) {
+            finite &= v.is_finite();
+        }
+        finite
     }
 
     fn check(&self, sample: u64) -> Result<(), VehicleError> {
@@ -635,19 +649,8 @@ impl Simulator {
         input: &WheelInput,
         out: &mut Accelerations,
     ) -> Result<(), VehicleError> {
-        self.push_checked::<true>(input, out)
-    }
-
-    /// [`Simulator::push`], writing the carbody's accelerations only if
-    /// `CARBODY`.
-    #[inline(always)]
-    fn push_checked<const CARBODY: bool>(
-        &mut self,
-        input: &WheelInput,
-        out: &mut Accelerations,
-    ) -> Result<(), VehicleError> {
         input.check(self.samples)?;
-        self.dispatch::<CARBODY>(&input.to_array(), out);
+        self.dispatch::<true>(&input.to_array(), out);
         Ok(())
     }
 
@@ -752,11 +755,7 @@ impl Simulator {
     pub fn run(&mut self, inputs: &[WheelInput]) -> Result<Response, VehicleError> {
         self.reset();
         let mut r = Response::with_capacity(1.0 / self.dt_s, inputs.len());
-        let mut a = Accelerations::default();
-        for input in inputs {
-            self.push(input, &mut a)?;
-            r.push(&a);
-        }
+        self.run_checked::<true>(inputs, &mut |a| r.push(a))?;
         Ok(r)
     }
 
@@ -777,12 +776,89 @@ impl Simulator {
     pub fn run_bogies(&mut self, inputs: &[WheelInput]) -> Result<BogieResponse, VehicleError> {
         self.reset();
         let mut r = BogieResponse::with_capacity(1.0 / self.dt_s, inputs.len());
+        self.run_checked::<false>(inputs, &mut |a| r.push(a))?;
+        Ok(r)
+    }
+
+    /// Steps over `inputs` from the current state, handing each sample's
+    /// accelerations to `sink`, as [`Simulator::push`] would one by one:
+    /// the same bits, and at the first non-finite input the same error,
+    /// with the samples before it stepped. The inputs are checked a block
+    /// at a time (while the block is in cache), so the loop over a block
+    /// runs inside the kernel's copy with nothing but the step and the
+    /// sink in it.
+    fn run_checked<const CARBODY: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&Accelerations),
+    ) -> Result<(), VehicleError> {
+        for block in inputs.chunks(CHECKED_BLOCK) {
+            let good = block
+                .iter()
+                .position(|w| !w.is_finite())
+                .unwrap_or(block.len());
+            self.run_dispatch::<CARBODY>(&block[..good], sink);
+            if let Some(bad) = block.get(good) {
+                return bad.check(self.samples);
+            }
+        }
+        Ok(())
+    }
+
+    /// The loop of [`Simulator::run_checked`] on the chosen kernel.
+    #[inline(always)]
+    fn run_dispatch<const CARBODY: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&Accelerations),
+    ) {
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `set_kernel` and `new` only choose a kernel the
+            // processor runs (`Kernel::is_available`).
+            Kernel::Avx512 => unsafe { self.run_avx512::<CARBODY>(inputs, sink) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Kernel::Avx2 => unsafe { self.run_avx2::<CARBODY>(inputs, sink) },
+            _ => self.run_steps::<CARBODY>(inputs, sink),
+        }
+    }
+
+    /// [`Simulator::run_steps`] compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn run_avx512<const CARBODY: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&Accelerations),
+    ) {
+        self.run_steps::<CARBODY>(inputs, sink)
+    }
+
+    /// [`Simulator::run_steps`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2<const CARBODY: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&Accelerations),
+    ) {
+        self.run_steps::<CARBODY>(inputs, sink)
+    }
+
+    /// A step per input (each already checked), inlined into each
+    /// kernel's copy.
+    #[inline(always)]
+    fn run_steps<const CARBODY: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&Accelerations),
+    ) {
         let mut a = Accelerations::default();
         for input in inputs {
-            self.push_checked::<false>(input, &mut a)?;
-            r.push(&a);
+            self.step::<CARBODY>(&input.to_array(), &mut a);
+            sink(&a);
         }
-        Ok(r)
     }
 
     /// Extension velocity of each damper (corner minus track velocity).
@@ -1355,6 +1431,56 @@ mod tests {
         }
         assert_eq!(sim.samples(), 1);
         assert!(sim.state().iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn a_whole_run_stops_at_a_bad_input_where_pushes_would() {
+        let m = model();
+        // bad inputs in the first and in a later block of the whole-run
+        // loop's checks, and at a block's first and last input
+        for at in [
+            0,
+            7,
+            CHECKED_BLOCK - 1,
+            CHECKED_BLOCK,
+            3 * CHECKED_BLOCK + 5,
+        ] {
+            let mut u = inputs(4 * CHECKED_BLOCK);
+            u[at].displacement_m[2] = f64::NEG_INFINITY;
+            for law in [DamperLaw::Linear, DamperLaw::bilinear_thesis()] {
+                let config = SimConfig {
+                    damper_law: law,
+                    ..SimConfig::default()
+                };
+                let mut whole = Simulator::new(&m, config.clone()).expect("valid");
+                let mut pushed = Simulator::new(&m, config).expect("valid");
+                match whole.run(&u) {
+                    Err(VehicleError::NonFiniteInput {
+                        sample,
+                        quantity,
+                        contact,
+                        ..
+                    }) => assert_eq!((sample, quantity, contact), (at as u64, "displacement", 2)),
+                    other => panic!("unexpected {other:?}"),
+                }
+                let mut a = Accelerations::default();
+                for w in &u[..at] {
+                    pushed.push(w, &mut a).expect("finite");
+                }
+                assert!(pushed.push(&u[at], &mut a).is_err());
+                assert_eq!(whole.samples(), at as u64);
+                assert_eq!(whole.state(), pushed.state());
+                // and both go on alike after it
+                let (mut b, mut c) = (Accelerations::default(), Accelerations::default());
+                whole.push(&u[at + 1], &mut b).expect("finite");
+                pushed.push(&u[at + 1], &mut c).expect("finite");
+                assert_eq!(b, c);
+                assert!(matches!(
+                    whole.run_bogies(&u),
+                    Err(VehicleError::NonFiniteInput { sample, .. }) if sample == at as u64
+                ));
+            }
+        }
     }
 
     #[test]
