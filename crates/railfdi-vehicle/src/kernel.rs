@@ -48,7 +48,10 @@ impl Kernel {
 
     /// The kernel that steps fastest on this processor: each available one
     /// times the thesis vehicle with bilinear dampers over a short white
-    /// track (500 steps, the best of five rounds, the kernels taking turns),
+    /// track, as a whole run of the sensor boxes
+    /// ([`Simulator::run_bogies`](crate::Simulator::run_bogies), what
+    /// scenarios simulate; 500 steps, the best of five rounds, the kernels
+    /// taking turns),
     /// once per process; later calls return the same kernel. About 5 ms.
     ///
     /// ```

@@ -655,7 +655,9 @@ impl Simulator {
     }
 
     /// [`Simulator::step`] on the chosen kernel; with `CARBODY` false
-    /// only the sensor boxes' accelerations are written.
+    /// only the sensor boxes' accelerations are written. Whole runs go
+    /// through [`Simulator::run_dispatch`] instead, whose kernel copies
+    /// hold the loop over the samples.
     #[inline(always)]
     fn dispatch<const CARBODY: bool>(&mut self, u1: &[f64; N_INPUT], out: &mut Accelerations) {
         match self.kernel {
@@ -1045,19 +1047,15 @@ pub(crate) fn time_kernels(
         .ok()?;
     let mut sim = Simulator::with_portable_kernel(&model, config).ok()?;
     let mut best = vec![std::time::Duration::MAX; kernels.len()];
-    let mut out = Accelerations::default();
     for _ in 0..rounds {
         for (k, t) in kernels.iter().zip(best.iter_mut()) {
             sim.set_kernel(*k).ok()?;
             sim.reset();
             let start = std::time::Instant::now();
-            for w in &inputs {
-                sim.push(w, &mut out).ok()?;
-            }
+            std::hint::black_box(sim.run_bogies(&inputs).ok()?);
             *t = (*t).min(start.elapsed());
         }
     }
-    std::hint::black_box(out);
     Some(kernels.iter().copied().zip(best).collect())
 }
 
