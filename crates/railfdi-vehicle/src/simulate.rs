@@ -37,6 +37,8 @@
 //! compiled for the portable target and, on x86-64, for AVX2 and
 //! AVX-512F, chosen at run time ([`crate::Kernel`]).
 
+use std::fmt;
+
 use nalgebra::DMatrix;
 
 use crate::damper::{DamperLaw, FaultSchedule};
@@ -46,7 +48,9 @@ use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
 use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
-use crate::step::{all_finite, columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PO};
+use crate::step::{
+    all_finite, columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PB, PO,
+};
 
 /// Inputs to the discretised model: 16 track inputs then 8 corner forces.
 const N_W: usize = N_INPUT + N_DAMPER;
@@ -54,6 +58,10 @@ const N_W: usize = N_INPUT + N_DAMPER;
 /// Inputs checked at a time before a whole-run loop steps over them
 /// (32 KiB of them).
 const CHECKED_BLOCK: usize = 256;
+
+/// Ordinary modal steps taken as one block in a whole run
+/// ([`Simulator::modal_block`]).
+const MODAL_BLOCK: usize = 32;
 
 /// Track input at one instant: vertical displacement and velocity at the
 /// eight wheel-rail contacts, in [`crate::DamperId::ALL`] order.
@@ -72,6 +80,22 @@ impl WheelInput {
         u[..N_DAMPER].copy_from_slice(&self.displacement_m);
         u[N_DAMPER..].copy_from_slice(&self.velocity_mps);
         u
+    }
+
+    /// True when every displacement and velocity of every input is finite:
+    /// `0 · v` is zero for a finite value and NaN for an infinite or NaN
+    /// one, summed in one running sum per quantity (vector lanes, no
+    /// branch per value).
+    fn all_finite(inputs: &[WheelInput]) -> bool {
+        let mut zeros = [[0.0; N_DAMPER]; 2];
+        for w in inputs {
+            for (z, values) in zeros.iter_mut().zip([&w.displacement_m, &w.velocity_mps]) {
+                for i in 0..N_DAMPER {
+                    z[i] += 0.0 * values[i];
+                }
+            }
+        }
+        zeros.iter().flatten().all(|z| *z == 0.0)
     }
 
     /// True when every displacement and velocity is finite.
@@ -330,6 +354,36 @@ pub struct Simulator {
     segment: usize,
     next_event: usize,
     kernel: Kernel,
+    /// Room for a block of ordinary steps ([`Simulator::modal_block`]).
+    scratch: Box<BlockScratch>,
+}
+
+/// A block's inputs, states, deviation forces and accelerations
+/// ([`Simulator::modal_block`]), kept with the simulator so a block
+/// does not clear them.
+#[derive(Clone)]
+struct BlockScratch {
+    u: [[f64; N_INPUT]; MODAL_BLOCK],
+    z: [[f64; P]; MODAL_BLOCK],
+    f: [[f64; N_DAMPER]; MODAL_BLOCK],
+    out: [Accelerations; MODAL_BLOCK],
+}
+
+impl Default for BlockScratch {
+    fn default() -> Self {
+        Self {
+            u: [[0.0; N_INPUT]; MODAL_BLOCK],
+            z: [[0.0; P]; MODAL_BLOCK],
+            f: [[0.0; N_DAMPER]; MODAL_BLOCK],
+            out: [Accelerations::default(); MODAL_BLOCK],
+        }
+    }
+}
+
+impl fmt::Debug for BlockScratch {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("BlockScratch")
+    }
 }
 
 impl Simulator {
@@ -541,6 +595,7 @@ impl Simulator {
             samples: 0,
             segment: 0,
             next_event: 0,
+            scratch: Box::default(),
             kernel: Kernel::Portable,
         })
     }
@@ -757,7 +812,7 @@ impl Simulator {
     pub fn run(&mut self, inputs: &[WheelInput]) -> Result<Response, VehicleError> {
         self.reset();
         let mut r = Response::with_capacity(1.0 / self.dt_s, inputs.len());
-        self.run_checked::<true>(inputs, &mut |a| r.push(a))?;
+        self.run_checked::<true>(inputs, &mut |a| r.extend(a))?;
         Ok(r)
     }
 
@@ -778,7 +833,7 @@ impl Simulator {
     pub fn run_bogies(&mut self, inputs: &[WheelInput]) -> Result<BogieResponse, VehicleError> {
         self.reset();
         let mut r = BogieResponse::with_capacity(1.0 / self.dt_s, inputs.len());
-        self.run_checked::<false>(inputs, &mut |a| r.push(a))?;
+        self.run_checked::<false>(inputs, &mut |a| r.extend(a))?;
         Ok(r)
     }
 
@@ -792,13 +847,17 @@ impl Simulator {
     fn run_checked<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
-        sink: &mut impl FnMut(&Accelerations),
+        sink: &mut impl FnMut(&[Accelerations]),
     ) -> Result<(), VehicleError> {
         for block in inputs.chunks(CHECKED_BLOCK) {
-            let good = block
-                .iter()
-                .position(|w| !w.is_finite())
-                .unwrap_or(block.len());
+            let good = if WheelInput::all_finite(block) {
+                block.len()
+            } else {
+                block
+                    .iter()
+                    .position(|w| !w.is_finite())
+                    .unwrap_or(block.len())
+            };
             self.run_dispatch::<CARBODY>(&block[..good], sink);
             if let Some(bad) = block.get(good) {
                 return bad.check(self.samples);
@@ -812,7 +871,7 @@ impl Simulator {
     fn run_dispatch<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
-        sink: &mut impl FnMut(&Accelerations),
+        sink: &mut impl FnMut(&[Accelerations]),
     ) {
         match self.kernel {
             #[cfg(target_arch = "x86_64")]
@@ -822,7 +881,7 @@ impl Simulator {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
             Kernel::Avx2 => unsafe { self.run_avx2::<CARBODY>(inputs, sink) },
-            _ => self.run_steps::<CARBODY>(inputs, sink),
+            _ => self.run_steps::<CARBODY, false>(inputs, sink),
         }
     }
 
@@ -832,9 +891,9 @@ impl Simulator {
     fn run_avx512<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
-        sink: &mut impl FnMut(&Accelerations),
+        sink: &mut impl FnMut(&[Accelerations]),
     ) {
-        self.run_steps::<CARBODY>(inputs, sink)
+        self.run_steps::<CARBODY, true>(inputs, sink)
     }
 
     /// [`Simulator::run_steps`] compiled for AVX2.
@@ -843,24 +902,119 @@ impl Simulator {
     fn run_avx2<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
-        sink: &mut impl FnMut(&Accelerations),
+        sink: &mut impl FnMut(&[Accelerations]),
     ) {
-        self.run_steps::<CARBODY>(inputs, sink)
+        self.run_steps::<CARBODY, true>(inputs, sink)
     }
 
     /// A step per input (each already checked), inlined into each
-    /// kernel's copy.
+    /// kernel's copy: runs of ordinary steps in a segment's modal form a
+    /// block at a time ([`Simulator::modal_block`]), every other step (the
+    /// first sample, fault onsets, changes of segment, the physical form)
+    /// one by one. `WIDE`: the kernel has 256-bit vectors or wider, so
+    /// the outputs of several steps fit its registers at once.
     #[inline(always)]
-    fn run_steps<const CARBODY: bool>(
+    fn run_steps<const CARBODY: bool, const WIDE: bool>(
         &mut self,
         inputs: &[WheelInput],
-        sink: &mut impl FnMut(&Accelerations),
+        sink: &mut impl FnMut(&[Accelerations]),
     ) {
         let mut a = Accelerations::default();
-        for input in inputs {
-            self.step::<CARBODY>(&input.to_array(), &mut a);
-            sink(&a);
+        let mut i = 0;
+        while i < inputs.len() {
+            let n = self.ordinary_modal_steps(inputs.len() - i);
+            let taken = if n > 1 {
+                self.modal_block::<CARBODY, WIDE>(&inputs[i..i + n], sink)
+            } else {
+                0
+            };
+            if taken > 0 {
+                i += taken;
+            } else {
+                self.step::<CARBODY>(&inputs[i].to_array(), &mut a);
+                sink(std::slice::from_ref(&a));
+                i += 1;
+            }
         }
+    }
+
+    /// How many of the next `wanted` steps (at most [`MODAL_BLOCK`]) are
+    /// ordinary steps in the current segment's modal form, each
+    /// [`ModalStep::linear`] or [`ModalStep::nonlinear`] and its outputs:
+    /// no change of segment after any of them but the last, and so no
+    /// fault onset inside one (an onset's step is the one before its
+    /// segment starts; the events are checked as well). Zero when the
+    /// next step is not one.
+    #[inline(always)]
+    fn ordinary_modal_steps(&self, wanted: usize) -> usize {
+        if self.samples == 0 || self.coords != Some(self.segment) {
+            return 0;
+        }
+        // the next step's index is `samples - 1`; the step at index `s`
+        // ends at sample `s + 1`, after which the segment may change
+        let first = self.samples - 1;
+        let mut n = wanted.min(MODAL_BLOCK) as u64;
+        if let Some((event, _)) = self.event_steps.get(self.next_event) {
+            n = n.min(event.saturating_sub(first));
+        }
+        if let Some(next) = self.segments.get(self.segment + 1) {
+            n = n.min(next.first_sample.saturating_sub(self.samples));
+        }
+        n as usize
+    }
+
+    /// The first `inputs.len()` (at most [`MODAL_BLOCK`]) ordinary modal
+    /// steps, counted by [`Simulator::ordinary_modal_steps`], and their
+    /// accelerations to `sink` at once; returns how many it took (none
+    /// without a modal form). The same bits as [`Simulator::step`] one by
+    /// one. The states come first (with linear
+    /// dampers the input parts of the whole block before the chain of
+    /// transitions, [`ModalStep::linear_many`]), then the outputs of
+    /// several steps at a time ([`block_outputs`]): their sums are chains
+    /// of dependent additions that one step alone leaves waiting.
+    #[inline(always)]
+    fn modal_block<const CARBODY: bool, const WIDE: bool>(
+        &mut self,
+        inputs: &[WheelInput],
+        sink: &mut impl FnMut(&[Accelerations]),
+    ) -> usize {
+        let n = inputs.len().min(MODAL_BLOCK);
+        let Some(fast) = self.segments[self.segment].fast.as_ref() else {
+            return 0;
+        };
+        let asym = &self.segments[self.segment].asym;
+        let BlockScratch { u, z, f, out } = &mut *self.scratch;
+        for (uk, input) in u.iter_mut().zip(inputs) {
+            *uk = input.to_array();
+        }
+        if self.nonlinear {
+            for k in 0..n {
+                let (z1, v1) =
+                    fast.nonlinear(&self.x, &self.v, &self.u, &u[k], asym, self.iterations);
+                self.x = z1;
+                self.v = v1;
+                self.u = u[k];
+                z[k] = z1;
+                f[k] = deviation(asym, &v1);
+            }
+        } else {
+            fast.linear_many(&self.x, &self.u, &u[..n], &mut z[..n]);
+            self.x = z[n - 1];
+            self.u = u[n - 1];
+        }
+        self.samples += n as u64;
+        let forces = self.nonlinear.then_some(&f[..n]);
+        // with 256-bit vectors, all nine outputs of two steps or the
+        // sensor boxes' six of four fill eight accumulators; 128-bit ones
+        // have room for one step's
+        let (z, u, out) = (&z[..n], &u[..n], &mut out[..n]);
+        match (WIDE, CARBODY) {
+            (true, true) => block_outputs::<true, 2>(fast, z, u, forces, out),
+            (true, false) => block_outputs::<false, 4>(fast, z, u, forces, out),
+            (false, _) => block_outputs::<CARBODY, 1>(fast, z, u, forces, out),
+        }
+        sink(out);
+        n
     }
 
     /// Extension velocity of each damper (corner minus track velocity).
@@ -959,6 +1113,40 @@ impl Simulator {
     }
 }
 
+/// The accelerations of a block's steps (states `z`, inputs `u`, deviation
+/// forces `f` with nonlinear dampers) into `out`, `S` steps at a time
+/// ([`ModalStep::outputs_of`], or [`ModalStep::bogie_outputs_of`] for the
+/// sensor boxes alone); a short last group repeats its last step, whose
+/// extra rows are dropped.
+#[inline(always)]
+fn block_outputs<const CARBODY: bool, const S: usize>(
+    fast: &ModalStep,
+    z: &[[f64; P]],
+    u: &[[f64; N_INPUT]],
+    f: Option<&[[f64; N_DAMPER]]>,
+    out: &mut [Accelerations],
+) {
+    let n = out.len();
+    for (g, group) in out.chunks_mut(S).enumerate() {
+        let at = |j: usize| (g * S + j).min(n - 1);
+        let zs = std::array::from_fn(|j| &z[at(j)]);
+        let us = std::array::from_fn(|j| &u[at(j)]);
+        let fs = f.map(|f| std::array::from_fn(|j| &f[at(j)]));
+        if CARBODY {
+            let y: [[f64; PO]; S] = fast.outputs_of(zs, us, fs);
+            for (a, y) in group.iter_mut().zip(&y) {
+                a.carbody = body_at(y, 0);
+                a.bogies = [body_at(y, 3), body_at(y, 6)];
+            }
+        } else {
+            let y: [[f64; PB]; S] = fast.bogie_outputs_of(zs, us, fs);
+            for (a, y) in group.iter_mut().zip(&y) {
+                a.bogies = [body_at(y, 0), body_at(y, 3)];
+            }
+        }
+    }
+}
+
 /// The body whose bounce, pitch and roll are `y[i..i + 3]`.
 #[inline(always)]
 fn body_at(y: &[f64], i: usize) -> BodyAcceleration {
@@ -999,9 +1187,10 @@ impl BogieResponse {
         }
     }
 
-    fn push(&mut self, a: &Accelerations) {
-        self.bogies[0].push(&a.bogies[0]);
-        self.bogies[1].push(&a.bogies[1]);
+    fn extend(&mut self, a: &[Accelerations]) {
+        for (b, series) in self.bogies.iter_mut().enumerate() {
+            series.extend(a.iter().map(|a| &a.bogies[b]));
+        }
     }
 
     /// Number of samples.
@@ -1085,6 +1274,13 @@ impl BodySeries {
         self.roll.push(a.roll_radps2);
     }
 
+    /// Appends a block of samples, each channel in one pass.
+    fn extend<'a>(&mut self, bodies: impl Iterator<Item = &'a BodyAcceleration> + Clone) {
+        self.bounce.extend(bodies.clone().map(|b| b.bounce_mps2));
+        self.pitch.extend(bodies.clone().map(|b| b.pitch_radps2));
+        self.roll.extend(bodies.map(|b| b.roll_radps2));
+    }
+
     /// Corner acceleration history (thesis eq 5.1-5.4), m/s².
     pub fn corner(&self, corner: Corner, semi_wheelbase_m: f64, semi_gauge_m: f64) -> Vec<f64> {
         self.bounce
@@ -1124,6 +1320,14 @@ impl Response {
         self.carbody.push(&a.carbody);
         self.bogies[0].push(&a.bogies[0]);
         self.bogies[1].push(&a.bogies[1]);
+    }
+
+    /// Appends a block of samples.
+    fn extend(&mut self, a: &[Accelerations]) {
+        self.carbody.extend(a.iter().map(|a| &a.carbody));
+        for (b, series) in self.bogies.iter_mut().enumerate() {
+            series.extend(a.iter().map(|a| &a.bogies[b]));
+        }
     }
 
     /// Number of samples.
@@ -1237,6 +1441,96 @@ mod tests {
             assert_eq!(a.carbody.pitch_radps2, batch.carbody.pitch[i]);
         }
         assert_eq!(sim.run(&u).expect("finite"), batch);
+    }
+
+    /// Whole runs take their ordinary steps in blocks: every channel and
+    /// the end state equal pushes sample by sample, with either damper
+    /// law, fault onsets inside a step (an event), on a sample (a change
+    /// of segment), near the end of a block, and in the physical form.
+    #[test]
+    fn whole_runs_in_blocks_equal_pushes_to_the_last_bit() {
+        let m = model();
+        let u = inputs(700);
+        let lead = |c| DamperId::new(Bogie::Leading, c);
+        let trail = |c| DamperId::new(Bogie::Trailing, c);
+        let schedules = [
+            vec![],
+            vec![Fault::new(lead(Corner::RearLeft), 0.5, 0.1234)],
+            vec![
+                Fault::new(lead(Corner::FrontRight), 0.3, 0.2),
+                Fault::new(trail(Corner::RearRight), 0.0, 0.033),
+                Fault::new(trail(Corner::FrontLeft), 0.6, 0.0335),
+            ],
+            vec![Fault::new(trail(Corner::RearLeft), 0.0, 0.001)],
+        ];
+        let laws = [DamperLaw::Linear, DamperLaw::bilinear_thesis()];
+        for (k, (faults, law)) in schedules
+            .iter()
+            .flat_map(|s| laws.map(|l| (s, l)))
+            .enumerate()
+        {
+            for modal in [true, false] {
+                let config = SimConfig {
+                    damper_law: law,
+                    faults: FaultSchedule::new(faults.clone()).expect("valid"),
+                    ..SimConfig::default()
+                };
+                let mut sim = Simulator::new(&m, config).expect("valid");
+                sim.set_modal_form(modal);
+                let whole = sim.run(&u).expect("finite");
+                let end = sim.state();
+                let boxes = sim.run_bogies(&u).expect("finite");
+                assert_eq!(boxes.bogies, whole.bogies, "schedule {k}");
+                assert_eq!(sim.state(), end, "schedule {k}");
+                sim.reset();
+                let mut a = Accelerations::default();
+                for (i, w) in u.iter().enumerate() {
+                    sim.push(w, &mut a).expect("finite");
+                    let bodies = [
+                        (&a.carbody, &whole.carbody),
+                        (&a.bogies[0], &whole.bogies[0]),
+                        (&a.bogies[1], &whole.bogies[1]),
+                    ];
+                    for (one, series) in bodies {
+                        let at = [series.bounce[i], series.pitch[i], series.roll[i]];
+                        let pushed = [one.bounce_mps2, one.pitch_radps2, one.roll_radps2];
+                        assert_eq!(pushed, at, "schedule {k}, modal {modal}, sample {i}");
+                    }
+                }
+                assert_eq!(sim.state(), end, "schedule {k}, modal {modal}");
+            }
+        }
+    }
+
+    /// The thesis vehicle's modes, healthy and with faults, put every
+    /// 2 × 2 block at an even index, so the transition takes the paired
+    /// form, and it gives the shifted form's bits.
+    #[test]
+    fn the_paired_transition_equals_the_shifted_one() {
+        let m = model();
+        let config = SimConfig {
+            faults: FaultSchedule::new(vec![
+                Fault::new(DamperId::new(Bogie::Leading, Corner::RearLeft), 0.0, 0.1),
+                Fault::new(DamperId::new(Bogie::Trailing, Corner::FrontRight), 0.4, 0.2),
+            ])
+            .expect("valid"),
+            ..SimConfig::default()
+        };
+        let sim = Simulator::new(&m, config).expect("valid");
+        assert_eq!(sim.segments.len(), 3);
+        let u = inputs(40);
+        for seg in &sim.segments {
+            let fast = seg.fast.as_ref().expect("modal form");
+            for (k, w) in u.iter().enumerate() {
+                let mut z0 = [0.0; P];
+                for (i, v) in z0.iter_mut().take(N_STATE).enumerate() {
+                    let x = w.to_array()[i % N_INPUT];
+                    *v = if (i + k) % 3 == 0 { -x } else { x * 1e3 };
+                }
+                let (paired, shifted) = fast.transitions(&z0).expect("aligned blocks");
+                assert_eq!(paired.map(f64::to_bits), shifted.map(f64::to_bits));
+            }
+        }
     }
 
     #[test]

@@ -142,6 +142,9 @@ pub(crate) struct ModalStep {
     diag: [f64; P],
     upper: [f64; P],
     lower: [f64; P],
+    /// With every 2 × 2 block at an even index: each row's coefficient
+    /// of its block partner (`upper` on even rows, `lower` on odd).
+    partner: Option<[f64; P]>,
     /// Track input columns `T⁻¹(Φ G₁ + G₀)`.
     input: Vec<[f64; P]>,
     /// Force columns `T⁻¹ F₀`, `T⁻¹ F₁`.
@@ -278,6 +281,10 @@ impl ModalStep {
                 }
             }
         }
+        let aligned =
+            (0..P).all(|i| (upper[i] == 0.0 || i % 2 == 0) && (lower[i] == 0.0 || i % 2 == 1));
+        let partner =
+            aligned.then(|| std::array::from_fn(|i| if i % 2 == 0 { upper[i] } else { lower[i] }));
         let g1u = s.gamma1.columns(0, N_INPUT).into_owned();
         let input = &t_inv * (s.phi * &g1u + s.gamma0.columns(0, N_INPUT));
         let force0 = &t_inv * s.gamma0.columns(N_INPUT, N_DAMPER);
@@ -308,6 +315,7 @@ impl ModalStep {
             diag,
             upper,
             lower,
+            partner,
             input: columns(&input, 0..N_INPUT),
             force0: columns(&force0, 0..N_DAMPER),
             force1: columns(&force1, 0..N_DAMPER),
@@ -392,6 +400,19 @@ impl ModalStep {
         u: &[f64; N_INPUT],
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PO] {
+        let [y] = self.outputs_of([z], [u], f.map(|f| [f]));
+        y
+    }
+
+    /// [`outputs`](Self::outputs) of `S` steps at once (their states,
+    /// inputs and deviation forces), the same bits as one by one.
+    #[inline(always)]
+    pub(crate) fn outputs_of<const S: usize>(
+        &self,
+        z: [&[f64; P]; S],
+        u: [&[f64; N_INPUT]; S],
+        f: Option<[&[f64; N_DAMPER]; S]>,
+    ) -> [[f64; PO]; S] {
         output_rows([&self.out_u, &self.out_f, &self.out_z], z, u, f)
     }
 
@@ -405,6 +426,19 @@ impl ModalStep {
         u: &[f64; N_INPUT],
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PB] {
+        let [y] = self.bogie_outputs_of([z], [u], f.map(|f| [f]));
+        y
+    }
+
+    /// [`bogie_outputs`](Self::bogie_outputs) of `S` steps at once, the
+    /// same bits as one by one.
+    #[inline(always)]
+    pub(crate) fn bogie_outputs_of<const S: usize>(
+        &self,
+        z: [&[f64; P]; S],
+        u: [&[f64; N_INPUT]; S],
+        f: Option<[&[f64; N_DAMPER]; S]>,
+    ) -> [[f64; PB]; S] {
         output_rows([&self.bogie_u, &self.bogie_f, &self.bogie_z], z, u, f)
     }
 
@@ -412,8 +446,76 @@ impl ModalStep {
     #[inline(always)]
     pub(crate) fn linear(&self, z0: &[f64; P], u0: &[f64; N_INPUT]) -> [f64; P] {
         // the input's part first: it does not wait for the state
+        let mut z = self.input_part(u0);
+        self.add_transition(z0, &mut z);
+        z
+    }
+
+    /// [`linear`](Self::linear) over several steps: `z[k]` is the state
+    /// after step `k`, from `z0` with inputs `u0`, then `u[0]`, `u[1]`, …
+    /// at the steps' starts (`z` as long as `u`). The same bits as
+    /// `linear` step by step; the input parts of all the steps, which do
+    /// not wait for the state, are formed first, so only the
+    /// block-diagonal transition is left on the chain from step to step.
+    #[inline(always)]
+    pub(crate) fn linear_many(
+        &self,
+        z0: &[f64; P],
+        u0: &[f64; N_INPUT],
+        u: &[[f64; N_INPUT]],
+        z: &mut [[f64; P]],
+    ) {
+        debug_assert_eq!(u.len(), z.len());
+        let starts = std::iter::once(u0).chain(u);
+        for (zk, uk) in z.iter_mut().zip(starts) {
+            *zk = self.input_part(uk);
+        }
+        let mut state = *z0;
+        for zk in z.iter_mut() {
+            // (the chain through a local, which stays in registers)
+            let mut next = *zk;
+            self.add_transition(&state, &mut next);
+            *zk = next;
+            state = next;
+        }
+    }
+
+    /// `T⁻¹(Φ G₁ + G₀) u₀`, the input's part of a step.
+    #[inline(always)]
+    fn input_part(&self, u0: &[f64; N_INPUT]) -> [f64; P] {
         let mut z = [0.0; P];
         mul_acc(&self.input, u0, &mut z);
+        z
+    }
+
+    /// `z += Λ z₀`.
+    #[inline(always)]
+    fn add_transition(&self, z0: &[f64; P], z: &mut [f64; P]) {
+        match &self.partner {
+            Some(partner) => self.add_paired(partner, z0, z),
+            None => self.add_shifted(z0, z),
+        }
+    }
+
+    /// `z += Λ z₀` with every block at an even index: each row's partner
+    /// is its neighbour within its pair of lanes, a swap in registers.
+    /// The same terms as [`add_shifted`](Self::add_shifted) without the
+    /// zero one, so the same values.
+    #[inline(always)]
+    fn add_paired(&self, partner: &[f64; P], z0: &[f64; P], z: &mut [f64; P]) {
+        let mut swapped = [0.0; P];
+        for r in (0..P).step_by(2) {
+            swapped[r] = z0[r + 1];
+            swapped[r + 1] = z0[r];
+        }
+        for r in 0..P {
+            z[r] += self.diag[r] * z0[r] + partner[r] * swapped[r];
+        }
+    }
+
+    /// `z += Λ z₀` with the neighbours above and below each row.
+    #[inline(always)]
+    fn add_shifted(&self, z0: &[f64; P], z: &mut [f64; P]) {
         // neighbours with zero padding at both ends
         let mut next = [0.0; P];
         let mut prev = [0.0; P];
@@ -422,7 +524,17 @@ impl ModalStep {
         for r in 0..P {
             z[r] += self.diag[r] * z0[r] + self.upper[r] * next[r] + self.lower[r] * prev[r];
         }
-        z
+    }
+
+    /// The transition of `z0` both ways (paired, if the blocks allow it,
+    /// and shifted), for the tests.
+    #[cfg(test)]
+    pub(crate) fn transitions(&self, z0: &[f64; P]) -> Option<([f64; P], [f64; P])> {
+        let partner = self.partner.as_ref()?;
+        let (mut paired, mut shifted) = ([0.0; P], [0.0; P]);
+        self.add_paired(partner, z0, &mut paired);
+        self.add_shifted(z0, &mut shifted);
+        Some((paired, shifted))
     }
 
     /// A nonlinear step from `z0` (damper velocities `v0` there, forces
@@ -490,22 +602,54 @@ impl ModalStep {
     }
 }
 
-/// Output rows from their input, force and state columns (`[u, f, z]`):
-/// the input's part first, as it does not wait for the state.
+/// Output rows of `S` steps from their input, force and state columns
+/// (`[u, f, z]`): the input's part first, as it does not wait for the
+/// state, then the state's in two running sums over the halves of its
+/// columns ([`mul_acc_split`]'s order). Each step's row sums are formed in
+/// the same order whatever `S`, so the same bits; with several steps their
+/// chains of dependent additions are interleaved, one column load for all.
 #[inline(always)]
-fn output_rows<const R: usize>(
+fn output_rows<const R: usize, const S: usize>(
     [cols_u, cols_f, cols_z]: [&[[f64; R]]; 3],
-    z: &[f64; P],
-    u: &[f64; N_INPUT],
-    f: Option<&[f64; N_DAMPER]>,
-) -> [f64; R] {
-    let mut y = [0.0; R];
-    mul_acc(cols_u, u, &mut y);
+    z: [&[f64; P]; S],
+    u: [&[f64; N_INPUT]; S],
+    f: Option<[&[f64; N_DAMPER]; S]>,
+) -> [[f64; R]; S] {
+    let mut y = [[0.0; R]; S];
+    mul_acc_steps(cols_u, u.map(|u| &u[..]), &mut y);
     if let Some(f) = f {
-        mul_acc(cols_f, f, &mut y);
+        mul_acc_steps(cols_f, f.map(|f| &f[..]), &mut y);
     }
-    mul_acc_split(cols_z, &z[..N_STATE], &mut y);
+    let half = N_STATE / 2;
+    let mut second = [[0.0; R]; S];
+    mul_acc_steps(&cols_z[..half], z.map(|z| &z[..half]), &mut y);
+    mul_acc_steps(&cols_z[half..], z.map(|z| &z[half..N_STATE]), &mut second);
+    for (y, second) in y.iter_mut().zip(&second) {
+        for r in 0..R {
+            y[r] += second[r];
+        }
+    }
     y
+}
+
+/// `y[k] += Σ_j cols[j] · x[k][j]` for each of `S` steps `k`, column by
+/// column ([`mul_acc`]'s order for each step).
+#[inline(always)]
+fn mul_acc_steps<const R: usize, const S: usize>(
+    cols: &[[f64; R]],
+    x: [&[f64]; S],
+    y: &mut [[f64; R]; S],
+) {
+    // (as long as the columns, so the indexing below needs no checks)
+    let x = x.map(|x| &x[..cols.len()]);
+    for (j, c) in cols.iter().enumerate() {
+        for k in 0..S {
+            let xj = x[k][j];
+            for r in 0..R {
+                y[k][r] += c[r] * xj;
+            }
+        }
+    }
 }
 
 /// Corner forces beyond the linear part: `f_j = -asym_j |v_j|`.
