@@ -818,8 +818,8 @@ impl Simulator {
 
     /// [`Simulator::run`] for the two sensor boxes alone: their
     /// accelerations are the same, bit for bit, as `run`'s bogies, and the
-    /// carbody's outputs are not formed: 1.12x linear and 1.09x bilinear
-    /// on a Zen 4 (`cargo bench --bench vehicle -- sensor_boxes`).
+    /// carbody's outputs are not formed: 1.5-1.8x linear and 1.1-1.2x
+    /// bilinear on a Zen 4 (`cargo bench --bench vehicle -- sensor_boxes`).
     ///
     /// ```
     /// use railfdi_vehicle::{excitation::WhiteVelocityTrack, SimConfig, Simulator, VehicleModel, VehicleParams};
