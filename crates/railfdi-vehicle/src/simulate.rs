@@ -837,13 +837,13 @@ impl Simulator {
         Ok(r)
     }
 
-    /// Steps over `inputs` from the current state, handing each sample's
-    /// accelerations to `sink`, as [`Simulator::push`] would one by one:
-    /// the same bits, and at the first non-finite input the same error,
-    /// with the samples before it stepped. The inputs are checked a block
-    /// at a time (while the block is in cache), so the loop over a block
-    /// runs inside the kernel's copy with nothing but the step and the
-    /// sink in it.
+    /// Steps over `inputs` from the current state, handing the samples'
+    /// accelerations to `sink` (a block of them at a time), as
+    /// [`Simulator::push`] would one by one: the same bits, and at the
+    /// first non-finite input the same error, with the samples before it
+    /// stepped. The inputs are checked a block at a time (while the block
+    /// is in cache), so the loop over a block runs inside the kernel's
+    /// copy with nothing but the steps and the sink in it.
     fn run_checked<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
