@@ -967,11 +967,11 @@ impl Simulator {
     /// steps, counted by [`Simulator::ordinary_modal_steps`], and their
     /// accelerations to `sink` at once; returns how many it took (none
     /// without a modal form). The same bits as [`Simulator::step`] one by
-    /// one. The states come first (with linear
-    /// dampers the input parts of the whole block before the chain of
-    /// transitions, [`ModalStep::linear_many`]), then the outputs of
-    /// several steps at a time ([`block_outputs`]): their sums are chains
-    /// of dependent additions that one step alone leaves waiting.
+    /// one. The states come first (with linear dampers the input parts of
+    /// the whole block before the chain of transitions,
+    /// [`ModalStep::linear_many`]), then the outputs of several steps at a
+    /// time ([`block_outputs`]): their sums are chains of dependent
+    /// additions that one step alone leaves waiting.
     #[inline(always)]
     fn modal_block<const CARBODY: bool, const WIDE: bool>(
         &mut self,

@@ -66,12 +66,27 @@ pub(crate) fn mul_acc<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64
 /// additions, for products on the step's critical path.
 #[inline(always)]
 pub(crate) fn mul_acc_split<const R: usize>(cols: &[[f64; R]], x: &[f64], y: &mut [f64; R]) {
+    let mut ys = [*y];
+    mul_acc_split_steps(cols, [x], &mut ys);
+    *y = ys[0];
+}
+
+/// [`mul_acc_split`] for each of `S` steps `k` (`x[k]`, `y[k]`), their
+/// sums formed side by side.
+#[inline(always)]
+fn mul_acc_split_steps<const R: usize, const S: usize>(
+    cols: &[[f64; R]],
+    x: [&[f64]; S],
+    y: &mut [[f64; R]; S],
+) {
     let half = cols.len() / 2;
-    let mut second = [0.0; R];
-    mul_acc(&cols[..half], x, y);
-    mul_acc(&cols[half..], &x[half.min(x.len())..], &mut second);
-    for r in 0..R {
-        y[r] += second[r];
+    let mut second = [[0.0; R]; S];
+    mul_acc_steps(&cols[..half], x, y);
+    mul_acc_steps(&cols[half..], x.map(|x| &x[half..]), &mut second);
+    for (y, second) in y.iter_mut().zip(&second) {
+        for r in 0..R {
+            y[r] += second[r];
+        }
     }
 }
 
@@ -605,7 +620,7 @@ impl ModalStep {
 /// Output rows of `S` steps from their input, force and state columns
 /// (`[u, f, z]`): the input's part first, as it does not wait for the
 /// state, then the state's in two running sums over the halves of its
-/// columns ([`mul_acc_split`]'s order). Each step's row sums are formed in
+/// columns ([`mul_acc_split`]). Each step's row sums are formed in
 /// the same order whatever `S`, so the same bits; with several steps their
 /// chains of dependent additions are interleaved, one column load for all.
 #[inline(always)]
@@ -620,15 +635,7 @@ fn output_rows<const R: usize, const S: usize>(
     if let Some(f) = f {
         mul_acc_steps(cols_f, f.map(|f| &f[..]), &mut y);
     }
-    let half = N_STATE / 2;
-    let mut second = [[0.0; R]; S];
-    mul_acc_steps(&cols_z[..half], z.map(|z| &z[..half]), &mut y);
-    mul_acc_steps(&cols_z[half..], z.map(|z| &z[half..N_STATE]), &mut second);
-    for (y, second) in y.iter_mut().zip(&second) {
-        for r in 0..R {
-            y[r] += second[r];
-        }
-    }
+    mul_acc_split_steps(cols_z, z.map(|z| &z[..N_STATE]), &mut y);
     y
 }
 
