@@ -11,13 +11,17 @@ use std::fmt;
 use std::str::FromStr;
 
 use railfdi_signal::corners::BogieGeometry;
-use railfdi_signal::iir::{AnalogSection, Biquad, Biquad3};
+use railfdi_signal::iir::{AnalogSection, Biquad, Biquad3, BiquadCoefficients};
 use railfdi_vehicle::CheckedParams;
 
 use crate::error::{positive, DetectError};
 
 /// One sample of one bogie's sensor box, with the vehicle speed.
+///
+/// Four `f64` in this order (`repr(C)`), so the input stage's vector path
+/// loads a frame as one vector.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct Frame {
     /// Bounce acceleration, m/s².
     pub bounce_mps2: f64,
@@ -393,18 +397,7 @@ impl InputStage {
     /// The prefilter and the lag of a frame that passed the checks.
     #[inline(always)]
     fn filter(&mut self, frame: &Frame) -> Prepared {
-        let mut bpr = frame.bpr();
-        if let Some(f) = &mut self.filters {
-            bpr = f.process(bpr);
-        }
-        let v = frame.speed_mps;
-        if v != self.last_lag.0 {
-            self.last_lag = (v, self.config.lag_samples(v));
-        }
-        Prepared {
-            bpr,
-            lag_samples: self.last_lag.1,
-        }
+        filtered(&self.config, &mut self.filters, &mut self.last_lag, frame)
     }
 
     /// [`prepare`](Self::prepare) over `frames` in order, the results
@@ -444,6 +437,9 @@ impl InputStage {
         self.prepare_many_body(frames, out)
     }
 
+    /// [`prepare_many`](Self::prepare_many) with the prefilter's state in
+    /// vectors over the loop: the same operations, lane by lane, as
+    /// [`Biquad3::process`].
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn prepare_many_avx2(
@@ -451,7 +447,68 @@ impl InputStage {
         frames: &[Frame],
         out: &mut [Prepared],
     ) -> (usize, Option<DetectError>) {
-        self.prepare_many_body(frames, out)
+        use std::arch::x86_64::{
+            _mm256_add_pd, _mm256_blend_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
+            _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
+        };
+        let Some(mut filters) = self.filters else {
+            return self.prepare_many_body(frames, out);
+        };
+        let BiquadCoefficients { b, a } = *filters.coefficients();
+        let (b0, b1, b2) = (
+            _mm256_set1_pd(b[0]),
+            _mm256_set1_pd(b[1]),
+            _mm256_set1_pd(b[2]),
+        );
+        let (a1, a2) = (_mm256_set1_pd(a[1]), _mm256_set1_pd(a[2]));
+        let state = filters.state();
+        // SAFETY: each an array of four f64
+        let [mut x1, mut x2, mut y1, mut y2] =
+            [0, 1, 2, 3].map(|k| unsafe { _mm256_loadu_pd(state[k].as_ptr()) });
+        let mut last_lag = self.last_lag;
+        let mut passed = frames.len().min(out.len());
+        for (i, (frame, p)) in frames.iter().zip(out.iter_mut()).enumerate() {
+            if !self.passes(frame) {
+                passed = i;
+                break;
+            }
+            // SAFETY: a `Frame` is four f64 (`repr(C)`), readable as one
+            // vector; the speed in the fourth lane is replaced by zero
+            let x = unsafe {
+                _mm256_blend_pd::<0b1000>(
+                    _mm256_loadu_pd(std::ptr::from_ref(frame).cast()),
+                    _mm256_setzero_pd(),
+                )
+            };
+            // `Biquad3::process`'s sum, in its order
+            let y = _mm256_sub_pd(
+                _mm256_sub_pd(
+                    _mm256_add_pd(
+                        _mm256_add_pd(_mm256_mul_pd(b0, x), _mm256_mul_pd(b1, x1)),
+                        _mm256_mul_pd(b2, x2),
+                    ),
+                    _mm256_mul_pd(a2, y2),
+                ),
+                _mm256_mul_pd(a1, y1),
+            );
+            (x2, x1, y2, y1) = (x1, x, y1, y);
+            let mut bpr = [0.0; 4];
+            // SAFETY: `bpr` is four writable f64
+            unsafe { _mm256_storeu_pd(bpr.as_mut_ptr(), y) };
+            *p = Prepared {
+                bpr: [bpr[0], bpr[1], bpr[2]],
+                lag_samples: lag_at(&self.config, &mut last_lag, frame.speed_mps),
+            };
+        }
+        let mut state = [[0.0; 4]; 4];
+        for (to, from) in state.iter_mut().zip([x1, x2, y1, y2]) {
+            // SAFETY: four writable f64
+            unsafe { _mm256_storeu_pd(to.as_mut_ptr(), from) };
+        }
+        filters.set_state(state);
+        self.filters = Some(filters);
+        self.last_lag = last_lag;
+        self.finish_many(frames, out, passed)
     }
 
     #[inline(always)]
@@ -460,29 +517,56 @@ impl InputStage {
         frames: &[Frame],
         out: &mut [Prepared],
     ) -> (usize, Option<DetectError>) {
-        let min_speed = self.config.min_speed_mps;
+        // the filter's state and the last lag stay in locals over the
+        // loop: kept in `self`, they were stored at every frame and the
+        // next frame's vector loads waited on those stores
+        let mut filters = self.filters;
+        let mut last_lag = self.last_lag;
+        let mut passed = frames.len().min(out.len());
         for (i, (frame, p)) in frames.iter().zip(out.iter_mut()).enumerate() {
-            let a = frame.bpr();
-            let fine = a.iter().all(|v| v.abs() <= MAX_ACCELERATION)
-                && frame.speed_mps >= min_speed
-                && frame.speed_mps.is_finite();
-            // (a NaN fails every comparison, an infinity the bound)
-            if !fine {
-                self.offered += i as u64;
-                return match self.prepare(frame) {
-                    Err(e) => (i, Some(e)),
-                    // not reached: `prepare` refuses what fails the above
-                    Ok(q) => {
-                        *p = q;
-                        (i + 1, None)
-                    }
-                };
+            if !self.passes(frame) {
+                passed = i;
+                break;
             }
-            *p = self.filter(frame);
+            *p = filtered(&self.config, &mut filters, &mut last_lag, frame);
         }
-        let passed = frames.len().min(out.len());
+        self.filters = filters;
+        self.last_lag = last_lag;
+        self.finish_many(frames, out, passed)
+    }
+
+    /// Whether a frame passes the checks: what [`fault_of`](Self::fault_of)
+    /// finds nothing wrong with, without naming the fault.
+    #[inline(always)]
+    fn passes(&self, frame: &Frame) -> bool {
+        // (a NaN fails every comparison, an infinity the bound)
+        frame.bpr().iter().all(|v| v.abs() <= MAX_ACCELERATION)
+            && frame.speed_mps >= self.config.min_speed_mps
+            && frame.speed_mps.is_finite()
+    }
+
+    /// The end of a block after `passed` frames went through: counts them
+    /// and hands the next frame, if the block stopped at one, to
+    /// [`prepare`](Self::prepare) for its error.
+    #[inline(always)]
+    fn finish_many(
+        &mut self,
+        frames: &[Frame],
+        out: &mut [Prepared],
+        passed: usize,
+    ) -> (usize, Option<DetectError>) {
         self.offered += passed as u64;
-        (passed, None)
+        let Some(frame) = frames.get(passed).filter(|_| passed < out.len()) else {
+            return (passed, None);
+        };
+        match self.prepare(frame) {
+            Err(e) => (passed, Some(e)),
+            // not reached: `prepare` refuses what fails `passes`
+            Ok(q) => {
+                out[passed] = q;
+                (passed + 1, None)
+            }
+        }
     }
 
     /// Clears the prefilter's state (the counters are kept).
@@ -491,4 +575,33 @@ impl InputStage {
             f.reset();
         }
     }
+}
+
+/// [`InputStage`]'s prefilter and lag of a frame that passed the checks,
+/// on the state given (the stage's own, or a copy of it in a loop).
+#[inline(always)]
+fn filtered(
+    config: &DetectorConfig,
+    filters: &mut Option<Biquad3>,
+    last_lag: &mut (f64, f64),
+    frame: &Frame,
+) -> Prepared {
+    let mut bpr = frame.bpr();
+    if let Some(f) = filters {
+        bpr = f.process(bpr);
+    }
+    Prepared {
+        bpr,
+        lag_samples: lag_at(config, last_lag, frame.speed_mps),
+    }
+}
+
+/// The wheelbase delay at speed `v`, samples, through the last speed and
+/// its lag: at a constant speed the division is done once.
+#[inline(always)]
+fn lag_at(config: &DetectorConfig, last_lag: &mut (f64, f64), v: f64) -> f64 {
+    if v != last_lag.0 {
+        *last_lag = (v, config.lag_samples(v));
+    }
+    last_lag.1
 }

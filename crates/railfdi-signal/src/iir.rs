@@ -318,6 +318,19 @@ impl Biquad3 {
         &self.coef
     }
 
+    /// The state, lane by lane: the last inputs `x[n−1]`, `x[n−2]` and
+    /// outputs `y[n−1]`, `y[n−2]` (the fourth lane zero), for a caller
+    /// that runs the same recursion over a block in its own registers and
+    /// hands the state back with [`set_state`](Self::set_state).
+    pub fn state(&self) -> [[f64; 4]; 4] {
+        [self.x1, self.x2, self.y1, self.y2]
+    }
+
+    /// Sets the state, in [`state`](Self::state)'s order.
+    pub fn set_state(&mut self, [x1, x2, y1, y2]: [[f64; 4]; 4]) {
+        (self.x1, self.x2, self.y1, self.y2) = (x1, x2, y1, y2);
+    }
+
     /// One frame of the three channels in, one out.
     #[inline(always)]
     pub fn process(&mut self, x: [f64; 3]) -> [f64; 3] {
@@ -375,6 +388,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A state handed out and set on another filter of the same design
+    /// continues the first one's output to the last bit.
+    #[test]
+    fn a_state_set_elsewhere_continues_the_filter() {
+        let c = *Biquad::thesis_notch(1000.0).expect("valid").coefficients();
+        let x = |n: usize| [(n as f64).sin(), (0.3 * n as f64).cos(), 0.01 * n as f64];
+        let mut first = Biquad3::new(c);
+        for n in 0..50 {
+            first.process(x(n));
+        }
+        let mut second = Biquad3::new(c);
+        second.set_state(first.state());
+        assert_eq!(second, first);
+        for n in 50..100 {
+            assert_eq!(second.process(x(n)), first.process(x(n)));
+        }
+        assert_ne!(Biquad3::new(c).state(), first.state());
     }
 
     #[test]

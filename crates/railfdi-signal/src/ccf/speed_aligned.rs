@@ -8,6 +8,61 @@ use super::{bogie_coefficients, check_window_lag, inverse_roots, BOGIE_PAIRS};
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
+/// The loop a block of frames goes through: every one hands on the same
+/// values to the last bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BlockPath {
+    /// Frame by frame through [`SpeedAlignedCcf::push`].
+    Portable,
+    /// The sums in AVX2 vectors.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    /// The AVX2 loop with AVX-512's 32 registers.
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl BlockPath {
+    /// Every path, the portable one first.
+    #[cfg(test)]
+    const ALL: &[BlockPath] = &[
+        BlockPath::Portable,
+        #[cfg(target_arch = "x86_64")]
+        BlockPath::Avx2,
+        #[cfg(target_arch = "x86_64")]
+        BlockPath::Avx512,
+    ];
+
+    /// Whether this processor runs the path for a kernel of lags up to
+    /// `max_lag` (the vector loops convert lags through `i32`).
+    fn runs_here(self, max_lag: usize) -> bool {
+        match self {
+            BlockPath::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            BlockPath::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2") && i32::try_from(max_lag).is_ok()
+            }
+            #[cfg(target_arch = "x86_64")]
+            BlockPath::Avx512 => {
+                BlockPath::Avx2.runs_here(max_lag)
+                    && std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+            }
+        }
+    }
+
+    /// The fastest path this processor runs.
+    fn fastest(max_lag: usize) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        for path in [BlockPath::Avx512, BlockPath::Avx2] {
+            if path.runs_here(max_lag) {
+                return path;
+            }
+        }
+        BlockPath::Portable
+    }
+}
+
 /// [`BogieCcf`](super::BogieCcf) with a lag that may change at every frame (the wheelbase
 /// delay `T_shift = 2 L_bx / V` follows the speed).
 ///
@@ -288,13 +343,33 @@ impl SpeedAlignedCcf {
                 right: lags.len(),
             });
         }
-        // (the vector kernel converts lags through i32)
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && i32::try_from(self.max_lag).is_ok() {
-            // SAFETY: the processor has AVX2 (checked just above).
-            return unsafe { avx2::push_many::<VALUES, COEFFICIENTS>(self, frames, lags, each) };
+        let path = BlockPath::fastest(self.max_lag);
+        self.push_many_through::<VALUES, COEFFICIENTS>(path, frames, lags, each)
+    }
+
+    /// [`push_many_as`](Self::push_many_as) through `path`, one this
+    /// processor runs ([`BlockPath::fastest`] or one it accepts).
+    fn push_many_through<const VALUES: bool, const COEFFICIENTS: bool>(
+        &mut self,
+        path: BlockPath,
+        frames: &[[f64; 3]],
+        lags: &[f64],
+        each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
+    ) -> Result<(), SignalError> {
+        debug_assert!(path.runs_here(self.max_lag));
+        match path {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the processor has AVX-512F and VL (`runs_here`).
+            BlockPath::Avx512 => unsafe {
+                avx2::push_many_avx512::<VALUES, COEFFICIENTS>(self, frames, lags, each)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the processor has AVX2 (`runs_here`).
+            BlockPath::Avx2 => unsafe {
+                avx2::push_many::<VALUES, COEFFICIENTS>(self, frames, lags, each)
+            },
+            _ => self.push_many_scalar::<VALUES, COEFFICIENTS>(frames, lags, each),
         }
-        self.push_many_scalar::<VALUES, COEFFICIENTS>(frames, lags, each)
     }
 
     /// The portable path of [`push_many`](Self::push_many): frame by
@@ -392,7 +467,7 @@ mod tests {
     type Pass = (String, Vec<(usize, [f64; 18])>, (u64, u64, u64));
 
     fn pass<const VALUES: bool, const COEFFICIENTS: bool>(
-        portable: bool,
+        path: BlockPath,
         frames: &[[f64; 3]],
         lags: &[f64],
     ) -> Pass {
@@ -405,11 +480,7 @@ mod tests {
             row[9..].copy_from_slice(c);
             out.push((i, row))
         };
-        let r = if portable {
-            k.push_many_scalar::<VALUES, COEFFICIENTS>(frames, lags, &mut keep)
-        } else {
-            k.push_many_as::<VALUES, COEFFICIENTS>(frames, lags, &mut keep)
-        };
+        let r = k.push_many_through::<VALUES, COEFFICIENTS>(path, frames, lags, &mut keep);
         (
             format!("{r:?}"),
             out,
@@ -417,27 +488,58 @@ mod tests {
         )
     }
 
-    /// The portable path (what a processor without AVX2 runs) hands on
-    /// what the one chosen here does, and stops at the same refusal.
+    /// Every path this processor runs hands on what the portable one
+    /// (what a processor without AVX2 runs) does, and stops at the same
+    /// refusal: a NaN or an infinity in each channel, a lag above the
+    /// largest, a negative one, a NaN.
     #[test]
-    fn the_portable_block_path_equals_the_chosen_one() {
+    fn every_block_path_equals_the_portable_one() {
         let n = 700;
-        let mut frames: Vec<[f64; 3]> = (0..n)
+        let frames: Vec<[f64; 3]> = (0..n)
             .map(|k| {
                 let t = k as f64 * 1e-3;
                 [(31.0 * t).sin(), (47.0 * t).cos(), (77.0 * t).sin() + 0.1]
             })
             .collect();
-        frames[650][1] = f64::NAN;
         let lags: Vec<f64> = (0..n)
             .map(|k| 10.0 + 9.5 * (k as f64 * 0.01).sin())
             .collect();
-        let coefficients = pass::<false, true>(true, &frames, &lags);
-        assert_eq!(coefficients, pass::<false, true>(false, &frames, &lags));
-        let values = pass::<true, false>(true, &frames, &lags);
-        assert_eq!(values, pass::<true, false>(false, &frames, &lags));
-        let both = pass::<true, true>(true, &frames, &lags);
-        assert_eq!(both, pass::<true, true>(false, &frames, &lags));
+        let mut refusals = Vec::new();
+        for (what, value) in [("NonFinite", f64::NAN), ("NonFinite", f64::NEG_INFINITY)] {
+            for channel in 0..3 {
+                let mut f = frames.clone();
+                f[650][channel] = value;
+                refusals.push((what, f, lags.clone()));
+            }
+        }
+        for lag in [20.5, -0.5, f64::NAN] {
+            let mut l = lags.clone();
+            l[650] = lag;
+            refusals.push(("lag (must", frames.clone(), l));
+        }
+        let paths = BlockPath::ALL.iter().filter(|p| p.runs_here(20));
+        for (&path, (what, frames, lags)) in
+            paths.flat_map(|p| refusals.iter().map(move |r| (p, r)))
+        {
+            let coefficients = pass::<false, true>(BlockPath::Portable, frames, lags);
+            assert_eq!(
+                coefficients,
+                pass::<false, true>(path, frames, lags),
+                "{path:?}"
+            );
+            let values = pass::<true, false>(BlockPath::Portable, frames, lags);
+            assert_eq!(values, pass::<true, false>(path, frames, lags), "{path:?}");
+            let both = pass::<true, true>(BlockPath::Portable, frames, lags);
+            assert_eq!(both, pass::<true, true>(path, frames, lags), "{path:?}");
+            assert!(coefficients.0.contains(what), "{}", coefficients.0);
+            check_halves(&both, &values, &coefficients);
+        }
+    }
+
+    /// `both`'s rows are the two single passes' halves; what a single pass
+    /// was not asked for is zeros. Ready from frame 319 (window + max
+    /// lag), refused at 650.
+    fn check_halves(both: &Pass, values: &Pass, coefficients: &Pass) {
         // both halves are the two single passes' halves
         for (((i, b), (iv, v)), (ic, c)) in both.1.iter().zip(&values.1).zip(&coefficients.1) {
             assert_eq!((i, &b[..9], &b[9..]), (iv, &v[..9], &c[9..]));
@@ -445,8 +547,6 @@ mod tests {
             assert!(v[9..].iter().chain(&c[..9]).all(|x| *x == 0.0));
         }
         assert_eq!(both.1.len(), values.1.len());
-        // ready from frame 319 (window + max lag), refused at 650
-        assert!(coefficients.0.contains("NonFinite"));
         assert_eq!(coefficients.1.len(), 650 - 319);
         assert_eq!(coefficients.2, (650, 651, 1));
     }

@@ -9,7 +9,8 @@
 //! leaving the window.
 
 use std::arch::x86_64::{
-    __m256d, _mm256_add_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd,
+    __m256d, _mm256_add_pd, _mm256_cmp_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_set1_pd,
+    _mm256_setzero_pd, _mm256_sub_pd, _CMP_EQ_OQ,
 };
 
 use super::super::lanes::{coefficients, firsts, interleave, inverse_roots, load, seconds, store};
@@ -23,8 +24,10 @@ struct Lanes([__m256d; 5]);
 
 impl Lanes {
     /// From the scalar layout (the nine products pair by pair, then the
-    /// six energies).
-    #[target_feature(enable = "avx2")]
+    /// six energies). Inlined, as [`to_sums`](Self::to_sums): a call
+    /// would take the sums' address and keep them in memory over the
+    /// whole loop.
+    #[inline(always)]
     fn from_sums(s: &[f64; 15]) -> Self {
         let v = |a: f64, b: f64, c: f64| load(&[a, b, c, 0.0]);
         Self([
@@ -37,7 +40,7 @@ impl Lanes {
     }
 
     /// Back to the scalar layout.
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     fn to_sums(self) -> [f64; 15] {
         let l = self.0.map(store);
         let mut s = [0.0; 15];
@@ -71,18 +74,19 @@ fn terms(h: __m256d, d: __m256d) -> [__m256d; 5] {
     }
 }
 
-/// How many frames from the start [`SpeedAlignedCcf::push`] would take:
-/// every value finite and the lag within `0 ..= max_lag`.
-#[target_feature(enable = "avx2")]
-fn acceptable(frames: &[[f64; 3]], lags: &[f64], max_lag: f64) -> usize {
-    frames
-        .iter()
-        .zip(lags)
-        .position(|(f, &lag)| {
-            let finite = f[0].is_finite() & f[1].is_finite() & f[2].is_finite();
-            !(finite & (lag >= 0.0) & (lag <= max_lag))
-        })
-        .unwrap_or(frames.len())
+/// Whether [`SpeedAlignedCcf::push`] would take the frame in `h` (its
+/// fourth lane zero) with `lag`: every value finite and the lag within
+/// `0 ..= max_lag`. `h − h` is zero in a lane exactly when its value is
+/// finite (NaN for a NaN or an infinity).
+#[inline(always)]
+fn acceptable(h: __m256d, lag: f64, max_lag: f64) -> bool {
+    // SAFETY: register operations, AVX2 enabled by the caller.
+    let finite = unsafe {
+        let zero_when_finite = _mm256_sub_pd(h, h);
+        let equal = _mm256_cmp_pd::<_CMP_EQ_OQ>(zero_when_finite, _mm256_setzero_pd());
+        _mm256_movemask_pd(equal) == 0b1111
+    };
+    finite & (lag >= 0.0) & (lag <= max_lag)
 }
 
 /// [`SpeedAlignedCcf::push_many`] (`COEFFICIENTS`),
@@ -99,9 +103,42 @@ pub(super) unsafe fn push_many<const VALUES: bool, const COEFFICIENTS: bool>(
     lags: &[f64],
     each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
 ) -> Result<(), SignalError> {
+    // SAFETY: AVX2 is enabled here.
+    unsafe { push_many_body::<VALUES, COEFFICIENTS>(ccf, frames, lags, each) }
+}
+
+/// [`push_many`] compiled with AVX-512's 32 vector registers (the same
+/// 256-bit operations): the ten running sums and the constants stay in
+/// registers instead of going to the stack at every frame.
+///
+/// # Safety
+/// The processor must have AVX-512F and AVX-512VL.
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+pub(super) unsafe fn push_many_avx512<const VALUES: bool, const COEFFICIENTS: bool>(
+    ccf: &mut SpeedAlignedCcf,
+    frames: &[[f64; 3]],
+    lags: &[f64],
+    each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
+) -> Result<(), SignalError> {
+    // SAFETY: AVX2 is enabled here.
+    unsafe { push_many_body::<VALUES, COEFFICIENTS>(ccf, frames, lags, each) }
+}
+
+/// The loop of [`push_many`] and [`push_many_avx512`].
+///
+/// # Safety
+/// AVX2 must be enabled in the caller, which this is inlined into.
+#[inline(always)]
+unsafe fn push_many_body<const VALUES: bool, const COEFFICIENTS: bool>(
+    ccf: &mut SpeedAlignedCcf,
+    frames: &[[f64; 3]],
+    lags: &[f64],
+    each: &mut impl FnMut(usize, &[f64; 9], &[f64; 9]),
+) -> Result<(), SignalError> {
     // the frames before the first one `push` refuses go through the
-    // vectors unchecked; that one then goes to `push` for its error
-    let taken = acceptable(frames, lags, ccf.max_lag as f64);
+    // vectors; that one then goes to `push` for its error
+    let max_lag = ccf.max_lag as f64;
+    let mut taken = frames.len();
     let ready_at = (ccf.window + ccf.max_lag) as u64;
     let window = ccf.window;
     let mut run = Lanes::from_sums(&ccf.sums.run);
@@ -115,13 +152,17 @@ pub(super) unsafe fn push_many<const VALUES: bool, const COEFFICIENTS: bool>(
     debug_assert!(i32::try_from(ccf.max_lag).is_ok());
     let history = ccf.history.as_mut_ptr();
     let entered = ccf.entered.as_mut_ptr();
-    for (i, (f, &lag)) in frames[..taken].iter().zip(&lags[..taken]).enumerate() {
+    for (i, (f, &lag)) in frames.iter().zip(lags).enumerate() {
         let h = load(&[f[0], f[1], f[2], 0.0]);
+        if !acceptable(h, lag, max_lag) {
+            taken = i;
+            break;
+        }
         let slot = t as usize;
         // SAFETY: `history` has `mask + 1` entries (a power of two), so
         // every index masked by `mask` is in it; `pos < window`, the
         // length of `entered`; the lag is finite and within
-        // `0 ..= max_lag` (`acceptable`), so its truncation is an integer
+        // `0 ..= max_lag` (`acceptable` above), so its truncation is an integer
         // that fits.
         let (a, b, old_pair) = unsafe {
             *history.add(slot & mask) = store(h);
