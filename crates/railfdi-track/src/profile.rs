@@ -597,8 +597,8 @@ impl Profile {
 
     /// Grid cell and position within it, or the error for a position
     /// outside the profile.
-    #[inline]
-    fn locate(&self, position_m: f64) -> Result<(usize, f64), TrackError> {
+    #[inline(always)]
+    pub(crate) fn locate(&self, position_m: f64) -> Result<(usize, f64), TrackError> {
         let u = (position_m - self.start_m) / self.spacing_m;
         let last = self.len().saturating_sub(1);
         if !(u >= 0.0 && u <= last as f64) || last == 0 {
@@ -615,23 +615,65 @@ impl Profile {
 
     #[inline]
     fn hermite(&self, r: &RailProfile, i: usize, t: f64) -> RailSample {
+        let (elevation_m, slope) = self.elevation_slope(r, i, &CellWeights::at(t));
+        RailSample {
+            elevation_m,
+            slope,
+            white_slope: r.white_slope.as_ref().map(|w| linear(w, i, t)),
+        }
+    }
+
+    /// Elevation and slope of rail `r` in cell `i` with the cell's
+    /// weights `w`: the cubic Hermite interpolation of [`Profile::sample`].
+    #[inline(always)]
+    pub(crate) fn elevation_slope(&self, r: &RailProfile, i: usize, w: &CellWeights) -> (f64, f64) {
         let h = self.spacing_m;
         let (z0, z1) = (r.elevation_m[i], r.elevation_m[i + 1]);
         let (m0, m1) = (r.slope[i] * h, r.slope[i + 1] * h);
+        let [e0, e1, e2, e3] = w.elevation;
+        let [d0, d1, d2, d3] = w.slope;
+        let elevation_m = e0 * z0 + e1 * m0 + e2 * z1 + e3 * m1;
+        let d = d0 * z0 + d1 * m0 + d2 * z1 + d3 * m1;
+        (elevation_m, d / h)
+    }
+}
+
+/// The linear interpolation of `w` at `t` in cell `i`.
+#[inline(always)]
+pub(crate) fn linear(w: &[f64], i: usize, t: f64) -> f64 {
+    w[i] + t * (w[i + 1] - w[i])
+}
+
+/// Weights of the cubic Hermite interpolation at `t` within a cell, on
+/// the cell's end values and end slopes (in units of the cell): the same
+/// for both rails and every quantity of a wheel's position, so formed
+/// once per position.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CellWeights {
+    /// Of `z₀, h m₀, z₁, h m₁` for the elevation.
+    elevation: [f64; 4],
+    /// Of the same for the slope times `h`.
+    slope: [f64; 4],
+}
+
+impl CellWeights {
+    #[inline(always)]
+    pub(crate) fn at(t: f64) -> Self {
         let t2 = t * t;
         let t3 = t2 * t;
-        let elevation_m = (2.0 * t3 - 3.0 * t2 + 1.0) * z0
-            + (t3 - 2.0 * t2 + t) * m0
-            + (-2.0 * t3 + 3.0 * t2) * z1
-            + (t3 - t2) * m1;
-        let d = (6.0 * t2 - 6.0 * t) * z0
-            + (3.0 * t2 - 4.0 * t + 1.0) * m0
-            + (-6.0 * t2 + 6.0 * t) * z1
-            + (3.0 * t2 - 2.0 * t) * m1;
-        RailSample {
-            elevation_m,
-            slope: d / h,
-            white_slope: r.white_slope.as_ref().map(|w| w[i] + t * (w[i + 1] - w[i])),
+        Self {
+            elevation: [
+                2.0 * t3 - 3.0 * t2 + 1.0,
+                t3 - 2.0 * t2 + t,
+                -2.0 * t3 + 3.0 * t2,
+                t3 - t2,
+            ],
+            slope: [
+                6.0 * t2 - 6.0 * t,
+                3.0 * t2 - 4.0 * t + 1.0,
+                -6.0 * t2 + 6.0 * t,
+                3.0 * t2 - 2.0 * t,
+            ],
         }
     }
 }

@@ -24,7 +24,7 @@ pub use railfdi_vehicle::excitation::InputVariant;
 use railfdi_vehicle::{CheckedParams, DamperId, VehicleParams, WheelInput};
 
 use crate::error::{positive, TrackError};
-use crate::profile::{Profile, ProfileConfig, Rail, RailSample};
+use crate::profile::{linear, CellWeights, Profile, ProfileConfig, Rail};
 use crate::speed::{Kinematics, SpeedProfile};
 
 /// Distance of each wheelset behind the leading one, m: leading bogie front
@@ -125,27 +125,48 @@ fn sample_wheels(
     samples: usize,
     variant: InputVariant,
 ) -> Result<Sampled, TrackError> {
-    let layout = contact_layout();
+    // each contact's wheelset and rail (0 left, 1 right)
+    let contacts =
+        contact_layout().map(|(wheelset, rail)| (wheelset, usize::from(rail == Rail::Right)));
+    let rails = [&profile.left, &profile.right];
+    // the thesis variant's white slopes, `None` where a rail has none
+    let white = match (&profile.left.white_slope, &profile.right.white_slope) {
+        (Some(left), Some(right)) => Some([left.as_slice(), right.as_slice()]),
+        _ => None,
+    };
     let mut inputs = Vec::with_capacity(samples);
     let mut distance_m = Vec::with_capacity(samples);
     let mut speed_mps = Vec::with_capacity(samples);
     for n in 0..samples {
         let t = n as f64 / fs;
         let (s, v) = kin.at(t);
-        let mut w = WheelInput::default();
-        let mut under = [[RailSample::default(); 2]; 4];
-        for (rails, offset) in under.iter_mut().zip(offsets) {
-            *rails = profile.sample_both(s - offset)?;
+        // each wheelset's cell and weights, both rails and both
+        // quantities read from them
+        let mut cells = [(0usize, 0.0f64); 4];
+        for (cell, offset) in cells.iter_mut().zip(offsets) {
+            *cell = profile.locate(s - offset)?;
         }
-        for (k, (wheelset, rail)) in layout.iter().enumerate() {
-            let x = under[*wheelset][usize::from(*rail == Rail::Right)];
-            w.displacement_m[k] = x.elevation_m;
-            w.velocity_mps[k] = v * match variant {
-                InputVariant::Consistent => x.slope,
-                InputVariant::Thesis => x
-                    .white_slope
-                    .ok_or(TrackError::VariantNeedsThesisGenerator)?,
-            };
+        let weights = cells.map(|(_, u)| CellWeights::at(u));
+        let mut w = WheelInput::default();
+        match variant {
+            InputVariant::Consistent => {
+                for (k, &(wheelset, rail)) in contacts.iter().enumerate() {
+                    let (elevation_m, slope) =
+                        profile.elevation_slope(rails[rail], cells[wheelset].0, &weights[wheelset]);
+                    w.displacement_m[k] = elevation_m;
+                    w.velocity_mps[k] = v * slope;
+                }
+            }
+            InputVariant::Thesis => {
+                let white = white.ok_or(TrackError::VariantNeedsThesisGenerator)?;
+                for (k, &(wheelset, rail)) in contacts.iter().enumerate() {
+                    let (i, u) = cells[wheelset];
+                    w.displacement_m[k] = profile
+                        .elevation_slope(rails[rail], i, &weights[wheelset])
+                        .0;
+                    w.velocity_mps[k] = v * linear(white[rail], i, u);
+                }
+            }
         }
         inputs.push(w);
         distance_m.push(s);
