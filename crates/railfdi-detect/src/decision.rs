@@ -736,6 +736,15 @@ impl Monitor {
         frame: usize,
         values: &[f64],
     ) -> Result<Option<AlarmEvent>, DetectError> {
+        Ok(self.update_deviation(frame, values)?.0)
+    }
+
+    /// [`Monitor::update`], and the row's deviation.
+    fn update_deviation(
+        &mut self,
+        frame: usize,
+        values: &[f64],
+    ) -> Result<(Option<AlarmEvent>, f64), DetectError> {
         let n = self.calibration.baseline.names.len();
         if values.len() != n {
             return Err(DetectError::Indicators {
@@ -756,18 +765,58 @@ impl Monitor {
                 self.active = false;
             }
         }
-        Ok(rising.then(|| AlarmEvent {
+        let event = rising.then(|| AlarmEvent {
             frame,
             time_s: frame as f64 / self.calibration.timing.sample_rate_hz,
             statistic: s,
             indicator: self.calibration.baseline.names[worst].clone(),
             values: values.to_vec(),
-        }))
+        });
+        Ok((event, d))
     }
 
     /// Every alarm over a series, which must be of the calibrated
     /// detector: the same indicator names and timing.
     pub fn scan(&mut self, series: &IndicatorSeries) -> Result<Vec<AlarmEvent>, DetectError> {
+        self.scan_each(series, &mut |_, _| {})
+    }
+
+    /// [`Monitor::scan`], handing each row's deviation (the largest |z| of
+    /// [`Baseline::deviation`], before the rule) to `each(row, deviation)`
+    /// as the monitor forms it: for a caller that reads the deviations too
+    /// without forming them again.
+    ///
+    /// ```
+    /// use railfdi_detect::{
+    ///     Baseline, Calibration, IndicatorSeries, Monitor, MonitorTiming, Rule, Timing,
+    /// };
+    /// let timing = Timing { sample_rate_hz: 10.0, window_s: 1.0 };
+    /// let baseline = Baseline { names: vec!["a".into()], mean: vec![0.0], std: vec![1.0], rows: 100 };
+    /// let calibration = Calibration {
+    ///     baseline,
+    ///     rule: Rule::Immediate,
+    ///     threshold: 3.0,
+    ///     false_alarms_per_hour: 0.01,
+    ///     calibration_max: 2.5,
+    ///     hours: 1.0,
+    ///     timing: MonitorTiming::from(timing),
+    /// };
+    /// let mut series = IndicatorSeries::new(vec!["a".into()], timing);
+    /// for (k, x) in [0.5, -1.0, 4.0, 2.0].into_iter().enumerate() {
+    ///     series.push_row(10 + k, 50.0, &[x]);
+    /// }
+    /// let mut deviations = Vec::new();
+    /// let alarms = Monitor::new(calibration)?.scan_each(&series, &mut |r, d| deviations.push((r, d)))?;
+    /// assert_eq!(deviations, [(0, 0.5), (1, 1.0), (2, 4.0), (3, 2.0)]);
+    /// assert_eq!(alarms.len(), 1);
+    /// assert_eq!(alarms[0].frame, 12);
+    /// # Ok::<(), railfdi_detect::DetectError>(())
+    /// ```
+    pub fn scan_each(
+        &mut self,
+        series: &IndicatorSeries,
+        each: &mut impl FnMut(usize, f64),
+    ) -> Result<Vec<AlarmEvent>, DetectError> {
         check_series(
             &self.calibration.baseline.names,
             &self.calibration.timing,
@@ -775,7 +824,9 @@ impl Monitor {
         )?;
         let mut alarms = Vec::new();
         for r in 0..series.len() {
-            if let Some(a) = self.update(series.index[r], series.row(r))? {
+            let (event, d) = self.update_deviation(series.index[r], series.row(r))?;
+            each(r, d);
+            if let Some(a) = event {
                 alarms.push(a);
             }
         }
@@ -811,6 +862,48 @@ mod tests {
         }
         s.frames = 6000;
         s
+    }
+
+    #[test]
+    fn scan_each_hands_on_every_row_s_deviation_and_the_alarms_of_scan() {
+        let series = wobble();
+        let baseline = super::Baseline {
+            names: series.names.clone(),
+            mean: vec![0.1, -0.1],
+            std: vec![0.4, 0.5],
+            rows: 6000,
+        };
+        for rule in [
+            Rule::Immediate,
+            Rule::Persistence { samples: 3 },
+            Rule::Cusum { drift: 0.5 },
+        ] {
+            let calibration = Calibration {
+                baseline: baseline.clone(),
+                rule,
+                threshold: 2.0,
+                false_alarms_per_hour: 0.01,
+                calibration_max: 1.5,
+                hours: 1.0,
+                timing: series.timing.into(),
+            };
+            let alarms = super::Monitor::new(calibration.clone())
+                .expect("valid")
+                .scan(&series)
+                .expect("scan");
+            let mut rows = Vec::new();
+            let each = super::Monitor::new(calibration)
+                .expect("valid")
+                .scan_each(&series, &mut |r, d| rows.push((r, d)))
+                .expect("scan");
+            assert!(!alarms.is_empty(), "{rule:?} raises alarms on this wobble");
+            assert_eq!(each, alarms);
+            assert_eq!(rows.len(), series.len());
+            for (k, (r, d)) in rows.into_iter().enumerate() {
+                assert_eq!(r, k);
+                assert_eq!(d.to_bits(), baseline.deviation(series.row(r)).0.to_bits());
+            }
+        }
     }
 
     proptest! {

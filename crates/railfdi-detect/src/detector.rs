@@ -185,22 +185,66 @@ impl IndicatorSeries {
     /// Mean indicator vector over the rows whose time is in
     /// `[from_s, to_s)`, and how many rows that was.
     pub fn mean_between(&self, from_s: f64, to_s: f64) -> (Vec<f64>, usize) {
-        let n = self.names.len();
-        let mut sum = vec![0.0; n];
-        let mut rows = 0;
+        let mut mean = RowMean::new(self.names.len());
         for r in 0..self.len() {
             let t = self.time_s(r);
             if t >= from_s && t < to_s {
-                for (s, v) in sum.iter_mut().zip(self.row(r)) {
-                    *s += v;
-                }
-                rows += 1;
+                mean.add(self.row(r));
             }
         }
-        if rows > 0 {
-            sum.iter_mut().for_each(|s| *s /= rows as f64);
+        mean.finish()
+    }
+}
+
+/// The mean indicator vector of rows added one at a time, for rows that
+/// are never held: the same bits as [`IndicatorSeries::mean_between`]
+/// over the same rows in the same order.
+///
+/// ```
+/// use railfdi_detect::RowMean;
+/// let mut mean = RowMean::new(2);
+/// mean.add(&[1.0, 10.0]);
+/// mean.add(&[3.0, 20.0]);
+/// assert_eq!(mean.rows(), 2);
+/// assert_eq!(mean.finish(), (vec![2.0, 15.0], 2));
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct RowMean {
+    sum: Vec<f64>,
+    rows: usize,
+}
+
+impl RowMean {
+    /// No row yet, of `indicators` indicators.
+    pub fn new(indicators: usize) -> Self {
+        Self {
+            sum: vec![0.0; indicators],
+            rows: 0,
         }
-        (sum, rows)
+    }
+
+    /// Adds a row (as long as the indicators; extra values are ignored,
+    /// missing ones count as 0).
+    #[inline]
+    pub fn add(&mut self, row: &[f64]) {
+        for (s, v) in self.sum.iter_mut().zip(row) {
+            *s += v;
+        }
+        self.rows += 1;
+    }
+
+    /// Rows added.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The mean row and the rows added; zeros without a row.
+    pub fn finish(mut self) -> (Vec<f64>, usize) {
+        if self.rows > 0 {
+            let rows = self.rows as f64;
+            self.sum.iter_mut().for_each(|s| *s /= rows);
+        }
+        (self.sum, self.rows)
     }
 }
 

@@ -179,20 +179,25 @@ impl SignatureFamily {
         from_s: f64,
         to_s: f64,
     ) -> Option<Signatures> {
-        let mut weights = vec![0.0; self.members.len()];
-        let mut rows = 0usize;
+        let mut weights = self.row_weights();
         for r in 0..series.len() {
             let t = series.time_s(r);
             if t >= from_s && t < to_s {
-                self.add_weights(series.speed_mps[r], 1.0, &mut weights);
-                rows += 1;
+                weights.add(series.speed_mps[r]);
             }
         }
-        if rows == 0 {
-            return None;
+        weights.signatures()
+    }
+
+    /// An empty gathering of rows' interpolation weights, to which rows
+    /// are added one at a time: [`SignatureFamily::over_rows`] for rows
+    /// that are never held.
+    pub fn row_weights(&self) -> RowWeights<'_> {
+        RowWeights {
+            family: self,
+            weights: vec![0.0; self.members.len()],
+            rows: 0,
         }
-        weights.iter_mut().for_each(|w| *w /= rows as f64);
-        Some(self.mixed(&weights))
     }
 
     /// The members mixed with `weights` (one per member, each >= 0, with
@@ -269,6 +274,59 @@ impl SignatureFamily {
     }
 }
 
+/// The interpolation weights the speeds of rows put on a family's members,
+/// gathered row by row ([`SignatureFamily::row_weights`]): the same bits
+/// as [`SignatureFamily::over_rows`] over the same rows in the same order.
+///
+/// ```
+/// use railfdi_detect::{SignatureFamily, Signatures};
+/// let at = |x: f64| {
+///     let p = |d: f64| vec![vec![x + d], vec![x + 2.0 * d]];
+///     Signatures::new(vec!["c".into()], vec![x], vec![1.0], vec![0.5, 0.0],
+///                     [p(1.0), p(-1.0), p(3.0), p(-3.0)])
+/// };
+/// let family = SignatureFamily::new(vec![30.0, 70.0], vec![at(0.0)?, at(4.0)?])?;
+/// let mut weights = family.row_weights();
+/// assert!(weights.clone().signatures().is_none());
+/// // one row at 30 m/s and one at 70: the members' mean
+/// weights.add(30.0);
+/// weights.add(70.0);
+/// assert_eq!(weights.rows(), 2);
+/// assert_eq!(weights.signatures().map(|s| s.healthy().to_vec()), Some(vec![2.0]));
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct RowWeights<'a> {
+    family: &'a SignatureFamily,
+    weights: Vec<f64>,
+    rows: usize,
+}
+
+impl RowWeights<'_> {
+    /// Adds a row at `speed_mps`.
+    #[inline]
+    pub fn add(&mut self, speed_mps: f64) {
+        self.family.add_weights(speed_mps, 1.0, &mut self.weights);
+        self.rows += 1;
+    }
+
+    /// Rows added.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The members mixed with the weights averaged over the rows; `None`
+    /// without a row.
+    pub fn signatures(mut self) -> Option<Signatures> {
+        if self.rows == 0 {
+            return None;
+        }
+        let rows = self.rows as f64;
+        self.weights.iter_mut().for_each(|w| *w /= rows);
+        Some(self.family.mixed(&self.weights))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,6 +360,39 @@ mod tests {
         let mut w = vec![0.0; 3];
         f.add_weights(70.0, 2.0, &mut w);
         assert_eq!(w, vec![0.0, 0.5, 1.5]);
+    }
+
+    #[test]
+    fn weights_gathered_row_by_row_are_over_rows_bit_for_bit() {
+        let f = SignatureFamily::new(
+            vec![20.0, 40.0, 80.0],
+            vec![member(0.0), member(2.0), member(10.0)],
+        )
+        .expect("valid");
+        let mut series = IndicatorSeries::new(
+            vec!["a".into(), "b".into()],
+            crate::Timing {
+                sample_rate_hz: 100.0,
+                window_s: 0.1,
+            },
+        );
+        // speeds inside, between, outside and on the members'
+        let speeds = [33.3, 17.0, 40.0, 61.7, 95.0, 79.99, 20.0, 52.1];
+        for (r, v) in speeds.iter().enumerate() {
+            series.push_row(3 * r, *v, &[r as f64, -(r as f64)]);
+        }
+        let (from_s, to_s) = (0.05, 0.17);
+        let mut weights = f.row_weights();
+        for r in 0..series.len() {
+            let t = series.time_s(r);
+            if t >= from_s && t < to_s {
+                weights.add(series.speed_mps[r]);
+            }
+        }
+        assert_eq!(weights.rows(), 4);
+        let by_rows = weights.signatures().expect("rows");
+        assert_eq!(Some(&by_rows), f.over_rows(&series, from_s, to_s).as_ref());
+        assert_ne!(by_rows, f.at(speeds[2]), "the mix of several speeds");
     }
 
     #[test]

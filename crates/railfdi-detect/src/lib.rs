@@ -68,9 +68,9 @@ pub use config::{
     SETTLE_MARGIN_S,
 };
 pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
-pub use detector::{Detector, IndicatorSeries, PushResult, RunMoments};
+pub use detector::{Detector, IndicatorSeries, PushResult, RowMean, RunMoments};
 pub use error::DetectError;
-pub use family::SignatureFamily;
+pub use family::{RowWeights, SignatureFamily};
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
 pub use set::DetectorSet;
 pub use spread::{SpreadMap, SpreadShift, DEFAULT_SPREAD_RIDGE};

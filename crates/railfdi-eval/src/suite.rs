@@ -1247,34 +1247,82 @@ fn sequential_alarm_times(
 fn score_one(
     config: &SuiteConfig,
     series: &IndicatorSeries,
+    after: &AfterOnset,
     calibration: &Calibration,
     sequential: Option<&SequentialCalibration>,
     signatures: &SignatureFamily,
 ) -> Result<Scored, EvalError> {
-    let alarms = alarm_times(series, calibration, sequential)?;
     let onset = config.onset_s;
-    let early_alarms = alarms.iter().filter(|t| **t < onset).count();
-    let delay_s = alarms.iter().find(|t| **t >= onset).map(|t| t - onset);
+    // the largest deviation after the onset, from the monitor's own where
+    // the per-window rule decides
     let from = onset + series.timing.settle_s();
     let mut score = 0.0f64;
-    for r in 0..series.len() {
+    let mut scored = |r: usize, d: f64| {
         if series.time_s(r) >= from {
-            score = score.max(calibration.baseline.deviation(series.row(r)).0);
+            score = score.max(d);
         }
-    }
-    let isolated = signatures
-        .isolate_after(series, onset)?
-        .map(|found| CornerLevel {
-            corner: found.isolation.corner,
-            remaining: found.isolation.remaining,
-        });
+    };
+    let alarms = match sequential {
+        Some(q) => {
+            for r in 0..series.len() {
+                scored(r, calibration.baseline.deviation(series.row(r)).0);
+            }
+            sequential_alarm_times(q, series)?
+        }
+        None => Monitor::new(calibration.clone())?
+            .scan_each(series, &mut scored)?
+            .into_iter()
+            .map(|a| a.time_s)
+            .collect(),
+    };
+    let early_alarms = alarms.iter().filter(|t| **t < onset).count();
+    let delay_s = alarms.iter().find(|t| **t >= onset).map(|t| t - onset);
     Ok(Scored {
         alarms: alarms.len(),
         early_alarms,
         delay_s,
         score,
-        isolated,
+        isolated: after.isolate(signatures, series)?,
     })
+}
+
+/// The mean of a run's rows from the fault's onset plus the detector's
+/// settle time on: formed once for every family that isolates the run.
+struct AfterOnset {
+    from_s: f64,
+    mean: Vec<f64>,
+    rows: usize,
+}
+
+impl AfterOnset {
+    fn of(series: &IndicatorSeries, onset_s: f64) -> Self {
+        let from_s = onset_s + series.timing.settle_s();
+        let (mean, rows) = series.mean_between(from_s, f64::INFINITY);
+        Self { from_s, mean, rows }
+    }
+
+    /// What `family.isolate_after(series, onset_s)` finds, bit for bit
+    /// (the same rows' mean against the signatures their speeds call
+    /// for); `None` without a row after the onset.
+    fn isolate(
+        &self,
+        family: &SignatureFamily,
+        series: &IndicatorSeries,
+    ) -> Result<Option<CornerLevel>, EvalError> {
+        if self.rows == 0 {
+            return Ok(None);
+        }
+        Ok(match family.over_rows(series, self.from_s, f64::INFINITY) {
+            Some(signatures) => {
+                let found = signatures.isolate(&self.mean)?;
+                Some(CornerLevel {
+                    corner: found.corner,
+                    remaining: found.remaining,
+                })
+            }
+            None => None,
+        })
+    }
 }
 
 /// The decisions of the trade-off: the per-window rules, with the
@@ -1478,6 +1526,112 @@ fn fleet(c: &Calibrated) -> Result<&[Calibration; 2], EvalError> {
     })
 }
 
+/// Every variant's detector in one set, the built-ins that share their
+/// sums joined.
+fn detector_set(variants: &[Variant]) -> Result<DetectorSet, EvalError> {
+    let detectors = variants
+        .iter()
+        .map(|v| v.build())
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(DetectorSet::new(detectors))
+}
+
+/// What one variant's rows of a vehicle's own healthy running give a run.
+struct OwnRows {
+    /// The mean row: the vehicle's own healthy baseline.
+    mean: Vec<f64>,
+    /// The blind signatures those rows' speeds call for
+    /// ([`SignatureFamily::over_rows`]).
+    nominal: Option<Signatures>,
+    /// The rows themselves, kept only where a decision is fitted on them
+    /// (a sequential one, the trade-off).
+    series: Option<IndicatorSeries>,
+}
+
+impl OwnRows {
+    fn series(&self) -> Result<&IndicatorSeries, EvalError> {
+        self.series.as_ref().ok_or_else(|| EvalError::Setting {
+            field: "calibration",
+            reason: "a vehicle's own healthy rows were read but not kept".into(),
+        })
+    }
+}
+
+/// Every variant's [`OwnRows`] of the own running `frames`, with the
+/// blind families `blind` (one per variant). The rows are gathered as the
+/// detectors give them and kept only if the suite fits a decision on
+/// them; either way the mean and the signatures are the same bits as
+/// [`IndicatorSeries::mean_between`] and [`SignatureFamily::over_rows`]
+/// of the whole series.
+fn own_rows(
+    config: &SuiteConfig,
+    variants: &[Variant],
+    blind: &[SignatureFamily],
+    frames: &[Frame],
+) -> Result<Vec<OwnRows>, EvalError> {
+    if blind.len() != variants.len() {
+        return Err(EvalError::Setting {
+            field: "calibration",
+            reason: format!(
+                "{} blind families for {} variants",
+                blind.len(),
+                variants.len()
+            ),
+        });
+    }
+    let mut set = detector_set(variants)?;
+    let keep = config.sequential.is_some() || config.tradeoff;
+    let mut series: Vec<Option<IndicatorSeries>> = Vec::with_capacity(variants.len());
+    let mut means = Vec::with_capacity(variants.len());
+    let mut weights = Vec::with_capacity(variants.len());
+    for (k, family) in blind.iter().enumerate() {
+        series.push(keep.then(|| {
+            let mut s = IndicatorSeries::new(set.indicator_names(k).to_vec(), set.timing(k));
+            s.reserve_rows(frames.len());
+            s
+        }));
+        means.push(railfdi_detect::RowMean::new(set.indicator_names(k).len()));
+        weights.push(family.row_weights());
+    }
+    set.push_many(frames, &mut |k, i, pushed| match pushed {
+        Ok(Some(row)) => {
+            means[k].add(row);
+            weights[k].add(frames[i].speed_mps);
+            if let Some(s) = &mut series[k] {
+                s.push_row(i, frames[i].speed_mps, row);
+            }
+        }
+        Ok(None) => {}
+        Err(e) => {
+            if let Some(s) = &mut series[k] {
+                s.gaps.push((i, e));
+            }
+        }
+    });
+    series
+        .into_iter()
+        .zip(means)
+        .zip(weights)
+        .map(|((mut series, mean), weights)| {
+            if let Some(s) = &mut series {
+                s.frames = frames.len();
+            }
+            let (mean, rows) = mean.finish();
+            if rows == 0 {
+                return Err(EvalError::Setting {
+                    field: "calibration",
+                    reason: "the vehicle's healthy run is shorter than a window".into(),
+                });
+            }
+            Ok(OwnRows {
+                mean,
+                nominal: weights.signatures(),
+                series,
+            })
+        })
+        .collect()
+}
+
 /// Scores every variant on one run: on the faulty bogie, or on both of a
 /// healthy run. `cal` is the run's condition's calibration, `reference`
 /// that of the reference condition if it is another.
@@ -1505,62 +1659,43 @@ fn score_run(
             Some(own) => blind_runs.families(variants, cal, b, &own[b], run.id)?,
             None => cal.iter().map(|c| c.blind[b].clone()).collect(),
         };
-        // every variant's series of the run and of the own running, the
-        // built-ins that share their sums in one pass
-        let run_all = |frames: &[Frame]| -> Result<Vec<IndicatorSeries>, EvalError> {
-            let detectors = variants
-                .iter()
-                .map(|v| v.build())
-                .collect::<Result<Vec<_>, _>>()?;
-            Ok(DetectorSet::new(detectors).run(frames))
-        };
-        let run_series = run_all(&frames[b])?;
-        let own_all = match &own {
-            Some(own) => Some(run_all(&own[b])?),
+        // every variant's series of the run, the built-ins that share
+        // their sums in one pass
+        let run_series = detector_set(variants)?.run(&frames[b]);
+        // what each variant's rows of the own running give
+        let own_rows = match &own {
+            Some(own) => Some(own_rows(config, variants, &blind, &own[b])?),
             None => None,
         };
         for (vi, v) in variants.iter().enumerate() {
             let series = &run_series[vi];
             let c = &cal[vi];
-            let own_series = own_all.as_ref().map(|all| &all[vi]);
-            let own_mean = match &own_series {
-                Some(own) => {
-                    let (mean, rows) = own.mean_between(0.0, f64::INFINITY);
-                    if rows == 0 {
-                        return Err(EvalError::Setting {
-                            field: "calibration",
-                            reason: "the vehicle's healthy run is shorter than a window".into(),
-                        });
-                    }
-                    Some(mean)
-                }
-                None => None,
-            };
+            let own_here = own_rows.as_ref().map(|all| &all[vi]);
+            let own_series = own_here.and_then(|o| o.series.as_ref());
+            let own_mean = own_here.map(|o| &o.mean);
             // the vehicle's own blind signatures: its healthy offset from
             // the signatures its healthy rows call for, carried into every
             // point
-            let blind_own = match (&c.spread, &own_series, &own_mean) {
-                (Some(maps), Some(series), Some(mean)) => {
-                    match blind[vi].over_rows(series, 0.0, f64::INFINITY) {
-                        Some(nominal) => blind[vi].shifted(&maps[b].shift(&nominal, mean)?)?,
-                        None => blind[vi].clone(),
-                    }
-                }
+            let blind_own = match (&c.spread, own_here) {
+                (Some(maps), Some(own)) => match &own.nominal {
+                    Some(nominal) => blind[vi].shifted(&maps[b].shift(nominal, &own.mean)?)?,
+                    None => blind[vi].clone(),
+                },
                 _ => blind[vi].clone(),
             };
             let blind_here = blind_own.at(condition.speed_mps);
             // the sequential decision: fitted on the vehicle's own healthy
             // running, or the fleet's
-            let sequential = match (config.sequential, &own_series, &c.sequential) {
+            let sequential = match (config.sequential, own_here, &c.sequential) {
                 (Some(statistic), Some(own), _) => Some(SequentialCalibration::fit(
-                    own,
+                    own.series()?,
                     Some(&blind_here),
                     &config.sequential_config(statistic, config.false_alarms_per_hour),
                 )?),
                 (_, None, Some(q)) => Some(q[b].clone()),
                 _ => None,
             };
-            let calibration = match &own_mean {
+            let calibration = match own_mean {
                 Some(mean) => {
                     let mut c = c.nominal[b].clone();
                     c.baseline.mean = mean.clone();
@@ -1568,7 +1703,7 @@ fn score_run(
                 }
                 None => fleet(c)?[b].clone(),
             };
-            let tradeoff = match &own_series {
+            let tradeoff = match own_series {
                 Some(own)
                     if config.tradeoff
                         && v.spec.kind == DetectorKind::CcfCoefficient
@@ -1578,23 +1713,27 @@ fn score_run(
                 }
                 _ => Vec::new(),
             };
+            let after = AfterOnset::of(series, config.onset_s);
             let scored = score_one(
                 config,
                 series,
+                &after,
                 &calibration,
                 sequential.as_ref(),
                 &c.signatures[b],
             )?;
-            let isolated_blind = blind_own
-                .isolate_after(series, config.onset_s)?
-                .map(|found| CornerLevel {
-                    corner: found.isolation.corner,
-                    remaining: found.isolation.remaining,
-                });
+            let isolated_blind = after.isolate(&blind_own, series)?;
             let reference = match reference {
                 Some(rc) => {
                     let rc = &rc[vi];
-                    let s = score_one(config, series, &fleet(rc)?[b], None, &rc.signatures[b])?;
+                    let s = score_one(
+                        config,
+                        series,
+                        &after,
+                        &fleet(rc)?[b],
+                        None,
+                        &rc.signatures[b],
+                    )?;
                     Some(ReferenceOutcome {
                         alarms: s.alarms,
                         early_alarms: s.early_alarms,
@@ -1821,6 +1960,82 @@ fn spread_base(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A vehicle's own healthy rows give the same mean and blind
+    /// signatures, bit for bit, whether they are gathered as the
+    /// detectors give them or kept and read afterwards.
+    #[test]
+    fn own_rows_gathered_as_they_come_are_those_of_the_kept_series() {
+        let variants = default_variants();
+        // 12 s of a record whose speed sweeps across the family's speeds
+        let frames: Vec<Frame> = (0..12_000)
+            .map(|n| {
+                let t = n as f64 * 1e-3;
+                Frame {
+                    bounce_mps2: (83.0 * t).sin() + 0.3 * (211.0 * t).cos(),
+                    pitch_radps2: (61.0 * t).cos() + 0.2 * (157.0 * t).sin(),
+                    roll_radps2: (97.0 * t).sin() * (1.0 + 0.1 * (3.0 * t).sin()),
+                    speed_mps: 20.0 + 5.0 * t,
+                }
+            })
+            .collect();
+        let names: Vec<Vec<String>> = {
+            let set = detector_set(&variants).expect("built-ins");
+            (0..variants.len())
+                .map(|k| set.indicator_names(k).to_vec())
+                .collect()
+        };
+        let blind: Vec<SignatureFamily> = names
+            .iter()
+            .map(|n| {
+                let at = |x: f64| {
+                    let v = |d: f64| vec![x + d; n.len()];
+                    let p = |d: f64| vec![v(d), v(2.0 * d)];
+                    Signatures::new(
+                        n.clone(),
+                        v(0.0),
+                        vec![1.0; n.len()],
+                        vec![0.5, 0.0],
+                        [p(1.0), p(-1.0), p(3.0), p(-3.0)],
+                    )
+                    .expect("signatures")
+                };
+                SignatureFamily::new(vec![30.0, 50.0, 70.0], vec![at(0.0), at(2.0), at(7.0)])
+                    .expect("family")
+            })
+            .collect();
+        let gathered = own_rows(&SuiteConfig::default(), &variants, &blind, &frames).expect("rows");
+        let kept = own_rows(
+            &SuiteConfig {
+                tradeoff: true,
+                ..SuiteConfig::default()
+            },
+            &variants,
+            &blind,
+            &frames,
+        )
+        .expect("rows");
+        for (k, (g, kept)) in gathered.iter().zip(&kept).enumerate() {
+            assert!(g.series.is_none(), "nothing kept without a fitted decision");
+            let series = kept.series().expect("kept for the trade-off");
+            assert!(series.len() > 1000);
+            let (mean, _) = series.mean_between(0.0, f64::INFINITY);
+            assert_eq!(g.mean, mean);
+            assert_eq!(kept.mean, mean);
+            let nominal = blind[k].over_rows(series, 0.0, f64::INFINITY);
+            assert!(nominal.is_some());
+            assert_eq!(g.nominal, nominal);
+            assert_eq!(kept.nominal, nominal);
+            // the rows' speeds mix the members, so no one speed's signatures
+            assert_ne!(nominal, Some(blind[k].at(50.0)));
+        }
+        // too short a running for a window is an error, not an empty mean
+        let short = own_rows(&SuiteConfig::default(), &variants, &blind, &frames[..100]);
+        assert!(matches!(short, Err(EvalError::Setting { .. })));
+        // one family short of the variants
+        let one_short = own_rows(&SuiteConfig::default(), &variants, &blind[1..], &frames);
+        assert!(matches!(one_short, Err(EvalError::Setting { .. })));
+    }
 
     /// A vehicle's blind signatures carry the noise of its own healthy
     /// running: a noisy vehicle's 50 % fault reads nearer 50 % with them
