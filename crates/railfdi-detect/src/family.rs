@@ -343,13 +343,18 @@ mod tests {
         .expect("valid")
     }
 
-    #[test]
-    fn interpolation_is_linear_between_members_and_clamped_outside() {
-        let f = SignatureFamily::new(
+    /// Members at 20, 40 and 80 m/s.
+    fn three_members() -> SignatureFamily {
+        SignatureFamily::new(
             vec![20.0, 40.0, 80.0],
             vec![member(0.0), member(2.0), member(10.0)],
         )
-        .expect("valid");
+        .expect("valid")
+    }
+
+    #[test]
+    fn interpolation_is_linear_between_members_and_clamped_outside() {
+        let f = three_members();
         assert_eq!(f.at(20.0), member(0.0));
         assert_eq!(f.at(40.0), member(2.0));
         assert_eq!(f.at(10.0), member(0.0));
@@ -364,11 +369,7 @@ mod tests {
 
     #[test]
     fn weights_gathered_row_by_row_are_over_rows_bit_for_bit() {
-        let f = SignatureFamily::new(
-            vec![20.0, 40.0, 80.0],
-            vec![member(0.0), member(2.0), member(10.0)],
-        )
-        .expect("valid");
+        let f = three_members();
         let mut series = IndicatorSeries::new(
             vec!["a".into(), "b".into()],
             crate::Timing {
