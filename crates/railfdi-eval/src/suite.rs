@@ -1961,13 +1961,11 @@ fn spread_base(
 mod tests {
     use super::*;
 
-    /// A vehicle's own healthy rows give the same mean and blind
-    /// signatures, bit for bit, whether they are gathered as the
-    /// detectors give them or kept and read afterwards.
-    #[test]
-    fn own_rows_gathered_as_they_come_are_those_of_the_kept_series() {
+    /// 12 s of a synthetic record whose speed sweeps across 30-70 m/s,
+    /// the default variants, and for each a family of signatures at 30,
+    /// 50 and 70 m/s of its indicators.
+    fn sweeping_record() -> (Vec<Variant>, Vec<Frame>, Vec<SignatureFamily>) {
         let variants = default_variants();
-        // 12 s of a record whose speed sweeps across the family's speeds
         let frames: Vec<Frame> = (0..12_000)
             .map(|n| {
                 let t = n as f64 * 1e-3;
@@ -1979,20 +1977,15 @@ mod tests {
                 }
             })
             .collect();
-        let names: Vec<Vec<String>> = {
-            let set = detector_set(&variants).expect("built-ins");
-            (0..variants.len())
-                .map(|k| set.indicator_names(k).to_vec())
-                .collect()
-        };
-        let blind: Vec<SignatureFamily> = names
-            .iter()
-            .map(|n| {
+        let set = detector_set(&variants).expect("built-ins");
+        let blind = (0..variants.len())
+            .map(|k| {
+                let n = set.indicator_names(k);
                 let at = |x: f64| {
                     let v = |d: f64| vec![x + d; n.len()];
                     let p = |d: f64| vec![v(d), v(2.0 * d)];
                     Signatures::new(
-                        n.clone(),
+                        n.to_vec(),
                         v(0.0),
                         vec![1.0; n.len()],
                         vec![0.5, 0.0],
@@ -2004,6 +1997,15 @@ mod tests {
                     .expect("family")
             })
             .collect();
+        (variants, frames, blind)
+    }
+
+    /// A vehicle's own healthy rows give the same mean and blind
+    /// signatures, bit for bit, whether they are gathered as the
+    /// detectors give them or kept and read afterwards.
+    #[test]
+    fn own_rows_gathered_as_they_come_are_those_of_the_kept_series() {
+        let (variants, frames, blind) = sweeping_record();
         let gathered = own_rows(&SuiteConfig::default(), &variants, &blind, &frames).expect("rows");
         let kept = own_rows(
             &SuiteConfig {
@@ -2035,6 +2037,33 @@ mod tests {
         // one family short of the variants
         let one_short = own_rows(&SuiteConfig::default(), &variants, &blind[1..], &frames);
         assert!(matches!(one_short, Err(EvalError::Setting { .. })));
+    }
+
+    /// The mean after the onset, formed once, isolates as each family's
+    /// own `isolate_after` does, bit for bit; and finds nothing when the
+    /// record ends before the detector settles after the onset.
+    #[test]
+    fn a_mean_after_the_onset_isolates_as_the_family_does() {
+        let (variants, frames, blind) = sweeping_record();
+        let all = detector_set(&variants).expect("built-ins").run(&frames);
+        for (series, family) in all.iter().zip(&blind) {
+            for onset_s in [0.0, 3.0, 5.0] {
+                let after = AfterOnset::of(series, onset_s);
+                assert!(after.rows > 0);
+                let expected = family
+                    .isolate_after(series, onset_s)
+                    .expect("isolates")
+                    .map(|found| CornerLevel {
+                        corner: found.isolation.corner,
+                        remaining: found.isolation.remaining,
+                    });
+                assert!(expected.is_some());
+                assert_eq!(after.isolate(family, series).expect("isolates"), expected);
+            }
+            let late = AfterOnset::of(series, 12.0);
+            assert_eq!(late.rows, 0);
+            assert_eq!(late.isolate(family, series).expect("nothing"), None);
+        }
     }
 
     /// A vehicle's blind signatures carry the noise of its own healthy
