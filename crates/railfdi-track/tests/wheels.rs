@@ -365,3 +365,92 @@ fn bad_input_is_named() {
     };
     assert!(bad_vehicle.check().is_err());
 }
+
+/// Every contact's input is the profile's own value at that wheel's
+/// position ([`Profile::sample`]), bit for bit: its elevation, and the
+/// speed times its slope (consistent) or its white slope (thesis), at
+/// constant and varying speed.
+#[test]
+fn each_contact_reads_the_profile_at_its_wheel_s_position() {
+    use railfdi_track::{wheel::contact_layout, wheel_inputs, Kinematics};
+    let params = CheckedParams::default();
+    let offsets = wheelset_offsets_m(&params);
+    let varying = SpeedProfile::Table(vec![
+        SpeedPoint {
+            time_s: 0.0,
+            speed_mps: 20.0,
+        },
+        SpeedPoint {
+            time_s: 1.5,
+            speed_mps: 61.3,
+        },
+    ]);
+    let cases = [
+        (
+            ProfileConfig::new(TrackSpectrum::Fra(FraClass::Class4), Generator::Spectral),
+            InputVariant::Consistent,
+        ),
+        (
+            ProfileConfig::thesis(40.0, FS).expect("valid"),
+            InputVariant::Consistent,
+        ),
+        (
+            ProfileConfig::thesis(40.0, FS).expect("valid"),
+            InputVariant::Thesis,
+        ),
+    ];
+    for (profile, variant) in cases {
+        for speed in [SpeedProfile::Constant { speed_mps: 37.0 }, varying.clone()] {
+            let samples = 1500;
+            let run = TrackInput {
+                profile,
+                speed: speed.clone(),
+                sample_rate_hz: FS,
+                variant,
+            }
+            .generate(&params, samples)
+            .expect("valid");
+            let kin: Kinematics = speed.kinematics().expect("valid");
+            for (n, w) in run.inputs.iter().enumerate() {
+                let (s, v) = kin.at(n as f64 / FS);
+                assert_eq!(run.distance_m[n], s);
+                assert_eq!(run.speed_mps[n], v);
+                for (k, (wheelset, rail)) in contact_layout().into_iter().enumerate() {
+                    let x = run
+                        .profile
+                        .sample(rail, s - offsets[wheelset])
+                        .expect("inside");
+                    let slope = match variant {
+                        InputVariant::Consistent => x.slope,
+                        InputVariant::Thesis => x.white_slope.expect("thesis generator"),
+                    };
+                    assert_eq!(w.displacement_m[k].to_bits(), x.elevation_m.to_bits());
+                    assert_eq!(w.velocity_mps[k].to_bits(), (v * slope).to_bits());
+                }
+            }
+            // the same from the profile alone
+            let again =
+                wheel_inputs(&run.profile, &speed, &params, FS, samples, variant).expect("inside");
+            assert_eq!(again, run.inputs);
+        }
+    }
+}
+
+/// A measured profile has no white slope, so the thesis variant on it is
+/// refused with its own error, not a panic; no sample at all is no error.
+#[test]
+fn the_thesis_variant_on_a_measured_profile_is_refused() {
+    use railfdi_track::{wheel_inputs, Profile};
+    let params = CheckedParams::default();
+    let z: Vec<f64> = (0..4000).map(|i| 1e-3 * (0.01 * i as f64).sin()).collect();
+    let start_m = -wheelset_offsets_m(&params)[3];
+    let profile = Profile::from_measured(start_m, 0.025, z.clone(), z).expect("valid");
+    let speed = SpeedProfile::Constant { speed_mps: 30.0 };
+    let got = wheel_inputs(&profile, &speed, &params, FS, 100, InputVariant::Thesis);
+    assert_eq!(got, Err(TrackError::VariantNeedsThesisGenerator));
+    let none = wheel_inputs(&profile, &speed, &params, FS, 0, InputVariant::Thesis);
+    assert_eq!(none, Ok(Vec::new()));
+    let consistent =
+        wheel_inputs(&profile, &speed, &params, FS, 100, InputVariant::Consistent).expect("inside");
+    assert_eq!(consistent.len(), 100);
+}
