@@ -1224,12 +1224,23 @@ fn alarm_times(
 ) -> Result<Vec<f64>, EvalError> {
     Ok(match sequential {
         Some(q) => sequential_alarm_times(q, series)?,
-        None => Monitor::new(calibration.clone())?
-            .scan(series)?
-            .into_iter()
-            .map(|a| a.time_s)
-            .collect(),
+        None => window_alarm_times(series, calibration, &mut |_, _| {})?,
     })
+}
+
+/// Alarm times of the per-window rule's monitor over a series, each row's
+/// deviation handed to `each(row, deviation)` on the way
+/// ([`Monitor::scan_each`]).
+fn window_alarm_times(
+    series: &IndicatorSeries,
+    calibration: &Calibration,
+    each: &mut impl FnMut(usize, f64),
+) -> Result<Vec<f64>, EvalError> {
+    Ok(Monitor::new(calibration.clone())?
+        .scan_each(series, each)?
+        .into_iter()
+        .map(|a| a.time_s)
+        .collect())
 }
 
 /// Alarm times of a sequential decision over a series.
@@ -1269,11 +1280,7 @@ fn score_one(
             }
             sequential_alarm_times(q, series)?
         }
-        None => Monitor::new(calibration.clone())?
-            .scan_each(series, &mut scored)?
-            .into_iter()
-            .map(|a| a.time_s)
-            .collect(),
+        None => window_alarm_times(series, calibration, &mut scored)?,
     };
     let early_alarms = alarms.iter().filter(|t| **t < onset).count();
     let delay_s = alarms.iter().find(|t| **t >= onset).map(|t| t - onset);
