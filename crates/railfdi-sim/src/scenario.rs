@@ -129,8 +129,8 @@ impl Scenario {
     pub fn simulate(&self) -> Result<[Vec<Frame>; 2], SimError> {
         let run = self.track_run()?;
         let mut sim = Simulator::new(&run.model, self.sim_config())?;
-        let response = sim.run_bogies(&run.inputs)?;
-        self.frames(response, &run.speed_mps)
+        let mut response = sim.run_bogies(&run.inputs)?;
+        self.frames(&mut response, &run.speed_mps)
     }
 
     /// Whether `other` simulates on the same discretisations: the same
@@ -240,7 +240,7 @@ impl Scenario {
     /// The sensor noise on a simulated response, then both bogies' frames.
     fn frames(
         &self,
-        mut response: BogieResponse,
+        response: &mut BogieResponse,
         speed_mps: &[f64],
     ) -> Result<[Vec<Frame>; 2], SimError> {
         if let Some(noise) = self.noise {
@@ -343,6 +343,8 @@ fn each_simulated(
         users[f] += 1;
     }
     let mut held: HashMap<usize, SharedTrack> = HashMap::new();
+    // one response for every run: its memory is reused from run to run
+    let mut response = BogieResponse::default();
     for group in groups {
         let mut sim: Option<Simulator> = None;
         for &i in &group {
@@ -379,13 +381,12 @@ fn each_simulated(
                         .map_err(|e| in_batch(i)(e.into()))?,
                 ),
             };
-            let response = sim
-                .run_bogies(&run.inputs)
+            sim.run_bogies_into(&run.inputs, &mut response)
                 .map_err(|e| in_batch(i)(e.into()))?;
             take(
                 i,
                 scenario
-                    .frames(response, &run.speed_mps)
+                    .frames(&mut response, &run.speed_mps)
                     .map_err(in_batch(i))?,
             );
         }

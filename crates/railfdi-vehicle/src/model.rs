@@ -315,11 +315,7 @@ impl VehicleModel {
         let mut d = DMatrix::zeros(rows, N_INPUT);
         let mut f = DMatrix::zeros(rows, N_DAMPER);
         for (r, out) in outputs.iter().enumerate() {
-            let mut weights = [0.0; N_DOF];
-            match *out {
-                Output::Dof(dof) => weights[dof.index()] = 1.0,
-                Output::Corner(id) => weights = self.corners[id.index()],
-            }
+            let weights = self.output_weights(*out);
             for (i, &w) in weights.iter().enumerate() {
                 if w == 0.0 {
                     continue;
@@ -337,6 +333,19 @@ impl VehicleModel {
             }
         }
         (c, d, f)
+    }
+
+    /// The weight of each coordinate's acceleration in `out`: the output
+    /// is `Σ_i w_i q̈_i`.
+    pub(crate) fn output_weights(&self, out: Output) -> [f64; N_DOF] {
+        match out {
+            Output::Dof(dof) => {
+                let mut weights = [0.0; N_DOF];
+                weights[dof.index()] = 1.0;
+                weights
+            }
+            Output::Corner(id) => self.corners[id.index()],
+        }
     }
 
     /// Frequency response of `outputs` (accelerations) to a unit sinusoidal

@@ -49,7 +49,8 @@ use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
 use crate::step::{
-    all_finite, columns, deviation, mul_acc, ModalStep, PhysicalStep, N_OUT, P, PB, PO,
+    all_finite, columns, deviation, mul_acc, Generalised, ModalStep, PhysicalStep, N_OUT, P, PB,
+    PG, PO,
 };
 
 /// Inputs to the discretised model: 16 track inputs then 8 corner forces.
@@ -86,6 +87,7 @@ impl WheelInput {
     /// `0 · v` is zero for a finite value and NaN for an infinite or NaN
     /// one, summed in one running sum per quantity (vector lanes, no
     /// branch per value).
+    #[inline(always)]
     fn all_finite(inputs: &[WheelInput]) -> bool {
         let mut zeros = [[0.0; N_DAMPER]; 2];
         for w in inputs {
@@ -364,6 +366,7 @@ pub struct Simulator {
 #[derive(Clone)]
 struct BlockScratch {
     u: [[f64; N_INPUT]; MODAL_BLOCK],
+    g: [Generalised; MODAL_BLOCK],
     z: [[f64; P]; MODAL_BLOCK],
     f: [[f64; N_DAMPER]; MODAL_BLOCK],
     out: [Accelerations; MODAL_BLOCK],
@@ -373,6 +376,7 @@ impl Default for BlockScratch {
     fn default() -> Self {
         Self {
             u: [[0.0; N_INPUT]; MODAL_BLOCK],
+            g: [[0.0; PG]; MODAL_BLOCK],
             z: [[0.0; P]; MODAL_BLOCK],
             f: [[0.0; N_DAMPER]; MODAL_BLOCK],
             out: [Accelerations::default(); MODAL_BLOCK],
@@ -488,12 +492,18 @@ impl Simulator {
             lx[(j, iz + 2)] = y_lever;
             lu[(j, N_DAMPER + j)] = -1.0;
         }
+        let weights = DMatrix::from_fn(Output::BODIES.len(), N_DOF, |r, i| {
+            model.output_weights(Output::BODIES[r])[i]
+        });
         for (g, (a, bw)) in linear.iter().enumerate() {
             let (step, hold) = StepMatrices::new(a, bw, dt / sub as f64, nonlinear);
             if sub == 1 {
                 let (c, d, f) = &output_maps[g];
                 segments[g].fast = ModalStep::new(&PhysicalStep {
                     a,
+                    bw,
+                    h_s: dt,
+                    weights: &weights,
                     phi: &hold.phi,
                     gamma0: &hold.gamma0,
                     gamma1: &hold.gamma1,
@@ -759,14 +769,14 @@ impl Simulator {
                 _ => None,
             };
             if let Some(fast) = fast {
+                let g0 = fast.generalised(&self.u);
                 if self.nonlinear {
                     let asym = &self.segments[self.segment].asym;
-                    let (z, v) =
-                        fast.nonlinear(&self.x, &self.v, &self.u, &u1, asym, self.iterations);
+                    let (z, v) = fast.nonlinear(&self.x, &self.v, &g0, &u1, asym, self.iterations);
                     self.x = z;
                     self.v = v;
                 } else {
-                    self.x = fast.linear(&self.x, &self.u);
+                    self.x = fast.linear(&self.x, &g0);
                 }
             } else {
                 let parts = match event {
@@ -831,10 +841,42 @@ impl Simulator {
     /// # Ok::<(), railfdi_vehicle::VehicleError>(())
     /// ```
     pub fn run_bogies(&mut self, inputs: &[WheelInput]) -> Result<BogieResponse, VehicleError> {
-        self.reset();
         let mut r = BogieResponse::with_capacity(1.0 / self.dt_s, inputs.len());
-        self.run_checked::<false>(inputs, &mut |a| r.extend(a))?;
+        self.run_bogies_into(inputs, &mut r)?;
         Ok(r)
+    }
+
+    /// [`Simulator::run_bogies`] into a response that is kept from run
+    /// to run, as a batch of runs does: its channels are cleared and
+    /// refilled, so their memory is reused and a run allocates nothing
+    /// once they are long enough. The same bits as `run_bogies`. At a
+    /// non-finite input the error is returned and `out` holds the samples
+    /// before it.
+    ///
+    /// ```
+    /// use railfdi_vehicle::{excitation::WhiteVelocityTrack, BogieResponse, SimConfig, Simulator, VehicleModel, VehicleParams};
+    /// let model = VehicleModel::new(VehicleParams::default())?;
+    /// let mut sim = Simulator::new(&model, SimConfig::default())?;
+    /// let mut boxes = BogieResponse::default();
+    /// for seed in 0..3 {
+    ///     let track = WhiteVelocityTrack { seed, ..WhiteVelocityTrack::default() };
+    ///     let inputs = track.generate(model.params(), 2000)?;
+    ///     sim.run_bogies_into(&inputs, &mut boxes)?;
+    ///     assert_eq!(boxes, sim.run_bogies(&inputs)?);
+    /// }
+    /// # Ok::<(), railfdi_vehicle::VehicleError>(())
+    /// ```
+    pub fn run_bogies_into(
+        &mut self,
+        inputs: &[WheelInput],
+        out: &mut BogieResponse,
+    ) -> Result<(), VehicleError> {
+        self.reset();
+        out.sample_rate_hz = 1.0 / self.dt_s;
+        for series in &mut out.bogies {
+            series.clear_and_reserve(inputs.len());
+        }
+        self.run_checked::<false>(inputs, &mut |a| out.extend(a))
     }
 
     /// Steps over `inputs` from the current state, handing the samples'
@@ -850,15 +892,7 @@ impl Simulator {
         sink: &mut impl FnMut(&[Accelerations]),
     ) -> Result<(), VehicleError> {
         for block in inputs.chunks(CHECKED_BLOCK) {
-            let good = if WheelInput::all_finite(block) {
-                block.len()
-            } else {
-                block
-                    .iter()
-                    .position(|w| !w.is_finite())
-                    .unwrap_or(block.len())
-            };
-            self.run_dispatch::<CARBODY>(&block[..good], sink);
+            let good = self.run_dispatch::<CARBODY>(block, sink);
             if let Some(bad) = block.get(good) {
                 return bad.check(self.samples);
             }
@@ -866,13 +900,15 @@ impl Simulator {
         Ok(())
     }
 
-    /// The loop of [`Simulator::run_checked`] on the chosen kernel.
+    /// The loop of [`Simulator::run_checked`] on the chosen kernel: how
+    /// many of `inputs` it stepped, all of them up to the first that is
+    /// not finite.
     #[inline(always)]
     fn run_dispatch<const CARBODY: bool>(
         &mut self,
         inputs: &[WheelInput],
         sink: &mut impl FnMut(&[Accelerations]),
-    ) {
+    ) -> usize {
         match self.kernel {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `set_kernel` and `new` only choose a kernel the
@@ -892,7 +928,7 @@ impl Simulator {
         &mut self,
         inputs: &[WheelInput],
         sink: &mut impl FnMut(&[Accelerations]),
-    ) {
+    ) -> usize {
         self.run_steps::<CARBODY, true>(inputs, sink)
     }
 
@@ -903,22 +939,33 @@ impl Simulator {
         &mut self,
         inputs: &[WheelInput],
         sink: &mut impl FnMut(&[Accelerations]),
-    ) {
+    ) -> usize {
         self.run_steps::<CARBODY, true>(inputs, sink)
     }
 
-    /// A step per input (each already checked), inlined into each
+    /// A step per input up to the first that is not finite (the inputs
+    /// checked first, in the kernel's vector lanes), inlined into each
     /// kernel's copy: runs of ordinary steps in a segment's modal form a
     /// block at a time ([`Simulator::modal_block`]), every other step (the
     /// first sample, fault onsets, changes of segment, the physical form)
     /// one by one. `WIDE`: the kernel has 256-bit vectors or wider, so
-    /// the outputs of several steps fit its registers at once.
+    /// the outputs of several steps fit its registers at once. Returns
+    /// how many inputs it stepped.
     #[inline(always)]
     fn run_steps<const CARBODY: bool, const WIDE: bool>(
         &mut self,
         inputs: &[WheelInput],
         sink: &mut impl FnMut(&[Accelerations]),
-    ) {
+    ) -> usize {
+        let good = if WheelInput::all_finite(inputs) {
+            inputs.len()
+        } else {
+            inputs
+                .iter()
+                .position(|w| !w.is_finite())
+                .unwrap_or(inputs.len())
+        };
+        let inputs = &inputs[..good];
         let mut a = Accelerations::default();
         let mut i = 0;
         while i < inputs.len() {
@@ -936,6 +983,7 @@ impl Simulator {
                 i += 1;
             }
         }
+        good
     }
 
     /// How many of the next `wanted` steps (at most [`MODAL_BLOCK`]) are
@@ -983,14 +1031,16 @@ impl Simulator {
             return 0;
         };
         let asym = &self.segments[self.segment].asym;
-        let BlockScratch { u, z, f, out } = &mut *self.scratch;
-        for (uk, input) in u.iter_mut().zip(inputs) {
+        let BlockScratch { u, g, z, f, out } = &mut *self.scratch;
+        for ((uk, gk), input) in u.iter_mut().zip(g.iter_mut()).zip(inputs) {
             *uk = input.to_array();
+            *gk = fast.generalised(uk);
         }
+        let g_start = fast.generalised(&self.u);
         if self.nonlinear {
             for k in 0..n {
-                let (z1, v1) =
-                    fast.nonlinear(&self.x, &self.v, &self.u, &u[k], asym, self.iterations);
+                let g0 = if k == 0 { &g_start } else { &g[k - 1] };
+                let (z1, v1) = fast.nonlinear(&self.x, &self.v, g0, &u[k], asym, self.iterations);
                 self.x = z1;
                 self.v = v1;
                 self.u = u[k];
@@ -998,7 +1048,7 @@ impl Simulator {
                 f[k] = deviation(asym, &v1);
             }
         } else {
-            fast.linear_many(&self.x, &self.u, &u[..n], &mut z[..n]);
+            fast.linear_many(&self.x, &g_start, &g[..n], &mut z[..n]);
             self.x = z[n - 1];
             self.u = u[n - 1];
         }
@@ -1007,11 +1057,11 @@ impl Simulator {
         // with 256-bit vectors, all nine outputs of two steps or the
         // sensor boxes' six of four fill eight accumulators; 128-bit ones
         // have room for one step's
-        let (z, u, out) = (&z[..n], &u[..n], &mut out[..n]);
+        let (z, g, out) = (&z[..n], &g[..n], &mut out[..n]);
         match (WIDE, CARBODY) {
-            (true, true) => block_outputs::<true, 2>(fast, z, u, forces, out),
-            (true, false) => block_outputs::<false, 4>(fast, z, u, forces, out),
-            (false, _) => block_outputs::<CARBODY, 1>(fast, z, u, forces, out),
+            (true, true) => block_outputs::<true, 2>(fast, z, g, forces, out),
+            (true, false) => block_outputs::<false, 4>(fast, z, g, forces, out),
+            (false, _) => block_outputs::<CARBODY, 1>(fast, z, g, forces, out),
         }
         sink(out);
         n
@@ -1085,7 +1135,7 @@ impl Simulator {
         if !CARBODY {
             if let Some(fast) = fast {
                 let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
-                let y = fast.bogie_outputs(&self.x, &self.u, f.as_ref());
+                let y = fast.bogie_outputs(&self.x, &fast.generalised(&self.u), f.as_ref());
                 out.bogies = [body_at(&y, 0), body_at(&y, 3)];
                 return;
             }
@@ -1093,7 +1143,7 @@ impl Simulator {
         let y = match fast {
             Some(fast) => {
                 let f = self.nonlinear.then(|| deviation(&seg.asym, &self.v));
-                fast.outputs(&self.x, &self.u, f.as_ref())
+                fast.outputs(&self.x, &fast.generalised(&self.u), f.as_ref())
             }
             None => {
                 let mut y = [0.0; PO];
@@ -1113,7 +1163,8 @@ impl Simulator {
     }
 }
 
-/// The accelerations of a block's steps (states `z`, inputs `u`, deviation
+/// The accelerations of a block's steps (states `z`, generalised forces
+/// `g` of their inputs, deviation
 /// forces `f` with nonlinear dampers) into `out`, `S` steps at a time
 /// ([`ModalStep::outputs_of`], or [`ModalStep::bogie_outputs_of`] for the
 /// sensor boxes alone); a short last group repeats its last step, whose
@@ -1122,24 +1173,24 @@ impl Simulator {
 fn block_outputs<const CARBODY: bool, const S: usize>(
     fast: &ModalStep,
     z: &[[f64; P]],
-    u: &[[f64; N_INPUT]],
+    g: &[Generalised],
     f: Option<&[[f64; N_DAMPER]]>,
     out: &mut [Accelerations],
 ) {
     let n = out.len();
-    for (g, group) in out.chunks_mut(S).enumerate() {
-        let at = |j: usize| (g * S + j).min(n - 1);
+    for (i, group) in out.chunks_mut(S).enumerate() {
+        let at = |j: usize| (i * S + j).min(n - 1);
         let zs = std::array::from_fn(|j| &z[at(j)]);
-        let us = std::array::from_fn(|j| &u[at(j)]);
+        let gs = std::array::from_fn(|j| &g[at(j)]);
         let fs = f.map(|f| std::array::from_fn(|j| &f[at(j)]));
         if CARBODY {
-            let y: [[f64; PO]; S] = fast.outputs_of(zs, us, fs);
+            let y: [[f64; PO]; S] = fast.outputs_of(zs, gs, fs);
             for (a, y) in group.iter_mut().zip(&y) {
                 a.carbody = body_at(y, 0);
                 a.bogies = [body_at(y, 3), body_at(y, 6)];
             }
         } else {
-            let y: [[f64; PB]; S] = fast.bogie_outputs_of(zs, us, fs);
+            let y: [[f64; PB]; S] = fast.bogie_outputs_of(zs, gs, fs);
             for (a, y) in group.iter_mut().zip(&y) {
                 a.bogies = [body_at(y, 0), body_at(y, 3)];
             }
@@ -1265,6 +1316,15 @@ impl BodySeries {
             bounce: Vec::with_capacity(n),
             pitch: Vec::with_capacity(n),
             roll: Vec::with_capacity(n),
+        }
+    }
+
+    /// Empties the channels and makes room for `n` samples in each,
+    /// keeping the memory they hold.
+    fn clear_and_reserve(&mut self, n: usize) {
+        for channel in [&mut self.bounce, &mut self.pitch, &mut self.roll] {
+            channel.clear();
+            channel.reserve(n);
         }
     }
 

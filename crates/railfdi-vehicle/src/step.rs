@@ -27,7 +27,8 @@ use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-use crate::geometry::{N_DAMPER, N_INPUT, N_STATE};
+use crate::discretise::FirstOrderHold;
+use crate::geometry::{N_DAMPER, N_DOF, N_INPUT, N_STATE};
 
 /// Padded state length: a multiple of four so the kernels vectorise.
 pub(crate) const P: usize = 28;
@@ -44,6 +45,24 @@ pub(crate) const PB: usize = 8;
 /// The leading bogie's first row in the outputs (the carbody's three come
 /// first).
 pub(crate) const BOGIE_ROW: usize = 3;
+
+/// How many rows of the continuous input matrix `[B E]` may be nonzero:
+/// the track and the primary dampers push on the bogies' bounce, pitch
+/// and roll alone, so they enter through these six generalised forces.
+pub(crate) const NG: usize = 6;
+/// [`NG`] padded to two 256-bit vectors.
+pub(crate) const PG: usize = 8;
+/// The generalised forces in two halves of [`HALF`] (the leading bogie's
+/// three, then the trailing one's), each formed from the inputs that
+/// reach it alone.
+const HALF: usize = NG / 2;
+/// The track inputs that reach each half of the generalised forces: the
+/// displacements and velocities at the leading bogie's four contacts,
+/// then at the trailing one's (see `Contact`).
+const HALF_INPUTS: [[usize; N_INPUT / 2]; 2] =
+    [[0, 1, 2, 3, 8, 9, 10, 11], [4, 5, 6, 7, 12, 13, 14, 15]];
+/// The generalised forces of one sample's track input (see [`NG`]).
+pub(crate) type Generalised = [f64; PG];
 
 /// Largest 1-norm condition number of the modal basis that is used.
 pub(crate) const MAX_CONDITION: f64 = 1e6;
@@ -127,6 +146,14 @@ pub(crate) fn columns<const R: usize>(
 pub(crate) struct PhysicalStep<'a> {
     /// State matrix `A` (for the eigenvectors).
     pub a: &'a DMatrix<f64>,
+    /// Input matrix `[B E]` of the 16 track inputs then the 8 forces
+    /// (26 × 24), and the step `h` it is held over.
+    pub bw: &'a DMatrix<f64>,
+    /// See `bw`.
+    pub h_s: f64,
+    /// Weight of each coordinate's acceleration in each of the 9 outputs
+    /// (9 × 13; see `VehicleModel::output_weights`).
+    pub weights: &'a DMatrix<f64>,
     /// `Φ`.
     pub phi: &'a DMatrix<f64>,
     /// `G₀` of the 16 track inputs then the 8 forces (26 × 24).
@@ -160,19 +187,25 @@ pub(crate) struct ModalStep {
     /// With every 2 × 2 block at an even index: each row's coefficient
     /// of its block partner (`upper` on even rows, `lower` on odd).
     partner: Option<[f64; P]>,
-    /// Track input columns `T⁻¹(Φ G₁ + G₀)`.
+    /// The generalised forces of the track input: `g = R u`, with `R`
+    /// the rows of `B` that are not zero, in two halves of [`HALF`] rows
+    /// (padded to four), each the columns of its [`HALF_INPUTS`].
+    generalised: [[[f64; 4]; N_INPUT / 2]; 2],
+    /// Input columns of the generalised forces, `T⁻¹(Φ Γ₁ + Γ₀)` with
+    /// `Γ₀`, `Γ₁` the hold of `(A, S)` (`S` picks the rows, `B = S R`).
     input: Vec<[f64; P]>,
     /// Force columns `T⁻¹ F₀`, `T⁻¹ F₁`.
     force0: Vec<[f64; P]>,
     force1: Vec<[f64; P]>,
-    /// Outputs: `C T` (26 columns), `C G₁ + D` (16), force feedthrough (8).
+    /// Outputs: `C T` (26 columns), `C Γ₁ + W S` of the generalised forces
+    /// ([`NG`]; `W` the output weights, `D = W S R`), force feedthrough (8).
     out_z: Vec<[f64; PO]>,
-    out_u: Vec<[f64; PO]>,
+    out_g: Vec<[f64; PO]>,
     out_f: Vec<[f64; PO]>,
     /// The same columns' sensor-box rows alone (copies, so finite when
     /// those are).
     bogie_z: Vec<[f64; PB]>,
-    bogie_u: Vec<[f64; PB]>,
+    bogie_g: Vec<[f64; PB]>,
     bogie_f: Vec<[f64; PB]>,
     /// Damper velocities: `L T` (26 columns of 8) and `L G₁ − S` (16).
     vel_z: Vec<[f64; N_DAMPER]>,
@@ -301,12 +334,45 @@ impl ModalStep {
         let partner =
             aligned.then(|| std::array::from_fn(|i| if i % 2 == 0 { upper[i] } else { lower[i] }));
         let g1u = s.gamma1.columns(0, N_INPUT).into_owned();
-        let input = &t_inv * (s.phi * &g1u + s.gamma0.columns(0, N_INPUT));
+        // the rows the track and the dampers push on, `B = S R`
+        let rows: Vec<usize> = (0..N_STATE)
+            .filter(|&i| s.bw.row(i).iter().any(|v| *v != 0.0))
+            .collect();
+        if rows.len() > NG || rows.iter().any(|&i| i < N_DOF) {
+            return None;
+        }
+        let mut pick = DMatrix::zeros(N_STATE, NG);
+        let mut r = DMatrix::zeros(NG, N_INPUT);
+        let mut feed = DMatrix::zeros(s.weights.nrows(), NG);
+        for (k, &i) in rows.iter().enumerate() {
+            pick[(i, k)] = 1.0;
+            for j in 0..N_INPUT {
+                r[(k, j)] = s.bw[(i, j)];
+            }
+            for o in 0..s.weights.nrows() {
+                feed[(o, k)] = s.weights[(o, i - N_DOF)];
+            }
+        }
+        // the outputs' feedthrough must be that of the generalised forces
+        let d_scale = s.d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if (&feed * &r - s.d).amax() > 1e-12 * d_scale {
+            return None;
+        }
+        // and each half of them is reached by its bogie's inputs alone
+        for (h, inputs) in HALF_INPUTS.iter().enumerate() {
+            for k in h * HALF..(h + 1) * HALF {
+                if (0..N_INPUT).any(|j| !inputs.contains(&j) && r[(k, j)] != 0.0) {
+                    return None;
+                }
+            }
+        }
+        let held = FirstOrderHold::new(s.a, &pick, s.h_s);
+        let input = &t_inv * (s.phi * &held.gamma1 + &held.gamma0);
         let force0 = &t_inv * s.gamma0.columns(N_INPUT, N_DAMPER);
         let g1f = s.gamma1.columns(N_INPUT, N_DAMPER).into_owned();
         let force1 = &t_inv * &g1f;
         let out_z = s.c * &t;
-        let out_u = s.c * &g1u + s.d;
+        let out_g = s.c * &held.gamma1 + feed;
         let vel_z = s.lx * &t;
         let vel_u = s.lx * &g1u + s.lu;
         let vel_f1 = s.lx * &g1f;
@@ -321,9 +387,9 @@ impl ModalStep {
             kink_z.push(kz);
             kink_v.push(kv);
         }
-        let (out_z, out_u, out_f) = (
+        let (out_z, out_g, out_f) = (
             columns(&out_z, 0..N_STATE),
-            columns(&out_u, 0..N_INPUT),
+            columns(&out_g, 0..NG),
             columns(s.f, 0..N_DAMPER),
         );
         let step = Self {
@@ -331,14 +397,19 @@ impl ModalStep {
             upper,
             lower,
             partner,
-            input: columns(&input, 0..N_INPUT),
+            generalised: [0, 1].map(|h| {
+                HALF_INPUTS[h].map(|j| {
+                    std::array::from_fn(|i| if i < HALF { r[(h * HALF + i, j)] } else { 0.0 })
+                })
+            }),
+            input: columns(&input, 0..NG),
             force0: columns(&force0, 0..N_DAMPER),
             force1: columns(&force1, 0..N_DAMPER),
             bogie_z: bogie_rows(&out_z),
-            bogie_u: bogie_rows(&out_u),
+            bogie_g: bogie_rows(&out_g),
             bogie_f: bogie_rows(&out_f),
             out_z,
-            out_u,
+            out_g,
             out_f,
             vel_z: columns(&vel_z, 0..N_STATE),
             vel_u: columns(&vel_u, 0..N_INPUT),
@@ -354,6 +425,7 @@ impl ModalStep {
 
     fn is_finite(&self) -> bool {
         all_finite(&[self.diag, self.upper, self.lower])
+            && self.generalised.iter().all(|half| all_finite(half))
             && [
                 &self.input,
                 &self.force0,
@@ -364,7 +436,7 @@ impl ModalStep {
             ]
             .into_iter()
             .all(|cols| all_finite(cols))
-            && [&self.out_z, &self.out_u, &self.out_f]
+            && [&self.out_z, &self.out_g, &self.out_f]
                 .into_iter()
                 .all(|cols| all_finite(cols))
             && [&self.vel_z, &self.vel_u, &self.vel_f1]
@@ -406,29 +478,54 @@ impl ModalStep {
         v
     }
 
-    /// Outputs at modal state `z`, input `u`, deviation forces `f` (zero
-    /// for linear dampers).
+    /// The generalised forces `g = R u` of track input `u` (see [`NG`]),
+    /// what [`linear`](Self::linear) and the outputs read of it.
+    #[inline(always)]
+    pub(crate) fn generalised(&self, u: &[f64; N_INPUT]) -> Generalised {
+        // (plain loops: an array's `map` here is not inlined into the
+        // kernels' copies)
+        let mut halves = [[0.0; 4]; 2];
+        for (half, (cols, inputs)) in halves
+            .iter_mut()
+            .zip(self.generalised.iter().zip(&HALF_INPUTS))
+        {
+            for (c, &j) in cols.iter().zip(inputs) {
+                for r in 0..4 {
+                    half[r] += c[r] * u[j];
+                }
+            }
+        }
+        let [lo, hi] = halves;
+        let mut g = [0.0; PG];
+        g[..HALF].copy_from_slice(&lo[..HALF]);
+        g[HALF..NG].copy_from_slice(&hi[..HALF]);
+        g
+    }
+
+    /// Outputs at modal state `z`, generalised forces `g` of the input
+    /// there, deviation forces `f` (zero for linear dampers).
     #[inline(always)]
     pub(crate) fn outputs(
         &self,
         z: &[f64; P],
-        u: &[f64; N_INPUT],
+        g: &Generalised,
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PO] {
-        let [y] = self.outputs_of([z], [u], f.map(|f| [f]));
+        let [y] = self.outputs_of([z], [g], f.map(|f| [f]));
         y
     }
 
     /// [`outputs`](Self::outputs) of `S` steps at once (their states,
-    /// inputs and deviation forces), the same bits as one by one.
+    /// generalised forces and deviation forces), the same bits as one by
+    /// one.
     #[inline(always)]
     pub(crate) fn outputs_of<const S: usize>(
         &self,
         z: [&[f64; P]; S],
-        u: [&[f64; N_INPUT]; S],
+        g: [&Generalised; S],
         f: Option<[&[f64; N_DAMPER]; S]>,
     ) -> [[f64; PO]; S] {
-        output_rows([&self.out_u, &self.out_f, &self.out_z], z, u, f)
+        output_rows([&self.out_g, &self.out_f, &self.out_z], z, g, f)
     }
 
     /// The sensor boxes' outputs alone ([`BOGIE_ROW`].. of
@@ -438,10 +535,10 @@ impl ModalStep {
     pub(crate) fn bogie_outputs(
         &self,
         z: &[f64; P],
-        u: &[f64; N_INPUT],
+        g: &Generalised,
         f: Option<&[f64; N_DAMPER]>,
     ) -> [f64; PB] {
-        let [y] = self.bogie_outputs_of([z], [u], f.map(|f| [f]));
+        let [y] = self.bogie_outputs_of([z], [g], f.map(|f| [f]));
         y
     }
 
@@ -451,24 +548,25 @@ impl ModalStep {
     pub(crate) fn bogie_outputs_of<const S: usize>(
         &self,
         z: [&[f64; P]; S],
-        u: [&[f64; N_INPUT]; S],
+        g: [&Generalised; S],
         f: Option<[&[f64; N_DAMPER]; S]>,
     ) -> [[f64; PB]; S] {
-        output_rows([&self.bogie_u, &self.bogie_f, &self.bogie_z], z, u, f)
+        output_rows([&self.bogie_g, &self.bogie_f, &self.bogie_z], z, g, f)
     }
 
-    /// The linear part of a step: `Λ z₀ + T⁻¹(Φ G₁ + G₀) u₀`.
+    /// The linear part of a step: `Λ z₀ + T⁻¹(Φ Γ₁ + Γ₀) g₀`, from the
+    /// generalised forces `g₀` of the input at its start.
     #[inline(always)]
-    pub(crate) fn linear(&self, z0: &[f64; P], u0: &[f64; N_INPUT]) -> [f64; P] {
+    pub(crate) fn linear(&self, z0: &[f64; P], g0: &Generalised) -> [f64; P] {
         // the input's part first: it does not wait for the state
-        let mut z = self.input_part(u0);
+        let mut z = self.input_part(g0);
         self.add_transition(z0, &mut z);
         z
     }
 
     /// [`linear`](Self::linear) over several steps: `z[k]` is the state
-    /// after step `k`, from `z0` with inputs `u0`, then `u[0]`, `u[1]`, …
-    /// at the steps' starts (`z` as long as `u`). The same bits as
+    /// after step `k`, from `z0` with generalised forces `g0`, then
+    /// `g[0]`, `g[1]`, … at the steps' starts (`z` as long as `g`). The same bits as
     /// `linear` step by step; the input parts of all the steps, which do
     /// not wait for the state, are formed first, so only the
     /// block-diagonal transition is left on the chain from step to step.
@@ -476,14 +574,14 @@ impl ModalStep {
     pub(crate) fn linear_many(
         &self,
         z0: &[f64; P],
-        u0: &[f64; N_INPUT],
-        u: &[[f64; N_INPUT]],
+        g0: &Generalised,
+        g: &[Generalised],
         z: &mut [[f64; P]],
     ) {
-        debug_assert_eq!(u.len(), z.len());
-        let starts = std::iter::once(u0).chain(u);
-        for (zk, uk) in z.iter_mut().zip(starts) {
-            *zk = self.input_part(uk);
+        debug_assert_eq!(g.len(), z.len());
+        let starts = std::iter::once(g0).chain(g);
+        for (zk, gk) in z.iter_mut().zip(starts) {
+            *zk = self.input_part(gk);
         }
         let mut state = *z0;
         for zk in z.iter_mut() {
@@ -495,11 +593,11 @@ impl ModalStep {
         }
     }
 
-    /// `T⁻¹(Φ G₁ + G₀) u₀`, the input's part of a step.
+    /// `T⁻¹(Φ Γ₁ + Γ₀) g₀`, the input's part of a step.
     #[inline(always)]
-    fn input_part(&self, u0: &[f64; N_INPUT]) -> [f64; P] {
+    fn input_part(&self, g0: &Generalised) -> [f64; P] {
         let mut z = [0.0; P];
-        mul_acc(&self.input, u0, &mut z);
+        mul_acc(&self.input, &g0[..NG], &mut z);
         z
     }
 
@@ -553,20 +651,20 @@ impl ModalStep {
     }
 
     /// A nonlinear step from `z0` (damper velocities `v0` there, forces
-    /// `f0 = -asym |v0|`) with inputs `u0 → u1`: the end state and the
-    /// damper velocities there.
+    /// `f0 = -asym |v0|`) with inputs `u0 → u1` (`g0` the generalised
+    /// forces of `u0`): the end state and the damper velocities there.
     #[inline(always)]
     pub(crate) fn nonlinear(
         &self,
         z0: &[f64; P],
         v0: &[f64; N_DAMPER],
-        u0: &[f64; N_INPUT],
+        g0: &Generalised,
         u1: &[f64; N_INPUT],
         asym: &[f64; N_DAMPER],
         iterations: usize,
     ) -> ([f64; P], [f64; N_DAMPER]) {
         let f0 = deviation(asym, v0);
-        let mut base = self.linear(z0, u0);
+        let mut base = self.linear(z0, g0);
         mul_acc(&self.force0, &f0, &mut base);
         let vb = self.velocities(&base, u1);
         // predictor: the force held at its start value
@@ -617,21 +715,21 @@ impl ModalStep {
     }
 }
 
-/// Output rows of `S` steps from their input, force and state columns
-/// (`[u, f, z]`): the input's part first, as it does not wait for the
+/// Output rows of `S` steps from their generalised-force, force and
+/// state columns (`[g, f, z]`): the input's part first, as it does not wait for the
 /// state, then the state's in two running sums over the halves of its
 /// columns ([`mul_acc_split`]). Each step's row sums are formed in
 /// the same order whatever `S`, so the same bits; with several steps their
 /// chains of dependent additions are interleaved, one column load for all.
 #[inline(always)]
 fn output_rows<const R: usize, const S: usize>(
-    [cols_u, cols_f, cols_z]: [&[[f64; R]]; 3],
+    [cols_g, cols_f, cols_z]: [&[[f64; R]]; 3],
     z: [&[f64; P]; S],
-    u: [&[f64; N_INPUT]; S],
+    g: [&Generalised; S],
     f: Option<[&[f64; N_DAMPER]; S]>,
 ) -> [[f64; R]; S] {
     let mut y = [[0.0; R]; S];
-    mul_acc_steps(cols_u, u.map(|u| &u[..]), &mut y);
+    mul_acc_steps(cols_g, g.map(|g| &g[..NG]), &mut y);
     if let Some(f) = f {
         mul_acc_steps(cols_f, f.map(|f| &f[..]), &mut y);
     }
@@ -667,4 +765,148 @@ pub(crate) fn deviation(asym: &[f64; N_DAMPER], v: &[f64; N_DAMPER]) -> [f64; N_
         f[j] = -asym[j] * v[j].abs();
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Output, VehicleModel};
+    use crate::params::VehicleParams;
+
+    /// What a fast step of the healthy thesis vehicle at 1 kHz is built
+    /// from, with its input matrix `[B E]` edited by `edit`; the
+    /// dampers' velocity maps and kink tables are left out (a linear
+    /// step reads neither).
+    struct Physical {
+        a: DMatrix<f64>,
+        bw: DMatrix<f64>,
+        hold: FirstOrderHold,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+        f: DMatrix<f64>,
+        weights: DMatrix<f64>,
+    }
+
+    const H_S: f64 = 1e-3;
+
+    fn physical(edit: impl FnOnce(&mut DMatrix<f64>)) -> Physical {
+        let model = VehicleModel::new(VehicleParams::default()).expect("valid");
+        let ss = model.state_space(&model.healthy_damping());
+        let (c, d, f) = model.output_matrices(&ss, &Output::BODIES);
+        let mut bw = DMatrix::zeros(N_STATE, N_INPUT + N_DAMPER);
+        bw.columns_mut(0, N_INPUT).copy_from(&ss.b);
+        bw.columns_mut(N_INPUT, N_DAMPER).copy_from(&ss.e);
+        edit(&mut bw);
+        let hold = FirstOrderHold::new(&ss.a, &bw, H_S);
+        let weights = DMatrix::from_fn(Output::BODIES.len(), N_DOF, |r, i| {
+            model.output_weights(Output::BODIES[r])[i]
+        });
+        Physical {
+            a: ss.a,
+            bw,
+            hold,
+            c,
+            d,
+            f,
+            weights,
+        }
+    }
+
+    fn modal(p: &Physical) -> Option<ModalStep> {
+        let none = DMatrix::zeros(N_DAMPER, N_STATE);
+        let none_u = DMatrix::zeros(N_DAMPER, N_INPUT);
+        ModalStep::new(&PhysicalStep {
+            a: &p.a,
+            bw: &p.bw,
+            h_s: H_S,
+            weights: &p.weights,
+            phi: &p.hold.phi,
+            gamma0: &p.hold.gamma0,
+            gamma1: &p.hold.gamma1,
+            c: &p.c,
+            d: &p.d,
+            f: &p.f,
+            lx: &none,
+            lu: &none_u,
+            kink: &[],
+        })
+    }
+
+    /// Track inputs of the size the tracks give (mm, cm/s), a different
+    /// pattern for each `k`.
+    fn input(k: usize) -> [f64; N_INPUT] {
+        std::array::from_fn(|j| {
+            let phase = (k * 17 + j * 5) as f64;
+            if j < N_DAMPER {
+                2e-3 * phase.sin()
+            } else {
+                5e-2 * (0.7 * phase).cos()
+            }
+        })
+    }
+
+    fn largest(v: &[f64]) -> f64 {
+        v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    }
+
+    #[test]
+    fn a_step_through_the_generalised_forces_is_the_physical_hold() {
+        let p = physical(|_| {});
+        let step = modal(&p).expect("the thesis vehicle has a modal form");
+        let mut x0 = [0.0; P];
+        for (i, x) in x0.iter_mut().take(N_STATE).enumerate() {
+            *x = 1e-3 * (i as f64 * 0.37).sin();
+        }
+        for k in 0..20 {
+            let (u0, u1) = (input(k), input(k + 1));
+            // the physical hold with all 16 inputs at both ends
+            let want = &p.hold.phi * DVector::from_row_slice(&x0[..N_STATE])
+                + p.hold.gamma0.columns(0, N_INPUT) * DVector::from_row_slice(&u0)
+                + p.hold.gamma1.columns(0, N_INPUT) * DVector::from_row_slice(&u1);
+            let z0 = step.to_modal(&x0, &u0);
+            let z1 = step.linear(&z0, &step.generalised(&u0));
+            let got = step.to_physical(&z1, &u1);
+            let scale = largest(want.as_slice());
+            for i in 0..N_STATE {
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-12 * scale,
+                    "step {k}, state {i}: {:e} against {:e}",
+                    got[i],
+                    want[i]
+                );
+            }
+            // the accelerations there: C x + D u
+            let want_y = &p.c * &want + &p.d * DVector::from_row_slice(&u1);
+            let g1 = step.generalised(&u1);
+            let y = step.outputs(&z1, &g1, None);
+            let boxes = step.bogie_outputs(&z1, &g1, None);
+            let scale_y = largest(want_y.as_slice());
+            for r in 0..N_OUT {
+                assert!(
+                    (y[r] - want_y[r]).abs() <= 1e-11 * scale_y,
+                    "step {k}, output {r}: {:e} against {:e}",
+                    y[r],
+                    want_y[r]
+                );
+            }
+            assert_eq!(boxes[..N_OUT - BOGIE_ROW], y[BOGIE_ROW..N_OUT]);
+            x0 = got;
+        }
+    }
+
+    #[test]
+    fn an_input_beyond_the_bogies_six_rows_keeps_the_physical_form() {
+        // a push on a position state, then on the carbody's velocity
+        for row in [0, N_DOF] {
+            let p = physical(|bw| bw[(row, 0)] = 1.0);
+            assert!(modal(&p).is_none(), "row {row}");
+        }
+        // the leading bogie's bounce pushed by a trailing bogie's contact
+        let row =
+            N_DOF + crate::geometry::Dof::BogieBounce(crate::geometry::Bogie::Leading).index();
+        let p = physical(|bw| bw[(row, HALF_INPUTS[1][0])] = 1.0);
+        assert!(modal(&p).is_none());
+        // and unedited it has one
+        assert!(modal(&physical(|_| {})).is_some());
+    }
 }

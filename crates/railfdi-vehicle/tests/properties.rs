@@ -76,7 +76,10 @@ proptest! {
 
     /// The simulator is linear in the input for linear dampers and
     /// positively homogeneous for bilinear ones: scaling the track by k > 0
-    /// scales every acceleration by k.
+    /// scales every acceleration by k, to rounding on the scale of the
+    /// channel (a sample near a zero crossing has only that: at k = 6.43,
+    /// seed 155, one pitch sample of 6e-6 rad/s² is off by 2e-14, 3e-9 of
+    /// itself and 3e-15 of the channel's peak).
     #[test]
     fn response_is_homogeneous(k in 0.1f64..10.0, seed in 0u64..1000) {
         let model = VehicleModel::new(VehicleParams::default()).expect("valid");
@@ -97,11 +100,15 @@ proptest! {
         let mut a = Accelerations::default();
         let mut b = Accelerations::default();
         let mut sim2 = sim.clone();
+        let (mut peak, mut worst) = (0.0f64, 0.0f64);
         for (w, ws) in inputs.iter().zip(&scaled) {
             sim.push(w, &mut a).expect("finite");
             sim2.push(ws, &mut b).expect("finite");
             let (x, y) = (a.bogies[0].pitch_radps2, b.bogies[0].pitch_radps2);
-            prop_assert!((k * x - y).abs() <= 1e-9 * (k * x).abs().max(1e-9));
+            peak = peak.max((k * x).abs());
+            worst = worst.max((k * x - y).abs());
         }
+        prop_assert!(peak > 0.0);
+        prop_assert!(worst <= 1e-12 * peak, "{worst:e} of a peak of {peak:e}");
     }
 }
