@@ -18,8 +18,8 @@ use railfdi::track::{
 use railfdi::vehicle::discretise::FirstOrderHold;
 use railfdi::vehicle::excitation::WhiteVelocityTrack;
 use railfdi::vehicle::{
-    Accelerations, Bogie, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Kernel, SimConfig,
-    Simulator, VehicleModel, VehicleParams, WheelInput,
+    Accelerations, Bogie, BogieResponse, Corner, DamperId, DamperLaw, Fault, FaultSchedule, Kernel,
+    SimConfig, Simulator, VehicleModel, VehicleParams, WheelInput,
 };
 
 const SAMPLES: usize = 20_000;
@@ -142,9 +142,11 @@ fn simulate(c: &mut Criterion) {
     group.finish();
 }
 
-/// The two sensor boxes alone ([`Simulator::run_bogies`], what the
-/// scenarios simulate) against the whole response ([`Simulator::run`],
-/// a baseline), both on the kernel a new simulator takes; and against
+/// The two sensor boxes alone ([`Simulator::run_bogies`], what a single
+/// scenario simulates; [`Simulator::run_bogies_into`], what each run of a
+/// batch costs, its response's memory kept from run to run) against the
+/// whole response ([`Simulator::run`], a baseline), all on the kernel a
+/// new simulator takes; and against
 /// the sensor boxes gathered sample by sample through
 /// [`Simulator::push`] (the other baseline: a call and a check per
 /// sample, as `run_bogies` stepped before it ran its loop inside the
@@ -158,6 +160,14 @@ fn sensor_boxes(c: &mut Criterion) {
         let mut sim = simulator(&model, law, faults);
         group.bench_function(BenchmarkId::new("run_bogies", name), |b| {
             b.iter(|| black_box(sim.run_bogies(black_box(&inputs)).expect("finite")))
+        });
+        let mut boxes = BogieResponse::default();
+        group.bench_function(BenchmarkId::new("run_bogies_into_in_a_batch", name), |b| {
+            b.iter(|| {
+                sim.run_bogies_into(black_box(&inputs), &mut boxes)
+                    .expect("finite");
+                black_box(&boxes);
+            })
         });
         group.bench_function(BenchmarkId::new("whole_run_baseline", name), |b| {
             b.iter(|| black_box(sim.run(black_box(&inputs)).expect("finite")))
