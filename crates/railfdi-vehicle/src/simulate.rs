@@ -828,7 +828,7 @@ impl Simulator {
 
     /// [`Simulator::run`] for the two sensor boxes alone: their
     /// accelerations are the same, bit for bit, as `run`'s bogies, and the
-    /// carbody's outputs are not formed: 1.5-1.8x linear and 1.1-1.2x
+    /// carbody's outputs are not formed: 1.3-1.5x linear and 1.1x
     /// bilinear on a Zen 4 (`cargo bench --bench vehicle -- sensor_boxes`).
     ///
     /// ```

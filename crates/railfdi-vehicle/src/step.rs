@@ -13,10 +13,25 @@
 //! `z₁ = Λ z₀ + T⁻¹(Φ G₁ + G₀) u₀ + T⁻¹F₀ f₀ + T⁻¹F₁ f₁`, and `Λ = T⁻¹ Φ T`
 //! is block diagonal: a 2 × 2 block per oscillatory mode, a 1 × 1 per real
 //! pole. A step is then three multiply-adds per state for the transition
-//! (instead of 26), the 16 input columns once (instead of twice), and the
-//! outputs from `z` and `u`. For nonlinear dampers the predictor-corrector
-//! iterates on the eight damper velocities only (`v = L x − u̇`, an 8 × 8
-//! map per correction) and updates the state once at the end.
+//! (instead of 26), the input columns once (instead of twice), and the
+//! outputs from `z` and the input. For nonlinear dampers the
+//! predictor-corrector iterates on the eight damper velocities only
+//! (`v = L x − u̇`, an 8 × 8 map per correction) and updates the state
+//! once at the end.
+//!
+//! The track pushes on the vehicle through the primary suspensions alone,
+//! that is on the bogies' bounce, pitch and roll: of the continuous input
+//! matrix `B` only those six velocity rows are not zero, so `B = S R` with
+//! `S` picking the rows and `R` (6 × 16) the forces per unit input, and
+//! each bogie's three rows read only its own four contacts. The holds are
+//! then `G₀ = Γ₀ R`, `G₁ = Γ₁ R` with `Γ₀`, `Γ₁` the hold of `(A, S)`, and
+//! the outputs' feedthrough is `D = W S R` (`W` the outputs' weights on
+//! the accelerations). A step forms the six generalised forces `g = R u`
+//! (8 multiply-adds per row) and carries `T⁻¹(Φ Γ₁ + Γ₀)` over their 6
+//! columns instead of 16, and the outputs read `C Γ₁ + W S` over the same 6
+//! instead of `C G₁ + D` over 16: about a third fewer multiply-adds in a
+//! linear step. The damper velocities and the physical form keep the 16
+//! inputs.
 //!
 //! The basis is built from the eigenvectors of `A` (columns scaled to unit
 //! length). When they are not well conditioned (condition number above
