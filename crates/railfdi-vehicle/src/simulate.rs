@@ -1164,8 +1164,8 @@ impl Simulator {
 }
 
 /// The accelerations of a block's steps (states `z`, generalised forces
-/// `g` of their inputs, deviation
-/// forces `f` with nonlinear dampers) into `out`, `S` steps at a time
+/// `g` of their inputs, deviation forces `f` with nonlinear dampers) into
+/// `out`, `S` steps at a time
 /// ([`ModalStep::outputs_of`], or [`ModalStep::bogie_outputs_of`] for the
 /// sensor boxes alone); a short last group repeats its last step, whose
 /// extra rows are dropped.
@@ -1831,6 +1831,16 @@ mod tests {
                     whole.run_bogies(&u),
                     Err(VehicleError::NonFiniteInput { sample, .. }) if sample == at as u64
                 ));
+                // into a kept response (longer from a run before): the
+                // same error, and the samples before the bad input
+                let mut kept = whole
+                    .run_bogies(&inputs(5 * CHECKED_BLOCK))
+                    .expect("finite");
+                assert!(matches!(
+                    whole.run_bogies_into(&u, &mut kept),
+                    Err(VehicleError::NonFiniteInput { sample, .. }) if sample == at as u64
+                ));
+                assert_eq!(kept, whole.run_bogies(&u[..at]).expect("finite"));
             }
         }
     }

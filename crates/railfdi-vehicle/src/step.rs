@@ -860,8 +860,16 @@ mod tests {
         })
     }
 
-    fn largest(v: &[f64]) -> f64 {
-        v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    /// Every `got[i]` within `tol` of `want`'s largest magnitude of `want[i]`.
+    fn assert_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
+        assert_eq!(got.len(), want.len());
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (i, (g, w)) in got.iter().zip(want).enumerate() {
+            assert!(
+                (g - w).abs() <= tol * scale,
+                "{what} {i}: {g:e} against {w:e}"
+            );
+        }
     }
 
     #[test]
@@ -881,29 +889,23 @@ mod tests {
             let z0 = step.to_modal(&x0, &u0);
             let z1 = step.linear(&z0, &step.generalised(&u0));
             let got = step.to_physical(&z1, &u1);
-            let scale = largest(want.as_slice());
-            for i in 0..N_STATE {
-                assert!(
-                    (got[i] - want[i]).abs() <= 1e-12 * scale,
-                    "step {k}, state {i}: {:e} against {:e}",
-                    got[i],
-                    want[i]
-                );
-            }
+            assert_close(
+                &got[..N_STATE],
+                want.as_slice(),
+                1e-12,
+                &format!("step {k}, state"),
+            );
             // the accelerations there: C x + D u
             let want_y = &p.c * &want + &p.d * DVector::from_row_slice(&u1);
             let g1 = step.generalised(&u1);
             let y = step.outputs(&z1, &g1, None);
             let boxes = step.bogie_outputs(&z1, &g1, None);
-            let scale_y = largest(want_y.as_slice());
-            for r in 0..N_OUT {
-                assert!(
-                    (y[r] - want_y[r]).abs() <= 1e-11 * scale_y,
-                    "step {k}, output {r}: {:e} against {:e}",
-                    y[r],
-                    want_y[r]
-                );
-            }
+            assert_close(
+                &y[..N_OUT],
+                want_y.as_slice(),
+                1e-11,
+                &format!("step {k}, output"),
+            );
             assert_eq!(boxes[..N_OUT - BOGIE_ROW], y[BOGIE_ROW..N_OUT]);
             x0 = got;
         }
