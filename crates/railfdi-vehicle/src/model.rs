@@ -48,6 +48,16 @@ pub struct StateSpace {
     pub e: DMatrix<f64>,
 }
 
+impl StateSpace {
+    /// `[B E]`: the track inputs' then the corner forces' columns (26 × 24).
+    pub(crate) fn input_matrix(&self) -> DMatrix<f64> {
+        let mut bw = DMatrix::zeros(N_STATE, N_INPUT + N_DAMPER);
+        bw.columns_mut(0, N_INPUT).copy_from(&self.b);
+        bw.columns_mut(N_INPUT, N_DAMPER).copy_from(&self.e);
+        bw
+    }
+}
+
 /// How the two rails move under a unit profile, for a frequency response
 /// ([`VehicleModel::track_response`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -333,6 +343,18 @@ impl VehicleModel {
             }
         }
         (c, d, f)
+    }
+
+    /// [`output_weights`](Self::output_weights) of each of `outputs`, a
+    /// row each (`outputs.len()` × 13).
+    pub(crate) fn output_weight_rows(&self, outputs: &[Output]) -> DMatrix<f64> {
+        let mut w = DMatrix::zeros(outputs.len(), N_DOF);
+        for (r, out) in outputs.iter().enumerate() {
+            for (i, v) in self.output_weights(*out).into_iter().enumerate() {
+                w[(r, i)] = v;
+            }
+        }
+        w
     }
 
     /// The weight of each coordinate's acceleration in `out`: the output

@@ -472,10 +472,7 @@ impl Simulator {
                 fast: None,
             });
             output_maps.push((c, d, f));
-            let mut bw = DMatrix::zeros(N_STATE, N_W);
-            bw.view_mut((0, 0), (N_STATE, N_INPUT)).copy_from(&ss.b);
-            bw.view_mut((0, N_INPUT), (N_STATE, N_DAMPER))
-                .copy_from(&ss.e);
+            let bw = ss.input_matrix();
             linear.push((ss.a, bw));
         }
 
@@ -492,9 +489,7 @@ impl Simulator {
             lx[(j, iz + 2)] = y_lever;
             lu[(j, N_DAMPER + j)] = -1.0;
         }
-        let weights = DMatrix::from_fn(Output::BODIES.len(), N_DOF, |r, i| {
-            model.output_weights(Output::BODIES[r])[i]
-        });
+        let weights = model.output_weight_rows(&Output::BODIES);
         for (g, (a, bw)) in linear.iter().enumerate() {
             let (step, hold) = StepMatrices::new(a, bw, dt / sub as f64, nonlinear);
             if sub == 1 {

@@ -808,14 +808,10 @@ mod tests {
         let model = VehicleModel::new(VehicleParams::default()).expect("valid");
         let ss = model.state_space(&model.healthy_damping());
         let (c, d, f) = model.output_matrices(&ss, &Output::BODIES);
-        let mut bw = DMatrix::zeros(N_STATE, N_INPUT + N_DAMPER);
-        bw.columns_mut(0, N_INPUT).copy_from(&ss.b);
-        bw.columns_mut(N_INPUT, N_DAMPER).copy_from(&ss.e);
+        let mut bw = ss.input_matrix();
         edit(&mut bw);
         let hold = FirstOrderHold::new(&ss.a, &bw, H_S);
-        let weights = DMatrix::from_fn(Output::BODIES.len(), N_DOF, |r, i| {
-            model.output_weights(Output::BODIES[r])[i]
-        });
+        let weights = model.output_weight_rows(&Output::BODIES);
         Physical {
             a: ss.a,
             bw,
