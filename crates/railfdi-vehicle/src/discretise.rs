@@ -26,13 +26,78 @@ pub struct FirstOrderHold {
     pub gamma1: DMatrix<f64>,
 }
 
+/// The hold of the selection of an input matrix's nonzero rows, which
+/// [`FirstOrderHold::through_rows`] forms a hold from.
+#[derive(Debug, Clone)]
+pub struct RowHold {
+    /// The nonzero rows, ascending.
+    pub rows: Vec<usize>,
+    /// The hold of their selection `P` (`n × k`).
+    pub hold: FirstOrderHold,
+}
+
 impl FirstOrderHold {
     /// Discretises `(a, b)` over a step of `h_s` seconds.
+    ///
+    /// Where `b` has fewer nonzero rows than columns (the vehicle's track
+    /// inputs and damper forces push on six of its 26 states), `b = P M`
+    /// with `P` the selection of those rows, and the hold is that of `(a,
+    /// P)` times `M` ([`FirstOrderHold::through_rows`]): the integrals are
+    /// linear in the input matrix, so this is exact, and the exponential
+    /// is of `n + 2 k` rows instead of `n + 2 m`. Otherwise it is
+    /// [`FirstOrderHold::dense`].
+    ///
+    /// ```
+    /// use nalgebra::DMatrix;
+    /// use railfdi_vehicle::discretise::FirstOrderHold;
+    /// // two states, three inputs that all push on the second
+    /// let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -400.0, -8.0]);
+    /// let b = DMatrix::from_row_slice(2, 3, &[0.0, 0.0, 0.0, 1.0, -2.0, 0.5]);
+    /// let (through, dense) = (FirstOrderHold::new(&a, &b, 1e-3), FirstOrderHold::dense(&a, &b, 1e-3));
+    /// assert!((&through.gamma1 - &dense.gamma1).amax() < 1e-15 * dense.gamma1.amax());
+    /// ```
     ///
     /// # Panics
     /// If `a` is not square or `b` has a different number of rows; both are
     /// internal invariants, never user data.
     pub fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, h_s: f64) -> Self {
+        Self::through_rows(a, b, h_s).0
+    }
+
+    /// [`FirstOrderHold::new`], and where it went through `b`'s nonzero
+    /// rows, those rows (ascending) with the hold of their selection
+    /// `P` (`n × k`, ones at `(rows[i], i)`), from which the step's own
+    /// weights are `Γ P`.
+    ///
+    /// # Panics
+    /// As [`FirstOrderHold::new`].
+    pub fn through_rows(a: &DMatrix<f64>, b: &DMatrix<f64>, h_s: f64) -> (Self, Option<RowHold>) {
+        let n = a.nrows();
+        assert_eq!(b.nrows(), n, "B must have as many rows as A");
+        let rows: Vec<usize> = (0..n)
+            .filter(|&i| b.row(i).iter().any(|v| *v != 0.0))
+            .collect();
+        if rows.is_empty() || rows.len() >= b.ncols() {
+            return (Self::dense(a, b, h_s), None);
+        }
+        let pick = DMatrix::from_fn(n, rows.len(), |i, k| if rows[k] == i { 1.0 } else { 0.0 });
+        let held = Self::dense(a, &pick, h_s);
+        let m = b.select_rows(&rows);
+        let hold = Self {
+            phi: held.phi.clone(),
+            gamma0: &held.gamma0 * &m,
+            gamma1: &held.gamma1 * &m,
+        };
+        (hold, Some(RowHold { rows, hold: held }))
+    }
+
+    /// Discretises `(a, b)` from the exponential of the whole augmented
+    /// matrix (`n + 2 m` rows), whatever `b`'s structure: the reference
+    /// [`FirstOrderHold::new`] is checked against.
+    ///
+    /// # Panics
+    /// As [`FirstOrderHold::new`].
+    pub fn dense(a: &DMatrix<f64>, b: &DMatrix<f64>, h_s: f64) -> Self {
         let n = a.nrows();
         let m = b.ncols();
         assert_eq!(a.ncols(), n, "A must be square");
@@ -75,6 +140,73 @@ mod tests {
         let e = (-a * h).exp();
         let exact = x0 * e + w0 * (1.0 - e) / a + s * (h / a - (1.0 - e) / (a * a));
         assert!((x - exact).abs() < 1e-14, "{x} vs {exact}");
+    }
+
+    /// A state matrix and an input matrix with only `rows` nonzero, their
+    /// entries of the scale of a vehicle's (k/m up to 1e5 1/s²).
+    fn sparse_rows(n: usize, m: usize, rows: &[usize]) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut seed = 12345u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut a = DMatrix::from_fn(n, n, |_, _| 200.0 * next());
+        for i in 0..n {
+            a[(i, i)] -= 3000.0 * (1.0 + i as f64);
+        }
+        let b = DMatrix::from_fn(
+            n,
+            m,
+            |i, _| {
+                if rows.contains(&i) {
+                    1e5 * next()
+                } else {
+                    0.0
+                }
+            },
+        );
+        (a, b)
+    }
+
+    #[test]
+    fn a_hold_through_the_nonzero_rows_is_the_dense_one() {
+        let (n, m) = (10, 7);
+        let rows = [2, 5, 6];
+        let (a, b) = sparse_rows(n, m, &rows);
+        for h in [1e-3, 2.5e-4, 7e-5] {
+            let (through, row_hold) = FirstOrderHold::through_rows(&a, &b, h);
+            let dense = FirstOrderHold::dense(&a, &b, h);
+            let row_hold = row_hold.expect("three of ten rows");
+            assert_eq!(row_hold.rows, rows);
+            assert_eq!(row_hold.hold.gamma1.shape(), (n, rows.len()));
+            for (got, want) in [
+                (&through.phi, &dense.phi),
+                (&through.gamma0, &dense.gamma0),
+                (&through.gamma1, &dense.gamma1),
+            ] {
+                let err = (got - want).amax() / want.amax();
+                assert!(err < 1e-13, "h {h}: {err:e}");
+            }
+            // the new form is what new gives
+            let via_new = FirstOrderHold::new(&a, &b, h);
+            assert_eq!(via_new.gamma1, through.gamma1);
+        }
+    }
+
+    #[test]
+    fn an_input_matrix_without_fewer_rows_than_columns_is_held_dense() {
+        // as many nonzero rows as columns: nothing to gain
+        let (a, b) = sparse_rows(6, 3, &[0, 1, 4]);
+        let (through, row_hold) = FirstOrderHold::through_rows(&a, &b, 1e-3);
+        assert!(row_hold.is_none());
+        assert_eq!(through.gamma0, FirstOrderHold::dense(&a, &b, 1e-3).gamma0);
+        // no input at all
+        let zero = DMatrix::zeros(6, 2);
+        let (through, row_hold) = FirstOrderHold::through_rows(&a, &zero, 1e-3);
+        assert!(row_hold.is_none());
+        assert_eq!(through.gamma1, DMatrix::zeros(6, 2));
     }
 
     #[test]

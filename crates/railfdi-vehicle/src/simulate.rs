@@ -42,7 +42,7 @@ use std::fmt;
 use nalgebra::DMatrix;
 
 use crate::damper::{DamperLaw, FaultSchedule};
-use crate::discretise::FirstOrderHold;
+use crate::discretise::{FirstOrderHold, RowHold};
 use crate::error::VehicleError;
 use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
 use crate::kernel::Kernel;
@@ -219,8 +219,15 @@ struct StepMatrices {
 impl StepMatrices {
     /// Discretises `ẋ = A x + [B E] w` over `h_s`; with `kinks`, also
     /// tabulates the triangular-pulse responses.
-    fn new(a: &DMatrix<f64>, bw: &DMatrix<f64>, h_s: f64, kinks: bool) -> (Self, FirstOrderHold) {
-        let d = FirstOrderHold::new(a, bw, h_s);
+    /// The hold of `[B E]`'s nonzero rows comes back too, for the modal
+    /// form's generalised forces.
+    fn new(
+        a: &DMatrix<f64>,
+        bw: &DMatrix<f64>,
+        h_s: f64,
+        kinks: bool,
+    ) -> (Self, FirstOrderHold, Option<RowHold>) {
+        let (d, rows) = FirstOrderHold::through_rows(a, bw, h_s);
         let mut kink = Vec::new();
         if kinks {
             kink = kink_tables(a, &bw.columns(N_INPUT, N_DAMPER).into_owned(), h_s);
@@ -232,7 +239,7 @@ impl StepMatrices {
             f1: columns(&d.gamma1, N_INPUT..N_W),
             kink,
         };
-        (m, d)
+        (m, d, rows)
     }
 }
 
@@ -491,7 +498,7 @@ impl Simulator {
         }
         let weights = model.output_weight_rows(&Output::BODIES);
         for (g, (a, bw)) in linear.iter().enumerate() {
-            let (step, hold) = StepMatrices::new(a, bw, dt / sub as f64, nonlinear);
+            let (step, hold, row_hold) = StepMatrices::new(a, bw, dt / sub as f64, nonlinear);
             if sub == 1 {
                 let (c, d, f) = &output_maps[g];
                 segments[g].fast = ModalStep::new(&PhysicalStep {
@@ -502,6 +509,7 @@ impl Simulator {
                     phi: &hold.phi,
                     gamma0: &hold.gamma0,
                     gamma1: &hold.gamma1,
+                    row_hold: row_hold.as_ref(),
                     c,
                     d,
                     f,

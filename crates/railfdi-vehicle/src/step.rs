@@ -42,7 +42,7 @@ use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-use crate::discretise::FirstOrderHold;
+use crate::discretise::{FirstOrderHold, RowHold};
 use crate::geometry::{N_DAMPER, N_DOF, N_INPUT, N_STATE};
 
 /// Padded state length: a multiple of four so the kernels vectorise.
@@ -175,6 +175,9 @@ pub(crate) struct PhysicalStep<'a> {
     pub gamma0: &'a DMatrix<f64>,
     /// `G₁`, same columns.
     pub gamma1: &'a DMatrix<f64>,
+    /// The hold of `[B E]`'s nonzero rows these came from, if they did
+    /// ([`FirstOrderHold::through_rows`]): the generalised forces' own.
+    pub row_hold: Option<&'a RowHold>,
     /// Output map of the state (9 × 26), the track inputs (9 × 16) and the
     /// forces (9 × 8).
     pub c: &'a DMatrix<f64>,
@@ -381,7 +384,11 @@ impl ModalStep {
                 }
             }
         }
-        let held = FirstOrderHold::new(s.a, &pick, s.h_s);
+        // the hold of the same selection, if the physical one went through it
+        let held = match s.row_hold {
+            Some(h) if h.rows == rows => h.hold.clone(),
+            _ => FirstOrderHold::new(s.a, &pick, s.h_s),
+        };
         let input = &t_inv * (s.phi * &held.gamma1 + &held.gamma0);
         let force0 = &t_inv * s.gamma0.columns(N_INPUT, N_DAMPER);
         let g1f = s.gamma1.columns(N_INPUT, N_DAMPER).into_owned();
@@ -810,7 +817,8 @@ mod tests {
         let (c, d, f) = model.output_matrices(&ss, &Output::BODIES);
         let mut bw = ss.input_matrix();
         edit(&mut bw);
-        let hold = FirstOrderHold::new(&ss.a, &bw, H_S);
+        // the reference: the whole augmented exponential
+        let hold = FirstOrderHold::dense(&ss.a, &bw, H_S);
         let weights = model.output_weight_rows(&Output::BODIES);
         Physical {
             a: ss.a,
@@ -824,6 +832,16 @@ mod tests {
     }
 
     fn modal(p: &Physical) -> Option<ModalStep> {
+        modal_with(p, &p.hold, None)
+    }
+
+    /// The modal step of `p` from the physical hold `hold` and, if given,
+    /// the hold of `[B E]`'s rows it came from.
+    fn modal_with(
+        p: &Physical,
+        hold: &FirstOrderHold,
+        row_hold: Option<&RowHold>,
+    ) -> Option<ModalStep> {
         let none = DMatrix::zeros(N_DAMPER, N_STATE);
         let none_u = DMatrix::zeros(N_DAMPER, N_INPUT);
         ModalStep::new(&PhysicalStep {
@@ -831,9 +849,10 @@ mod tests {
             bw: &p.bw,
             h_s: H_S,
             weights: &p.weights,
-            phi: &p.hold.phi,
-            gamma0: &p.hold.gamma0,
-            gamma1: &p.hold.gamma1,
+            phi: &hold.phi,
+            gamma0: &hold.gamma0,
+            gamma1: &hold.gamma1,
+            row_hold,
             c: &p.c,
             d: &p.d,
             f: &p.f,
@@ -904,6 +923,40 @@ mod tests {
             );
             assert_eq!(boxes[..N_OUT - BOGIE_ROW], y[BOGIE_ROW..N_OUT]);
             x0 = got;
+        }
+    }
+
+    #[test]
+    fn a_step_from_the_hold_of_the_six_rows_is_that_of_the_whole_hold() {
+        // as the simulator builds it: the physical hold through `[B E]`'s
+        // six rows, whose own hold the modal form takes over
+        let p = physical(|_| {});
+        let (hold, row_hold) = FirstOrderHold::through_rows(&p.a, &p.bw, H_S);
+        let row_hold = row_hold.expect("six rows of 24 columns");
+        assert_eq!(row_hold.rows.len(), NG);
+        let shared = modal_with(&p, &hold, Some(&row_hold)).expect("modal form");
+        let own = modal_with(&p, &hold, None).expect("modal form");
+        let dense = modal(&p).expect("modal form");
+        let mut z = [[0.0; P]; 3];
+        for zi in &mut z {
+            for (i, x) in zi.iter_mut().take(N_STATE).enumerate() {
+                *x = 1e-3 * (i as f64 * 0.37).sin();
+            }
+        }
+        for k in 0..20 {
+            let g = shared.generalised(&input(k));
+            let [a, b, c] = [&shared, &own, &dense].map(|s| s.linear(&z[0], &g));
+            // the shared hold is the one the modal form would make itself
+            assert_eq!(a, b, "step {k}");
+            assert_close(&a[..N_STATE], &c[..N_STATE], 1e-12, &format!("step {k}"));
+            let (ya, yc) = (shared.outputs(&a, &g, None), dense.outputs(&c, &g, None));
+            assert_close(
+                &ya[..N_OUT],
+                &yc[..N_OUT],
+                1e-11,
+                &format!("step {k}, output"),
+            );
+            z[0] = a;
         }
     }
 
