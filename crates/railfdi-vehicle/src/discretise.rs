@@ -66,8 +66,9 @@ impl FirstOrderHold {
 
     /// [`FirstOrderHold::new`], and where it went through `b`'s nonzero
     /// rows, those rows (ascending) with the hold of their selection
-    /// `P` (`n × k`, ones at `(rows[i], i)`), from which the step's own
-    /// weights are `Γ P`.
+    /// `P` (`n × k`, ones at `(rows[i], i)`): `b`'s weights are that
+    /// hold's times `M`, the rows of `b`, and a caller that reads the
+    /// input through those `k` rows can take the hold as it is.
     ///
     /// # Panics
     /// As [`FirstOrderHold::new`].

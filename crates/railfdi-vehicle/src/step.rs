@@ -385,9 +385,13 @@ impl ModalStep {
             }
         }
         // the hold of the same selection, if the physical one went through it
+        let own;
         let held = match s.row_hold {
-            Some(h) if h.rows == rows => h.hold.clone(),
-            _ => FirstOrderHold::new(s.a, &pick, s.h_s),
+            Some(h) if h.rows == rows => &h.hold,
+            _ => {
+                own = FirstOrderHold::new(s.a, &pick, s.h_s);
+                &own
+            }
         };
         let input = &t_inv * (s.phi * &held.gamma1 + &held.gamma0);
         let force0 = &t_inv * s.gamma0.columns(N_INPUT, N_DAMPER);
