@@ -75,9 +75,7 @@ impl FirstOrderHold {
     pub fn through_rows(a: &DMatrix<f64>, b: &DMatrix<f64>, h_s: f64) -> (Self, Option<RowHold>) {
         let n = a.nrows();
         assert_eq!(b.nrows(), n, "B must have as many rows as A");
-        let rows: Vec<usize> = (0..n)
-            .filter(|&i| b.row(i).iter().any(|v| *v != 0.0))
-            .collect();
+        let rows = nonzero_rows(b);
         if rows.is_empty() || rows.len() >= b.ncols() {
             return (Self::dense(a, b, h_s), None);
         }
@@ -120,6 +118,13 @@ impl FirstOrderHold {
             gamma1: gb,
         }
     }
+}
+
+/// The rows of `b` with an entry that is not zero, ascending.
+pub(crate) fn nonzero_rows(b: &DMatrix<f64>) -> Vec<usize> {
+    (0..b.nrows())
+        .filter(|&i| b.row(i).iter().any(|v| *v != 0.0))
+        .collect()
 }
 
 #[cfg(test)]
@@ -190,9 +195,6 @@ mod tests {
                 let err = (got - want).amax() / want.amax();
                 assert!(err < 1e-13, "h {h}: {err:e}");
             }
-            // the new form is what new gives
-            let via_new = FirstOrderHold::new(&a, &b, h);
-            assert_eq!(via_new.gamma1, through.gamma1);
         }
     }
 

@@ -42,7 +42,7 @@ use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-use crate::discretise::{FirstOrderHold, RowHold};
+use crate::discretise::{nonzero_rows, FirstOrderHold, RowHold};
 use crate::geometry::{N_DAMPER, N_DOF, N_INPUT, N_STATE};
 
 /// Padded state length: a multiple of four so the kernels vectorise.
@@ -353,9 +353,7 @@ impl ModalStep {
             aligned.then(|| std::array::from_fn(|i| if i % 2 == 0 { upper[i] } else { lower[i] }));
         let g1u = s.gamma1.columns(0, N_INPUT).into_owned();
         // the rows the track and the dampers push on, `B = S R`
-        let rows: Vec<usize> = (0..N_STATE)
-            .filter(|&i| s.bw.row(i).iter().any(|v| *v != 0.0))
-            .collect();
+        let rows = nonzero_rows(s.bw);
         if rows.len() > NG || rows.iter().any(|&i| i < N_DOF) {
             return None;
         }
@@ -941,15 +939,13 @@ mod tests {
         let shared = modal_with(&p, &hold, Some(&row_hold)).expect("modal form");
         let own = modal_with(&p, &hold, None).expect("modal form");
         let dense = modal(&p).expect("modal form");
-        let mut z = [[0.0; P]; 3];
-        for zi in &mut z {
-            for (i, x) in zi.iter_mut().take(N_STATE).enumerate() {
-                *x = 1e-3 * (i as f64 * 0.37).sin();
-            }
+        let mut z = [0.0; P];
+        for (i, x) in z.iter_mut().take(N_STATE).enumerate() {
+            *x = 1e-3 * (i as f64 * 0.37).sin();
         }
         for k in 0..20 {
             let g = shared.generalised(&input(k));
-            let [a, b, c] = [&shared, &own, &dense].map(|s| s.linear(&z[0], &g));
+            let [a, b, c] = [&shared, &own, &dense].map(|s| s.linear(&z, &g));
             // the shared hold is the one the modal form would make itself
             assert_eq!(a, b, "step {k}");
             assert_close(&a[..N_STATE], &c[..N_STATE], 1e-12, &format!("step {k}"));
@@ -960,7 +956,7 @@ mod tests {
                 1e-11,
                 &format!("step {k}, output"),
             );
-            z[0] = a;
+            z = a;
         }
     }
 
