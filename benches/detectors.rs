@@ -14,12 +14,20 @@
 //! variance and one for the CCF values and coefficients; and the set's
 //! rows gathered into each detector's moments (`RunMoments::of_runs`, the
 //! signature runs' path).
+//!
+//! Group `monitor_rows`: the per-window rule's statistic over the CCF
+//! coefficient's 2^18 rows of the same frames (nine indicators): the
+//! largest |z| alone four lanes at a time (`Baseline::largest_z`, what the
+//! monitor forms now) against `Baseline::deviation` with its indicator
+//! (the baseline, the monitor's path before), and a whole `Monitor::scan`
+//! against the same rows fed one at a time through `Monitor::update`.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use railfdi::detect::{
-    Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Prefilter, RunMoments,
+    Calibration, Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Monitor,
+    Prefilter, Rule, RunMoments,
 };
 use railfdi::signal::iir::Biquad;
 use railfdi::sim::Scenario;
@@ -161,5 +169,57 @@ fn detector_set(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, detectors, detector_set);
+fn monitor_rows(c: &mut Criterion) {
+    let f = frames();
+    let series = DetectorKind::CcfCoefficient
+        .build_default(DetectorConfig::default())
+        .expect("valid")
+        .run(&f);
+    let calibration = Calibration::fit(&series, Rule::Immediate, 0.01).expect("fits");
+    let baseline = &calibration.baseline;
+    let mut group = c.benchmark_group("monitor_rows");
+    group.throughput(Throughput::Elements(series.len() as u64));
+    group.sample_size(20);
+    group.bench_function("largest_z", |b| {
+        b.iter(|| {
+            let mut top = 0.0f64;
+            for r in 0..series.len() {
+                top = top.max(baseline.largest_z(series.row(r)));
+            }
+            black_box(top)
+        })
+    });
+    group.bench_function("deviation_baseline", |b| {
+        b.iter(|| {
+            let mut top = 0.0f64;
+            for r in 0..series.len() {
+                top = top.max(baseline.deviation(series.row(r)).0);
+            }
+            black_box(top)
+        })
+    });
+    group.bench_function("update_per_row_baseline", |b| {
+        b.iter(|| {
+            let mut m = Monitor::new(calibration.clone()).expect("valid");
+            let mut alarms = 0;
+            for r in 0..series.len() {
+                alarms += usize::from(
+                    m.update(series.index[r], series.row(r))
+                        .expect("row")
+                        .is_some(),
+                );
+            }
+            black_box(alarms)
+        })
+    });
+    group.bench_function("monitor_scan", |b| {
+        b.iter(|| {
+            let mut m = Monitor::new(calibration.clone()).expect("valid");
+            black_box(m.scan(&series).expect("scans").len())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, detectors, detector_set, monitor_rows);
 criterion_main!(benches);

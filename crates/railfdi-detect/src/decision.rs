@@ -148,6 +148,60 @@ impl Baseline {
         best
     }
 
+    /// The statistic of [`Baseline::deviation`] alone, `max |z|`, bit for
+    /// bit, without finding the indicator: the `|z|` four at a time and
+    /// their largest taken lane by lane (a maximum is exact, so the order
+    /// does not change it). A row with a NaN `|z|` goes through
+    /// [`Baseline::deviation`], so its NaN is that one's too.
+    ///
+    /// ```
+    /// use railfdi_detect::Baseline;
+    /// let b = Baseline {
+    ///     names: vec!["a".into(), "b".into(), "c".into()],
+    ///     mean: vec![0.0, 1.0, -1.0],
+    ///     std: vec![1.0, 0.5, 2.0],
+    ///     rows: 100,
+    /// };
+    /// assert_eq!(b.largest_z(&[0.5, 2.0, -2.0]), 2.0);
+    /// assert_eq!(b.largest_z(&[0.5, 2.0, -2.0]), b.deviation(&[0.5, 2.0, -2.0]).0);
+    /// assert!(b.largest_z(&[0.5, f64::NAN, -2.0]).is_nan());
+    /// ```
+    #[inline]
+    pub fn largest_z(&self, values: &[f64]) -> f64 {
+        const LANES: usize = 4;
+        let n = values.len().min(self.mean.len()).min(self.std.len());
+        let (v, m, s) = (&values[..n], &self.mean[..n], &self.std[..n]);
+        // every |z| is >= +0, so +0 is the maximum of none
+        let mut best = [0.0f64; LANES];
+        let mut nan = [false; LANES];
+        let mut take = |z: [f64; LANES]| {
+            for i in 0..LANES {
+                nan[i] |= z[i].is_nan();
+                best[i] = if z[i] > best[i] { z[i] } else { best[i] };
+            }
+        };
+        let whole = n / LANES * LANES;
+        for k in (0..whole).step_by(LANES) {
+            take(std::array::from_fn(|i| {
+                ((v[k + i] - m[k + i]) / s[k + i]).abs()
+            }));
+        }
+        if whole < n {
+            take(std::array::from_fn(|i| {
+                let j = whole + i;
+                if j < n {
+                    ((v[j] - m[j]) / s[j]).abs()
+                } else {
+                    0.0
+                }
+            }));
+        }
+        if nan.iter().any(|x| *x) {
+            return self.deviation(values).0;
+        }
+        best[0].max(best[1]).max(best[2].max(best[3]))
+    }
+
     /// Relative change of each indicator against the healthy mean, %.
     pub fn change_percent(&self, values: &[f64]) -> Vec<f64> {
         values
@@ -585,7 +639,7 @@ impl WindowFit {
     /// the rows pushed (a dropout between two rows does not reset it), and
     /// every `block` rows close a block.
     pub fn push(&mut self, values: &[f64]) {
-        let (d, _) = self.baseline.deviation(values);
+        let d = self.baseline.largest_z(values);
         // the rule's statistic without a threshold (persistence: min of
         // the last n values of d, which exceeds h exactly when n in a row
         // do)
@@ -751,7 +805,15 @@ impl Monitor {
                 what: format!("{} indicator values, the calibration has {n}", values.len()),
             });
         }
-        let (d, worst) = self.calibration.baseline.deviation(values);
+        let d = self.calibration.baseline.largest_z(values);
+        let event = self.advance(d).map(|s| self.alarm(frame, s, values));
+        Ok((event, d))
+    }
+
+    /// Feeds a row's deviation `d` to the rule; the rule's statistic if
+    /// it rises above the threshold here (an alarm).
+    #[inline(always)]
+    fn advance(&mut self, d: f64) -> Option<f64> {
         let h = self.calibration.threshold;
         let s = self.state.step(d, h);
         let above = s > h;
@@ -765,14 +827,19 @@ impl Monitor {
                 self.active = false;
             }
         }
-        let event = rising.then(|| AlarmEvent {
+        rising.then_some(s)
+    }
+
+    /// The alarm of the row `values` of frame `frame`, statistic `s`.
+    fn alarm(&self, frame: usize, s: f64, values: &[f64]) -> AlarmEvent {
+        let baseline = &self.calibration.baseline;
+        AlarmEvent {
             frame,
             time_s: frame as f64 / self.calibration.timing.sample_rate_hz,
             statistic: s,
-            indicator: self.calibration.baseline.names[worst].clone(),
+            indicator: baseline.names[baseline.deviation(values).1].clone(),
             values: values.to_vec(),
-        });
-        Ok((event, d))
+        }
     }
 
     /// Every alarm over a series, which must be of the calibrated
@@ -822,13 +889,20 @@ impl Monitor {
             &self.calibration.timing,
             series,
         )?;
+        // the series has the calibration's indicators, so every row is as
+        // long as the baseline
         let mut alarms = Vec::new();
-        for r in 0..series.len() {
-            let (event, d) = self.update_deviation(series.index[r], series.row(r))?;
-            each(r, d);
-            if let Some(a) = event {
-                alarms.push(a);
+        for (r, (values, frame)) in series
+            .values
+            .chunks_exact(series.names.len())
+            .zip(&series.index)
+            .enumerate()
+        {
+            let d = self.calibration.baseline.largest_z(values);
+            if let Some(s) = self.advance(d) {
+                alarms.push(self.alarm(*frame, s, values));
             }
+            each(r, d);
         }
         Ok(alarms)
     }
@@ -935,6 +1009,8 @@ mod tests {
             }
             let got = baseline.deviation(&values);
             prop_assert_eq!((got.0.to_bits(), got.1), (want.0.to_bits(), want.1));
+            // the statistic alone, four lanes at a time, NaN included
+            prop_assert_eq!(baseline.largest_z(&values).to_bits(), want.0.to_bits());
         }
 
         /// Welford's one-pass update against the textbook two passes (the

@@ -1267,16 +1267,20 @@ fn score_one(
     // the largest deviation after the onset, from the monitor's own where
     // the per-window rule decides
     let from = onset + series.timing.settle_s();
+    // the rows come in frame order, so those at `from` or later are the
+    // rows from the first of them on
+    let fs = series.timing.sample_rate_hz;
+    let first = series.index.partition_point(|&i| i as f64 / fs < from);
     let mut score = 0.0f64;
     let mut scored = |r: usize, d: f64| {
-        if series.time_s(r) >= from {
+        if r >= first {
             score = score.max(d);
         }
     };
     let alarms = match sequential {
         Some(q) => {
             for r in 0..series.len() {
-                scored(r, calibration.baseline.deviation(series.row(r)).0);
+                scored(r, calibration.baseline.largest_z(series.row(r)));
             }
             sequential_alarm_times(q, series)?
         }
