@@ -613,6 +613,72 @@ impl Profile {
         Ok((i, u - i as f64))
     }
 
+    /// [`locate`](Self::locate) of four positions side by side: each
+    /// one's cell and place within it, the same bits; the error of the
+    /// first one outside, as `locate` in turn would give it.
+    #[inline(always)]
+    pub(crate) fn locate4(
+        &self,
+        positions_m: &[f64; 4],
+    ) -> Result<([usize; 4], [f64; 4]), TrackError> {
+        let last = self.len().saturating_sub(1);
+        let mut u = [0.0; 4];
+        let mut inside = last > 0;
+        for k in 0..4 {
+            u[k] = (positions_m[k] - self.start_m) / self.spacing_m;
+            inside &= u[k] >= 0.0 && u[k] <= last as f64;
+        }
+        if !inside {
+            for p in positions_m {
+                self.locate(*p)?;
+            }
+        }
+        let mut cell = [0usize; 4];
+        let mut t = [0.0; 4];
+        for k in 0..4 {
+            // u >= 0, so truncation is the floor
+            cell[k] = (u[k] as usize).min(last - 1);
+            t[k] = u[k] - cell[k] as f64;
+        }
+        Ok((cell, t))
+    }
+
+    /// Elevation and slope of every contact `k` (rail `rails[k]` of the
+    /// profile's two, at place `t[k]` in cell `cell[k]`), side by side:
+    /// [`elevation_slope`](Self::elevation_slope) of each, the same
+    /// operations in the same order, so the same bits.
+    #[inline(always)]
+    pub(crate) fn elevation_slope8(
+        &self,
+        rails: &[usize; 8],
+        cell: &[usize; 8],
+        t: &[f64; 8],
+    ) -> ([f64; 8], [f64; 8]) {
+        let h = self.spacing_m;
+        let profiles = [&self.left, &self.right];
+        let (mut z0, mut z1, mut s0, mut s1) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+        for k in 0..8 {
+            let r = profiles[rails[k] & 1];
+            let i = cell[k];
+            z0[k] = r.elevation_m[i];
+            z1[k] = r.elevation_m[i + 1];
+            s0[k] = r.slope[i];
+            s1[k] = r.slope[i + 1];
+        }
+        let mut elevation_m = [0.0; 8];
+        let mut slope = [0.0; 8];
+        for k in 0..8 {
+            let w = CellWeights::at(t[k]);
+            let (m0, m1) = (s0[k] * h, s1[k] * h);
+            let [e0, e1, e2, e3] = w.elevation;
+            let [d0, d1, d2, d3] = w.slope;
+            elevation_m[k] = e0 * z0[k] + e1 * m0 + e2 * z1[k] + e3 * m1;
+            let d = d0 * z0[k] + d1 * m0 + d2 * z1[k] + d3 * m1;
+            slope[k] = d / h;
+        }
+        (elevation_m, slope)
+    }
+
     #[inline]
     fn hermite(&self, r: &RailProfile, i: usize, t: f64) -> RailSample {
         let (elevation_m, slope) = self.elevation_slope(r, i, &CellWeights::at(t));

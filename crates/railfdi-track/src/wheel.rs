@@ -125,6 +125,38 @@ fn sample_wheels(
     samples: usize,
     variant: InputVariant,
 ) -> Result<Sampled, TrackError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { sample_wheels_avx2(profile, kin, offsets, fs, samples, variant) };
+    }
+    sample_wheels_body(profile, kin, offsets, fs, samples, variant)
+}
+
+/// [`sample_wheels`] compiled with AVX2's 256-bit lanes: the same
+/// operations lane by lane (no fused multiply-add), so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sample_wheels_avx2(
+    profile: &Profile,
+    kin: &Kinematics,
+    offsets: &[f64; 4],
+    fs: f64,
+    samples: usize,
+    variant: InputVariant,
+) -> Result<Sampled, TrackError> {
+    sample_wheels_body(profile, kin, offsets, fs, samples, variant)
+}
+
+#[inline(always)]
+fn sample_wheels_body(
+    profile: &Profile,
+    kin: &Kinematics,
+    offsets: &[f64; 4],
+    fs: f64,
+    samples: usize,
+    variant: InputVariant,
+) -> Result<Sampled, TrackError> {
     // each contact's wheelset and rail (0 left, 1 right)
     let contacts =
         contact_layout().map(|(wheelset, rail)| (wheelset, usize::from(rail == Rail::Right)));
@@ -137,27 +169,38 @@ fn sample_wheels(
     let mut inputs = Vec::with_capacity(samples);
     let mut distance_m = Vec::with_capacity(samples);
     let mut speed_mps = Vec::with_capacity(samples);
+    let contact_rail = contacts.map(|(_, rail)| rail);
     for n in 0..samples {
         let t = n as f64 / fs;
         let (s, v) = kin.at(t);
-        // each wheelset's cell and weights, both rails and both
-        // quantities read from them
-        let mut cells = [(0usize, 0.0f64); 4];
-        for (cell, offset) in cells.iter_mut().zip(offsets) {
-            *cell = profile.locate(s - offset)?;
-        }
-        let weights = cells.map(|(_, u)| CellWeights::at(u));
         let mut w = WheelInput::default();
         match variant {
             InputVariant::Consistent => {
-                for (k, &(wheelset, rail)) in contacts.iter().enumerate() {
-                    let (elevation_m, slope) =
-                        profile.elevation_slope(rails[rail], cells[wheelset].0, &weights[wheelset]);
-                    w.displacement_m[k] = elevation_m;
-                    w.velocity_mps[k] = v * slope;
+                // the four wheelsets' cells, then the eight contacts'
+                // elevations and slopes, each side by side
+                let mut positions = [0.0; 4];
+                for (p, offset) in positions.iter_mut().zip(offsets) {
+                    *p = s - offset;
+                }
+                let (cell, place) = profile.locate4(&positions)?;
+                let (elevation_m, slope) = profile.elevation_slope8(
+                    &contact_rail,
+                    &contacts.map(|(wheelset, _)| cell[wheelset & 3]),
+                    &contacts.map(|(wheelset, _)| place[wheelset & 3]),
+                );
+                w.displacement_m = elevation_m;
+                for k in 0..8 {
+                    w.velocity_mps[k] = v * slope[k];
                 }
             }
             InputVariant::Thesis => {
+                // each wheelset's cell and weights, both rails and both
+                // quantities read from them
+                let mut cells = [(0usize, 0.0f64); 4];
+                for (cell, offset) in cells.iter_mut().zip(offsets) {
+                    *cell = profile.locate(s - offset)?;
+                }
+                let weights = cells.map(|(_, u)| CellWeights::at(u));
                 let white = white.ok_or(TrackError::VariantNeedsThesisGenerator)?;
                 for (k, &(wheelset, rail)) in contacts.iter().enumerate() {
                     let (i, u) = cells[wheelset];
