@@ -189,9 +189,7 @@ fn sample_wheels_body(
                     &contacts.map(|(wheelset, _)| place[wheelset & 3]),
                 );
                 w.displacement_m = elevation_m;
-                for k in 0..8 {
-                    w.velocity_mps[k] = v * slope[k];
-                }
+                w.velocity_mps = slope.map(|slope| v * slope);
             }
             InputVariant::Thesis => {
                 // each wheelset's cell and weights, both rails and both
