@@ -972,6 +972,13 @@ mod tests {
                 .expect("scan");
             assert!(!alarms.is_empty(), "{rule:?} raises alarms on this wobble");
             assert_eq!(each, alarms);
+            // each alarm names the first indicator of the largest |z|
+            for a in &alarms {
+                let worst = baseline.deviation(&a.values).1;
+                assert_eq!(a.indicator, baseline.names[worst], "{rule:?}");
+                assert_eq!(a.values, series.row(a.frame));
+            }
+            assert!(alarms.iter().any(|a| a.indicator == "b"), "{rule:?}");
             assert_eq!(rows.len(), series.len());
             for (k, (r, d)) in rows.into_iter().enumerate() {
                 assert_eq!(r, k);
