@@ -599,7 +599,7 @@ impl Profile {
     /// outside the profile.
     #[inline(always)]
     pub(crate) fn locate(&self, position_m: f64) -> Result<(usize, f64), TrackError> {
-        let u = (position_m - self.start_m) / self.spacing_m;
+        let u = self.grid_place(position_m);
         let last = self.len().saturating_sub(1);
         if !(u >= 0.0 && u <= last as f64) || last == 0 {
             return Err(TrackError::OutsideProfile {
@@ -608,9 +608,13 @@ impl Profile {
                 end_m: self.end_m(),
             });
         }
-        // u >= 0, so truncation is the floor
-        let i = (u as usize).min(last - 1);
-        Ok((i, u - i as f64))
+        Ok(cell_of(u, last))
+    }
+
+    /// A position in grid spacings from the first point.
+    #[inline(always)]
+    fn grid_place(&self, position_m: f64) -> f64 {
+        (position_m - self.start_m) / self.spacing_m
     }
 
     /// [`locate`](Self::locate) of four positions side by side: each
@@ -621,11 +625,13 @@ impl Profile {
         &self,
         positions_m: &[f64; 4],
     ) -> Result<([usize; 4], [f64; 4]), TrackError> {
+        // every lane's place and check first, so the divisions go side by
+        // side; `locate` in turn for the error
         let last = self.len().saturating_sub(1);
         let mut u = [0.0; 4];
         let mut inside = last > 0;
         for k in 0..4 {
-            u[k] = (positions_m[k] - self.start_m) / self.spacing_m;
+            u[k] = self.grid_place(positions_m[k]);
             inside &= u[k] >= 0.0 && u[k] <= last as f64;
         }
         if !inside {
@@ -636,9 +642,7 @@ impl Profile {
         let mut cell = [0usize; 4];
         let mut t = [0.0; 4];
         for k in 0..4 {
-            // u >= 0, so truncation is the floor
-            cell[k] = (u[k] as usize).min(last - 1);
-            t[k] = u[k] - cell[k] as f64;
+            (cell[k], t[k]) = cell_of(u[k], last);
         }
         Ok((cell, t))
     }
@@ -646,7 +650,7 @@ impl Profile {
     /// Elevation and slope of every contact `k` (rail `rails[k]` of the
     /// profile's two, at place `t[k]` in cell `cell[k]`), side by side:
     /// [`elevation_slope`](Self::elevation_slope) of each, the same
-    /// operations in the same order, so the same bits.
+    /// operations ([`CellWeights::elevation_slope`]), so the same bits.
     #[inline(always)]
     pub(crate) fn elevation_slope8(
         &self,
@@ -665,16 +669,14 @@ impl Profile {
             s0[k] = r.slope[i];
             s1[k] = r.slope[i + 1];
         }
+        // the cells' values gathered first, then the arithmetic lane by
+        // lane (calling `elevation_slope` per contact interleaves the two
+        // and leaves the arithmetic scalar)
         let mut elevation_m = [0.0; 8];
         let mut slope = [0.0; 8];
         for k in 0..8 {
-            let w = CellWeights::at(t[k]);
-            let (m0, m1) = (s0[k] * h, s1[k] * h);
-            let [e0, e1, e2, e3] = w.elevation;
-            let [d0, d1, d2, d3] = w.slope;
-            elevation_m[k] = e0 * z0[k] + e1 * m0 + e2 * z1[k] + e3 * m1;
-            let d = d0 * z0[k] + d1 * m0 + d2 * z1[k] + d3 * m1;
-            slope[k] = d / h;
+            (elevation_m[k], slope[k]) =
+                CellWeights::at(t[k]).elevation_slope([z0[k], s0[k], z1[k], s1[k]], h);
         }
         (elevation_m, slope)
     }
@@ -693,15 +695,23 @@ impl Profile {
     /// weights `w`: the cubic Hermite interpolation of [`Profile::sample`].
     #[inline(always)]
     pub(crate) fn elevation_slope(&self, r: &RailProfile, i: usize, w: &CellWeights) -> (f64, f64) {
-        let h = self.spacing_m;
-        let (z0, z1) = (r.elevation_m[i], r.elevation_m[i + 1]);
-        let (m0, m1) = (r.slope[i] * h, r.slope[i + 1] * h);
-        let [e0, e1, e2, e3] = w.elevation;
-        let [d0, d1, d2, d3] = w.slope;
-        let elevation_m = e0 * z0 + e1 * m0 + e2 * z1 + e3 * m1;
-        let d = d0 * z0 + d1 * m0 + d2 * z1 + d3 * m1;
-        (elevation_m, d / h)
+        let ends = [
+            r.elevation_m[i],
+            r.slope[i],
+            r.elevation_m[i + 1],
+            r.slope[i + 1],
+        ];
+        w.elevation_slope(ends, self.spacing_m)
     }
+}
+
+/// The cell (of `last` cells) holding grid place `u`, which is in
+/// `0 ..= last`, and the place within it.
+#[inline(always)]
+fn cell_of(u: f64, last: usize) -> (usize, f64) {
+    // u >= 0, so truncation is the floor
+    let i = (u as usize).min(last - 1);
+    (i, u - i as f64)
 }
 
 /// The linear interpolation of `w` at `t` in cell `i`.
@@ -741,6 +751,18 @@ impl CellWeights {
                 3.0 * t2 - 2.0 * t,
             ],
         }
+    }
+
+    /// Elevation and slope in a cell of spacing `h` whose ends have
+    /// elevations and slopes `[z₀, s₀, z₁, s₁]`.
+    #[inline(always)]
+    fn elevation_slope(&self, [z0, s0, z1, s1]: [f64; 4], h: f64) -> (f64, f64) {
+        let (m0, m1) = (s0 * h, s1 * h);
+        let [e0, e1, e2, e3] = self.elevation;
+        let [d0, d1, d2, d3] = self.slope;
+        let elevation_m = e0 * z0 + e1 * m0 + e2 * z1 + e3 * m1;
+        let d = d0 * z0 + d1 * m0 + d2 * z1 + d3 * m1;
+        (elevation_m, d / h)
     }
 }
 
