@@ -4,6 +4,9 @@
 //! This facade re-exports the member crates by module, so one dependency
 //! gives the whole toolkit:
 //!
+//! * [`core`]: the types every layer shares: bogie, corner, damper, bogie
+//!   geometry (the corner projection, eq 5.1-5.7), sensor-box frame, a
+//!   recording's timeline.
 //! * [`vehicle`]: the 13-DoF vertical vehicle of the thesis, dampers,
 //!   faults, modal analysis, side-view bogie and simulator.
 //! * [`track`]: vertical track irregularity spectra (thesis, FRA, ERRI),
@@ -15,8 +18,7 @@
 //! * [`eval`] (default feature `eval`): reproduction of the thesis's tables
 //!   and figures, the Monte Carlo scenario suite, charts.
 //! * [`signal`]: the thesis notch and other biquads, drift-free sliding
-//!   variance and cross-correlation, FFT correlation, corner accelerations,
-//!   relative variance, time-to-distance resampling, Welch PSD.
+//!   variance and cross-correlation, FFT correlation, relative variance, time-to-distance resampling, Welch PSD.
 //!
 //! ```
 //! use railfdi::vehicle::{VehicleModel, VehicleParams};
@@ -26,6 +28,7 @@
 //! # Ok::<(), railfdi::vehicle::VehicleError>(())
 //! ```
 
+pub use railfdi_core as core;
 pub use railfdi_detect as detect;
 #[cfg(feature = "eval")]
 pub use railfdi_eval as eval;

@@ -34,9 +34,7 @@ fn relative_variances(model: &VehicleModel, law: DamperLaw, inputs: &[WheelInput
     let p = model.params();
     let skip = 2000; // let the start-up transient die out
     let var = Corner::ALL.map(|c| {
-        let a = r
-            .bogie(Bogie::Leading)
-            .corner(c, p.semi_wheelbase_m, p.semi_gauge_m);
+        let a = r.bogie(Bogie::Leading).corner(c, &p.bogie_geometry());
         let a = &a[skip..];
         let mean = a.iter().sum::<f64>() / a.len() as f64;
         a.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / a.len() as f64

@@ -27,7 +27,9 @@ use railfdi_sim::{
 };
 use railfdi_vehicle::{Bogie, CheckedParams};
 
-use crate::recording;
+use railfdi_recording::samples as recording;
+
+type CliError = Box<dyn std::error::Error>;
 use crate::scenario::parse_input;
 
 /// Options of `calibrate`.
@@ -147,7 +149,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         DetectorConfig {
             sample_rate_hz,
             window_s: args.window_s,
-            ..DetectorConfig::for_vehicle(&vehicle)?
+            ..DetectorConfig::for_geometry(vehicle.bogie_geometry())
         },
     );
     let make = || spec.build();
@@ -166,7 +168,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut speed_sum = 0.0;
     // speeds of the indicator rows, for the signatures they call for
     let mut row_speeds = SpeedCounts::default();
-    let frames = recording::each_frame(samples, |i, f, gap| {
+    let frames = recording::each_frame(samples, |i, f, gap| -> Result<(), CliError> {
         if let Some(g) = gap {
             after_gaps.push(i);
             first_gap.get_or_insert(*g);
@@ -226,18 +228,21 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             &IdentifyConfig::default(),
         )
     });
-    let again = recording::each_frame(source.second_pass(args.bogie)?, |i, f, gap| {
-        if gap.is_some() {
-            detector.reset();
-        }
-        if let Ok(Some(v)) = detector.push(f) {
-            fit.push(v);
-        }
-        if let Some(Ok(e)) = estimator.as_mut().filter(|_| longest.contains(&i)) {
-            e.push(f).map_err(identification_error)?;
-        }
-        Ok(())
-    })?;
+    let again = recording::each_frame(
+        source.second_pass(args.bogie)?,
+        |i, f, gap| -> Result<(), CliError> {
+            if gap.is_some() {
+                detector.reset();
+            }
+            if let Ok(Some(v)) = detector.push(f) {
+                fit.push(v);
+            }
+            if let Some(Ok(e)) = estimator.as_mut().filter(|_| longest.contains(&i)) {
+                e.push(f).map_err(identification_error)?;
+            }
+            Ok(())
+        },
+    )?;
     if again != frames {
         return Err(format!(
             "{} changed while it was read: {frames} rows, then {again}",
@@ -544,10 +549,13 @@ impl Source {
         })
     }
 
-    fn first_pass(&mut self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
+    fn first_pass(
+        &mut self,
+        bogie: Bogie,
+    ) -> Result<recording::Samples<Box<dyn Read>>, Box<dyn std::error::Error>> {
         let name = &self.name;
         let Some(spool) = &self.spool else {
-            return recording::open(&self.path, bogie);
+            return Ok(recording::open(&self.path, bogie)?);
         };
         let copy = spool
             .reopen()
@@ -557,17 +565,28 @@ impl Source {
         } else {
             Box::new(std::fs::File::open(&self.path).map_err(|e| format!("{name}: {e}"))?)
         };
-        recording::Samples::new(Box::new(Tee { input, copy }), name, bogie)
+        Ok(recording::Samples::new(
+            Box::new(Tee { input, copy }) as Box<dyn Read>,
+            name,
+            bogie,
+        )?)
     }
 
-    fn second_pass(&self, bogie: Bogie) -> Result<recording::Samples<Box<dyn Read>>, String> {
+    fn second_pass(
+        &self,
+        bogie: Bogie,
+    ) -> Result<recording::Samples<Box<dyn Read>>, Box<dyn std::error::Error>> {
         let name = &self.name;
         let Some(spool) = &self.spool else {
-            return recording::open(&self.path, bogie);
+            return Ok(recording::open(&self.path, bogie)?);
         };
         let copy = std::fs::File::open(spool.path())
             .map_err(|e| format!("a temporary copy of {name}: {e}"))?;
-        recording::Samples::new(Box::new(std::io::BufReader::new(copy)), name, bogie)
+        Ok(recording::Samples::new(
+            Box::new(std::io::BufReader::new(copy)) as Box<dyn Read>,
+            name,
+            bogie,
+        )?)
     }
 }
 

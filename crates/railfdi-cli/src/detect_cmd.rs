@@ -7,11 +7,10 @@ use railfdi_detect::{
     DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
-use railfdi_fleet::parquet_io::{write_table, NumberTableWriter};
-use railfdi_fleet::{EventRecorder, FleetReport};
+use railfdi_recording::parquet::{write_table, NumberTableWriter};
+use railfdi_recording::samples as recording;
+use railfdi_recording::{EventRecorder, FleetReport};
 use railfdi_vehicle::Bogie;
-
-use crate::recording;
 
 /// Options of `detect`.
 #[derive(Debug, clap::Args)]
@@ -142,7 +141,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         let row = run
             .push(s.time_s, &s.frame, &mut events)
             .map_err(|e| match e {
-                DetectError::Timeline(e) => samples.time_error(s.line, e),
+                DetectError::Timeline(e) => samples.time_error(s.line, e).to_string(),
                 e => e.to_string(),
             })?;
         for e in &events {

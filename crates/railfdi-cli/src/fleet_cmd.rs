@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use railfdi_fleet::parquet_io::write_table;
 use railfdi_fleet::{find_recordings, Calibrations, Engine, FleetJob};
+use railfdi_recording::parquet::write_table;
 use railfdi_vehicle::Bogie;
 
 /// Options of `fleet`.

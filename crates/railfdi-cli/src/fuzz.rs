@@ -209,7 +209,7 @@ fn profile_seed() -> Vec<u8> {
 
 fn read_recording(b: &[u8]) -> Result<(), String> {
     for bogie in Bogie::ALL {
-        if let Ok(r) = crate::recording::parse(b, "in.csv", bogie) {
+        if let Ok(r) = railfdi_recording::samples::parse(b, "in.csv", bogie) {
             assert!(r.sample_rate_hz.is_finite() && r.sample_rate_hz > 0.0);
             assert!(r.frames.len() >= 2);
             assert!(r
@@ -219,7 +219,9 @@ fn read_recording(b: &[u8]) -> Result<(), String> {
             return Ok(());
         }
     }
-    crate::recording::parse(b, "in.csv", Bogie::Leading).map(|_| ())
+    railfdi_recording::samples::parse(b, "in.csv", Bogie::Leading)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 fn read_profile(b: &[u8]) -> Result<(), String> {

@@ -5,7 +5,8 @@
 //! * `railfdi simulate --config scenario.toml --out run.csv`: a scenario to a recording.
 //! * `railfdi calibrate --input healthy.csv --out calibration.toml`: thresholds and fault signatures.
 //! * `railfdi detect --input run.csv --calibration calibration.toml`: alarms and isolation.
-//! * `railfdi fleet --recordings DIR --calibrations table.csv`: a fleet's Parquet archive on DataFusion.
+//! * `railfdi fleet --recordings DIR --calibrations table.csv`: a fleet's Parquet archive on
+//!   DataFusion (with the `fleet` feature).
 
 use std::process::ExitCode;
 
@@ -13,13 +14,12 @@ use clap::{Parser, Subcommand};
 
 mod calibrate_cmd;
 mod compare_cmd;
-mod csv_columns;
 mod detect_cmd;
+#[cfg(feature = "fleet")]
 mod fleet_cmd;
 #[cfg(test)]
 mod fuzz;
 mod profile_file;
-mod recording;
 mod reproduce_cmd;
 mod scenario;
 mod simulate_cmd;
@@ -50,6 +50,7 @@ enum Command {
     /// Run a detector on a recording: alarms and isolation.
     Detect(detect_cmd::Args),
     /// Run every vehicle of a fleet's Parquet archive on DataFusion.
+    #[cfg(feature = "fleet")]
     Fleet(fleet_cmd::Args),
 }
 
@@ -79,6 +80,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate_cmd::run(a),
         Command::Calibrate(a) => calibrate_cmd::run(a),
         Command::Detect(a) => detect_cmd::run(a),
+        #[cfg(feature = "fleet")]
         Command::Fleet(a) => fleet_cmd::run(a),
     };
     match result {

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use railfdi_track::Profile;
 
-use crate::csv_columns::{first_irregular_step, read_increasing, short};
+use railfdi_recording::csv::read_increasing;
 
 /// Spacing may differ from the mean by this share of it (printed distances
 /// are rounded).
@@ -23,7 +23,7 @@ pub(crate) fn read(path: &Path) -> Result<Profile, String> {
 /// As [`read`], from any reader; `name` names it in errors.
 pub(crate) fn parse<R: std::io::Read>(input: R, name: &str) -> Result<Profile, String> {
     let wanted = ["distance_m", "left_m", "right_m"].map(String::from);
-    let rows = read_increasing(input, name, &wanted, "distance")?;
+    let rows = read_increasing(input, name, &wanted, "distance").map_err(|e| e.to_string())?;
     let distance: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let left: Vec<f64> = rows.iter().map(|r| r[1]).collect();
     let right: Vec<f64> = rows.iter().map(|r| r[2]).collect();
@@ -56,4 +56,50 @@ pub(crate) fn parse<R: std::io::Read>(input: R, name: &str) -> Result<Profile, S
         }
     }
     Profile::from_measured(distance[0], spacing, left, right).map_err(|e| format!("{name}: {e}"))
+}
+
+/// The first step of `x` (increasing) that departs from the usual (median)
+/// step by more than `tolerance` of it: `(i, step, usual)` for the step from
+/// `x[i]` to `x[i + 1]`, so a gap is named where it is.
+fn first_irregular_step(x: &[f64], tolerance: f64) -> Option<(usize, f64, f64)> {
+    if x.len() < 2 {
+        return None;
+    }
+    let mut steps: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = steps.len() / 2;
+    let usual = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    x.windows(2)
+        .map(|w| w[1] - w[0])
+        .enumerate()
+        .find(|(_, step)| (step - usual).abs() > tolerance * usual)
+        .map(|(i, step)| (i, step, usual))
+}
+
+/// `x` to nine decimals without trailing zeros, for messages (a difference
+/// of printed times is 0.001, not 0.0010000000000000009).
+fn short(x: f64) -> String {
+    let s = format!("{x:.9}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_irregular_step_is_found_where_it_is() {
+        let x = [0.0, 1.0, 2.0, 4.0, 5.0];
+        assert_eq!(first_irregular_step(&x, 0.01), Some((2, 2.0, 1.0)));
+        assert_eq!(first_irregular_step(&[0.0, 1.0, 2.0], 0.01), None);
+        assert_eq!(first_irregular_step(&[0.0], 0.01), None);
+        assert_eq!(short(0.002 - 0.001), "0.001");
+        assert_eq!(short(2.5), "2.5");
+        assert_eq!(short(3.0), "3");
+        assert_eq!(short(1.0 / 3000.0), "0.000333333");
+    }
 }

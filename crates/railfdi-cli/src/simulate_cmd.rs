@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord};
+use railfdi_recording::parquet::{long_batch, write_table, BogieRecord};
 use railfdi_vehicle::Bogie;
 
 use crate::scenario::ScenarioFile;

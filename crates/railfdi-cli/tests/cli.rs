@@ -1415,6 +1415,7 @@ fn a_dropout_and_timestamp_jitter_change_no_event_outside_the_gap() {
 }
 
 #[test]
+#[cfg(feature = "fleet")]
 fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
     let d = dir("fleet");
     let healthy = d.join("healthy.toml");

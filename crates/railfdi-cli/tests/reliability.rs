@@ -5,7 +5,7 @@
 //! regenerate it with
 //!
 //! ```sh
-//! RAILFDI_BLESS=1 cargo test -p railfdi-cli --test reliability
+//! RAILFDI_BLESS=1 cargo test -p railfdi-cli --features fleet --test reliability
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -150,7 +150,7 @@ fn cases(good_calibration: &str) -> Vec<Case> {
         .find(|l| l.starts_with("threshold = "))
         .expect("a threshold line")
         .to_string();
-    vec![
+    let mut cases = vec![
         detect("empty file", String::new()),
         detect("header only", HEADER.into()),
         detect("one data row", format!("{HEADER}0.000,50,0.1,0.2,0.3\n")),
@@ -389,6 +389,16 @@ fn cases(good_calibration: &str) -> Vec<Case> {
             "a long-form file of two vehicles",
             parquet_bytes(&[], None, true),
         ),
+    ];
+    if cfg!(feature = "fleet") {
+        cases.extend(fleet_cases(good_calibration));
+    }
+    cases
+}
+
+/// The fleet job's bad inputs (for a CLI built with the `fleet` feature).
+fn fleet_cases(good_calibration: &str) -> Vec<Case> {
+    vec![
         fleet(
             "a bogie without a calibration",
             "vehicle_id,bogie,calibration\nV1,1,c.toml\n",
@@ -464,8 +474,8 @@ fn scratch(name: &str) -> PathBuf {
 /// `V1`, without the columns `drop`, with `text` written as strings, and
 /// with a second vehicle's rows when `two_vehicles`.
 fn parquet_bytes(drop: &[&str], text: Option<&str>, two_vehicles: bool) -> Vec<u8> {
-    use datafusion::arrow::array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
-    use datafusion::arrow::datatypes::{Field, Schema};
+    use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+    use arrow_schema::{Field, Schema};
     use std::sync::Arc;
     let n = 3000;
     let rows = 2 * n;
@@ -506,7 +516,7 @@ fn parquet_bytes(drop: &[&str], text: Option<&str>, two_vehicles: bool) -> Vec<u
     .expect("a batch");
     let d = scratch("parquet");
     let path = d.join("in.parquet");
-    railfdi_fleet::parquet_io::write_table(&path, &batch).expect("written");
+    railfdi_recording::parquet::write_table(&path, &batch).expect("written");
     let bytes = std::fs::read(&path).expect("read");
     std::fs::remove_dir_all(&d).expect("cleaned");
     bytes
@@ -616,10 +626,23 @@ fn the_bad_input_catalogue_is_what_the_code_says() {
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/RELIABILITY.md");
     if std::env::var_os("RAILFDI_BLESS").is_some() {
+        assert!(
+            cfg!(feature = "fleet"),
+            "bless with the fleet job: RAILFDI_BLESS=1 cargo test -p railfdi-cli --features fleet --test reliability"
+        );
         std::fs::write(&path, &md).expect("written");
         return;
     }
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    let mut committed = std::fs::read_to_string(&path).unwrap_or_default();
+    if !cfg!(feature = "fleet") {
+        // the document is written by a CLI with the fleet job; without it
+        // the rows of the others must still be the document's
+        committed = committed
+            .lines()
+            .filter(|l| !l.contains(" | fleet | "))
+            .map(|l| format!("{l}\n"))
+            .collect();
+    }
     if committed != md {
         let first = committed
             .lines()

@@ -20,8 +20,8 @@
 //! Defaults follow the thesis: CCF detectors with the notch, the corner
 //! detectors (RMS, variance, RV) without a prefilter.
 
+use railfdi_core::BogieGeometry;
 use railfdi_signal::ccf::SpeedAlignedCcf;
-use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::rv::RelativeVariance;
 use railfdi_signal::sliding::SlidingMoments4;
 

@@ -10,35 +10,10 @@
 use std::fmt;
 use std::str::FromStr;
 
-use railfdi_signal::corners::BogieGeometry;
+pub use railfdi_core::{BogieGeometry, Frame};
 use railfdi_signal::iir::{AnalogSection, Biquad, Biquad3, BiquadCoefficients};
-use railfdi_vehicle::CheckedParams;
 
 use crate::error::{positive, DetectError};
-
-/// One sample of one bogie's sensor box, with the vehicle speed.
-///
-/// Four `f64` in this order (`repr(C)`), so the input stage's vector path
-/// loads a frame as one vector.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[repr(C)]
-pub struct Frame {
-    /// Bounce acceleration, m/s².
-    pub bounce_mps2: f64,
-    /// Pitch acceleration, rad/s².
-    pub pitch_radps2: f64,
-    /// Roll acceleration, rad/s².
-    pub roll_radps2: f64,
-    /// Vehicle speed, m/s.
-    pub speed_mps: f64,
-}
-
-impl Frame {
-    /// `[bounce, pitch, roll]`.
-    pub fn bpr(&self) -> [f64; 3] {
-        [self.bounce_mps2, self.pitch_radps2, self.roll_radps2]
-    }
-}
 
 /// Filter applied to bounce, pitch and roll before a detector's kernel
 /// (SPEC §5).
@@ -145,25 +120,21 @@ impl Default for DetectorConfig {
         Self {
             sample_rate_hz: 1000.0,
             window_s: 2.0,
-            geometry: thesis_geometry(),
+            geometry: BogieGeometry::THESIS,
             prefilter: Prefilter::ThesisNotch,
             min_speed_mps: 10.0,
         }
     }
 }
 
-fn thesis_geometry() -> BogieGeometry {
-    // the thesis's constants are positive, so this cannot fail
-    BogieGeometry::new(1.25, 0.75).unwrap_or_else(|_| unreachable!("positive constants"))
-}
-
 impl DetectorConfig {
-    /// Defaults with the bogie geometry of (checked) `params`.
-    pub fn for_vehicle(params: &CheckedParams) -> Result<Self, DetectError> {
-        Ok(Self {
-            geometry: BogieGeometry::new(params.semi_wheelbase_m, params.semi_gauge_m)?,
+    /// Defaults with the bogie geometry `geometry` (a vehicle's, e.g.
+    /// `CheckedParams::bogie_geometry` of the vehicle crate).
+    pub fn for_geometry(geometry: BogieGeometry) -> Self {
+        Self {
+            geometry,
             ..Self::default()
-        })
+        }
     }
 
     /// The timing of a detector built with this configuration.

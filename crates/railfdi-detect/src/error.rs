@@ -1,7 +1,7 @@
 //! Errors of the detectors crate.
 
+use railfdi_core::CoreError;
 use railfdi_signal::SignalError;
-use railfdi_vehicle::VehicleError;
 
 /// Errors of this crate. Each names what was wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,9 +88,9 @@ pub enum DetectError {
     /// From the signal crate.
     #[error(transparent)]
     Signal(#[from] SignalError),
-    /// From the vehicle crate.
+    /// A bogie or corner name, or a bogie geometry, refused.
     #[error(transparent)]
-    Vehicle(#[from] VehicleError),
+    Core(#[from] CoreError),
     /// A timestamp the record's timeline refuses.
     #[error(transparent)]
     Timeline(#[from] crate::timeline::TimelineError),

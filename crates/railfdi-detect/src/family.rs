@@ -420,7 +420,7 @@ mod tests {
             .expect("isolates")
             .expect("rows after the event");
         assert_eq!(after.rows, 40);
-        assert_eq!(after.isolation.corner, railfdi_vehicle::Corner::FrontRight);
+        assert_eq!(after.isolation.corner, railfdi_core::Corner::FrontRight);
         assert!((after.isolation.remaining - 0.5).abs() < 1e-12);
         assert!(after.isolation.distance < 1e-12);
         // the same rows against the middle speed's signatures alone miss

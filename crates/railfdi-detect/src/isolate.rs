@@ -17,7 +17,7 @@
 //! valid for its input spectrum: [`thesis_ccf_rule`] (Tables 4.3/4.4) and
 //! [`lowest_rv_rule`] (the faulty corner has the lowest relative variance).
 
-use railfdi_vehicle::Corner;
+use railfdi_core::Corner;
 
 use crate::detector::{IndicatorSeries, RunMoments};
 use crate::error::{field, DetectError};

@@ -57,7 +57,8 @@ pub mod sequential;
 mod set;
 pub mod spread;
 pub mod stored;
-pub mod timeline;
+pub use railfdi_core::timeline;
+pub use railfdi_core::{Bogie, BogieGeometry, Corner, DamperId};
 
 pub use builtin::{
     CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,

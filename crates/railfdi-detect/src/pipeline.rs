@@ -26,7 +26,7 @@
 //! # Ok::<(), railfdi_detect::DetectError>(())
 //! ```
 
-use railfdi_vehicle::Corner;
+use railfdi_core::Corner;
 
 use crate::builtin::DetectorSpec;
 use crate::decision::Monitor;

@@ -14,7 +14,7 @@
 //! ```
 //! use railfdi_detect::{Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
 //!                      DetectorSpec, Frame, Rule};
-//! use railfdi_vehicle::Bogie;
+//! use railfdi_core::Bogie;
 //! let spec = DetectorSpec::with_default_prefilter(DetectorKind::Rms,
 //!     DetectorConfig { sample_rate_hz: 200.0, window_s: 1.0, ..DetectorConfig::default() });
 //! let frames: Vec<Frame> = (0..40_000u64)
@@ -31,8 +31,8 @@
 //! # Ok::<(), railfdi_detect::DetectError>(())
 //! ```
 
-use railfdi_signal::corners::BogieGeometry;
-use railfdi_vehicle::{Bogie, Corner};
+use railfdi_core::BogieGeometry;
+use railfdi_core::{Bogie, Corner};
 
 use crate::builtin::{DetectorKind, DetectorSpec};
 use crate::config::{DetectorConfig, Prefilter};
@@ -333,12 +333,9 @@ impl StoredSequential {
             .enumerate()
             .map(|(i, h)| {
                 Ok(FaultHypothesis {
-                    corner: h
-                        .corner
-                        .parse()
-                        .map_err(|e: railfdi_vehicle::VehicleError| {
-                            field(format!("sequential.hypotheses[{i}].corner"), e.to_string())
-                        })?,
+                    corner: h.corner.parse().map_err(|e: railfdi_core::CoreError| {
+                        field(format!("sequential.hypotheses[{i}].corner"), e.to_string())
+                    })?,
                     remaining: h.remaining,
                     change: h.change,
                 })
@@ -373,7 +370,7 @@ impl TryFrom<StoredCalibration> for DetectorCalibration {
         let bogie: Bogie = s
             .bogie
             .parse()
-            .map_err(|e: railfdi_vehicle::VehicleError| field("bogie", e.to_string()))?;
+            .map_err(|e: railfdi_core::CoreError| field("bogie", e.to_string()))?;
         let d = &s.detector;
         let kind: DetectorKind = d
             .kind

@@ -4,12 +4,12 @@
 #![cfg(feature = "serde")]
 
 use proptest::prelude::*;
+use railfdi_core::Bogie;
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
     DetectorKind, DetectorSpec, Frame, Rule, Signatures, StoredCalibration,
 };
-use railfdi_vehicle::Bogie;
 use toml::Value;
 
 /// Bounded pseudo-noise frames at 200 Hz, 50 m/s.

@@ -19,8 +19,8 @@ use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statis
 use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
 };
-use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord, ParquetSamples};
 use railfdi_fleet::{run, Calibrations, Engine, FleetJob};
+use railfdi_recording::parquet::{long_batch, write_table, BogieRecord, ParquetSamples};
 use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
 use railfdi_vehicle::Bogie;

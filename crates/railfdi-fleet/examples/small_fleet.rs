@@ -17,8 +17,8 @@ use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
     DetectorSpec, Rule,
 };
-use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord};
 use railfdi_fleet::{find_recordings, run, Calibrations, Engine, FleetJob};
+use railfdi_recording::parquet::{long_batch, write_table, BogieRecord};
 use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams, Corner};

@@ -14,50 +14,10 @@ pub enum FleetError {
         /// Why.
         source: std::io::Error,
     },
-    /// A file that is not Parquet, or that the Parquet reader refuses.
-    #[error("{path}: {reason}")]
-    Parquet {
-        /// The file.
-        path: PathBuf,
-        /// The reader's message.
-        reason: String,
-    },
-    /// A required column is missing.
-    #[error("{path}: no column `{column}` (columns: {found}); a recording needs {needed}")]
-    MissingColumn {
-        /// The file.
-        path: PathBuf,
-        /// The missing column.
-        column: String,
-        /// The columns the file has.
-        found: String,
-        /// The columns a recording needs.
-        needed: &'static str,
-    },
-    /// A column of the wrong type.
-    #[error("{path}: column `{column}` is {found}; expected {expected}")]
-    ColumnType {
-        /// The file.
-        path: PathBuf,
-        /// The column.
-        column: String,
-        /// Its type.
-        found: String,
-        /// What it should be.
-        expected: &'static str,
-    },
-    /// A bad value in a row.
-    #[error("{path}: row {row}, column `{column}`: {reason}")]
-    Value {
-        /// The file (or the fleet table).
-        path: PathBuf,
-        /// Row, 1-based.
-        row: u64,
-        /// The column.
-        column: String,
-        /// What is wrong.
-        reason: String,
-    },
+    /// A recording the reader refuses, or a table that cannot be
+    /// written (it names the file, row and column).
+    #[error(transparent)]
+    Recording(#[from] railfdi_recording::RecordingError),
     /// No files match the recordings' path.
     #[error("{pattern}: no Parquet recordings there")]
     NoRecordings {

@@ -1,10 +1,10 @@
 //! railfdi on a fleet's archive: Parquet recordings and tables, and the
 //! detector with its decision inside Apache DataFusion.
 //!
-//! * [`parquet_io`]: recordings in wide form (as `railfdi simulate` writes
-//!   CSV) or long form (`vehicle_id, bogie, time_s, speed_mps, bounce,
-//!   pitch, roll`), read a batch at a time; tables written as Parquet or
-//!   CSV.
+//! * Recordings (long form: `vehicle_id, bogie, time_s, speed_mps,
+//!   bounce, pitch, roll`) and the event and summary tables are
+//!   `railfdi-recording`'s, which `railfdi detect` reads and writes too;
+//!   [`FleetEvent`], [`BogieSummary`] and [`FleetReport`] are re-exported.
 //! * [`udwf`]: `railfdi_events(...) OVER (PARTITION BY vehicle_id, bogie
 //!   ORDER BY time_s)`, a user-defined window function that runs each
 //!   bogie's calibrated [`Pipeline`](railfdi_detect::pipeline::Pipeline),
@@ -42,12 +42,9 @@
 
 pub mod error;
 pub mod job;
-pub mod parquet_io;
 pub mod udwf;
 
 pub use error::FleetError;
-pub use job::{
-    explain, find_recordings, run, BogieSummary, Engine, EventRecorder, FleetEvent, FleetJob,
-    FleetReport, EVENTS_SQL,
-};
+pub use job::{explain, find_recordings, run, Engine, FleetJob, EVENTS_SQL};
+pub use railfdi_recording::{BogieSummary, EventRecorder, FleetEvent, FleetReport};
 pub use udwf::{Calibrations, EventsFunction};

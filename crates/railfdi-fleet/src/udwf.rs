@@ -26,12 +26,12 @@ use datafusion::arrow::datatypes::{DataType, Field, FieldRef, Fields};
 use datafusion::error::{DataFusionError, Result};
 use datafusion::logical_expr::function::{PartitionEvaluatorArgs, WindowUDFFieldArgs};
 use datafusion::logical_expr::{PartitionEvaluator, Signature, Volatility, WindowUDFImpl};
+use railfdi_core::Bogie;
 use railfdi_detect::pipeline::Pipeline;
 use railfdi_detect::{DetectError, DetectorCalibration, Frame};
-use railfdi_vehicle::Bogie;
 
 use crate::error::FleetError;
-use crate::job::{BogieSummary, EventRecorder, FleetEvent};
+use railfdi_recording::{BogieSummary, EventRecorder, FleetEvent};
 
 /// Calibrations by `(vehicle_id, bogie number)`.
 pub type Calibrations = HashMap<(String, i64), Arc<DetectorCalibration>>;

@@ -13,8 +13,8 @@ use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statis
 use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
 };
-use railfdi_fleet::parquet_io::{long_batch, write_table, BogieRecord, ParquetSamples};
 use railfdi_fleet::{explain, find_recordings, run, Calibrations, Engine, FleetError, FleetJob};
+use railfdi_recording::parquet::{long_batch, write_table, BogieRecord, ParquetSamples};
 use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, Corner};
@@ -375,7 +375,13 @@ fn bad_files_and_missing_calibrations_are_named() {
         c
     };
     let err = run(&job(vec![missing.clone()], with_v9())).expect_err("refused");
-    assert!(matches!(err, FleetError::MissingColumn { .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            FleetError::Recording(railfdi_recording::RecordingError::MissingColumn { .. })
+        ),
+        "{err}"
+    );
     let msg = err.to_string();
     assert!(
         msg.contains("missing.parquet") && msg.contains("no column `roll`"),

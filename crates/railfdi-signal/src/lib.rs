@@ -10,8 +10,6 @@
 //!   (eq 3.13, 3.42-3.44), drift-free; [`ccf::BogieCcf`] is the fixed
 //!   bounce/pitch/roll × (−T, 0, +T) kernel of the thesis, 60 M frames/s.
 //! * [`correlate`]: full cross-correlation by FFT, and directly.
-//! * [`corners`]: corner accelerations from bounce/pitch/roll and back
-//!   (eq 5.1-5.7).
 //! * [`rv`]: relative variance with front/rear alignment (eq 5.20-5.23).
 //! * [`resample`]: time to distance resampling at varying speed.
 //! * [`welch`]: Welch PSD estimate, SciPy's conventions.
@@ -40,7 +38,6 @@
 //! ```
 
 pub mod ccf;
-pub mod corners;
 pub mod correlate;
 mod error;
 pub mod iir;

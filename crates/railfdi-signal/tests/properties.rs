@@ -4,7 +4,6 @@
 
 use proptest::prelude::*;
 use railfdi_signal::ccf::{coefficient_direct, SlidingCcf, SpeedAlignedCcf};
-use railfdi_signal::corners::BogieGeometry;
 use railfdi_signal::correlate::{cross_correlation, cross_correlation_direct};
 use railfdi_signal::resample::resample_to_distance;
 use railfdi_signal::rv::relative_variance;
@@ -104,13 +103,6 @@ proptest! {
                 None => prop_assert!(k + 1 < window + m),
             }
         }
-    }
-
-    #[test]
-    fn corner_maps_invert(b in -10.0f64..10.0, p in -10.0f64..10.0, r in -10.0f64..10.0, lbx in 0.5f64..2.0, lby in 0.5f64..2.0) {
-        let g = BogieGeometry::new(lbx, lby).expect("valid");
-        let back = g.from_corners(g.to_corners([b, p, r]));
-        prop_assert!((back[0] - b).abs() < 1e-12 && (back[1] - p).abs() < 1e-12 && (back[2] - r).abs() < 1e-12);
     }
 }
 

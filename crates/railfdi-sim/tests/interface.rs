@@ -2,11 +2,11 @@
 //! frames (a detector after a gap is a fresh one), RMS and variance against
 //! a direct recomputation, names, speed changes, calibration errors.
 
+use railfdi_detect::BogieGeometry;
 use railfdi_detect::{
     Baseline, Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries,
     Monitor, Prefilter, Rule, Timing,
 };
-use railfdi_signal::corners::BogieGeometry;
 use railfdi_sim::Scenario;
 use railfdi_track::{InputVariant, SpeedProfile};
 use railfdi_vehicle::VehicleParams;
@@ -305,8 +305,12 @@ fn bad_configurations_are_named() {
         ..VehicleParams::default()
     };
     assert!(params.check().is_err());
-    let cfg = DetectorConfig::for_vehicle(&VehicleParams::default().check().expect("valid"))
-        .expect("positive lengths");
+    let cfg = DetectorConfig::for_geometry(
+        VehicleParams::default()
+            .check()
+            .expect("valid")
+            .bogie_geometry(),
+    );
     assert_eq!(cfg.geometry.semi_gauge_m(), 0.75);
 }
 

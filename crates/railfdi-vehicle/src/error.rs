@@ -111,8 +111,10 @@ pub enum VehicleError {
         /// The frequency, Hz.
         frequency_hz: f64,
     },
-    /// A name that is not one of a closed set (a bogie, a corner, a damper
-    /// law).
+    /// A bogie, corner or damper name, or a bogie geometry, refused.
+    #[error(transparent)]
+    Core(#[from] railfdi_core::CoreError),
+    /// A name that is not one of a closed set (a damper law, a kernel).
     #[error("unknown {what} `{value}`; expected {expected}")]
     UnknownName {
         /// What was being named, e.g. `corner`.

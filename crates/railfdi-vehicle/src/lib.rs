@@ -31,7 +31,7 @@ mod step;
 
 pub use damper::{DamperLaw, Fault, FaultSchedule};
 pub use error::VehicleError;
-pub use geometry::{Bogie, Contact, Corner, DamperId, Dof};
+pub use geometry::{Bogie, BogieGeometry, Contact, Corner, DamperId, Dof};
 pub use kernel::Kernel;
 pub use modal::{Body, ModalAnalysis, Mode, ModeLabel, Motion};
 pub use model::{Output, RailPattern, StateSpace, TrackTransfer, VehicleModel};

@@ -1,7 +1,7 @@
 //! Vehicle parameters (thesis Table 2.1) and their validation.
 
 use crate::error::{non_negative, positive, VehicleError};
-use crate::geometry::N_DAMPER;
+use crate::geometry::{BogieGeometry, N_DAMPER};
 
 /// Physical parameters of the 13-DoF vertical vehicle.
 ///
@@ -150,6 +150,17 @@ impl CheckedParams {
     /// The plain parameters, e.g. to change one and check again.
     pub fn into_inner(self) -> VehicleParams {
         self.0
+    }
+
+    /// The bogie's corners, `L_bx` and `L_by` (both checked positive).
+    ///
+    /// ```
+    /// use railfdi_vehicle::CheckedParams;
+    /// assert_eq!(CheckedParams::default().bogie_geometry(), railfdi_vehicle::BogieGeometry::THESIS);
+    /// ```
+    pub fn bogie_geometry(&self) -> BogieGeometry {
+        BogieGeometry::new(self.semi_wheelbase_m, self.semi_gauge_m)
+            .unwrap_or_else(|_| unreachable!("checked positive by VehicleParams::check"))
     }
 }
 

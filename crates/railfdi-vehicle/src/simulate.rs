@@ -44,7 +44,7 @@ use nalgebra::DMatrix;
 use crate::damper::{DamperLaw, FaultSchedule};
 use crate::discretise::{FirstOrderHold, RowHold};
 use crate::error::VehicleError;
-use crate::geometry::{Bogie, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
+use crate::geometry::{Bogie, BogieGeometry, Corner, Dof, N_DAMPER, N_DOF, N_INPUT, N_STATE};
 use crate::kernel::Kernel;
 use crate::model::{Output, VehicleModel};
 use crate::noise::SensorNoise;
@@ -142,13 +142,10 @@ pub struct BodyAcceleration {
 
 impl BodyAcceleration {
     /// Vertical acceleration of a bogie corner (thesis eq 5.1-5.4), m/s².
-    pub fn corner(&self, corner: Corner, semi_wheelbase_m: f64, semi_gauge_m: f64) -> f64 {
-        corner.from_body(
-            self.bounce_mps2,
-            self.pitch_radps2,
-            self.roll_radps2,
-            semi_wheelbase_m,
-            semi_gauge_m,
+    pub fn corner(&self, corner: Corner, geometry: &BogieGeometry) -> f64 {
+        geometry.corner(
+            corner,
+            [self.bounce_mps2, self.pitch_radps2, self.roll_radps2],
         )
     }
 }
@@ -1345,12 +1342,12 @@ impl BodySeries {
     }
 
     /// Corner acceleration history (thesis eq 5.1-5.4), m/s².
-    pub fn corner(&self, corner: Corner, semi_wheelbase_m: f64, semi_gauge_m: f64) -> Vec<f64> {
+    pub fn corner(&self, corner: Corner, geometry: &BogieGeometry) -> Vec<f64> {
         self.bounce
             .iter()
             .zip(&self.pitch)
             .zip(&self.roll)
-            .map(|((&b, &p), &r)| corner.from_body(b, p, r, semi_wheelbase_m, semi_gauge_m))
+            .map(|((&b, &p), &r)| geometry.corner(corner, [b, p, r]))
             .collect()
     }
 

@@ -1,6 +1,6 @@
 //! The streaming sequential monitor and its events.
 
-use railfdi_vehicle::Corner;
+use railfdi_core::Corner;
 
 use super::statistic::{Edge, Excursions, Kernel, Recursion};
 use super::{block_rows, BlockGrid, SequentialCalibration};

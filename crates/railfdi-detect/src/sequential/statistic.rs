@@ -4,7 +4,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use railfdi_vehicle::Corner;
+use railfdi_core::Corner;
 
 use super::schedule::{SpeedSchedule, Whitener};
 use crate::error::{field, DetectError};

@@ -1,4 +1,4 @@
-use railfdi_vehicle::Corner;
+use railfdi_core::Corner;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -12,7 +12,7 @@
 //!   interpolating onto a grid would smooth every sample.
 //! * **Gap**: a longer step is a gap. The frame index moves on by the
 //!   steps it spans (rounded), so frames after the gap keep their time; the
-//!   caller restarts its windows ([`crate::Detector::reset`]) and reports
+//!   caller restarts its windows (a detector's `reset`) and reports
 //!   the [`Gap`]. Nothing after a gap is lost.
 //! * **Refused**: a timestamp that does not increase, or a step shorter
 //!   than `1 − tolerance` steps (a duplicated row, another sample rate), or
@@ -20,14 +20,14 @@
 //!   [`MAX_RATE_ERROR`] over a stretch without gaps.
 //!
 //! ```
-//! use railfdi_detect::timeline::{Placed, Timeline};
+//! use railfdi_core::timeline::{Placed, Timeline};
 //! let mut clock = Timeline::new(1000.0)?;
 //! assert_eq!(clock.place(10.0000)?, Placed::Next { frame: 0 });
 //! assert_eq!(clock.place(10.0012)?, Placed::Next { frame: 1 }); // 0.2 ms late
 //! let Placed::AfterGap { frame, gap } = clock.place(11.0012)? else { panic!() };
 //! assert_eq!((frame, gap.missing), (1001, 999));
 //! assert!(clock.place(11.0012).is_err()); // time must increase
-//! # Ok::<(), railfdi_detect::timeline::TimelineError>(())
+//! # Ok::<(), railfdi_core::timeline::TimelineError>(())
 //! ```
 
 /// Largest departure of a record's clock rate from the nominal rate over a

@@ -1,5 +1,5 @@
-//! Recordings and tables as Parquet (the Apache Arrow `parquet` crate),
-//! with the column names of the CSV forms.
+//! Recordings and tables as Parquet (the Apache Arrow `parquet` crate,
+//! without a query engine), with the column names of the CSV forms.
 //!
 //! A recording is in one of two forms:
 //! * **wide**, as `railfdi simulate` writes CSV: `time_s, speed_mps,
@@ -15,19 +15,15 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use datafusion::arrow::array::{
-    Array, ArrayRef, AsArray, Float64Array, Int64Array, RecordBatch, StringArray,
-};
-use datafusion::arrow::compute::cast;
-use datafusion::arrow::datatypes::{DataType, Field, Schema, SchemaRef};
-use datafusion::parquet::arrow::arrow_reader::{
-    ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder,
-};
-use datafusion::parquet::arrow::ArrowWriter;
-use railfdi_detect::Frame;
-use railfdi_vehicle::Bogie;
+use arrow_array::cast::AsArray;
+use arrow_array::{Array, ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_cast::cast;
+use arrow_schema::{DataType, Field, Schema, SchemaRef};
+use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
+use parquet::arrow::ArrowWriter;
+use railfdi_core::{Bogie, Frame};
 
-use crate::error::FleetError;
+use crate::error::RecordingError;
 
 /// The columns of a long-form recording, in order.
 pub const LONG_COLUMNS: [&str; 7] = [
@@ -63,16 +59,16 @@ pub fn wide_columns(bogie: Bogie) -> [String; 5] {
 /// Rows per batch read.
 pub const BATCH_ROWS: usize = 8192;
 
-fn parquet_err(path: &Path, e: impl std::fmt::Display) -> FleetError {
-    FleetError::Parquet {
+fn parquet_err(path: &Path, e: impl std::fmt::Display) -> RecordingError {
+    RecordingError::Parquet {
         path: path.to_path_buf(),
         reason: e.to_string(),
     }
 }
 
 /// The Arrow schema of a Parquet file (its footer only).
-pub fn file_schema(path: &Path) -> Result<SchemaRef, FleetError> {
-    let file = File::open(path).map_err(|source| FleetError::Io {
+pub fn file_schema(path: &Path) -> Result<SchemaRef, RecordingError> {
+    let file = File::open(path).map_err(|source| RecordingError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -128,18 +124,18 @@ fn check_columns(
     schema: &Schema,
     columns: &[(&str, Kind)],
     needed: &'static str,
-) -> Result<(), FleetError> {
+) -> Result<(), RecordingError> {
     for (name, kind) in columns {
         let field = schema
             .field_with_name(name)
-            .map_err(|_| FleetError::MissingColumn {
+            .map_err(|_| RecordingError::MissingColumn {
                 path: path.to_path_buf(),
                 column: name.to_string(),
                 found: column_names(schema),
                 needed,
             })?;
         if !kind.accepts(field.data_type()) {
-            return Err(FleetError::ColumnType {
+            return Err(RecordingError::ColumnType {
                 path: path.to_path_buf(),
                 column: name.to_string(),
                 found: field.data_type().to_string(),
@@ -151,7 +147,7 @@ fn check_columns(
 }
 
 /// Checks that the file `path` is a long-form recording.
-pub fn check_long_schema(path: &Path, schema: &Schema) -> Result<(), FleetError> {
+pub fn check_long_schema(path: &Path, schema: &Schema) -> Result<(), RecordingError> {
     let kinds = [
         Kind::Text,
         Kind::Integer,
@@ -207,8 +203,8 @@ impl ParquetSamples {
     /// Opens the recording `path` for `bogie`: the wide form's columns of
     /// that bogie, or the long form's rows of it (the file must then hold
     /// one vehicle).
-    pub fn open(path: &Path, bogie: Bogie) -> Result<Self, FleetError> {
-        let file = File::open(path).map_err(|source| FleetError::Io {
+    pub fn open(path: &Path, bogie: Bogie) -> Result<Self, RecordingError> {
+        let file = File::open(path).map_err(|source| RecordingError::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -250,7 +246,7 @@ impl ParquetSamples {
         self.vehicle.as_deref()
     }
 
-    fn next_batch(&mut self) -> Result<bool, FleetError> {
+    fn next_batch(&mut self) -> Result<bool, RecordingError> {
         let Some(batch) = self.reader.next() else {
             return Ok(false);
         };
@@ -296,8 +292,8 @@ impl ParquetSamples {
         Ok(true)
     }
 
-    fn value_error(&self, row: u64, column: &str, reason: impl Into<String>) -> FleetError {
-        FleetError::Value {
+    fn value_error(&self, row: u64, column: &str, reason: impl Into<String>) -> RecordingError {
+        RecordingError::Value {
             path: self.path.clone(),
             row,
             column: column.to_string(),
@@ -306,7 +302,7 @@ impl ParquetSamples {
     }
 
     /// The next sample of the bogie; `None` at the end of the file.
-    pub fn next_sample(&mut self) -> Result<Option<RowSample>, FleetError> {
+    pub fn next_sample(&mut self) -> Result<Option<RowSample>, RecordingError> {
         loop {
             if self.batch.is_empty() || self.at >= self.batch[0].len() {
                 if !self.next_batch()? {
@@ -356,8 +352,8 @@ impl ParquetSamples {
 
 /// Writes `batch` to `path`: Parquet for a `.parquet` name, else CSV with
 /// a header.
-pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), FleetError> {
-    let io = |source| FleetError::Io {
+pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), RecordingError> {
+    let io = |source| RecordingError::Io {
         path: path.to_path_buf(),
         source,
     };
@@ -368,7 +364,7 @@ pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), FleetError> {
         w.write(batch).map_err(|e| parquet_err(path, e))?;
         w.close().map_err(|e| parquet_err(path, e))?;
     } else {
-        let mut w = datafusion::arrow::csv::WriterBuilder::new()
+        let mut w = arrow_csv::WriterBuilder::new()
             .with_header(true)
             .build(std::io::BufWriter::new(file));
         w.write(batch).map_err(|e| parquet_err(path, e))?;
@@ -389,7 +385,10 @@ pub struct BogieRecord<'a> {
 
 /// A long-form recording of one vehicle as a batch (both bogies' rows, the
 /// first bogie's first).
-pub fn long_batch(vehicle_id: &str, bogies: &[BogieRecord<'_>]) -> Result<RecordBatch, FleetError> {
+pub fn long_batch(
+    vehicle_id: &str,
+    bogies: &[BogieRecord<'_>],
+) -> Result<RecordBatch, RecordingError> {
     let n: usize = bogies.iter().map(|b| b.frames.len()).sum();
     let mut bogie = Vec::with_capacity(n);
     let mut cols: [Vec<f64>; 5] = std::array::from_fn(|_| Vec::with_capacity(n));
@@ -427,8 +426,12 @@ pub fn long_batch(vehicle_id: &str, bogies: &[BogieRecord<'_>]) -> Result<Record
             Field::new(*name, t, false)
         })
         .collect();
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
-        .map_err(|e| FleetError::Engine(e.to_string()))
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|e| {
+        RecordingError::Parquet {
+            path: PathBuf::from(format!("(the long-form batch of {vehicle_id})")),
+            reason: e.to_string(),
+        }
+    })
 }
 
 /// Writes rows of numbers to a table as they come, a batch at a time, so
@@ -443,7 +446,7 @@ pub struct NumberTableWriter {
 
 enum Sink {
     Parquet(Box<ArrowWriter<File>>),
-    Csv(Box<datafusion::arrow::csv::Writer<std::io::BufWriter<File>>>),
+    Csv(Box<arrow_csv::Writer<std::io::BufWriter<File>>>),
 }
 
 impl std::fmt::Debug for NumberTableWriter {
@@ -457,14 +460,14 @@ impl std::fmt::Debug for NumberTableWriter {
 
 impl NumberTableWriter {
     /// Creates `path` with the columns `names` (all `Float64`).
-    pub fn create(path: &Path, names: &[String]) -> Result<Self, FleetError> {
+    pub fn create(path: &Path, names: &[String]) -> Result<Self, RecordingError> {
         let schema: SchemaRef = Arc::new(Schema::new(
             names
                 .iter()
                 .map(|n| Field::new(n, DataType::Float64, false))
                 .collect::<Vec<_>>(),
         ));
-        let file = File::create(path).map_err(|source| FleetError::Io {
+        let file = File::create(path).map_err(|source| RecordingError::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -475,7 +478,7 @@ impl NumberTableWriter {
             ))
         } else {
             Sink::Csv(Box::new(
-                datafusion::arrow::csv::WriterBuilder::new()
+                arrow_csv::WriterBuilder::new()
                     .with_header(true)
                     .build(std::io::BufWriter::new(file)),
             ))
@@ -489,16 +492,13 @@ impl NumberTableWriter {
     }
 
     /// Appends a row (as long as the names).
-    pub fn push(&mut self, row: &[f64]) -> Result<(), FleetError> {
+    pub fn push(&mut self, row: &[f64]) -> Result<(), RecordingError> {
         if row.len() != self.columns.len() {
-            return Err(parquet_err(
-                &self.path,
-                format!(
-                    "a row of {} values for {} columns",
-                    row.len(),
-                    self.columns.len()
-                ),
-            ));
+            return Err(RecordingError::RowWidth {
+                path: self.path.clone(),
+                values: row.len(),
+                columns: self.columns.len(),
+            });
         }
         for (c, x) in self.columns.iter_mut().zip(row) {
             c.push(*x);
@@ -509,7 +509,7 @@ impl NumberTableWriter {
         Ok(())
     }
 
-    fn flush(&mut self) -> Result<(), FleetError> {
+    fn flush(&mut self) -> Result<(), RecordingError> {
         if self.columns.first().is_none_or(Vec::is_empty) {
             return Ok(());
         }
@@ -528,7 +528,7 @@ impl NumberTableWriter {
     }
 
     /// Writes what is left and closes the file.
-    pub fn finish(mut self) -> Result<(), FleetError> {
+    pub fn finish(mut self) -> Result<(), RecordingError> {
         self.flush()?;
         match self.sink {
             Sink::Parquet(w) => {
@@ -536,7 +536,7 @@ impl NumberTableWriter {
             }
             Sink::Csv(w) => {
                 let mut inner = w.into_inner();
-                std::io::Write::flush(&mut inner).map_err(|source| FleetError::Io {
+                std::io::Write::flush(&mut inner).map_err(|source| RecordingError::Io {
                     path: self.path.clone(),
                     source,
                 })?;

@@ -5,7 +5,7 @@
 //!
 //! A recording is read one row at a time ([`Samples`]), so memory does not
 //! grow with its length. The timestamps go through a
-//! [`Timeline`](railfdi_detect::timeline::Timeline): jitter within half a
+//! [`Timeline`]: jitter within half a
 //! step is accepted (samples used as they are), a longer step is a gap
 //! that restarts the detector's windows and is reported, and nothing after
 //! it is lost. The nominal rate is the calibration's, or else the one the
@@ -14,33 +14,32 @@
 use std::io::Read;
 use std::path::Path;
 
-use railfdi_detect::timeline::{Gap, Placed, Timeline};
-use railfdi_detect::Frame;
-use railfdi_vehicle::Bogie;
+use railfdi_core::timeline::{Gap, Placed, Timeline, TimelineError};
+use railfdi_core::{Bogie, Frame};
 
-use railfdi_fleet::parquet_io::{wide_columns, ParquetSamples};
-
-use crate::csv_columns::ColumnReader;
+use crate::csv::ColumnReader;
+use crate::error::RecordingError;
+use crate::parquet::{wide_columns, ParquetSamples};
 
 /// Rows read ahead to infer the sample rate when no calibration gives it.
-pub(crate) const RATE_PREFIX_ROWS: usize = 1001;
+pub const RATE_PREFIX_ROWS: usize = 1001;
 
 /// One sample of a recording.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Sample {
+pub struct Sample {
     /// Line of the file it came from.
-    pub(crate) line: u64,
+    pub line: u64,
     /// Its timestamp, s.
-    pub(crate) time_s: f64,
+    pub time_s: f64,
     /// Speed and accelerations.
-    pub(crate) frame: Frame,
+    pub frame: Frame,
 }
 
 /// The rows of a recording as samples, read one at a time; placing them
 /// on the frame grid is the caller's (a [`Timeline`], or the
-/// [`Pipeline`](railfdi_detect::pipeline::Pipeline) that holds one).
+/// `Pipeline` of railfdi-detect that holds one).
 #[derive(Debug)]
-pub(crate) struct Samples<R: Read> {
+pub struct Samples<R: Read> {
     rows: Rows<R>,
     /// Rows read ahead for the rate, not yet given out.
     ahead: std::collections::VecDeque<(u64, [f64; 5])>,
@@ -56,10 +55,10 @@ enum Rows<R: Read> {
 }
 
 impl<R: Read> Rows<R> {
-    fn next_row(&mut self) -> Result<Option<(u64, [f64; 5])>, String> {
+    fn next_row(&mut self) -> Result<Option<(u64, [f64; 5])>, RecordingError> {
         match self {
             Rows::Csv(r) => r.next_row(),
-            Rows::Parquet(r, _) => Ok(r.next_sample().map_err(|e| e.to_string())?.map(|s| {
+            Rows::Parquet(r, _) => Ok(r.next_sample()?.map(|s| {
                 let f = s.frame;
                 (
                     s.row,
@@ -95,30 +94,33 @@ impl<R: Read> Rows<R> {
 }
 
 /// Opens a recording for reading: a CSV file, a Parquet file (`.parquet`:
-/// wide or long form, see `railfdi_fleet::parquet_io`), or CSV on standard
-/// input for `-`.
-pub(crate) fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, String> {
+/// wide or long form, see [`crate::parquet`]), or CSV on standard input
+/// for `-`.
+pub fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, RecordingError> {
     if path.as_os_str() == "-" {
         return Samples::new(Box::new(std::io::stdin().lock()), "standard input", bogie);
     }
     if path.extension().is_some_and(|e| e == "parquet") {
-        let rows = ParquetSamples::open(path, bogie).map_err(|e| e.to_string())?;
+        let rows = ParquetSamples::open(path, bogie)?;
         return Samples::from_rows(Rows::Parquet(Box::new(rows), path.display().to_string()));
     }
     let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
+    let file = std::fs::File::open(path).map_err(|source| RecordingError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Samples::new(Box::new(std::io::BufReader::new(file)), &name, bogie)
 }
 
 impl<R: Read> Samples<R> {
     /// Reads the header and the first rows of `input` (`name` names it in
     /// errors) and infers the sample rate from them.
-    pub(crate) fn new(input: R, name: &str, bogie: Bogie) -> Result<Self, String> {
+    pub fn new(input: R, name: &str, bogie: Bogie) -> Result<Self, RecordingError> {
         let wanted = wide_columns(bogie);
         Self::from_rows(Rows::Csv(Box::new(ColumnReader::new(input, name, wanted)?)))
     }
 
-    fn from_rows(mut rows: Rows<R>) -> Result<Self, String> {
+    fn from_rows(mut rows: Rows<R>) -> Result<Self, RecordingError> {
         let name = rows.name().to_string();
         let mut ahead = std::collections::VecDeque::with_capacity(RATE_PREFIX_ROWS);
         while ahead.len() < RATE_PREFIX_ROWS {
@@ -128,10 +130,11 @@ impl<R: Read> Samples<R> {
             }
         }
         if ahead.len() < 2 {
-            return Err(format!(
-                "{name}: {} data rows; need at least 2",
-                ahead.len()
-            ));
+            return Err(RecordingError::TooFewRows {
+                name,
+                rows: ahead.len(),
+                needed: 2,
+            });
         }
         let times: Vec<f64> = ahead.iter().map(|(_, v)| v[0]).collect();
         let inferred_rate_hz = infer_rate(&times).ok_or_else(|| {
@@ -142,18 +145,21 @@ impl<R: Read> Samples<R> {
                 .zip(&ahead)
                 .find(|((_, v), (_, before))| v[0] <= before[0])
             {
-                let e = railfdi_detect::timeline::TimelineError::NotIncreasing {
-                    time_s: v[0],
-                    previous_s: before[0],
+                return RecordingError::Time {
+                    name: name.clone(),
+                    position: rows.time_position(*line),
+                    source: TimelineError::NotIncreasing {
+                        time_s: v[0],
+                        previous_s: before[0],
+                    },
                 };
-                return format!("{name}: {}: {e}", rows.time_position(*line));
             }
-            format!(
-                "{name}: the time column's first {} rows run from {} s to {} s; cannot infer a sample rate",
-                times.len(),
-                times[0],
-                times[times.len() - 1]
-            )
+            RecordingError::NoSampleRate {
+                name: name.clone(),
+                rows: times.len(),
+                first_s: times[0],
+                last_s: times[times.len() - 1],
+            }
         })?;
         Ok(Self {
             rows,
@@ -164,7 +170,7 @@ impl<R: Read> Samples<R> {
     }
 
     /// The vehicle of a long-form Parquet recording (once read).
-    pub(crate) fn vehicle_id(&self) -> Option<String> {
+    pub fn vehicle_id(&self) -> Option<String> {
         match &self.rows {
             Rows::Parquet(r, _) => r.vehicle_id().map(str::to_string),
             Rows::Csv(_) => None,
@@ -172,40 +178,40 @@ impl<R: Read> Samples<R> {
     }
 
     /// The name the input goes by.
-    pub(crate) fn name(&self) -> &str {
+    pub fn name(&self) -> &str {
         self.rows.name()
     }
 
     /// The nominal rate, Hz: the inferred one or the one given to
     /// [`Samples::at_rate`].
-    pub(crate) fn sample_rate_hz(&self) -> f64 {
+    pub fn sample_rate_hz(&self) -> f64 {
         self.sample_rate_hz
     }
 
     /// Places samples at `sample_rate_hz` (a calibration's) instead of the
     /// inferred rate, which must agree with it within 1 %.
-    pub(crate) fn at_rate(mut self, sample_rate_hz: f64) -> Result<Self, String> {
+    pub fn at_rate(mut self, sample_rate_hz: f64) -> Result<Self, RecordingError> {
         if (sample_rate_hz / self.inferred_rate_hz - 1.0).abs() > 0.01 {
-            return Err(format!(
-                "the recording is sampled at {:.1} Hz, the calibration at {sample_rate_hz:.1} Hz",
-                self.inferred_rate_hz
-            ));
+            return Err(RecordingError::RateMismatch {
+                recording_hz: self.inferred_rate_hz,
+                expected_hz: sample_rate_hz,
+            });
         }
         self.sample_rate_hz = sample_rate_hz;
         Ok(self)
     }
 
     /// The error of a timestamp refused on `line`, named by line and column.
-    pub(crate) fn time_error(&self, line: u64, e: impl std::fmt::Display) -> String {
-        format!(
-            "{}: {}: {e}",
-            self.rows.name(),
-            self.rows.time_position(line)
-        )
+    pub fn time_error(&self, line: u64, source: TimelineError) -> RecordingError {
+        RecordingError::Time {
+            name: self.rows.name().to_string(),
+            position: self.rows.time_position(line),
+            source,
+        }
     }
 
     /// The next sample; `None` at the end of the recording.
-    pub(crate) fn next_sample(&mut self) -> Result<Option<Sample>, String> {
+    pub fn next_sample(&mut self) -> Result<Option<Sample>, RecordingError> {
         let row = match self.ahead.pop_front() {
             Some(row) => row,
             None => match self.rows.next_row()? {
@@ -263,18 +269,21 @@ fn infer_rate(times: &[f64]) -> Option<f64> {
 /// Reads every sample of `samples`, places it on the frame grid and gives
 /// it to `visit` with its position among the frames (gaps are not filled)
 /// and the dropout before it, if any; returns how many frames there were.
-pub(crate) fn each_frame<R: Read>(
+pub fn each_frame<R: Read, E: From<RecordingError>>(
     mut samples: Samples<R>,
-    mut visit: impl FnMut(usize, &Frame, Option<&Gap>) -> Result<(), String>,
-) -> Result<usize, String> {
+    mut visit: impl FnMut(usize, &Frame, Option<&Gap>) -> Result<(), E>,
+) -> Result<usize, E> {
     let mut timeline =
-        Timeline::new(samples.sample_rate_hz()).map_err(|e| format!("{}: {e}", samples.name()))?;
+        Timeline::new(samples.sample_rate_hz()).map_err(|source| RecordingError::Timeline {
+            name: samples.name().to_string(),
+            source,
+        })?;
     let mut frames = 0;
     while let Some(s) = samples.next_sample()? {
         let gap = match timeline.place(s.time_s) {
             Ok(Placed::AfterGap { gap, .. }) => Some(gap),
             Ok(Placed::Next { .. }) => None,
-            Err(e) => return Err(samples.time_error(s.line, e)),
+            Err(e) => return Err(samples.time_error(s.line, e).into()),
         };
         visit(frames, &s.frame, gap.as_ref())?;
         frames += 1;
@@ -284,7 +293,7 @@ pub(crate) fn each_frame<R: Read>(
 
 /// The stretches without dropouts of `frames` frames whose dropouts come
 /// before the frames at `after_gaps` (increasing), as ranges of frames.
-pub(crate) fn stretches(after_gaps: &[usize], frames: usize) -> Vec<std::ops::Range<usize>> {
+pub fn stretches(after_gaps: &[usize], frames: usize) -> Vec<std::ops::Range<usize>> {
     let mut starts: Vec<usize> = std::iter::once(0)
         .chain(after_gaps.iter().copied())
         .collect();
@@ -293,34 +302,44 @@ pub(crate) fn stretches(after_gaps: &[usize], frames: usize) -> Vec<std::ops::Ra
 }
 
 /// The longest of [`stretches`] (the last of equals).
-pub(crate) fn longest_stretch(after_gaps: &[usize], frames: usize) -> std::ops::Range<usize> {
+pub fn longest_stretch(after_gaps: &[usize], frames: usize) -> std::ops::Range<usize> {
     stretches(after_gaps, frames)
         .into_iter()
         .max_by_key(|r| r.len())
         .unwrap_or(0..0)
 }
 
-/// A whole recording of one bogie, in memory (what the tests look at).
-#[cfg(test)]
+/// A whole recording of one bogie, in memory.
 #[derive(Debug, Clone)]
-pub(crate) struct Recording {
+pub struct Recording {
     /// Every sample's frame, in order (gaps are not filled).
-    pub(crate) frames: Vec<Frame>,
+    pub frames: Vec<Frame>,
     /// The nominal sample rate, Hz.
-    pub(crate) sample_rate_hz: f64,
+    pub sample_rate_hz: f64,
     /// `(position in frames, gap)` of each dropout: the frame at that
     /// position is the first after it.
-    pub(crate) gaps: Vec<(usize, Gap)>,
+    pub gaps: Vec<(usize, Gap)>,
 }
 
-/// Reads a recording whole from any reader; `name` names it in errors.
-#[cfg(test)]
-pub(crate) fn parse<R: Read>(input: R, name: &str, bogie: Bogie) -> Result<Recording, String> {
+/// Reads a recording whole from any CSV reader; `name` names it in errors.
+///
+/// ```
+/// use railfdi_recording::samples::parse;
+/// let mut text = String::from("time_s,speed_mps,bounce,pitch,roll\n");
+/// for k in (0..100).chain(150..200) {
+///     text.push_str(&format!("{},50,0.1,0.2,0.3\n", k as f64 * 0.01));
+/// }
+/// let rec = parse(text.as_bytes(), "t.csv", railfdi_core::Bogie::Leading)?;
+/// assert_eq!((rec.frames.len(), rec.sample_rate_hz), (150, 100.0));
+/// assert_eq!(rec.gaps[0].1.missing, 50); // the dropout, and nothing lost after it
+/// # Ok::<(), railfdi_recording::RecordingError>(())
+/// ```
+pub fn parse<R: Read>(input: R, name: &str, bogie: Bogie) -> Result<Recording, RecordingError> {
     let samples = Samples::new(input, name, bogie)?;
     let sample_rate_hz = samples.sample_rate_hz();
     let mut frames = Vec::new();
     let mut gaps = Vec::new();
-    each_frame(samples, |i, f, gap| {
+    each_frame(samples, |i, f, gap| -> Result<(), RecordingError> {
         if let Some(g) = gap {
             gaps.push((i, *g));
         }

@@ -1,0 +1,44 @@
+//! Sensor-box recordings and the tables a run writes, in CSV and Parquet,
+//! with no query engine: what `railfdi detect`, `calibrate` and `simulate`
+//! read and write, and what the fleet job shares with them.
+//!
+//! * [`samples`]: a recording of one bogie (CSV, or Parquet in wide or
+//!   long form, or CSV on standard input), read one sample at a time so
+//!   memory does not grow with its length; its sample rate inferred from
+//!   its first rows; each sample placed on the frame grid by a
+//!   [`Timeline`](railfdi_core::timeline::Timeline) (jitter accepted,
+//!   dropouts reported as gaps, nothing after them lost).
+//! * [`csv`]: numeric columns of a CSV file by header name.
+//! * [`parquet`]: the wide form (`time_s, speed_mps, bounce, pitch, roll`
+//!   and `bounce2, pitch2, roll2`) and the long form (`vehicle_id, bogie,
+//!   time_s, …`) read a batch at a time; tables written as Parquet or CSV.
+//! * [`tables`]: the events and per-bogie summaries of a run.
+//!
+//! Every problem is a [`RecordingError`] that names the input and, where
+//! there is one, the line or row and the column.
+//!
+//! ```
+//! use railfdi_core::Bogie;
+//! use railfdi_recording::samples::{each_frame, Samples};
+//! let text = "time_s,speed_mps,bounce,pitch,roll\n0.000,50,0.1,0.0,0.0\n0.001,50,0.2,0.0,0.0\n0.003,50,0.3,0.0,0.0\n";
+//! let samples = Samples::new(text.as_bytes(), "run.csv", Bogie::Leading)?;
+//! assert_eq!(samples.sample_rate_hz(), 1000.0);
+//! let mut gaps = Vec::new();
+//! let frames = each_frame(samples, |i, _frame, gap| {
+//!     if let Some(g) = gap {
+//!         gaps.push((i, g.missing));
+//!     }
+//!     Ok::<(), railfdi_recording::RecordingError>(())
+//! })?;
+//! assert_eq!((frames, gaps), (3, vec![(2, 1)]));
+//! # Ok::<(), railfdi_recording::RecordingError>(())
+//! ```
+
+pub mod csv;
+mod error;
+pub mod parquet;
+pub mod samples;
+pub mod tables;
+
+pub use error::RecordingError;
+pub use tables::{BogieSummary, EventRecorder, FleetEvent, FleetReport};

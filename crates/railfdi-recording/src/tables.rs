@@ -1,0 +1,334 @@
+//! The tables a run writes: every event of each bogie, one record per
+//! event, and a summary per bogie with what to do. `railfdi detect
+//! --events/--summary` and the fleet job write the same columns, as
+//! Parquet or CSV ([`crate::parquet::write_table`]).
+
+use std::sync::Arc;
+
+use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::{ArrowError, Field, Schema};
+use railfdi_core::Corner;
+use railfdi_detect::pipeline::{Event, Summary};
+
+/// One event of one bogie.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetEvent {
+    /// The vehicle.
+    pub vehicle_id: String,
+    /// The bogie, 1 or 2.
+    pub bogie: i64,
+    /// `alarm`, `cleared`, `dropout`, `rejected`, `speed_out_of_range`,
+    /// `speed_in_range`.
+    pub kind: String,
+    /// Time, s.
+    pub time_s: f64,
+    /// Alarms and clearances: the statistic.
+    pub statistic: Option<f64>,
+    /// Alarms: the threshold.
+    pub threshold: Option<f64>,
+    /// Alarms and speed events: the speed, m/s.
+    pub speed_mps: Option<f64>,
+    /// Per-window alarms: the indicator with the largest deviation.
+    pub indicator: Option<String>,
+    /// Sequential alarms: the estimated onset, s.
+    pub onset_s: Option<f64>,
+    /// GLR alarms: the most likely damper.
+    pub damper: Option<String>,
+    /// GLR alarms: its remaining damping fraction.
+    pub remaining: Option<f64>,
+    /// Dropouts and rejected samples: what happened.
+    pub detail: Option<String>,
+}
+
+/// What one bogie's recording gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BogieSummary {
+    /// The vehicle.
+    pub vehicle_id: String,
+    /// The bogie, 1 or 2.
+    pub bogie: i64,
+    /// Samples read.
+    pub samples: i64,
+    /// Indicator rows.
+    pub rows: i64,
+    /// Hours of recording (last time less first).
+    pub hours: f64,
+    /// Alarms raised.
+    pub alarms: i64,
+    /// Time of the first alarm, s.
+    pub first_alarm_s: Option<f64>,
+    /// Dropouts in the timestamps.
+    pub dropouts: i64,
+    /// Samples the detector rejected.
+    pub rejected: i64,
+    /// The damper isolated after the first alarm.
+    pub damper: Option<String>,
+    /// Its remaining damping fraction.
+    pub remaining: Option<f64>,
+    /// How the damper was found.
+    pub detail: Option<String>,
+}
+
+impl FleetEvent {
+    /// The record of a pipeline event of `vehicle_id`'s `bogie`, raised by
+    /// the sample at `sample_time_s`.
+    pub fn new(vehicle_id: &str, bogie: i64, e: &Event, sample_time_s: f64) -> Self {
+        let mut r = FleetEvent {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            kind: e.kind().to_string(),
+            time_s: sample_time_s,
+            statistic: None,
+            threshold: None,
+            speed_mps: None,
+            indicator: None,
+            onset_s: None,
+            damper: None,
+            remaining: None,
+            detail: None,
+        };
+        match e {
+            Event::Dropout { gap } => {
+                r.time_s = gap.to_s;
+                r.detail = Some(format!(
+                    "no samples from {} s to {} s ({} frames missing)",
+                    gap.from_s, gap.to_s, gap.missing
+                ));
+            }
+            Event::Rejected { error } => r.detail = Some(error.to_string()),
+            Event::Alarm(a) => {
+                r.time_s = a.time_s;
+                r.statistic = Some(a.statistic);
+                r.threshold = Some(a.threshold);
+                r.speed_mps = Some(a.speed_mps);
+                r.indicator = a.indicator.clone();
+                r.onset_s = a.onset_s;
+                if let Some((corner, remaining)) = a.fault {
+                    r.damper = Some(corner.to_string());
+                    r.remaining = Some(remaining);
+                }
+            }
+            Event::Cleared { time_s, statistic } => {
+                r.time_s = *time_s;
+                r.statistic = Some(*statistic);
+            }
+            Event::SpeedOutOfRange { time_s, speed_mps }
+            | Event::SpeedInRange { time_s, speed_mps } => {
+                r.time_s = *time_s;
+                r.speed_mps = Some(*speed_mps);
+            }
+        }
+        r
+    }
+}
+
+/// Turns a bogie's pipeline events into table records, as both the fleet
+/// job and `railfdi detect --events` write them: one `rejected` record per
+/// stretch of rejected samples (all are counted in the summary), and the
+/// GLR's naming at the first alarm kept for the summary.
+#[derive(Debug, Clone)]
+pub struct EventRecorder {
+    vehicle_id: String,
+    bogie: i64,
+    rejecting: bool,
+    first_alarm_fault: Option<Option<(Corner, f64)>>,
+}
+
+impl EventRecorder {
+    /// A recorder for `vehicle_id`'s `bogie` (1 or 2).
+    pub fn new(vehicle_id: &str, bogie: i64) -> Self {
+        Self {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            rejecting: false,
+            first_alarm_fault: None,
+        }
+    }
+
+    /// Records the events one sample (at `sample_time_s`) raised.
+    pub fn record(
+        &mut self,
+        events: &[Event],
+        sample_time_s: f64,
+        mut out: impl FnMut(FleetEvent),
+    ) {
+        let mut rejected = false;
+        for e in events {
+            match e {
+                Event::Rejected { .. } => {
+                    rejected = true;
+                    if self.rejecting {
+                        continue;
+                    }
+                }
+                Event::Alarm(a) if self.first_alarm_fault.is_none() => {
+                    self.first_alarm_fault = Some(a.fault);
+                }
+                _ => {}
+            }
+            out(FleetEvent::new(
+                &self.vehicle_id,
+                self.bogie,
+                e,
+                sample_time_s,
+            ));
+        }
+        self.rejecting = rejected;
+    }
+
+    /// The bogie's summary from its pipeline's.
+    pub fn summary(&self, s: &Summary) -> BogieSummary {
+        BogieSummary::new(
+            &self.vehicle_id,
+            self.bogie,
+            s,
+            self.first_alarm_fault.flatten(),
+        )
+    }
+}
+
+impl BogieSummary {
+    /// The summary of `vehicle_id`'s `bogie` from its pipeline's summary;
+    /// the damper is the isolation after the first alarm, else
+    /// `glr_fault`, the GLR's naming at the first alarm.
+    pub fn new(
+        vehicle_id: &str,
+        bogie: i64,
+        s: &Summary,
+        glr_fault: Option<(Corner, f64)>,
+    ) -> Self {
+        let (damper, remaining, detail) = match (s.isolation, glr_fault) {
+            (Some(iso), _) => (
+                Some(iso.isolation.corner.to_string()),
+                Some(iso.isolation.remaining),
+                Some(format!(
+                    "isolated from {} rows after {:.1} s",
+                    iso.rows, iso.from_s
+                )),
+            ),
+            (None, Some((corner, remaining))) => (
+                Some(corner.to_string()),
+                Some(remaining),
+                Some("named by the GLR at the first alarm".to_string()),
+            ),
+            (None, None) => (None, None, None),
+        };
+        BogieSummary {
+            vehicle_id: vehicle_id.to_string(),
+            bogie,
+            samples: s.samples as i64,
+            rows: s.rows as i64,
+            hours: s.span_s.map_or(0.0, |(a, b)| (b - a) / 3600.0),
+            alarms: s.alarms as i64,
+            first_alarm_s: s.first_alarm_s,
+            dropouts: s.dropouts as i64,
+            rejected: s.rejected as i64,
+            damper,
+            remaining,
+            detail,
+        }
+    }
+
+    /// What to do: `change the <damper> damper (about N % left)`,
+    /// `inspect` (an alarm without isolation) or `ok`.
+    pub fn verdict(&self) -> String {
+        match (self.alarms, &self.damper, self.remaining) {
+            (0, _, _) => "ok".into(),
+            (_, Some(d), Some(r)) => {
+                format!("change the {d} damper (about {:.0} % left)", 100.0 * r)
+            }
+            _ => "inspect (alarm without isolation)".into(),
+        }
+    }
+}
+
+/// The job's result.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FleetReport {
+    /// Every event, by vehicle, bogie and time.
+    pub events: Vec<FleetEvent>,
+    /// One summary per bogie, by vehicle and bogie.
+    pub summaries: Vec<BogieSummary>,
+}
+
+impl FleetReport {
+    /// The events as a table (the columns of [`FleetEvent`]).
+    pub fn events_batch(&self) -> Result<RecordBatch, ArrowError> {
+        let e = &self.events;
+        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
+        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
+        let columns: Vec<(&str, ArrayRef)> = vec![
+            (
+                "vehicle_id",
+                strs(e.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
+            ),
+            (
+                "bogie",
+                Arc::new(Int64Array::from(
+                    e.iter().map(|x| x.bogie).collect::<Vec<_>>(),
+                )),
+            ),
+            (
+                "event",
+                strs(e.iter().map(|x| Some(x.kind.clone())).collect()),
+            ),
+            ("time_s", f64s(e.iter().map(|x| Some(x.time_s)).collect())),
+            ("statistic", f64s(e.iter().map(|x| x.statistic).collect())),
+            ("threshold", f64s(e.iter().map(|x| x.threshold).collect())),
+            ("speed_mps", f64s(e.iter().map(|x| x.speed_mps).collect())),
+            (
+                "indicator",
+                strs(e.iter().map(|x| x.indicator.clone()).collect()),
+            ),
+            ("onset_s", f64s(e.iter().map(|x| x.onset_s).collect())),
+            ("damper", strs(e.iter().map(|x| x.damper.clone()).collect())),
+            ("remaining", f64s(e.iter().map(|x| x.remaining).collect())),
+            ("detail", strs(e.iter().map(|x| x.detail.clone()).collect())),
+        ];
+        table(columns)
+    }
+
+    /// The summaries as a table (the columns of [`BogieSummary`] and the
+    /// verdict).
+    pub fn summary_batch(&self) -> Result<RecordBatch, ArrowError> {
+        let s = &self.summaries;
+        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
+        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
+        let i64s = |v: Vec<i64>| Arc::new(Int64Array::from(v)) as ArrayRef;
+        let columns: Vec<(&str, ArrayRef)> = vec![
+            (
+                "vehicle_id",
+                strs(s.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
+            ),
+            ("bogie", i64s(s.iter().map(|x| x.bogie).collect())),
+            ("samples", i64s(s.iter().map(|x| x.samples).collect())),
+            ("rows", i64s(s.iter().map(|x| x.rows).collect())),
+            ("hours", f64s(s.iter().map(|x| Some(x.hours)).collect())),
+            ("alarms", i64s(s.iter().map(|x| x.alarms).collect())),
+            (
+                "first_alarm_s",
+                f64s(s.iter().map(|x| x.first_alarm_s).collect()),
+            ),
+            ("dropouts", i64s(s.iter().map(|x| x.dropouts).collect())),
+            ("rejected", i64s(s.iter().map(|x| x.rejected).collect())),
+            ("damper", strs(s.iter().map(|x| x.damper.clone()).collect())),
+            ("remaining", f64s(s.iter().map(|x| x.remaining).collect())),
+            (
+                "verdict",
+                strs(s.iter().map(|x| Some(x.verdict())).collect()),
+            ),
+        ];
+        table(columns)
+    }
+}
+
+fn table(columns: Vec<(&str, ArrayRef)>) -> Result<RecordBatch, ArrowError> {
+    let fields: Vec<Field> = columns
+        .iter()
+        .map(|(n, a)| Field::new(*n, a.data_type().clone(), true))
+        .collect();
+    RecordBatch::try_new(
+        Arc::new(Schema::new(fields)),
+        columns.into_iter().map(|(_, a)| a).collect(),
+    )
+}
