@@ -16,8 +16,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::cast::AsArray;
+use arrow_array::types::{
+    Float32Type, Float64Type, Int16Type, Int32Type, Int64Type, Int8Type, UInt16Type, UInt32Type,
+    UInt64Type, UInt8Type,
+};
 use arrow_array::{Array, ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
-use arrow_cast::cast;
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
 use parquet::arrow::ArrowWriter;
@@ -256,22 +259,25 @@ impl ParquetSamples {
             let col = batch
                 .column_by_name(name)
                 .ok_or_else(|| parquet_err(&self.path, format!("column `{name}` vanished")))?;
-            let col = cast(col, &DataType::Float64).map_err(|e| parquet_err(&self.path, e))?;
-            self.batch.push(col.as_primitive().clone());
+            let col = to_f64(col)
+                .ok_or_else(|| parquet_err(&self.path, format!("column `{name}` changed type")))?;
+            self.batch.push(col);
         }
         if self.long_bogie.is_some() {
             let b = batch
                 .column_by_name("bogie")
                 .ok_or_else(|| parquet_err(&self.path, "column `bogie` vanished"))?;
-            let b = cast(b, &DataType::Int64).map_err(|e| parquet_err(&self.path, e))?;
-            self.bogies = Some(b.as_primitive().clone());
+            let b =
+                to_i64(b).ok_or_else(|| parquet_err(&self.path, "column `bogie` changed type"))?;
+            self.bogies = Some(b);
             let v = batch
                 .column_by_name("vehicle_id")
                 .ok_or_else(|| parquet_err(&self.path, "column `vehicle_id` vanished"))?;
-            let v = cast(v, &DataType::Utf8).map_err(|e| parquet_err(&self.path, e))?;
-            let v: &StringArray = v.as_string();
+            if !Kind::Text.accepts(v.data_type()) {
+                return Err(parquet_err(&self.path, "column `vehicle_id` changed type"));
+            }
             for i in 0..v.len() {
-                let id = if v.is_null(i) { None } else { Some(v.value(i)) };
+                let id = text_at(v, i);
                 let Some(id) = id else {
                     return Err(self.value_error(self.row + i as u64 + 1, "vehicle_id", "null"));
                 };
@@ -350,6 +356,109 @@ impl ParquetSamples {
     }
 }
 
+/// A number column (`Float64` or `Float32`) as `Float64`, nulls kept;
+/// `None` for another type.
+fn to_f64(col: &ArrayRef) -> Option<Float64Array> {
+    match col.data_type() {
+        DataType::Float64 => Some(col.as_primitive::<Float64Type>().clone()),
+        DataType::Float32 => Some(
+            col.as_primitive::<Float32Type>()
+                .unary::<_, Float64Type>(f64::from),
+        ),
+        _ => None,
+    }
+}
+
+/// An integer column of any width and sign as `Int64`, nulls kept; an
+/// unsigned value beyond `i64::MAX` becomes `i64::MAX` (no bogie has that
+/// number); `None` for another type.
+fn to_i64(col: &ArrayRef) -> Option<Int64Array> {
+    macro_rules! widen {
+        ($t:ty) => {
+            col.as_primitive::<$t>()
+                .unary::<_, Int64Type>(|x| i64::try_from(x).unwrap_or(i64::MAX))
+        };
+    }
+    Some(match col.data_type() {
+        DataType::Int64 => col.as_primitive::<Int64Type>().clone(),
+        DataType::Int32 => widen!(Int32Type),
+        DataType::Int16 => widen!(Int16Type),
+        DataType::Int8 => widen!(Int8Type),
+        DataType::UInt64 => widen!(UInt64Type),
+        DataType::UInt32 => widen!(UInt32Type),
+        DataType::UInt16 => widen!(UInt16Type),
+        DataType::UInt8 => widen!(UInt8Type),
+        _ => return None,
+    })
+}
+
+/// Row `i` of a text column (`Utf8`, `LargeUtf8` or `Utf8View`); `None`
+/// for a null.
+fn text_at(col: &ArrayRef, i: usize) -> Option<&str> {
+    if col.is_null(i) {
+        return None;
+    }
+    match col.data_type() {
+        DataType::Utf8 => Some(col.as_string::<i32>().value(i)),
+        DataType::LargeUtf8 => Some(col.as_string::<i64>().value(i)),
+        DataType::Utf8View => Some(col.as_string_view().value(i)),
+        _ => None,
+    }
+}
+
+/// One cell of a table written as CSV: text as it is, numbers in Rust's
+/// shortest round-trip form (`{:?}`: `1.0`, `0.1`, `1e-7`), a null empty.
+fn csv_cell(col: &ArrayRef, i: usize) -> Result<String, String> {
+    if col.is_null(i) {
+        return Ok(String::new());
+    }
+    Ok(match col.data_type() {
+        DataType::Float64 => format!("{:?}", col.as_primitive::<Float64Type>().value(i)),
+        DataType::Int64 => col.as_primitive::<Int64Type>().value(i).to_string(),
+        DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View => {
+            text_at(col, i).unwrap_or_default().to_string()
+        }
+        other => return Err(format!("a {other} column cannot be written as CSV")),
+    })
+}
+
+/// A table's rows as CSV, the header first when `header`.
+struct CsvTable<W: std::io::Write> {
+    writer: csv::Writer<W>,
+    header: bool,
+}
+
+impl<W: std::io::Write> CsvTable<W> {
+    fn new(inner: W) -> Self {
+        Self {
+            writer: csv::Writer::from_writer(inner),
+            header: true,
+        }
+    }
+
+    fn write(&mut self, batch: &RecordBatch) -> Result<(), String> {
+        if std::mem::take(&mut self.header) {
+            let schema = batch.schema();
+            let names = schema.fields().iter().map(|f| f.name().as_str());
+            self.writer.write_record(names).map_err(|e| e.to_string())?;
+        }
+        let mut row = Vec::with_capacity(batch.num_columns());
+        for i in 0..batch.num_rows() {
+            row.clear();
+            for col in batch.columns() {
+                row.push(csv_cell(col, i)?);
+            }
+            self.writer.write_record(&row).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<(), String> {
+        let mut inner = self.writer.into_inner().map_err(|e| e.to_string())?;
+        inner.flush().map_err(|e| e.to_string())
+    }
+}
+
 /// Writes `batch` to `path`: Parquet for a `.parquet` name, else CSV with
 /// a header.
 pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), RecordingError> {
@@ -364,10 +473,9 @@ pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), RecordingErro
         w.write(batch).map_err(|e| parquet_err(path, e))?;
         w.close().map_err(|e| parquet_err(path, e))?;
     } else {
-        let mut w = arrow_csv::WriterBuilder::new()
-            .with_header(true)
-            .build(std::io::BufWriter::new(file));
+        let mut w = CsvTable::new(std::io::BufWriter::new(file));
         w.write(batch).map_err(|e| parquet_err(path, e))?;
+        w.finish().map_err(|e| parquet_err(path, e))?;
     }
     Ok(())
 }
@@ -446,7 +554,7 @@ pub struct NumberTableWriter {
 
 enum Sink {
     Parquet(Box<ArrowWriter<File>>),
-    Csv(Box<arrow_csv::Writer<std::io::BufWriter<File>>>),
+    Csv(Box<CsvTable<std::io::BufWriter<File>>>),
 }
 
 impl std::fmt::Debug for NumberTableWriter {
@@ -477,11 +585,7 @@ impl NumberTableWriter {
                     .map_err(|e| parquet_err(path, e))?,
             ))
         } else {
-            Sink::Csv(Box::new(
-                arrow_csv::WriterBuilder::new()
-                    .with_header(true)
-                    .build(std::io::BufWriter::new(file)),
-            ))
+            Sink::Csv(Box::new(CsvTable::new(std::io::BufWriter::new(file))))
         };
         Ok(Self {
             path: path.to_path_buf(),
@@ -534,13 +638,7 @@ impl NumberTableWriter {
             Sink::Parquet(w) => {
                 w.close().map_err(|e| parquet_err(&self.path, e))?;
             }
-            Sink::Csv(w) => {
-                let mut inner = w.into_inner();
-                std::io::Write::flush(&mut inner).map_err(|source| RecordingError::Io {
-                    path: self.path.clone(),
-                    source,
-                })?;
-            }
+            Sink::Csv(w) => w.finish().map_err(|e| parquet_err(&self.path, e))?,
         }
         Ok(())
     }
