@@ -7,8 +7,8 @@ use railfdi_detect::{
     DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, StoredCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
-use railfdi_recording::parquet::{write_table, NumberTableWriter};
 use railfdi_recording::samples as recording;
+use railfdi_recording::table::NumberTableWriter;
 use railfdi_recording::{EventRecorder, FleetReport};
 use railfdi_vehicle::Bogie;
 
@@ -175,11 +175,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         summaries: vec![recorder.summary(&summary)],
     };
     if let Some(path) = &args.events {
-        write_table(path, &tables.events_batch()?)?;
+        tables.events_table().write(path)?;
         println!("events written to {}", path.display());
     }
     if let Some(path) = &args.summary {
-        write_table(path, &tables.summary_batch()?)?;
+        tables.summary_table().write(path)?;
         println!("summary written to {}", path.display());
     }
     let (start, end) = summary.span_s.unwrap_or((0.0, 0.0));

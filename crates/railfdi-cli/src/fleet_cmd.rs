@@ -9,7 +9,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use railfdi_fleet::{find_recordings, Calibrations, Engine, FleetJob};
-use railfdi_recording::parquet::write_table;
 use railfdi_vehicle::Bogie;
 
 /// Options of `fleet`.
@@ -144,11 +143,11 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         report.events.len()
     );
     if let Some(path) = &args.events {
-        write_table(path, &report.events_batch()?)?;
+        report.events_table().write(path)?;
         println!("events written to {}", path.display());
     }
     if let Some(path) = &args.summary {
-        write_table(path, &report.summary_batch()?)?;
+        report.summary_table().write(path)?;
         println!("summary written to {}", path.display());
     }
     Ok(())

@@ -3,9 +3,6 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use railfdi_recording::parquet::{long_batch, write_table, BogieRecord};
-use railfdi_vehicle::Bogie;
-
 use crate::scenario::ScenarioFile;
 
 /// Options of `simulate`.
@@ -43,33 +40,8 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         scenario.params = crate::vehicle_file::load(path)?.into_inner();
     }
     let [lead, trail] = scenario.simulate()?;
-    if args.out.extension().is_some_and(|e| e == "parquet") {
-        let times: Vec<f64> = (0..lead.len())
-            .map(|k| k as f64 / scenario.sample_rate_hz)
-            .collect();
-        let batch = long_batch(
-            &args.vehicle_id,
-            &[
-                BogieRecord {
-                    bogie: Bogie::Leading,
-                    time_s: &times,
-                    frames: &lead,
-                },
-                BogieRecord {
-                    bogie: Bogie::Trailing,
-                    time_s: &times,
-                    frames: &trail,
-                },
-            ],
-        )?;
-        write_table(&args.out, &batch)?;
-        println!(
-            "{} rows of each bogie of vehicle `{}` written to {}",
-            lead.len(),
-            args.vehicle_id,
-            args.out.display()
-        );
-        return Ok(());
+    if railfdi_recording::table::is_parquet(&args.out) {
+        return write_parquet(args, &scenario, &lead, &trail);
     }
     let out =
         std::fs::File::create(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
@@ -94,4 +66,55 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     w.flush()?;
     println!("{} rows written to {}", lead.len(), args.out.display());
     Ok(())
+}
+
+/// The run as a long-form Parquet recording of vehicle `--vehicle-id`.
+#[cfg(feature = "parquet")]
+fn write_parquet(
+    args: &Args,
+    scenario: &railfdi_sim::Scenario,
+    lead: &[railfdi_detect::Frame],
+    trail: &[railfdi_detect::Frame],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use railfdi_recording::parquet::{long_batch, write_table, BogieRecord};
+    use railfdi_vehicle::Bogie;
+    let times: Vec<f64> = (0..lead.len())
+        .map(|k| k as f64 / scenario.sample_rate_hz)
+        .collect();
+    let batch = long_batch(
+        &args.vehicle_id,
+        &[
+            BogieRecord {
+                bogie: Bogie::Leading,
+                time_s: &times,
+                frames: lead,
+            },
+            BogieRecord {
+                bogie: Bogie::Trailing,
+                time_s: &times,
+                frames: trail,
+            },
+        ],
+    )?;
+    write_table(&args.out, &batch)?;
+    println!(
+        "{} rows of each bogie of vehicle `{}` written to {}",
+        lead.len(),
+        args.vehicle_id,
+        args.out.display()
+    );
+    Ok(())
+}
+
+#[cfg(not(feature = "parquet"))]
+fn write_parquet(
+    args: &Args,
+    _: &railfdi_sim::Scenario,
+    _: &[railfdi_detect::Frame],
+    _: &[railfdi_detect::Frame],
+) -> Result<(), Box<dyn std::error::Error>> {
+    Err(railfdi_recording::RecordingError::ParquetNotBuilt {
+        path: args.out.clone(),
+    }
+    .into())
 }

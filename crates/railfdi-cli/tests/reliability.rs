@@ -150,6 +150,8 @@ fn cases(good_calibration: &str) -> Vec<Case> {
         .find(|l| l.starts_with("threshold = "))
         .expect("a threshold line")
         .to_string();
+    // extended below by the features' cases
+    #[allow(unused_mut)]
     let mut cases = vec![
         detect("empty file", String::new()),
         detect("header only", HEADER.into()),
@@ -376,6 +378,18 @@ fn cases(good_calibration: &str) -> Vec<Case> {
             Vec::new(),
             &["calibrat"],
         ),
+    ];
+    #[cfg(feature = "parquet")]
+    cases.extend(parquet_cases());
+    #[cfg(feature = "fleet")]
+    cases.extend(fleet_cases(good_calibration));
+    cases
+}
+
+/// Parquet recordings (for a CLI built with the `parquet` feature).
+#[cfg(feature = "parquet")]
+fn parquet_cases() -> Vec<Case> {
+    vec![
         parquet(
             "a Parquet recording without `roll`",
             parquet_bytes(&["roll"], None, false),
@@ -389,14 +403,11 @@ fn cases(good_calibration: &str) -> Vec<Case> {
             "a long-form file of two vehicles",
             parquet_bytes(&[], None, true),
         ),
-    ];
-    if cfg!(feature = "fleet") {
-        cases.extend(fleet_cases(good_calibration));
-    }
-    cases
+    ]
 }
 
 /// The fleet job's bad inputs (for a CLI built with the `fleet` feature).
+#[cfg(feature = "fleet")]
 fn fleet_cases(good_calibration: &str) -> Vec<Case> {
     vec![
         fleet(
@@ -473,6 +484,7 @@ fn scratch(name: &str) -> PathBuf {
 /// A long-form Parquet recording of 3000 samples of bogies 1 and 2 of
 /// `V1`, without the columns `drop`, with `text` written as strings, and
 /// with a second vehicle's rows when `two_vehicles`.
+#[cfg(feature = "parquet")]
 fn parquet_bytes(drop: &[&str], text: Option<&str>, two_vehicles: bool) -> Vec<u8> {
     use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
     use arrow_schema::{Field, Schema};
@@ -522,6 +534,7 @@ fn parquet_bytes(drop: &[&str], text: Option<&str>, two_vehicles: bool) -> Vec<u
     bytes
 }
 
+#[cfg(feature = "parquet")]
 fn parquet(what: &'static str, bytes: Vec<u8>) -> Case {
     case(
         "recording",
@@ -531,6 +544,7 @@ fn parquet(what: &'static str, bytes: Vec<u8>) -> Case {
     )
 }
 
+#[cfg(feature = "fleet")]
 /// The fleet job on a good two-bogie recording of `V1` with the
 /// calibrations table `table` (naming `c.toml`, the good calibration of
 /// bogie 1).
@@ -634,15 +648,17 @@ fn the_bad_input_catalogue_is_what_the_code_says() {
         return;
     }
     let mut committed = std::fs::read_to_string(&path).unwrap_or_default();
-    if !cfg!(feature = "fleet") {
-        // the document is written by a CLI with the fleet job; without it
-        // the rows of the others must still be the document's
-        committed = committed
-            .lines()
-            .filter(|l| !l.contains(" | fleet | "))
-            .map(|l| format!("{l}\n"))
-            .collect();
-    }
+    // the document is written by a CLI with the fleet job (and so with
+    // Parquet); without them the other rows must still be the document's
+    let built = |l: &str| {
+        (cfg!(feature = "fleet") || !l.contains(" | fleet | "))
+            && (cfg!(feature = "parquet") || !l.contains("in.parquet"))
+    };
+    committed = committed
+        .lines()
+        .filter(|l| built(l))
+        .map(|l| format!("{l}\n"))
+        .collect();
     if committed != md {
         let first = committed
             .lines()

@@ -286,15 +286,18 @@ fn small_fleet_on(engine: Engine, name: &str) {
     assert!((v04.time_s - 31.0).abs() < 1e-9, "{v04:?}");
     // the tables as written
     let events = d.join("out-events.csv");
-    write_table(&events, &report.events_batch().expect("a table")).expect("written");
+    report.events_table().write(&events).expect("written");
     let text = std::fs::read_to_string(&events).expect("read");
     assert!(
         text.starts_with("vehicle_id,bogie,event,time_s,statistic,threshold"),
         "{text}"
     );
     let summary = d.join("out-summary.parquet");
-    write_table(&summary, &report.summary_batch().expect("a table")).expect("written");
-    assert!(summary.is_file());
+    report.summary_table().write(&summary).expect("written");
+    // read back as the Parquet reader sees it: one row per bogie
+    let schema = railfdi_recording::parquet::file_schema(&summary).expect("a Parquet file");
+    assert_eq!(schema.field(0).name(), "vehicle_id");
+    assert_eq!(schema.fields().len(), 12);
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 

@@ -205,6 +205,22 @@ pub enum RecordingError {
         /// Why.
         source: TimelineError,
     },
+    /// A Parquet file asked of a build without the `parquet` feature.
+    #[error("{path}: Parquet needs railfdi built with the `parquet` feature (e.g. `cargo install --path crates/railfdi-cli --features parquet`); CSV works without it")]
+    ParquetNotBuilt {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A table whose columns differ in length.
+    #[error("table column `{column}` has {rows} rows, the first {expected}")]
+    ColumnLength {
+        /// The column.
+        column: String,
+        /// Its rows.
+        rows: usize,
+        /// The first column's rows.
+        expected: usize,
+    },
     /// A table row of the wrong width.
     #[error("{path}: a row of {values} values for {columns} columns")]
     RowWidth {

@@ -1,5 +1,5 @@
-//! Sensor-box recordings and the tables a run writes, in CSV and Parquet,
-//! with no query engine: what `railfdi detect`, `calibrate` and `simulate`
+//! Sensor-box recordings and the tables a run writes, in CSV and (feature
+//! `parquet`) Parquet, with no query engine: what `railfdi detect`, `calibrate` and `simulate`
 //! read and write, and what the fleet job shares with them.
 //!
 //! * [`samples`]: a recording of one bogie (CSV, or Parquet in wide or
@@ -9,9 +9,14 @@
 //!   [`Timeline`](railfdi_core::timeline::Timeline) (jitter accepted,
 //!   dropouts reported as gaps, nothing after them lost).
 //! * [`csv`]: numeric columns of a CSV file by header name.
-//! * [`parquet`]: the wide form (`time_s, speed_mps, bounce, pitch, roll`
-//!   and `bounce2, pitch2, roll2`) and the long form (`vehicle_id, bogie,
-//!   time_s, …`) read a batch at a time; tables written as Parquet or CSV.
+//! * `parquet` (feature `parquet`, on by default): the wide form
+//!   (`time_s, speed_mps, bounce, pitch, roll` and `bounce2, pitch2,
+//!   roll2`) and the long form (`vehicle_id, bogie, time_s, …`) read a
+//!   batch at a time, and Arrow batches written as Parquet. Without the
+//!   feature a `.parquet` file is refused by name
+//!   ([`RecordingError::ParquetNotBuilt`]) and nothing of Arrow is built.
+//! * [`table`]: tables of text, integer and number columns written as CSV
+//!   (or Parquet), and rows of numbers streamed to a table.
 //! * [`tables`]: the events and per-bogie summaries of a run.
 //!
 //! Every problem is a [`RecordingError`] that names the input and, where
@@ -36,8 +41,10 @@
 
 pub mod csv;
 mod error;
+#[cfg(feature = "parquet")]
 pub mod parquet;
 pub mod samples;
+pub mod table;
 pub mod tables;
 
 pub use error::RecordingError;

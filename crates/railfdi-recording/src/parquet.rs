@@ -26,7 +26,10 @@ use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchR
 use parquet::arrow::ArrowWriter;
 use railfdi_core::{Bogie, Frame};
 
+use crate::samples::wide_columns;
+
 use crate::error::RecordingError;
+use crate::table::{Column, Table};
 
 /// The columns of a long-form recording, in order.
 pub const LONG_COLUMNS: [&str; 7] = [
@@ -41,23 +44,6 @@ pub const LONG_COLUMNS: [&str; 7] = [
 
 const LONG_NEEDED: &str = "vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
 const WIDE_NEEDED: &str = "time_s, speed_mps, bounce, pitch, roll (bounce2, pitch2, roll2 for bogie 2), or the long form vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
-
-/// The wide form's columns of `bogie`, as the CSV recordings name them:
-/// `time_s, speed_mps, bounce, pitch, roll`, with `2` after the last three
-/// for the trailing bogie.
-pub fn wide_columns(bogie: Bogie) -> [String; 5] {
-    let s = match bogie {
-        Bogie::Leading => "",
-        Bogie::Trailing => "2",
-    };
-    [
-        "time_s".to_string(),
-        "speed_mps".to_string(),
-        format!("bounce{s}"),
-        format!("pitch{s}"),
-        format!("roll{s}"),
-    ]
-}
 
 /// Rows per batch read.
 pub const BATCH_ROWS: usize = 8192;
@@ -406,57 +392,59 @@ fn text_at(col: &ArrayRef, i: usize) -> Option<&str> {
     }
 }
 
-/// One cell of a table written as CSV: text as it is, numbers in Rust's
-/// shortest round-trip form (`{:?}`: `1.0`, `0.1`, `1e-7`), a null empty.
-fn csv_cell(col: &ArrayRef, i: usize) -> Result<String, String> {
-    if col.is_null(i) {
-        return Ok(String::new());
-    }
-    Ok(match col.data_type() {
-        DataType::Float64 => format!("{:?}", col.as_primitive::<Float64Type>().value(i)),
-        DataType::Int64 => col.as_primitive::<Int64Type>().value(i).to_string(),
-        DataType::Utf8 | DataType::LargeUtf8 | DataType::Utf8View => {
-            text_at(col, i).unwrap_or_default().to_string()
+/// A [`Table`] as an Arrow batch: text as `Utf8`, integers as `Int64`,
+/// numbers as `Float64`, every column nullable.
+pub fn to_batch(table: &Table) -> Result<RecordBatch, RecordingError> {
+    let arrays: Vec<ArrayRef> = table
+        .columns()
+        .iter()
+        .map(|c| match c {
+            Column::Text(v) => Arc::new(StringArray::from(v.clone())) as ArrayRef,
+            Column::Integer(v) => Arc::new(Int64Array::from(v.clone())) as ArrayRef,
+            Column::Number(v) => Arc::new(Float64Array::from(v.clone())) as ArrayRef,
+        })
+        .collect();
+    let fields: Vec<Field> = table
+        .names()
+        .iter()
+        .zip(&arrays)
+        .map(|(n, a)| Field::new(n, a.data_type().clone(), true))
+        .collect();
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|e| {
+        RecordingError::Parquet {
+            path: PathBuf::from("(a table)"),
+            reason: e.to_string(),
         }
-        other => return Err(format!("a {other} column cannot be written as CSV")),
     })
 }
 
-/// A table's rows as CSV, the header first when `header`.
-struct CsvTable<W: std::io::Write> {
-    writer: csv::Writer<W>,
-    header: bool,
-}
-
-impl<W: std::io::Write> CsvTable<W> {
-    fn new(inner: W) -> Self {
-        Self {
-            writer: csv::Writer::from_writer(inner),
-            header: true,
-        }
-    }
-
-    fn write(&mut self, batch: &RecordBatch) -> Result<(), String> {
-        if std::mem::take(&mut self.header) {
-            let schema = batch.schema();
-            let names = schema.fields().iter().map(|f| f.name().as_str());
-            self.writer.write_record(names).map_err(|e| e.to_string())?;
-        }
-        let mut row = Vec::with_capacity(batch.num_columns());
-        for i in 0..batch.num_rows() {
-            row.clear();
-            for col in batch.columns() {
-                row.push(csv_cell(col, i)?);
+/// An Arrow batch as a [`Table`] (for CSV): text, integer and number
+/// columns of any width; `None` names the first column of another type.
+fn from_batch(batch: &RecordBatch) -> Result<Table, String> {
+    let schema = batch.schema();
+    let mut columns = Vec::with_capacity(batch.num_columns());
+    for (field, col) in schema.fields().iter().zip(batch.columns()) {
+        let rows = 0..col.len();
+        let column = if Kind::Text.accepts(col.data_type()) {
+            Column::Text(rows.map(|i| text_at(col, i).map(str::to_string)).collect())
+        } else if let Some(v) = to_f64(col) {
+            Column::Number(v.iter().collect())
+        } else if let Some(v) = to_i64(col) {
+            if v.null_count() > 0 {
+                Column::Number(v.iter().map(|x| x.map(|x| x as f64)).collect())
+            } else {
+                Column::Integer(v.values().to_vec())
             }
-            self.writer.write_record(&row).map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        } else {
+            return Err(format!(
+                "column `{}` is {}, which a CSV table does not hold",
+                field.name(),
+                col.data_type()
+            ));
+        };
+        columns.push((field.name().as_str(), column));
     }
-
-    fn finish(self) -> Result<(), String> {
-        let mut inner = self.writer.into_inner().map_err(|e| e.to_string())?;
-        inner.flush().map_err(|e| e.to_string())
-    }
+    Table::new(columns).map_err(|e| e.to_string())
 }
 
 /// Writes `batch` to `path`: Parquet for a `.parquet` name, else CSV with
@@ -473,9 +461,10 @@ pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), RecordingErro
         w.write(batch).map_err(|e| parquet_err(path, e))?;
         w.close().map_err(|e| parquet_err(path, e))?;
     } else {
-        let mut w = CsvTable::new(std::io::BufWriter::new(file));
-        w.write(batch).map_err(|e| parquet_err(path, e))?;
-        w.finish().map_err(|e| parquet_err(path, e))?;
+        let table = from_batch(batch).map_err(|e| parquet_err(path, e))?;
+        table
+            .write_csv(std::io::BufWriter::new(file))
+            .map_err(|e| parquet_err(path, e))?;
     }
     Ok(())
 }
@@ -542,68 +531,46 @@ pub fn long_batch(
     })
 }
 
-/// Writes rows of numbers to a table as they come, a batch at a time, so
-/// memory does not grow with the rows: Parquet for a `.parquet` name, else
-/// CSV with a header.
-pub struct NumberTableWriter {
+/// Rows of numbers written to a Parquet file a batch at a time (the
+/// Parquet side of [`NumberTableWriter`](crate::table::NumberTableWriter)).
+pub(crate) struct NumberBatches {
     path: PathBuf,
     schema: SchemaRef,
     columns: Vec<Vec<f64>>,
-    sink: Sink,
+    writer: ArrowWriter<File>,
 }
 
-enum Sink {
-    Parquet(Box<ArrowWriter<File>>),
-    Csv(Box<CsvTable<std::io::BufWriter<File>>>),
-}
-
-impl std::fmt::Debug for NumberTableWriter {
+impl std::fmt::Debug for NumberBatches {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("NumberTableWriter")
+        f.debug_struct("NumberBatches")
             .field("path", &self.path)
-            .field("columns", &self.schema.fields().len())
+            .field("columns", &self.columns.len())
             .finish_non_exhaustive()
     }
 }
 
-impl NumberTableWriter {
+impl NumberBatches {
     /// Creates `path` with the columns `names` (all `Float64`).
-    pub fn create(path: &Path, names: &[String]) -> Result<Self, RecordingError> {
+    pub(crate) fn create(path: &Path, names: &[String]) -> Result<Self, RecordingError> {
         let schema: SchemaRef = Arc::new(Schema::new(
             names
                 .iter()
                 .map(|n| Field::new(n, DataType::Float64, false))
                 .collect::<Vec<_>>(),
         ));
-        let file = File::create(path).map_err(|source| RecordingError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let sink = if path.extension().is_some_and(|e| e == "parquet") {
-            Sink::Parquet(Box::new(
-                ArrowWriter::try_new(file, schema.clone(), None)
-                    .map_err(|e| parquet_err(path, e))?,
-            ))
-        } else {
-            Sink::Csv(Box::new(CsvTable::new(std::io::BufWriter::new(file))))
-        };
+        let file = crate::table::create(path)?;
+        let writer =
+            ArrowWriter::try_new(file, schema.clone(), None).map_err(|e| parquet_err(path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
             columns: vec![Vec::with_capacity(BATCH_ROWS); names.len()],
             schema,
-            sink,
+            writer,
         })
     }
 
-    /// Appends a row (as long as the names).
-    pub fn push(&mut self, row: &[f64]) -> Result<(), RecordingError> {
-        if row.len() != self.columns.len() {
-            return Err(RecordingError::RowWidth {
-                path: self.path.clone(),
-                values: row.len(),
-                columns: self.columns.len(),
-            });
-        }
+    /// Appends a row (its width checked by the caller).
+    pub(crate) fn push(&mut self, row: &[f64]) -> Result<(), RecordingError> {
         for (c, x) in self.columns.iter_mut().zip(row) {
             c.push(*x);
         }
@@ -624,22 +591,17 @@ impl NumberTableWriter {
             .collect();
         let batch = RecordBatch::try_new(self.schema.clone(), arrays)
             .map_err(|e| parquet_err(&self.path, e))?;
-        match &mut self.sink {
-            Sink::Parquet(w) => w.write(&batch).map_err(|e| parquet_err(&self.path, e))?,
-            Sink::Csv(w) => w.write(&batch).map_err(|e| parquet_err(&self.path, e))?,
-        }
-        Ok(())
+        self.writer
+            .write(&batch)
+            .map_err(|e| parquet_err(&self.path, e))
     }
 
     /// Writes what is left and closes the file.
-    pub fn finish(mut self) -> Result<(), RecordingError> {
+    pub(crate) fn finish(mut self) -> Result<(), RecordingError> {
         self.flush()?;
-        match self.sink {
-            Sink::Parquet(w) => {
-                w.close().map_err(|e| parquet_err(&self.path, e))?;
-            }
-            Sink::Csv(w) => w.finish().map_err(|e| parquet_err(&self.path, e))?,
-        }
+        self.writer
+            .close()
+            .map_err(|e| parquet_err(&self.path, e))?;
         Ok(())
     }
 }

@@ -19,7 +19,25 @@ use railfdi_core::{Bogie, Frame};
 
 use crate::csv::ColumnReader;
 use crate::error::RecordingError;
-use crate::parquet::{wide_columns, ParquetSamples};
+#[cfg(feature = "parquet")]
+use crate::parquet::ParquetSamples;
+
+/// The wide form's columns of `bogie`, as the CSV recordings name them:
+/// `time_s, speed_mps, bounce, pitch, roll`, with `2` after the last three
+/// for the trailing bogie.
+pub fn wide_columns(bogie: Bogie) -> [String; 5] {
+    let s = match bogie {
+        Bogie::Leading => "",
+        Bogie::Trailing => "2",
+    };
+    [
+        "time_s".to_string(),
+        "speed_mps".to_string(),
+        format!("bounce{s}"),
+        format!("pitch{s}"),
+        format!("roll{s}"),
+    ]
+}
 
 /// Rows read ahead to infer the sample rate when no calibration gives it.
 pub const RATE_PREFIX_ROWS: usize = 1001;
@@ -51,6 +69,7 @@ pub struct Samples<R: Read> {
 #[derive(Debug)]
 enum Rows<R: Read> {
     Csv(Box<ColumnReader<R, 5>>),
+    #[cfg(feature = "parquet")]
     Parquet(Box<ParquetSamples>, String),
 }
 
@@ -58,6 +77,7 @@ impl<R: Read> Rows<R> {
     fn next_row(&mut self) -> Result<Option<(u64, [f64; 5])>, RecordingError> {
         match self {
             Rows::Csv(r) => r.next_row(),
+            #[cfg(feature = "parquet")]
             Rows::Parquet(r, _) => Ok(r.next_sample()?.map(|s| {
                 let f = s.frame;
                 (
@@ -77,6 +97,7 @@ impl<R: Read> Rows<R> {
     fn name(&self) -> &str {
         match self {
             Rows::Csv(r) => r.name(),
+            #[cfg(feature = "parquet")]
             Rows::Parquet(_, name) => name,
         }
     }
@@ -88,6 +109,7 @@ impl<R: Read> Rows<R> {
                 let (w, c) = r.column(0);
                 format!("line {at}, column {c} (`{w}`)")
             }
+            #[cfg(feature = "parquet")]
             Rows::Parquet(..) => format!("row {at}, column `time_s`"),
         }
     }
@@ -100,9 +122,16 @@ pub fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, Recordi
     if path.as_os_str() == "-" {
         return Samples::new(Box::new(std::io::stdin().lock()), "standard input", bogie);
     }
-    if path.extension().is_some_and(|e| e == "parquet") {
-        let rows = ParquetSamples::open(path, bogie)?;
-        return Samples::from_rows(Rows::Parquet(Box::new(rows), path.display().to_string()));
+    if crate::table::is_parquet(path) {
+        #[cfg(feature = "parquet")]
+        {
+            let rows = ParquetSamples::open(path, bogie)?;
+            return Samples::from_rows(Rows::Parquet(Box::new(rows), path.display().to_string()));
+        }
+        #[cfg(not(feature = "parquet"))]
+        return Err(RecordingError::ParquetNotBuilt {
+            path: path.to_path_buf(),
+        });
     }
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|source| RecordingError::Io {
@@ -172,6 +201,7 @@ impl<R: Read> Samples<R> {
     /// The vehicle of a long-form Parquet recording (once read).
     pub fn vehicle_id(&self) -> Option<String> {
         match &self.rows {
+            #[cfg(feature = "parquet")]
             Rows::Parquet(r, _) => r.vehicle_id().map(str::to_string),
             Rows::Csv(_) => None,
         }

@@ -1,14 +1,12 @@
 //! The tables a run writes: every event of each bogie, one record per
 //! event, and a summary per bogie with what to do. `railfdi detect
 //! --events/--summary` and the fleet job write the same columns, as
-//! Parquet or CSV ([`crate::parquet::write_table`]).
+//! CSV or Parquet ([`Table::write`]).
 
-use std::sync::Arc;
-
-use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
-use arrow_schema::{ArrowError, Field, Schema};
 use railfdi_core::Corner;
 use railfdi_detect::pipeline::{Event, Summary};
+
+use crate::table::{Column, Table};
 
 /// One event of one bogie.
 #[derive(Debug, Clone, PartialEq)]
@@ -252,83 +250,58 @@ pub struct FleetReport {
 }
 
 impl FleetReport {
-    /// The events as a table (the columns of [`FleetEvent`]).
-    pub fn events_batch(&self) -> Result<RecordBatch, ArrowError> {
+    /// The events as a table: `vehicle_id, bogie, event, time_s,
+    /// statistic, threshold, speed_mps, indicator, onset_s, damper,
+    /// remaining, detail` (the fields of [`FleetEvent`]).
+    pub fn events_table(&self) -> Table {
         let e = &self.events;
-        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
-        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
-        let columns: Vec<(&str, ArrayRef)> = vec![
-            (
-                "vehicle_id",
-                strs(e.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
-            ),
+        let text =
+            |f: &dyn Fn(&FleetEvent) -> Option<String>| Column::Text(e.iter().map(f).collect());
+        let number =
+            |f: &dyn Fn(&FleetEvent) -> Option<f64>| Column::Number(e.iter().map(f).collect());
+        Table::new(vec![
+            ("vehicle_id", text(&|x| Some(x.vehicle_id.clone()))),
             (
                 "bogie",
-                Arc::new(Int64Array::from(
-                    e.iter().map(|x| x.bogie).collect::<Vec<_>>(),
-                )),
+                Column::Integer(e.iter().map(|x| x.bogie).collect()),
             ),
-            (
-                "event",
-                strs(e.iter().map(|x| Some(x.kind.clone())).collect()),
-            ),
-            ("time_s", f64s(e.iter().map(|x| Some(x.time_s)).collect())),
-            ("statistic", f64s(e.iter().map(|x| x.statistic).collect())),
-            ("threshold", f64s(e.iter().map(|x| x.threshold).collect())),
-            ("speed_mps", f64s(e.iter().map(|x| x.speed_mps).collect())),
-            (
-                "indicator",
-                strs(e.iter().map(|x| x.indicator.clone()).collect()),
-            ),
-            ("onset_s", f64s(e.iter().map(|x| x.onset_s).collect())),
-            ("damper", strs(e.iter().map(|x| x.damper.clone()).collect())),
-            ("remaining", f64s(e.iter().map(|x| x.remaining).collect())),
-            ("detail", strs(e.iter().map(|x| x.detail.clone()).collect())),
-        ];
-        table(columns)
+            ("event", text(&|x| Some(x.kind.clone()))),
+            ("time_s", number(&|x| Some(x.time_s))),
+            ("statistic", number(&|x| x.statistic)),
+            ("threshold", number(&|x| x.threshold)),
+            ("speed_mps", number(&|x| x.speed_mps)),
+            ("indicator", text(&|x| x.indicator.clone())),
+            ("onset_s", number(&|x| x.onset_s)),
+            ("damper", text(&|x| x.damper.clone())),
+            ("remaining", number(&|x| x.remaining)),
+            ("detail", text(&|x| x.detail.clone())),
+        ])
+        .unwrap_or_else(|_| unreachable!("every column has a row per event"))
     }
 
-    /// The summaries as a table (the columns of [`BogieSummary`] and the
+    /// The summaries as a table (the fields of [`BogieSummary`] and the
     /// verdict).
-    pub fn summary_batch(&self) -> Result<RecordBatch, ArrowError> {
+    pub fn summary_table(&self) -> Table {
         let s = &self.summaries;
-        let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
-        let f64s = |v: Vec<Option<f64>>| Arc::new(Float64Array::from(v)) as ArrayRef;
-        let i64s = |v: Vec<i64>| Arc::new(Int64Array::from(v)) as ArrayRef;
-        let columns: Vec<(&str, ArrayRef)> = vec![
-            (
-                "vehicle_id",
-                strs(s.iter().map(|x| Some(x.vehicle_id.clone())).collect()),
-            ),
-            ("bogie", i64s(s.iter().map(|x| x.bogie).collect())),
-            ("samples", i64s(s.iter().map(|x| x.samples).collect())),
-            ("rows", i64s(s.iter().map(|x| x.rows).collect())),
-            ("hours", f64s(s.iter().map(|x| Some(x.hours)).collect())),
-            ("alarms", i64s(s.iter().map(|x| x.alarms).collect())),
-            (
-                "first_alarm_s",
-                f64s(s.iter().map(|x| x.first_alarm_s).collect()),
-            ),
-            ("dropouts", i64s(s.iter().map(|x| x.dropouts).collect())),
-            ("rejected", i64s(s.iter().map(|x| x.rejected).collect())),
-            ("damper", strs(s.iter().map(|x| x.damper.clone()).collect())),
-            ("remaining", f64s(s.iter().map(|x| x.remaining).collect())),
-            (
-                "verdict",
-                strs(s.iter().map(|x| Some(x.verdict())).collect()),
-            ),
-        ];
-        table(columns)
+        let text =
+            |f: &dyn Fn(&BogieSummary) -> Option<String>| Column::Text(s.iter().map(f).collect());
+        let number =
+            |f: &dyn Fn(&BogieSummary) -> Option<f64>| Column::Number(s.iter().map(f).collect());
+        let integer = |f: &dyn Fn(&BogieSummary) -> i64| Column::Integer(s.iter().map(f).collect());
+        Table::new(vec![
+            ("vehicle_id", text(&|x| Some(x.vehicle_id.clone()))),
+            ("bogie", integer(&|x| x.bogie)),
+            ("samples", integer(&|x| x.samples)),
+            ("rows", integer(&|x| x.rows)),
+            ("hours", number(&|x| Some(x.hours))),
+            ("alarms", integer(&|x| x.alarms)),
+            ("first_alarm_s", number(&|x| x.first_alarm_s)),
+            ("dropouts", integer(&|x| x.dropouts)),
+            ("rejected", integer(&|x| x.rejected)),
+            ("damper", text(&|x| x.damper.clone())),
+            ("remaining", number(&|x| x.remaining)),
+            ("verdict", text(&|x| Some(x.verdict()))),
+        ])
+        .unwrap_or_else(|_| unreachable!("every column has a row per summary"))
     }
-}
-
-fn table(columns: Vec<(&str, ArrayRef)>) -> Result<RecordBatch, ArrowError> {
-    let fields: Vec<Field> = columns
-        .iter()
-        .map(|(n, a)| Field::new(*n, a.data_type().clone(), true))
-        .collect();
-    RecordBatch::try_new(
-        Arc::new(Schema::new(fields)),
-        columns.into_iter().map(|(_, a)| a).collect(),
-    )
 }
