@@ -40,7 +40,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         scenario.params = crate::vehicle_file::load(path)?.into_inner();
     }
     let [lead, trail] = scenario.simulate()?;
-    if railfdi_recording::table::is_parquet(&args.out) {
+    if railfdi_recording::forms::is_parquet(&args.out) {
         return write_parquet(args, &scenario, &lead, &trail);
     }
     let out =

@@ -41,6 +41,7 @@
 
 pub mod csv;
 mod error;
+pub mod forms;
 #[cfg(feature = "parquet")]
 pub mod parquet;
 pub mod samples;

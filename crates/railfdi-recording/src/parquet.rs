@@ -26,21 +26,9 @@ use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchR
 use parquet::arrow::ArrowWriter;
 use railfdi_core::{Bogie, Frame};
 
-use crate::samples::wide_columns;
+use crate::forms::{wide_columns, LONG_COLUMNS};
 
 use crate::error::RecordingError;
-use crate::table::{Column, Table};
-
-/// The columns of a long-form recording, in order.
-pub const LONG_COLUMNS: [&str; 7] = [
-    "vehicle_id",
-    "bogie",
-    "time_s",
-    "speed_mps",
-    "bounce",
-    "pitch",
-    "roll",
-];
 
 const LONG_NEEDED: &str = "vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
 const WIDE_NEEDED: &str = "time_s, speed_mps, bounce, pitch, roll (bounce2, pitch2, roll2 for bogie 2), or the long form vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll";
@@ -392,80 +380,16 @@ fn text_at(col: &ArrayRef, i: usize) -> Option<&str> {
     }
 }
 
-/// A [`Table`] as an Arrow batch: text as `Utf8`, integers as `Int64`,
-/// numbers as `Float64`, every column nullable.
-pub fn to_batch(table: &Table) -> Result<RecordBatch, RecordingError> {
-    let arrays: Vec<ArrayRef> = table
-        .columns()
-        .iter()
-        .map(|c| match c {
-            Column::Text(v) => Arc::new(StringArray::from(v.clone())) as ArrayRef,
-            Column::Integer(v) => Arc::new(Int64Array::from(v.clone())) as ArrayRef,
-            Column::Number(v) => Arc::new(Float64Array::from(v.clone())) as ArrayRef,
-        })
-        .collect();
-    let fields: Vec<Field> = table
-        .names()
-        .iter()
-        .zip(&arrays)
-        .map(|(n, a)| Field::new(n, a.data_type().clone(), true))
-        .collect();
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|e| {
-        RecordingError::Parquet {
-            path: PathBuf::from("(a table)"),
-            reason: e.to_string(),
-        }
-    })
-}
-
-/// An Arrow batch as a [`Table`] (for CSV): text, integer and number
-/// columns of any width; `None` names the first column of another type.
-fn from_batch(batch: &RecordBatch) -> Result<Table, String> {
-    let schema = batch.schema();
-    let mut columns = Vec::with_capacity(batch.num_columns());
-    for (field, col) in schema.fields().iter().zip(batch.columns()) {
-        let rows = 0..col.len();
-        let column = if Kind::Text.accepts(col.data_type()) {
-            Column::Text(rows.map(|i| text_at(col, i).map(str::to_string)).collect())
-        } else if let Some(v) = to_f64(col) {
-            Column::Number(v.iter().collect())
-        } else if let Some(v) = to_i64(col) {
-            if v.null_count() > 0 {
-                Column::Number(v.iter().map(|x| x.map(|x| x as f64)).collect())
-            } else {
-                Column::Integer(v.values().to_vec())
-            }
-        } else {
-            return Err(format!(
-                "column `{}` is {}, which a CSV table does not hold",
-                field.name(),
-                col.data_type()
-            ));
-        };
-        columns.push((field.name().as_str(), column));
-    }
-    Table::new(columns).map_err(|e| e.to_string())
-}
-
-/// Writes `batch` to `path`: Parquet for a `.parquet` name, else CSV with
-/// a header.
+/// Writes `batch` to `path` as Parquet.
 pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), RecordingError> {
-    let io = |source| RecordingError::Io {
+    let file = File::create(path).map_err(|source| RecordingError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let file = File::create(path).map_err(io)?;
-    if path.extension().is_some_and(|e| e == "parquet") {
-        let mut w =
-            ArrowWriter::try_new(file, batch.schema(), None).map_err(|e| parquet_err(path, e))?;
-        w.write(batch).map_err(|e| parquet_err(path, e))?;
-        w.close().map_err(|e| parquet_err(path, e))?;
-    } else {
-        let table = from_batch(batch).map_err(|e| parquet_err(path, e))?;
-        table
-            .write_csv(std::io::BufWriter::new(file))
-            .map_err(|e| parquet_err(path, e))?;
-    }
+    })?;
+    let mut w =
+        ArrowWriter::try_new(file, batch.schema(), None).map_err(|e| parquet_err(path, e))?;
+    w.write(batch).map_err(|e| parquet_err(path, e))?;
+    w.close().map_err(|e| parquet_err(path, e))?;
     Ok(())
 }
 
@@ -558,7 +482,10 @@ impl NumberBatches {
                 .map(|n| Field::new(n, DataType::Float64, false))
                 .collect::<Vec<_>>(),
         ));
-        let file = crate::table::create(path)?;
+        let file = File::create(path).map_err(|source| RecordingError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let writer =
             ArrowWriter::try_new(file, schema.clone(), None).map_err(|e| parquet_err(path, e))?;
         Ok(Self {

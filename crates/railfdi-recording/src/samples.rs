@@ -19,25 +19,9 @@ use railfdi_core::{Bogie, Frame};
 
 use crate::csv::ColumnReader;
 use crate::error::RecordingError;
+use crate::forms::{is_parquet, wide_columns};
 #[cfg(feature = "parquet")]
 use crate::parquet::ParquetSamples;
-
-/// The wide form's columns of `bogie`, as the CSV recordings name them:
-/// `time_s, speed_mps, bounce, pitch, roll`, with `2` after the last three
-/// for the trailing bogie.
-pub fn wide_columns(bogie: Bogie) -> [String; 5] {
-    let s = match bogie {
-        Bogie::Leading => "",
-        Bogie::Trailing => "2",
-    };
-    [
-        "time_s".to_string(),
-        "speed_mps".to_string(),
-        format!("bounce{s}"),
-        format!("pitch{s}"),
-        format!("roll{s}"),
-    ]
-}
 
 /// Rows read ahead to infer the sample rate when no calibration gives it.
 pub const RATE_PREFIX_ROWS: usize = 1001;
@@ -122,7 +106,7 @@ pub fn open(path: &Path, bogie: Bogie) -> Result<Samples<Box<dyn Read>>, Recordi
     if path.as_os_str() == "-" {
         return Samples::new(Box::new(std::io::stdin().lock()), "standard input", bogie);
     }
-    if crate::table::is_parquet(path) {
+    if is_parquet(path) {
         #[cfg(feature = "parquet")]
         {
             let rows = ParquetSamples::open(path, bogie)?;

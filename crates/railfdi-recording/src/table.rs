@@ -7,6 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::RecordingError;
+use crate::forms::is_parquet;
 
 /// One column of a [`Table`].
 #[derive(Debug, Clone, PartialEq)]
@@ -123,7 +124,37 @@ impl Table {
 
 #[cfg(feature = "parquet")]
 fn write_parquet(table: &Table, path: &Path) -> Result<(), RecordingError> {
-    crate::parquet::write_table(path, &crate::parquet::to_batch(table)?)
+    crate::parquet::write_table(path, &to_batch(table)?)
+}
+
+#[cfg(feature = "parquet")]
+/// A [`Table`] as an Arrow batch: text as `Utf8`, integers as `Int64`,
+/// numbers as `Float64`, every column nullable.
+pub fn to_batch(table: &Table) -> Result<arrow_array::RecordBatch, RecordingError> {
+    use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+    use arrow_schema::{Field, Schema};
+    use std::sync::Arc;
+    let arrays: Vec<ArrayRef> = table
+        .columns()
+        .iter()
+        .map(|c| match c {
+            Column::Text(v) => Arc::new(StringArray::from(v.clone())) as ArrayRef,
+            Column::Integer(v) => Arc::new(Int64Array::from(v.clone())) as ArrayRef,
+            Column::Number(v) => Arc::new(Float64Array::from(v.clone())) as ArrayRef,
+        })
+        .collect();
+    let fields: Vec<Field> = table
+        .names()
+        .iter()
+        .zip(&arrays)
+        .map(|(n, a)| Field::new(n, a.data_type().clone(), true))
+        .collect();
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|e| {
+        RecordingError::Parquet {
+            path: PathBuf::from("(a table)"),
+            reason: e.to_string(),
+        }
+    })
 }
 
 #[cfg(not(feature = "parquet"))]
@@ -131,11 +162,6 @@ fn write_parquet(_: &Table, path: &Path) -> Result<(), RecordingError> {
     Err(RecordingError::ParquetNotBuilt {
         path: path.to_path_buf(),
     })
-}
-
-/// Whether `path` names a Parquet file (its extension is `parquet`).
-pub fn is_parquet(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e == "parquet")
 }
 
 pub(crate) fn create(path: &Path) -> Result<File, RecordingError> {
