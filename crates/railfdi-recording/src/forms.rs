@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use railfdi_core::Bogie;
+use railfdi_core::{Bogie, Frame};
 
 /// The columns of a long-form recording, in order.
 pub const LONG_COLUMNS: [&str; 7] = [
@@ -37,4 +37,33 @@ pub fn wide_columns(bogie: Bogie) -> [String; 5] {
 /// Whether `path` names a Parquet file (its extension is `parquet`).
 pub fn is_parquet(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "parquet")
+}
+
+/// One sample of a recording: where it was in the input, its time and
+/// its frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Line of a CSV file, or row of a Parquet file (1-based).
+    pub line: u64,
+    /// Its timestamp, s.
+    pub time_s: f64,
+    /// Speed and accelerations.
+    pub frame: Frame,
+}
+
+impl Sample {
+    /// The sample of the values of the wide form's columns, in their order
+    /// ([`wide_columns`]: time, speed, bounce, pitch, roll), read on `line`.
+    pub fn from_row(line: u64, v: [f64; 5]) -> Self {
+        Sample {
+            line,
+            time_s: v[0],
+            frame: Frame {
+                speed_mps: v[1],
+                bounce_mps2: v[2],
+                pitch_radps2: v[3],
+                roll_radps2: v[4],
+            },
+        }
+    }
 }

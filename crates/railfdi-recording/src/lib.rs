@@ -25,7 +25,10 @@
 //! ```
 //! use railfdi_core::Bogie;
 //! use railfdi_recording::samples::{each_frame, Samples};
-//! let text = "time_s,speed_mps,bounce,pitch,roll\n0.000,50,0.1,0.0,0.0\n0.001,50,0.2,0.0,0.0\n0.003,50,0.3,0.0,0.0\n";
+//! let mut text = String::from("time_s,speed_mps,bounce,pitch,roll\n");
+//! for t_ms in [0, 1, 2, 3, 5] {
+//!     text.push_str(&format!("{},50,0.1,0.0,0.0\n", t_ms as f64 / 1000.0));
+//! }
 //! let samples = Samples::new(text.as_bytes(), "run.csv", Bogie::Leading)?;
 //! assert_eq!(samples.sample_rate_hz(), 1000.0);
 //! let mut gaps = Vec::new();
@@ -35,7 +38,7 @@
 //!     }
 //!     Ok::<(), railfdi_recording::RecordingError>(())
 //! })?;
-//! assert_eq!((frames, gaps), (3, vec![(2, 1)]));
+//! assert_eq!((frames, gaps), (5, vec![(4, 1)])); // 4 ms is missing
 //! # Ok::<(), railfdi_recording::RecordingError>(())
 //! ```
 

@@ -26,7 +26,7 @@ use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchR
 use parquet::arrow::ArrowWriter;
 use railfdi_core::{Bogie, Frame};
 
-use crate::forms::{wide_columns, LONG_COLUMNS};
+use crate::forms::{wide_columns, Sample, LONG_COLUMNS};
 
 use crate::error::RecordingError;
 
@@ -165,17 +165,6 @@ impl std::fmt::Debug for ParquetSamples {
     }
 }
 
-/// One sample: its row in the file (1-based), time and frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RowSample {
-    /// Row of the file, 1-based.
-    pub row: u64,
-    /// Timestamp, s.
-    pub time_s: f64,
-    /// Speed and accelerations.
-    pub frame: Frame,
-}
-
 impl ParquetSamples {
     /// Opens the recording `path` for `bogie`: the wide form's columns of
     /// that bogie, or the long form's rows of it (the file must then hold
@@ -282,7 +271,7 @@ impl ParquetSamples {
     }
 
     /// The next sample of the bogie; `None` at the end of the file.
-    pub fn next_sample(&mut self) -> Result<Option<RowSample>, RecordingError> {
+    pub fn next_sample(&mut self) -> Result<Option<Sample>, RecordingError> {
         loop {
             if self.batch.is_empty() || self.at >= self.batch[0].len() {
                 if !self.next_batch()? {
@@ -316,16 +305,7 @@ impl ParquetSamples {
                 }
                 v[k] = x;
             }
-            return Ok(Some(RowSample {
-                row: self.row,
-                time_s: v[0],
-                frame: Frame {
-                    speed_mps: v[1],
-                    bounce_mps2: v[2],
-                    pitch_radps2: v[3],
-                    roll_radps2: v[4],
-                },
-            }));
+            return Ok(Some(Sample::from_row(self.row, v)));
         }
     }
 }

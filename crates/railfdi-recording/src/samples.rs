@@ -19,23 +19,13 @@ use railfdi_core::{Bogie, Frame};
 
 use crate::csv::ColumnReader;
 use crate::error::RecordingError;
+pub use crate::forms::Sample;
 use crate::forms::{is_parquet, wide_columns};
 #[cfg(feature = "parquet")]
 use crate::parquet::ParquetSamples;
 
 /// Rows read ahead to infer the sample rate when no calibration gives it.
 pub const RATE_PREFIX_ROWS: usize = 1001;
-
-/// One sample of a recording.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    /// Line of the file it came from.
-    pub line: u64,
-    /// Its timestamp, s.
-    pub time_s: f64,
-    /// Speed and accelerations.
-    pub frame: Frame,
-}
 
 /// The rows of a recording as samples, read one at a time; placing them
 /// on the frame grid is the caller's (a [`Timeline`], or the
@@ -44,7 +34,7 @@ pub struct Sample {
 pub struct Samples<R: Read> {
     rows: Rows<R>,
     /// Rows read ahead for the rate, not yet given out.
-    ahead: std::collections::VecDeque<(u64, [f64; 5])>,
+    ahead: std::collections::VecDeque<Sample>,
     sample_rate_hz: f64,
     inferred_rate_hz: f64,
 }
@@ -58,23 +48,11 @@ enum Rows<R: Read> {
 }
 
 impl<R: Read> Rows<R> {
-    fn next_row(&mut self) -> Result<Option<(u64, [f64; 5])>, RecordingError> {
+    fn next_row(&mut self) -> Result<Option<Sample>, RecordingError> {
         match self {
-            Rows::Csv(r) => r.next_row(),
+            Rows::Csv(r) => Ok(r.next_row()?.map(|(line, v)| Sample::from_row(line, v))),
             #[cfg(feature = "parquet")]
-            Rows::Parquet(r, _) => Ok(r.next_sample()?.map(|s| {
-                let f = s.frame;
-                (
-                    s.row,
-                    [
-                        s.time_s,
-                        f.speed_mps,
-                        f.bounce_mps2,
-                        f.pitch_radps2,
-                        f.roll_radps2,
-                    ],
-                )
-            })),
+            Rows::Parquet(r, _) => r.next_sample(),
         }
     }
 
@@ -149,21 +127,21 @@ impl<R: Read> Samples<R> {
                 needed: 2,
             });
         }
-        let times: Vec<f64> = ahead.iter().map(|(_, v)| v[0]).collect();
+        let times: Vec<f64> = ahead.iter().map(|s| s.time_s).collect();
         let inferred_rate_hz = infer_rate(&times).ok_or_else(|| {
             // a time that does not increase is the likelier fault: name it
-            if let Some(((line, v), (_, before))) = ahead
+            if let Some((s, before)) = ahead
                 .iter()
                 .skip(1)
                 .zip(&ahead)
-                .find(|((_, v), (_, before))| v[0] <= before[0])
+                .find(|(s, before)| s.time_s <= before.time_s)
             {
                 return RecordingError::Time {
                     name: name.clone(),
-                    position: rows.time_position(*line),
+                    position: rows.time_position(s.line),
                     source: TimelineError::NotIncreasing {
-                        time_s: v[0],
-                        previous_s: before[0],
+                        time_s: s.time_s,
+                        previous_s: before.time_s,
                     },
                 };
             }
@@ -226,24 +204,10 @@ impl<R: Read> Samples<R> {
 
     /// The next sample; `None` at the end of the recording.
     pub fn next_sample(&mut self) -> Result<Option<Sample>, RecordingError> {
-        let row = match self.ahead.pop_front() {
-            Some(row) => row,
-            None => match self.rows.next_row()? {
-                Some(row) => row,
-                None => return Ok(None),
-            },
-        };
-        let (line, v) = row;
-        Ok(Some(Sample {
-            line,
-            time_s: v[0],
-            frame: Frame {
-                speed_mps: v[1],
-                bounce_mps2: v[2],
-                pitch_radps2: v[3],
-                roll_radps2: v[4],
-            },
-        }))
+        match self.ahead.pop_front() {
+            Some(s) => Ok(Some(s)),
+            None => self.rows.next_row(),
+        }
     }
 }
 

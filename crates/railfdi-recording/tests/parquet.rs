@@ -69,7 +69,7 @@ fn narrow_numbers_small_integers_and_large_strings_are_read_as_written() {
     assert_eq!(rows.len(), n);
     for (k, s) in rows.iter().enumerate() {
         // the trailing bogie's rows are the file's rows n+1.. (1-based)
-        assert_eq!(s.row, (n + k + 1) as u64);
+        assert_eq!(s.line, (n + k + 1) as u64);
         assert_eq!(s.time_s, k as f64 / 1000.0);
         assert_eq!(s.frame.speed_mps, 50.5);
         assert_eq!(s.frame.bounce_mps2, (n + k) as f64 * 0.25);
