@@ -640,12 +640,14 @@ fn the_bad_input_catalogue_is_what_the_code_says() {
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/RELIABILITY.md");
     if std::env::var_os("RAILFDI_BLESS").is_some() {
-        assert!(
-            cfg!(feature = "fleet"),
-            "bless with the fleet job: RAILFDI_BLESS=1 cargo test -p railfdi-cli --features fleet --test reliability"
-        );
-        std::fs::write(&path, &md).expect("written");
-        return;
+        // the document holds every row: written by a CLI with every feature
+        #[cfg(not(feature = "fleet"))]
+        panic!("bless with the fleet job: RAILFDI_BLESS=1 cargo test -p railfdi-cli --features fleet --test reliability");
+        #[cfg(feature = "fleet")]
+        {
+            std::fs::write(&path, &md).expect("written");
+            return;
+        }
     }
     let mut committed = std::fs::read_to_string(&path).unwrap_or_default();
     // the document is written by a CLI with the fleet job (and so with
