@@ -205,6 +205,14 @@ pub enum RecordingError {
         /// Why.
         source: TimelineError,
     },
+    /// A CSV table the writer refuses (other than for the file itself).
+    #[error("{path}: {reason}")]
+    CsvWrite {
+        /// The table's file.
+        path: PathBuf,
+        /// The writer's message.
+        reason: String,
+    },
     /// A Parquet file asked of a build without the `parquet` feature.
     #[error("{path}: Parquet needs railfdi built with the `parquet` feature (e.g. `cargo install --path crates/railfdi-cli --features parquet`); CSV works without it")]
     ParquetNotBuilt {

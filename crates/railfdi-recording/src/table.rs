@@ -172,14 +172,15 @@ pub(crate) fn create(path: &Path) -> Result<File, RecordingError> {
 }
 
 fn csv_write_error(path: &Path, e: csv::Error) -> RecordingError {
+    let reason = e.to_string();
     match e.into_kind() {
         csv::ErrorKind::Io(source) => RecordingError::Io {
             path: path.to_path_buf(),
             source,
         },
-        other => RecordingError::Parquet {
+        _ => RecordingError::CsvWrite {
             path: path.to_path_buf(),
-            reason: format!("{other:?}"),
+            reason,
         },
     }
 }
