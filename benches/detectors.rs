@@ -19,15 +19,15 @@
 //! coefficient's 2^18 rows of the same frames (nine indicators): the
 //! largest |z| alone four lanes at a time (`Baseline::largest_z`, what the
 //! monitor forms now) against `Baseline::deviation` with its indicator
-//! (the baseline, the monitor's path before), and a whole `Monitor::scan`
-//! against the same rows fed one at a time through `Monitor::update`.
+//! (the baseline, the monitor's path before), and a whole `WindowMonitor::scan`
+//! against the same rows fed one at a time through `WindowMonitor::update`.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use railfdi::detect::{
-    Calibration, Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame, Monitor,
-    Prefilter, Rule, RunMoments,
+    Calibration, Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec, Frame,
+    Prefilter, Rule, RunMoments, WindowMonitor,
 };
 use railfdi::signal::iir::Biquad;
 use railfdi::sim::Scenario;
@@ -200,7 +200,7 @@ fn monitor_rows(c: &mut Criterion) {
     });
     group.bench_function("update_per_row_baseline", |b| {
         b.iter(|| {
-            let mut m = Monitor::new(calibration.clone()).expect("valid");
+            let mut m = WindowMonitor::new(calibration.clone()).expect("valid");
             let mut alarms = 0;
             for r in 0..series.len() {
                 alarms += usize::from(
@@ -214,7 +214,7 @@ fn monitor_rows(c: &mut Criterion) {
     });
     group.bench_function("monitor_scan", |b| {
         b.iter(|| {
-            let mut m = Monitor::new(calibration.clone()).expect("valid");
+            let mut m = WindowMonitor::new(calibration.clone()).expect("valid");
             black_box(m.scan(&series).expect("scans").len())
         })
     });

@@ -22,8 +22,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use railfdi::detect::{
-    Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries, Monitor, Rule,
-    Signatures,
+    Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries, Rule,
+    Signatures, WindowMonitor,
 };
 use railfdi::sim::{calibrate_signatures, Scenario, SimError};
 use railfdi::track::InputVariant;
@@ -66,7 +66,7 @@ fn delay_after_onset(
     cal: &Calibration,
     series: &IndicatorSeries,
 ) -> Result<(Option<f64>, usize), DetectError> {
-    let alarms = Monitor::new(cal.clone())?.scan(series)?;
+    let alarms = WindowMonitor::new(cal.clone())?.scan(series)?;
     let delay = alarms
         .iter()
         .find(|a| a.time_s >= ONSET_S)
@@ -192,7 +192,7 @@ fn table(
             let cal = Calibration::fit(series, Rule::Immediate, RATE_PER_HOUR)?;
             let a = evaluate(kind, &cal, &sig, &f50)?;
             let b = evaluate(kind, &cal, &sig, &f25)?;
-            let false25 = Monitor::new(cal.clone())?.scan(&healthy25)?.len();
+            let false25 = WindowMonitor::new(cal.clone())?.scan(&healthy25)?.len();
             let held = false25 == 0
                 && b.early == 0
                 && b.delay.is_some_and(|d| d <= 2.5)

@@ -1,6 +1,8 @@
 //! A detector defined outside the library, running beside the built-ins
 //! through the same calls: the `Detector` trait, calibration, alarms and
-//! signature isolation.
+//! signature isolation; then registered as a plug-in, calibrated on a
+//! vehicle by the library's `Calibrator`, stored as a calibration file
+//! holds it, loaded by its name and monitored.
 //!
 //! `cargo run --release --example custom_detector`: the custom detector
 //! measures the share of each corner's vibration energy that lies in the
@@ -13,14 +15,15 @@
 use std::process::ExitCode;
 
 use railfdi::detect::{
-    Calibration, DetectError, Detector, DetectorConfig, DetectorKind, Frame, InputStage, Monitor,
-    Prefilter, Rule, Timing,
+    plugin, Calibration, Calibrator, CalibratorConfig, DetectError, Detector, DetectorConfig,
+    DetectorKind, Frame, InputStage, Monitor, Prefilter, Rule, StoredVehicleCalibration, Timing,
+    VehicleCalibration, WindowMonitor,
 };
 use railfdi::signal::iir::{AnalogSection, Biquad};
 use railfdi::signal::sliding::SlidingMoments;
-use railfdi::sim::{calibrate_signatures, Scenario};
+use railfdi::sim::{calibrate_signatures, Scenario, SimulatedSignatures};
 use railfdi::track::InputVariant;
-use railfdi::vehicle::{Bogie, Corner};
+use railfdi::vehicle::{Bogie, CheckedParams, Corner, DamperId};
 
 /// Share of each corner's mean-square acceleration in the 8-16 Hz band.
 #[derive(Debug, Clone)]
@@ -163,7 +166,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             &[0.75, 0.5, 0.25, 0.0],
         )?;
         let series = make()?.run(&faulty);
-        let alarm = Monitor::new(cal.clone())?
+        let alarm = WindowMonitor::new(cal.clone())?
             .scan(&series)?
             .into_iter()
             .find(|a| a.time_s >= 5.0)
@@ -185,6 +188,50 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             iso.corner,
             iso.remaining
         );
+    }
+    as_a_plugin(&base)
+}
+
+/// The custom detector as a plug-in: registered by name, calibrated on
+/// both bogies of a healthy run, written to TOML, read back (the name
+/// finds the registered factory) and monitoring a faulty run.
+fn as_a_plugin(base: &Scenario) -> Result<(), Box<dyn std::error::Error>> {
+    let kind = plugin::register("mode_band_share", Prefilter::None, |config| {
+        Ok(Box::new(ModeBandShare::new(&config)?) as Box<dyn Detector>)
+    })?;
+    let signatures = SimulatedSignatures::new(CheckedParams::default(), "the thesis vehicle");
+    let mut calibrator = Calibrator::new(
+        CalibratorConfig {
+            detector: kind,
+            ..CalibratorConfig::default()
+        },
+        Some(&signatures),
+    )?;
+    let healthy = Scenario {
+        duration_s: 300.0,
+        seed: 1000,
+        ..base.clone()
+    };
+    for (bogie, frames) in Bogie::ALL.into_iter().zip(healthy.simulate()?) {
+        calibrator.push(bogie, &frames)?;
+    }
+    let text = toml::to_string(&calibrator.finish()?.calibration.to_stored())?;
+    assert!(text.contains("kind = \"mode_band_share\""));
+    let loaded = VehicleCalibration::try_from(toml::from_str::<StoredVehicleCalibration>(&text)?)?;
+    let mut monitor = Monitor::new(&loaded)?;
+    let faulty = Scenario {
+        seed: 77,
+        ..base.with_fault(Bogie::Leading, Corner::FrontRight, 0.5, 5.0)?
+    };
+    let mut events = Vec::new();
+    for (bogie, frames) in Bogie::ALL.into_iter().zip(faulty.simulate()?) {
+        monitor.push_frames(bogie, 0.0, &frames, &mut events)?;
+    }
+    let found = monitor.finding();
+    println!("\nas a plug-in, calibrated on both bogies, stored and loaded: {found:?}");
+    let want = DamperId::new(Bogie::Leading, Corner::FrontRight);
+    if found.damper() != Some(want) {
+        return Err(format!("the plug-in found {found:?}, not the {want} damper").into());
     }
     Ok(())
 }

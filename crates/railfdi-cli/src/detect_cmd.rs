@@ -4,13 +4,15 @@ use std::path::{Path, PathBuf};
 
 use railfdi_detect::pipeline::{Event, Pipeline};
 use railfdi_detect::{
-    DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, StoredCalibration,
+    DetectError, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Finding, Monitor,
+    StoredCalibration, StoredVehicleCalibration, VehicleCalibration,
 };
 use railfdi_eval::plot::{Chart, Line};
-use railfdi_recording::samples as recording;
 use railfdi_recording::table::NumberTableWriter;
 use railfdi_recording::{EventRecorder, FleetReport};
 use railfdi_vehicle::Bogie;
+
+use crate::input::Source;
 
 /// Options of `detect`.
 #[derive(Debug, clap::Args)]
@@ -30,7 +32,8 @@ pub(crate) struct Args {
     /// Detector (default: the calibration's, else ccf_coefficient).
     #[arg(long)]
     detector: Option<DetectorKind>,
-    /// Bogie whose columns to read: 1 or 2 (default: the calibration's, else 1).
+    /// Bogie whose columns to read: 1 or 2 (default: every bogie of the
+    /// calibration, else 1).
     #[arg(long)]
     bogie: Option<Bogie>,
     /// Write the indicators over time as an SVG chart.
@@ -55,20 +58,61 @@ pub(crate) struct Args {
     vehicle_id: Option<String>,
 }
 
+/// What a calibration file must hold, for messages.
+const CALIBRATION_FORM: &str = "expected a calibration written by `railfdi calibrate` of this version: a [[bogies]] table per bogie, each with [bogies.detector], [bogies.decision] and [bogies.baseline]";
+
 /// Reads and checks a calibration file against the detector it names.
-pub(crate) fn load_calibration(path: &Path) -> Result<DetectorCalibration, String> {
+pub(crate) fn load_calibration(path: &Path) -> Result<VehicleCalibration, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     parse_calibration(path, &text)
 }
 
-/// Checks the calibration file `path` whose contents are `text`.
-pub(crate) fn parse_calibration(path: &Path, text: &str) -> Result<DetectorCalibration, String> {
-    let stored: StoredCalibration = crate::toml_text::parse(path, text).map_err(|e| {
-        format!(
-            "{e} (expected a calibration written by `railfdi calibrate` of this version, with [detector], [decision] and [baseline] sections)"
-        )
-    })?;
-    DetectorCalibration::try_from(stored).map_err(|e| format!("{}: {e}", path.display()))
+/// Checks the calibration file `path` whose contents are `text`: a
+/// vehicle's (`[[bogies]]`), or one bogie's as earlier versions wrote it
+/// (`bogie`, `[detector]`, ... at the top).
+pub(crate) fn parse_calibration(path: &Path, text: &str) -> Result<VehicleCalibration, String> {
+    let one_bogie = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("bogie") && !t.contains_key("bogies"));
+    let checked = if one_bogie {
+        let stored: StoredCalibration =
+            crate::toml_text::parse(path, text).map_err(|e| format!("{e} ({CALIBRATION_FORM})"))?;
+        DetectorCalibration::try_from(stored).map(VehicleCalibration::from)
+    } else {
+        let stored: StoredVehicleCalibration =
+            crate::toml_text::parse(path, text).map_err(|e| format!("{e} ({CALIBRATION_FORM})"))?;
+        VehicleCalibration::try_from(stored)
+    };
+    checked.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The runs of a record: a calibrated vehicle's monitor, or one bogie's
+/// indicator levels.
+enum Runs {
+    Calibrated(Monitor),
+    Levels(Pipeline),
+}
+
+impl Runs {
+    fn pipeline(&self, bogie: Bogie) -> &Pipeline {
+        match self {
+            Runs::Calibrated(m) => m.pipeline(bogie).expect("a monitored bogie"),
+            Runs::Levels(p) => p,
+        }
+    }
+
+    fn push(
+        &mut self,
+        bogie: Bogie,
+        time_s: f64,
+        frame: &railfdi_detect::Frame,
+        events: &mut Vec<Event>,
+    ) -> Result<bool, DetectError> {
+        match self {
+            Runs::Calibrated(m) => m.push(bogie, time_s, frame, events),
+            Runs::Levels(p) => p.push(time_s, frame, events),
+        }
+    }
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
@@ -77,6 +121,18 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .as_deref()
         .map(load_calibration)
         .transpose()?;
+    let calibration = match (args.bogie, calibration) {
+        (Some(b), Some(c)) => Some(c.restricted(b).map_err(|e| {
+            format!(
+                "--bogie {b}: {}",
+                match e {
+                    DetectError::Field { reason, .. } => reason,
+                    e => e.to_string(),
+                }
+            )
+        })?),
+        (_, c) => c,
+    };
     if let (Some(d), Some(c)) = (args.detector, &calibration) {
         if d != c.spec().kind {
             return Err(format!(
@@ -86,17 +142,18 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             .into());
         }
     }
-    let bogie = args
-        .bogie
-        .or(calibration.as_ref().map(DetectorCalibration::bogie))
-        .unwrap_or(Bogie::Leading);
-    let mut samples = recording::open(&args.input, bogie)?;
-    let (spec, mut run) = match &calibration {
-        Some(c) => {
-            samples = samples.at_rate(c.spec().config.sample_rate_hz)?;
-            (*c.spec(), Pipeline::new(c)?)
-        }
+    let source = Source::new(&args.input)?;
+    let bogies: Vec<Bogie> = match &calibration {
+        Some(c) => c.bogies().iter().map(DetectorCalibration::bogie).collect(),
+        None => vec![args.bogie.unwrap_or(Bogie::Leading)],
+    };
+    if bogies.len() > 1 && (args.svg.is_some() || args.indicators.is_some()) {
+        return Err("--svg and --indicators draw one bogie's indicators: the calibration has both bogies, so name one with --bogie 1 or --bogie 2".into());
+    }
+    let mut runs = match &calibration {
+        Some(c) => Runs::Calibrated(Monitor::new(c)?),
         None => {
+            let samples = source.open(bogies[0])?;
             let spec = DetectorSpec::with_default_prefilter(
                 args.detector.unwrap_or(DetectorKind::CcfCoefficient),
                 DetectorConfig {
@@ -104,9 +161,67 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     ..DetectorConfig::default()
                 },
             );
-            (spec, Pipeline::uncalibrated(spec)?)
+            Runs::Levels(Pipeline::uncalibrated(spec)?)
         }
     };
+    let mut tables = FleetReport {
+        events: Vec::new(),
+        summaries: Vec::new(),
+    };
+    for &bogie in &bogies {
+        detect_bogie(args, &source, bogie, &mut runs, &mut tables)?;
+    }
+    if let Some(path) = &args.events {
+        tables.events_table().write(path)?;
+        println!("events written to {}", path.display());
+    }
+    if let Some(path) = &args.summary {
+        tables.summary_table().write(path)?;
+        println!("summary written to {}", path.display());
+    }
+    if let (Runs::Calibrated(m), true) = (&runs, bogies.len() > 1) {
+        print_finding(&m.finding());
+    }
+    Ok(())
+}
+
+/// Prints what the vehicle's monitoring found.
+fn print_finding(finding: &Finding) {
+    match finding {
+        Finding::Healthy => println!("vehicle: no alarm on either bogie"),
+        Finding::Alarm {
+            bogie,
+            time_s,
+            isolation: Some((damper, found)),
+        } => println!(
+            "vehicle: alarm on the {bogie} bogie at {time_s:.1} s; the {} damper of the {bogie} bogie, remaining damping about {:.0} %",
+            damper.corner,
+            100.0 * found.isolation.remaining
+        ),
+        Finding::Alarm { bogie, time_s, .. } => {
+            println!("vehicle: alarm on the {bogie} bogie at {time_s:.1} s; not isolated")
+        }
+        Finding::NoSingleDamper { times_s } => println!(
+            "vehicle: both bogies alarmed (leading at {:.1} s, trailing at {:.1} s): no single damper explains the change",
+            times_s[0], times_s[1]
+        ),
+    }
+}
+
+/// Reads `bogie`'s columns of the recording through `runs`, printing its
+/// events and summary and adding its rows to `tables`.
+fn detect_bogie(
+    args: &Args,
+    source: &Source,
+    bogie: Bogie,
+    runs: &mut Runs,
+    tables: &mut FleetReport,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let spec = *runs.pipeline(bogie).spec();
+    let mut samples = source.open(bogie)?;
+    if let Runs::Calibrated(_) = runs {
+        samples = samples.at_rate(spec.config.sample_rate_hz)?;
+    }
     println!(
         "reading {} ({bogie} bogie, {:.0} Hz); {} detector, {} s window",
         samples.name(),
@@ -120,7 +235,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         .as_deref()
         .map(|path| {
             let mut names = vec!["time_s".to_string(), "speed_mps".to_string()];
-            names.extend_from_slice(run.indicator_names());
+            names.extend_from_slice(runs.pipeline(bogie).indicator_names());
             NumberTableWriter::create(path, &names)
         })
         .transpose()?;
@@ -133,25 +248,25 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         })
     });
     let mut recorder = EventRecorder::new(&vehicle_id, i64::from(bogie.number()));
-    let mut table = Vec::new();
     let mut alarm_times = Vec::new();
     let mut events = Vec::new();
     while let Some(s) = samples.next_sample()? {
         events.clear();
-        let row = run
-            .push(s.time_s, &s.frame, &mut events)
+        let row = runs
+            .push(bogie, s.time_s, &s.frame, &mut events)
             .map_err(|e| match e {
                 DetectError::Timeline(e) => samples.time_error(s.line, e).to_string(),
                 e => e.to_string(),
             })?;
+        let run = runs.pipeline(bogie);
         for e in &events {
             if let Event::Alarm(a) = e {
                 alarm_times.push(a.time_s);
             }
-            print_event(&run, e, s.line);
+            print_event(run, e, s.line);
         }
         if args.events.is_some() {
-            recorder.record(&events, s.time_s, |e| table.push(e));
+            recorder.record(&events, s.time_s, |e| tables.events.push(e));
         }
         if row {
             let (t, v) = run.last_row();
@@ -169,19 +284,9 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(w) = indicators {
         w.finish()?;
     }
+    let run = runs.pipeline(bogie);
     let summary = run.summary();
-    let tables = FleetReport {
-        events: table,
-        summaries: vec![recorder.summary(&summary)],
-    };
-    if let Some(path) = &args.events {
-        tables.events_table().write(path)?;
-        println!("events written to {}", path.display());
-    }
-    if let Some(path) = &args.summary {
-        tables.summary_table().write(path)?;
-        println!("summary written to {}", path.display());
-    }
+    tables.summaries.push(recorder.summary(&summary));
     let (start, end) = summary.span_s.unwrap_or((0.0, 0.0));
     println!(
         "read {} rows from {} ({:.1} s at {:.0} Hz, {bogie} bogie); {} indicator rows; {} gap frames; {} dropouts ({} frames missing)",

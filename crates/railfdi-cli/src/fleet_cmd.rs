@@ -80,13 +80,17 @@ pub(crate) fn load_calibrations(table: &Path) -> Result<Calibrations, String> {
         let path = dir.join(field(c, "calibration")?);
         let cal = crate::detect_cmd::load_calibration(&path)
             .map_err(|e| format!("{name}: line {line}: {e}"))?;
-        if cal.bogie() != bogie {
+        let Some(cal) = cal.bogie(bogie).cloned() else {
             return Err(format!(
-                "{name}: line {line}: {} is a calibration of the {} bogie, the table says {bogie}",
+                "{name}: line {line}: {} has no calibration of the {bogie} bogie (it has the {})",
                 path.display(),
-                cal.bogie()
+                cal.bogies()
+                    .iter()
+                    .map(|c| c.bogie().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" and ")
             ));
-        }
+        };
         let key = (vehicle, i64::from(bogie.number()));
         if out.insert(key.clone(), Arc::new(cal)).is_some() {
             return Err(format!(

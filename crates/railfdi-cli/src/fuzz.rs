@@ -250,14 +250,18 @@ fn read_vehicle(b: &[u8]) -> Result<(), String> {
 fn read_calibration(b: &[u8]) -> Result<(), String> {
     let c = crate::detect_cmd::parse_calibration(Path::new("c.toml"), text(b)?)?;
     // what was accepted builds its monitor
-    c.monitor().map(|_| ()).map_err(|e| e.to_string())
+    railfdi_detect::Monitor::new(&c)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 /// Command-line values: a mutated token of each parser's own vocabulary.
 fn read_values(b: &[u8]) -> Result<(), String> {
     let s = text(b)?.trim();
     let results = [
-        s.parse::<crate::calibrate_cmd::Decision>().map(|_| ()),
+        s.parse::<railfdi_detect::DecisionRule>()
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
         s.parse::<railfdi_detect::DetectorKind>()
             .map(|_| ())
             .map_err(|e| e.to_string()),

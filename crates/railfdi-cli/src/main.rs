@@ -15,10 +15,12 @@ use clap::{Parser, Subcommand};
 mod calibrate_cmd;
 mod compare_cmd;
 mod detect_cmd;
+mod evaluate_cmd;
 #[cfg(feature = "fleet")]
 mod fleet_cmd;
 #[cfg(test)]
 mod fuzz;
+mod input;
 mod profile_file;
 mod reproduce_cmd;
 mod scenario;
@@ -49,6 +51,9 @@ enum Command {
     Calibrate(calibrate_cmd::Args),
     /// Run a detector on a recording: alarms and isolation.
     Detect(detect_cmd::Args),
+    /// Score what `calibrate` and `detect` give on simulated vehicles,
+    /// each calibrated on its own healthy recording.
+    Evaluate(evaluate_cmd::Args),
     /// Run every vehicle of a fleet's Parquet archive on DataFusion.
     #[cfg(feature = "fleet")]
     Fleet(fleet_cmd::Args),
@@ -80,6 +85,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate_cmd::run(a),
         Command::Calibrate(a) => calibrate_cmd::run(a),
         Command::Detect(a) => detect_cmd::run(a),
+        Command::Evaluate(a) => evaluate_cmd::run(a),
         #[cfg(feature = "fleet")]
         Command::Fleet(a) => fleet_cmd::run(a),
     };

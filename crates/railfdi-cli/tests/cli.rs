@@ -741,7 +741,7 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     // class 4 track has its critical wavenumber at 0.8245 rad/m
     let stored: toml::Value =
         toml::from_str(&std::fs::read_to_string(&cal).expect("written")).expect("toml");
-    let excitation = &stored["signatures"]["excitation"];
+    let excitation = &stored["bogies"][0]["signatures"]["excitation"];
     let number = |key: &str| excitation[key].as_float().expect(key);
     assert!((number("speed_mps") - 50.0).abs() < 1e-6);
     assert!((number("critical_rad_per_m") / 0.8245 - 1.0).abs() < 0.1);
@@ -910,7 +910,7 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
         &["--rule", "hotelling", "--signatures", "none"],
     );
     let stored = std::fs::read_to_string(&cal).expect("read");
-    assert!(stored.contains("[sequential]") && stored.contains("statistic = \"hotelling\""));
+    assert!(stored.contains("[bogies.sequential]") && stored.contains("statistic = \"hotelling\""));
     let other = d.join("other.toml");
     std::fs::write(
         &other,
@@ -965,7 +965,7 @@ fn signatures_over_the_recordings_speeds_isolate_faults_on_a_ramp() {
     let (_, _, cal) = simulate_and_calibrate(&d, &healthy, &fault("FL"), &["--rule", "hotelling"]);
     let stored: toml::Value =
         toml::from_str(&std::fs::read_to_string(&cal).expect("written")).expect("toml");
-    let speeds: Vec<f64> = stored["signatures"]["family"]
+    let speeds: Vec<f64> = stored["bogies"][0]["signatures"]["family"]
         .as_array()
         .expect("a family")
         .iter()
@@ -1648,6 +1648,165 @@ fn calibrate_reads_standard_input_and_a_named_pipe_as_it_reads_a_file() {
     assert_eq!(
         std::fs::read_to_string(&from_file).expect("file calibration"),
         std::fs::read_to_string(&from_fifo).expect("pipe calibration")
+    );
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+/// Healthy and faulty scenario files of both bogies, FRA 4 at 50 m/s with
+/// 2.5 % noise; the fault on the trailing bogie's RL damper at 50 % from
+/// 10 s.
+fn two_bogie_scenarios(d: &Path) -> (PathBuf, PathBuf) {
+    let common =
+        "[speed]\nconstant_mps = 50.0\n[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let healthy = d.join("healthy.toml");
+    std::fs::write(&healthy, format!("duration_s = 300.0\nseed = 61\n{common}")).expect("written");
+    let fault = d.join("fault.toml");
+    std::fs::write(
+        &fault,
+        format!("duration_s = 60.0\nseed = 62\n{common}[[faults]]\nbogie = \"trailing\"\ncorner = \"RL\"\nremaining = 0.5\nonset_s = 10.0\n"),
+    )
+    .expect("written");
+    (healthy, fault)
+}
+
+#[test]
+fn with_no_flags_calibrate_and_detect_name_the_faulty_bogie_and_damper() {
+    let d = dir("no-flags");
+    let (healthy_toml, fault_toml) = two_bogie_scenarios(&d);
+    let (healthy, run, cal) = (d.join("healthy.csv"), d.join("run.csv"), d.join("cal.toml"));
+    for args in [
+        vec![
+            "simulate",
+            "--config",
+            p(&healthy_toml),
+            "--out",
+            p(&healthy),
+        ],
+        vec!["simulate", "--config", p(&fault_toml), "--out", p(&run)],
+        vec!["calibrate", "--input", p(&healthy), "--out", p(&cal)],
+    ] {
+        let o = railfdi(&args);
+        assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+    }
+    let stored: toml::Value =
+        toml::from_str(&std::fs::read_to_string(&cal).expect("written")).expect("toml");
+    let bogies: Vec<&str> = stored["bogies"]
+        .as_array()
+        .expect("a table per bogie")
+        .iter()
+        .map(|b| b["bogie"].as_str().expect("named"))
+        .collect();
+    assert_eq!(bogies, ["leading", "trailing"]);
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    let verdict = out
+        .lines()
+        .find(|l| l.starts_with("vehicle: "))
+        .expect("the vehicle's finding");
+    assert!(
+        verdict.contains("alarm on the trailing bogie")
+            && verdict.contains("the RL damper of the trailing bogie"),
+        "{out}"
+    );
+    // one bogie alone with --bogie, and a bogie the file does not have
+    let o = railfdi(&[
+        "detect",
+        "--input",
+        p(&run),
+        "--calibration",
+        p(&cal),
+        "--bogie",
+        "1",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("no alarm") && !out.contains("vehicle: "),
+        "{out}"
+    );
+    let one = d.join("one.toml");
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&healthy),
+        "--out",
+        p(&one),
+        "--bogie",
+        "2",
+        "--signatures",
+        "none",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    refused(
+        &railfdi(&[
+            "detect",
+            "--input",
+            p(&run),
+            "--calibration",
+            p(&one),
+            "--bogie",
+            "1",
+        ]),
+        1,
+        "--bogie leading: the leading bogie is not calibrated (the calibration has trailing)",
+    );
+    // a drawing names one bogie
+    refused(
+        &railfdi(&[
+            "detect",
+            "--input",
+            p(&run),
+            "--calibration",
+            p(&cal),
+            "--svg",
+            p(&d.join("x.svg")),
+        ]),
+        1,
+        "name one with --bogie 1 or --bogie 2",
+    );
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
+fn the_evaluation_and_calibrate_write_the_same_calibration() {
+    let d = dir("same-calibration");
+    let (healthy_toml, _) = two_bogie_scenarios(&d);
+    let (healthy, cal) = (d.join("healthy.csv"), d.join("cal.toml"));
+    for args in [
+        vec![
+            "simulate",
+            "--config",
+            p(&healthy_toml),
+            "--out",
+            p(&healthy),
+        ],
+        vec!["calibrate", "--input", p(&healthy), "--out", p(&cal)],
+    ] {
+        let o = railfdi(&args);
+        assert!(o.status.success(), "{args:?}: {:?}", text(&o));
+    }
+    let read = |bogie| {
+        let file = std::fs::File::open(&healthy).expect("opens");
+        railfdi_recording::samples::parse(file, "healthy.csv", bogie).expect("reads")
+    };
+    let (leading, trailing) = (
+        read(railfdi_core::Bogie::Leading),
+        read(railfdi_core::Bogie::Trailing),
+    );
+    let calibration = railfdi_eval::shipped::calibrate_vehicle(
+        &railfdi_detect::CalibratorConfig::default(),
+        leading.sample_rate_hz,
+        &[
+            (railfdi_core::Bogie::Leading, &leading.frames),
+            (railfdi_core::Bogie::Trailing, &trailing.frames),
+        ],
+    )
+    .expect("calibrates");
+    let text_of_evaluation = toml::to_string(&calibration.to_stored()).expect("toml");
+    assert!(
+        text_of_evaluation == std::fs::read_to_string(&cal).expect("written"),
+        "the evaluation's calibration differs from calibrate's"
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

@@ -31,6 +31,7 @@ use std::str::FromStr;
 use crate::config::{DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing};
 use crate::detector::{Detector, PushResult};
 use crate::error::DetectError;
+use crate::plugin::Plugin;
 
 const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 const CCF_NAMES: [&str; 9] = [
@@ -88,7 +89,8 @@ pub(crate) fn for_prepared(
 pub(crate) type PairRows<'a, const N: usize> =
     Result<Option<(&'a [f64; N], &'a [f64; N])>, DetectError>;
 
-/// Which built-in detector.
+/// Which detector: a built-in, or a plug-in registered by name
+/// ([`crate::plugin::register`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DetectorKind {
     /// Running RMS of the corner accelerations.
@@ -101,6 +103,8 @@ pub enum DetectorKind {
     CcfCoefficient,
     /// Relative variances.
     RelativeVariance,
+    /// A detector registered by name ([`crate::plugin`]).
+    Plugin(&'static Plugin),
 }
 
 impl DetectorKind {
@@ -114,9 +118,10 @@ impl DetectorKind {
     ];
 
     /// Name: `rms`, `variance`, `ccf_value`, `ccf_coefficient`,
-    /// `relative_variance`.
+    /// `relative_variance`, or the plug-in's.
     pub const fn name(self) -> &'static str {
         match self {
+            DetectorKind::Plugin(p) => p.name(),
             DetectorKind::Rms => "rms",
             DetectorKind::Variance => "variance",
             DetectorKind::CcfValue => "ccf_value",
@@ -125,9 +130,12 @@ impl DetectorKind {
         }
     }
 
-    /// The kind called `name`.
+    /// The kind called `name`: a built-in, or a registered plug-in.
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .or_else(|| crate::plugin::registered(name))
     }
 
     /// The names of [`DetectorKind::ALL`], comma-separated (for messages).
@@ -138,6 +146,7 @@ impl DetectorKind {
     pub const fn default_prefilter(self) -> Prefilter {
         match self {
             DetectorKind::CcfValue | DetectorKind::CcfCoefficient => Prefilter::ThesisNotch,
+            DetectorKind::Plugin(p) => p.default_prefilter(),
             _ => Prefilter::None,
         }
     }
@@ -168,6 +177,7 @@ impl DetectorKind {
             DetectorKind::CcfValue => Box::new(CcfValueDetector::new(config)?),
             DetectorKind::CcfCoefficient => Box::new(CcfCoefficientDetector::new(config)?),
             DetectorKind::RelativeVariance => Box::new(RelativeVarianceDetector::new(config)?),
+            DetectorKind::Plugin(p) => p.build(config)?,
         })
     }
 }
@@ -181,7 +191,7 @@ impl fmt::Display for DetectorKind {
 impl FromStr for DetectorKind {
     type Err = DetectError;
 
-    /// One of [`DetectorKind::NAMES`].
+    /// One of [`DetectorKind::NAMES`], or a registered plug-in's name.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::from_name(s.trim()).ok_or_else(|| DetectError::UnknownName {
             what: "detector",

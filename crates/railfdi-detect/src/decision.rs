@@ -660,50 +660,220 @@ impl WindowFit {
     /// block maxima (at least 20 whole blocks; a last partial block counts
     /// only towards the calibration maximum).
     pub fn finish(self, false_alarms_per_hour: f64) -> Result<Calibration, DetectError> {
-        let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
-        let (rule, block_s) = (self.rule, self.timing.block_s);
-        let maxima = &self.maxima;
-        if maxima.len() < 20 {
-            return Err(DetectError::Calibration {
-                reason: format!(
-                    "{} blocks of {block_s} s in {} rows; need at least 20 (about {:.0} s of healthy data)",
-                    maxima.len(),
-                    self.rows,
-                    20.0 * block_s
-                ),
-            });
-        }
-        let n = maxima.len() as f64;
-        let mean = maxima.iter().sum::<f64>() / n;
-        let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        if sd.is_nan() || sd <= 0.0 {
-            // every block's maximum the same: a CUSUM whose drift is above
-            // every healthy value stays at 0, and no extreme-value fit can
-            // say how rarely it leaves it
-            return Err(DetectError::Calibration {
-                reason: format!(
-                    "the {rule} statistic is {mean} in every block of the healthy data, so its tail cannot be fitted{}",
-                    match rule {
-                        Rule::Cusum { .. } => "; the drift is above every healthy value: choose a smaller one",
-                        _ => "",
-                    }
-                ),
-            });
-        }
-        // Gumbel by moments: β = sd √6 / π, u = mean − γ β
-        let beta = sd * 6f64.sqrt() / std::f64::consts::PI;
-        let u = mean - 0.577_215_664_901_532_9 * beta;
-        let p = (rate * block_s / 3600.0).min(0.5);
-        let threshold = u - beta * (-(-p).ln_1p()).ln();
-        Ok(Calibration {
-            baseline: self.baseline,
-            rule,
-            threshold: threshold.max(self.calibration_max),
-            false_alarms_per_hour: rate,
-            calibration_max: self.calibration_max,
-            hours: self.rows as f64 / self.timing.sample_rate_hz / 3600.0,
-            timing: self.timing,
+        fit_block_maxima(
+            BlockMaxima {
+                baseline: self.baseline,
+                rule: self.rule,
+                timing: self.timing,
+                maxima: &self.maxima,
+                calibration_max: self.calibration_max,
+                rows: self.rows,
+            },
+            false_alarms_per_hour,
+        )
+    }
+}
+
+/// What a per-window fit has seen: one maximum of the rule's statistic per
+/// whole block, the largest over every row, and the rows.
+struct BlockMaxima<'a> {
+    baseline: Baseline,
+    rule: Rule,
+    timing: MonitorTiming,
+    maxima: &'a [f64],
+    calibration_max: f64,
+    rows: usize,
+}
+
+/// The calibration for `false_alarms_per_hour` from block maxima: a Gumbel
+/// fit (at least 20 whole blocks; a last partial block counts only towards
+/// the calibration maximum).
+fn fit_block_maxima(
+    seen: BlockMaxima<'_>,
+    false_alarms_per_hour: f64,
+) -> Result<Calibration, DetectError> {
+    let rate = positive("false_alarms_per_hour", false_alarms_per_hour)?;
+    let (rule, block_s) = (seen.rule, seen.timing.block_s);
+    let maxima = seen.maxima;
+    if maxima.len() < 20 {
+        return Err(DetectError::Calibration {
+            reason: format!(
+                "{} blocks of {block_s} s in {} rows; need at least 20 (about {:.0} s of healthy data)",
+                maxima.len(),
+                seen.rows,
+                20.0 * block_s
+            ),
+        });
+    }
+    let n = maxima.len() as f64;
+    let mean = maxima.iter().sum::<f64>() / n;
+    let sd = (maxima.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    if sd.is_nan() || sd <= 0.0 {
+        // every block's maximum the same: a CUSUM whose drift is above
+        // every healthy value stays at 0, and no extreme-value fit can
+        // say how rarely it leaves it
+        return Err(DetectError::Calibration {
+            reason: format!(
+                "the {rule} statistic is {mean} in every block of the healthy data, so its tail cannot be fitted{}",
+                match rule {
+                    Rule::Cusum { .. } => "; the drift is above every healthy value: choose a smaller one",
+                    _ => "",
+                }
+            ),
+        });
+    }
+    // Gumbel by moments: β = sd √6 / π, u = mean − γ β
+    let beta = sd * 6f64.sqrt() / std::f64::consts::PI;
+    let u = mean - 0.577_215_664_901_532_9 * beta;
+    let p = (rate * block_s / 3600.0).min(0.5);
+    let threshold = u - beta * (-(-p).ln_1p()).ln();
+    Ok(Calibration {
+        baseline: seen.baseline,
+        rule,
+        threshold: threshold.max(seen.calibration_max),
+        false_alarms_per_hour: rate,
+        calibration_max: seen.calibration_max,
+        hours: seen.rows as f64 / seen.timing.sample_rate_hz / 3600.0,
+        timing: seen.timing,
+    })
+}
+
+/// The immediate rule's fit in one pass over the healthy rows, before
+/// their baseline is known: it keeps each block's smallest and largest
+/// value of every indicator, and at the end takes each block's largest
+/// `|z|` from them. `|x − μ| / σ` grows with `|x − μ|` in floating point
+/// too, so the result is [`WindowFit`]'s (run on a second pass against
+/// the same baseline) to the bit.
+///
+/// ```
+/// use railfdi_detect::decision::{BaselineBuilder, ImmediateFit, WindowFit};
+/// use railfdi_detect::{Rule, Timing};
+/// let timing = Timing { sample_rate_hz: 10.0, window_s: 1.0 };
+/// let names = vec!["a".to_string(), "b".to_string()];
+/// let rows: Vec<[f64; 2]> = (0..2000u64)
+///     .map(|k| [((k * 7919) % 101) as f64, ((k * 104_729) % 97) as f64 * 0.1])
+///     .collect();
+/// let (mut base, mut one_pass) = (BaselineBuilder::new(names.clone()), ImmediateFit::new(&names, timing)?);
+/// for r in &rows {
+///     base.push(r);
+///     one_pass.push(r);
+/// }
+/// let baseline = base.finish()?;
+/// let mut two_pass = WindowFit::new(&names, baseline.clone(), Rule::Immediate, timing)?;
+/// rows.iter().for_each(|r| two_pass.push(r));
+/// assert_eq!(one_pass.finish(baseline, 0.01)?, two_pass.finish(0.01)?);
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ImmediateFit {
+    names: Vec<String>,
+    timing: MonitorTiming,
+    block: usize,
+    rows: usize,
+    /// Smallest and largest value of each indicator in the open block.
+    low: Vec<f64>,
+    high: Vec<f64>,
+    /// The same of every closed block, indicator after indicator.
+    closed: Vec<(f64, f64)>,
+    /// Of every row.
+    all_low: Vec<f64>,
+    all_high: Vec<f64>,
+}
+
+impl ImmediateFit {
+    /// A fit for a detector with indicators `names` and `timing`.
+    pub fn new(names: &[String], timing: Timing) -> Result<Self, DetectError> {
+        timing.validate()?;
+        let timing = MonitorTiming::from(timing);
+        let block = (timing.block_s * timing.sample_rate_hz).round().max(1.0) as usize;
+        let n = names.len();
+        Ok(Self {
+            names: names.to_vec(),
+            timing,
+            block,
+            rows: 0,
+            low: vec![f64::INFINITY; n],
+            high: vec![f64::NEG_INFINITY; n],
+            closed: Vec::new(),
+            all_low: vec![f64::INFINITY; n],
+            all_high: vec![f64::NEG_INFINITY; n],
         })
+    }
+
+    /// One healthy indicator row, in the order of the names.
+    pub fn push(&mut self, values: &[f64]) {
+        for ((lo, hi), x) in self.low.iter_mut().zip(&mut self.high).zip(values) {
+            *lo = lo.min(*x);
+            *hi = hi.max(*x);
+        }
+        self.rows += 1;
+        if self.rows.is_multiple_of(self.block) {
+            self.close_block();
+        }
+    }
+
+    fn close_block(&mut self) {
+        for i in 0..self.low.len() {
+            self.closed.push((self.low[i], self.high[i]));
+            self.all_low[i] = self.all_low[i].min(self.low[i]);
+            self.all_high[i] = self.all_high[i].max(self.high[i]);
+        }
+        self.low.fill(f64::INFINITY);
+        self.high.fill(f64::NEG_INFINITY);
+    }
+
+    /// Rows pushed so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The calibration for `false_alarms_per_hour` against `baseline`
+    /// (of these rows, e.g. from a [`BaselineBuilder`] fed beside it).
+    pub fn finish(
+        mut self,
+        baseline: Baseline,
+        false_alarms_per_hour: f64,
+    ) -> Result<Calibration, DetectError> {
+        if self.names != baseline.names {
+            return Err(DetectError::Indicators {
+                what: "calibration rows and baseline name different indicators".into(),
+            });
+        }
+        let n = self.names.len();
+        // the last partial block counts towards the calibration maximum
+        let whole = self.closed.len() / n.max(1);
+        if !self.rows.is_multiple_of(self.block) {
+            self.close_block();
+        }
+        let largest = |lo: &[f64], hi: &[f64]| {
+            let mut best = 0.0f64;
+            for i in 0..n {
+                let (m, s) = (baseline.mean[i], baseline.std[i]);
+                let z = ((lo[i] - m) / s).abs().max(((hi[i] - m) / s).abs());
+                best = best.max(z);
+            }
+            best
+        };
+        let (low, high): (Vec<f64>, Vec<f64>) = self.closed.iter().copied().unzip();
+        let maxima: Vec<f64> = (0..whole)
+            .map(|b| largest(&low[b * n..(b + 1) * n], &high[b * n..(b + 1) * n]))
+            .collect();
+        let calibration_max = if self.rows == 0 {
+            f64::NEG_INFINITY
+        } else {
+            largest(&self.all_low, &self.all_high)
+        };
+        fit_block_maxima(
+            BlockMaxima {
+                baseline,
+                rule: Rule::Immediate,
+                timing: self.timing,
+                maxima: &maxima,
+                calibration_max,
+                rows: self.rows,
+            },
+            false_alarms_per_hour,
+        )
     }
 }
 
@@ -736,7 +906,7 @@ pub(crate) fn check_series(
     Ok(())
 }
 
-/// An alarm raised by a [`Monitor`].
+/// An alarm raised by a [`WindowMonitor`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlarmEvent {
     /// Frame index of the alarm.
@@ -757,14 +927,14 @@ pub struct AlarmEvent {
 /// threshold for [`MonitorTiming::rearm_rows`] consecutive rows (one
 /// window by default), so one excursion raises one alarm.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Monitor {
+pub struct WindowMonitor {
     calibration: Calibration,
     state: RuleState,
     active: bool,
     below: usize,
 }
 
-impl Monitor {
+impl WindowMonitor {
     /// A monitor with this calibration, which is checked
     /// ([`Calibration::validate`]).
     pub fn new(calibration: Calibration) -> Result<Self, DetectError> {
@@ -793,7 +963,7 @@ impl Monitor {
         Ok(self.update_deviation(frame, values)?.0)
     }
 
-    /// [`Monitor::update`], and the row's deviation.
+    /// [`WindowMonitor::update`], and the row's deviation.
     fn update_deviation(
         &mut self,
         frame: usize,
@@ -848,14 +1018,14 @@ impl Monitor {
         self.scan_each(series, &mut |_, _| {})
     }
 
-    /// [`Monitor::scan`], handing each row's deviation (the largest |z| of
+    /// [`WindowMonitor::scan`], handing each row's deviation (the largest |z| of
     /// [`Baseline::deviation`], before the rule) to `each(row, deviation)`
     /// as the monitor forms it: for a caller that reads the deviations too
     /// without forming them again.
     ///
     /// ```
     /// use railfdi_detect::{
-    ///     Baseline, Calibration, IndicatorSeries, Monitor, MonitorTiming, Rule, Timing,
+    ///     Baseline, Calibration, IndicatorSeries, WindowMonitor, MonitorTiming, Rule, Timing,
     /// };
     /// let timing = Timing { sample_rate_hz: 10.0, window_s: 1.0 };
     /// let baseline = Baseline { names: vec!["a".into()], mean: vec![0.0], std: vec![1.0], rows: 100 };
@@ -873,7 +1043,7 @@ impl Monitor {
     ///     series.push_row(10 + k, 50.0, &[x]);
     /// }
     /// let mut deviations = Vec::new();
-    /// let alarms = Monitor::new(calibration)?.scan_each(&series, &mut |r, d| deviations.push((r, d)))?;
+    /// let alarms = WindowMonitor::new(calibration)?.scan_each(&series, &mut |r, d| deviations.push((r, d)))?;
     /// assert_eq!(deviations, [(0, 0.5), (1, 1.0), (2, 4.0), (3, 2.0)]);
     /// assert_eq!(alarms.len(), 1);
     /// assert_eq!(alarms[0].frame, 12);
@@ -961,12 +1131,12 @@ mod tests {
                 hours: 1.0,
                 timing: series.timing.into(),
             };
-            let alarms = super::Monitor::new(calibration.clone())
+            let alarms = super::WindowMonitor::new(calibration.clone())
                 .expect("valid")
                 .scan(&series)
                 .expect("scan");
             let mut rows = Vec::new();
-            let each = super::Monitor::new(calibration)
+            let each = super::WindowMonitor::new(calibration)
                 .expect("valid")
                 .scan_each(&series, &mut |r, d| rows.push((r, d)))
                 .expect("scan");

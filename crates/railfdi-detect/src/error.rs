@@ -105,6 +105,13 @@ pub enum DetectError {
         /// The accepted names.
         expected: &'static str,
     },
+    /// A signature source ([`crate::calibrator::SignatureSource`]) could
+    /// not make the fault signatures.
+    #[error("fault signatures: {reason}")]
+    Signatures {
+        /// Why.
+        reason: String,
+    },
     /// A field of a calibration (as stored or as built) that cannot be
     /// used; `field` is its path, e.g. `baseline.std[3]`.
     #[error("calibration field `{field}`: {reason}")]

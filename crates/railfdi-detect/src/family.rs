@@ -327,6 +327,65 @@ impl RowWeights<'_> {
     }
 }
 
+/// How many indicator rows ran at each speed, in bins of
+/// [`SpeedHistogram::BIN_MPS`]: what a calibration keeps of its rows'
+/// speeds to weigh a family's members as those rows call for, without
+/// holding the rows.
+///
+/// ```
+/// use railfdi_detect::SpeedHistogram;
+/// let mut h = SpeedHistogram::default();
+/// [30.0, 30.04, 49.96].iter().for_each(|v| h.push(*v));
+/// assert_eq!(h.rows(), 3);
+/// assert_eq!(h.range_mps(), Some((30.0, 50.0)));
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SpeedHistogram {
+    counts: Vec<u64>,
+}
+
+impl SpeedHistogram {
+    /// Width of a bin, m/s.
+    pub const BIN_MPS: f64 = 0.1;
+
+    /// A row at `speed_mps` (finite and >= 0: detectors give rows only at
+    /// speeds above their minimum; others are not counted).
+    pub fn push(&mut self, speed_mps: f64) {
+        if !(speed_mps.is_finite() && speed_mps >= 0.0) {
+            return;
+        }
+        let bin = (speed_mps / Self::BIN_MPS).round() as usize;
+        if bin >= self.counts.len() {
+            self.counts.resize(bin + 1, 0);
+        }
+        self.counts[bin] += 1;
+    }
+
+    /// Rows counted.
+    pub fn rows(&self) -> u64 {
+        self.counts.iter().sum()
+    }
+
+    /// The centres of the lowest and highest bins with a row, m/s.
+    pub fn range_mps(&self) -> Option<(f64, f64)> {
+        let lo = self.counts.iter().position(|n| *n > 0)?;
+        let hi = self.counts.iter().rposition(|n| *n > 0)?;
+        Some((lo as f64 * Self::BIN_MPS, hi as f64 * Self::BIN_MPS))
+    }
+
+    /// The interpolation weights of `family`'s members summed over the
+    /// rows (at their bins' speeds).
+    pub fn weights(&self, family: &SignatureFamily) -> Vec<f64> {
+        let mut w = vec![0.0; family.members().len()];
+        for (bin, n) in self.counts.iter().enumerate() {
+            if *n > 0 {
+                family.add_weights(bin as f64 * Self::BIN_MPS, *n as f64, &mut w);
+            }
+        }
+        w
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

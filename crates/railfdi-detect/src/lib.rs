@@ -18,8 +18,15 @@
 //! * [`isolate`]: which damper, and how much damping is left, from fault
 //!   signatures built from indicator runs; the thesis's sign and lowest-RV
 //!   rules as special cases.
+//! * [`calibrator`]: a vehicle's calibration on its own healthy running,
+//!   frames pushed a batch at a time, signatures from a
+//!   [`SignatureSource`] (`railfdi-sim` simulates them).
 //! * [`stored`]: a calibration as a file holds it, checked on load against
 //!   the detector it names (serde with the `serde` feature).
+//! * [`monitor`]: a vehicle's monitoring, every calibrated bogie's
+//!   pipeline behind one [`Monitor`], and the damper it finds among eight.
+//! * [`plugin`]: detectors defined outside the crate, registered by name,
+//!   calibrated, stored and monitored like the built-ins.
 //! * [`pipeline`]: samples in, events out: timeline, detector, decision
 //!   and isolation in one streaming object, as the CLI and the fleet job
 //!   run them.
@@ -46,13 +53,16 @@
 //! ```
 
 pub mod builtin;
+pub mod calibrator;
 pub mod config;
 pub mod decision;
 pub mod detector;
 mod error;
 pub mod family;
 pub mod isolate;
+pub mod monitor;
 pub mod pipeline;
+pub mod plugin;
 pub mod sequential;
 mod set;
 pub mod spread;
@@ -64,17 +74,20 @@ pub use builtin::{
     CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,
     RmsDetector, VarianceDetector,
 };
+pub use calibrator::{Calibrated, Calibrator, CalibratorConfig, DecisionRule, SignatureSource};
 pub use config::{
     DetectorConfig, Frame, InputStage, Prefilter, Prepared, Timing, MAX_ACCELERATION,
     SETTLE_MARGIN_S,
 };
-pub use decision::{AlarmEvent, Baseline, Calibration, Monitor, MonitorTiming, Rule};
+pub use decision::{AlarmEvent, Baseline, Calibration, MonitorTiming, Rule, WindowMonitor};
 pub use detector::{Detector, IndicatorSeries, PushResult, RowMean, RunMoments};
 pub use error::DetectError;
-pub use family::{RowWeights, SignatureFamily};
+pub use family::{RowWeights, SignatureFamily, SpeedHistogram};
 pub use isolate::{lowest_rv_rule, thesis_ccf_rule, Isolation, IsolationAfter, Signatures};
+pub use monitor::{Finding, Monitor};
 pub use set::DetectorSet;
 pub use spread::{SpreadMap, SpreadShift, DEFAULT_SPREAD_RIDGE};
 pub use stored::{
     CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation, StoredMember,
+    StoredVehicleCalibration, VehicleCalibration,
 };

@@ -29,7 +29,7 @@
 use railfdi_core::Corner;
 
 use crate::builtin::DetectorSpec;
-use crate::decision::Monitor;
+use crate::decision::WindowMonitor;
 use crate::detector::Detector;
 use crate::error::DetectError;
 use crate::family::SignatureFamily;
@@ -118,7 +118,7 @@ impl Event {
 enum Decision {
     /// No calibration: indicator levels only.
     Levels,
-    Window(Monitor),
+    Window(WindowMonitor),
     Sequential(Box<SequentialMonitor>, Vec<SequentialEvent>),
 }
 
@@ -187,6 +187,7 @@ pub struct PipelineIsolation {
 
 /// The streaming run of one bogie's record; see the [module](self).
 pub struct Pipeline {
+    spec: DetectorSpec,
     timeline: Timeline,
     detector: Box<dyn Detector>,
     decision: Decision,
@@ -247,6 +248,7 @@ impl Pipeline {
         let detector = spec.build()?;
         let names = detector.indicator_names().to_vec();
         Ok(Self {
+            spec: *spec,
             timeline: Timeline::new(detector.timing().sample_rate_hz)?,
             row: vec![0.0; names.len()],
             row_time_s: 0.0,
@@ -263,6 +265,11 @@ impl Pipeline {
             alarms: 0,
             first_alarm_s: None,
         })
+    }
+
+    /// The detector's kind and configuration.
+    pub fn spec(&self) -> &DetectorSpec {
+        &self.spec
     }
 
     /// The indicator names.
@@ -284,7 +291,7 @@ impl Pipeline {
     }
 
     /// The per-window monitor, when the decision is one.
-    pub fn window_monitor(&self) -> Option<&Monitor> {
+    pub fn window_monitor(&self) -> Option<&WindowMonitor> {
         match &self.decision {
             Decision::Window(m) => Some(m),
             _ => None,

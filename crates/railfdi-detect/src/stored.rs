@@ -36,7 +36,7 @@ use railfdi_core::{Bogie, Corner};
 
 use crate::builtin::{DetectorKind, DetectorSpec};
 use crate::config::{DetectorConfig, Prefilter};
-use crate::decision::{Baseline, Calibration, Monitor, MonitorTiming, Rule};
+use crate::decision::{Baseline, Calibration, MonitorTiming, Rule, WindowMonitor};
 use crate::detector::Detector;
 use crate::error::{field, DetectError};
 use crate::family::SignatureFamily;
@@ -53,6 +53,127 @@ pub struct DetectorCalibration {
     calibration: Calibration,
     signatures: Option<CalibratedSignatures>,
     sequential: Option<SequentialCalibration>,
+}
+
+/// A checked calibration of a vehicle: one [`DetectorCalibration`] per
+/// monitored bogie, each bogie at most once, all of the same detector.
+/// [`StoredVehicleCalibration`] is its plain form, as a file holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleCalibration {
+    bogies: Vec<DetectorCalibration>,
+}
+
+impl VehicleCalibration {
+    /// Checks that there is at least one bogie, none twice, and that
+    /// every bogie runs the same detector.
+    pub fn new(bogies: Vec<DetectorCalibration>) -> Result<Self, DetectError> {
+        let Some(first) = bogies.first() else {
+            return Err(field("bogies", "no bogie is calibrated"));
+        };
+        for (i, b) in bogies.iter().enumerate() {
+            if bogies[..i].iter().any(|a| a.bogie == b.bogie) {
+                return Err(field(
+                    format!("bogies[{i}].bogie"),
+                    format!("the {} bogie is calibrated twice", b.bogie),
+                ));
+            }
+            if b.spec != first.spec {
+                return Err(field(
+                    format!("bogies[{i}].detector"),
+                    format!(
+                        "the {} bogie runs another detector than the {} bogie",
+                        b.bogie, first.bogie
+                    ),
+                ));
+            }
+        }
+        Ok(Self { bogies })
+    }
+
+    /// The calibrated bogies, in the order they were given.
+    pub fn bogies(&self) -> &[DetectorCalibration] {
+        &self.bogies
+    }
+
+    /// The calibration of `bogie`, if it is calibrated.
+    pub fn bogie(&self, bogie: Bogie) -> Option<&DetectorCalibration> {
+        self.bogies.iter().find(|b| b.bogie == bogie)
+    }
+
+    /// Only `bogie`'s calibration. Errors: `bogie` is not calibrated.
+    pub fn restricted(&self, bogie: Bogie) -> Result<Self, DetectError> {
+        let one = self.bogie(bogie).cloned().ok_or_else(|| {
+            field(
+                "bogie",
+                format!(
+                    "the {bogie} bogie is not calibrated (the calibration has {})",
+                    self.bogies
+                        .iter()
+                        .map(|b| b.bogie.to_string())
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ),
+            )
+        })?;
+        Ok(Self { bogies: vec![one] })
+    }
+
+    /// The detector every bogie runs.
+    pub fn spec(&self) -> &DetectorSpec {
+        &self.bogies[0].spec
+    }
+
+    /// The plain form, for writing.
+    pub fn to_stored(&self) -> StoredVehicleCalibration {
+        StoredVehicleCalibration {
+            bogies: self
+                .bogies
+                .iter()
+                .map(DetectorCalibration::to_stored)
+                .collect(),
+        }
+    }
+}
+
+impl From<DetectorCalibration> for VehicleCalibration {
+    fn from(one: DetectorCalibration) -> Self {
+        Self { bogies: vec![one] }
+    }
+}
+
+/// [`VehicleCalibration`] as stored: in TOML, one `[[bogies]]` table per
+/// bogie.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredVehicleCalibration {
+    /// Each bogie's calibration.
+    pub bogies: Vec<StoredCalibration>,
+}
+
+impl TryFrom<StoredVehicleCalibration> for VehicleCalibration {
+    type Error = DetectError;
+
+    fn try_from(s: StoredVehicleCalibration) -> Result<Self, DetectError> {
+        let bogies = s
+            .bogies
+            .into_iter()
+            .enumerate()
+            .map(|(i, b)| {
+                DetectorCalibration::try_from(b).map_err(|e| match e {
+                    DetectError::Field { field, reason } => DetectError::Field {
+                        field: format!("bogies[{i}].{field}"),
+                        reason,
+                    },
+                    e => e,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::new(bogies)
+    }
 }
 
 /// Fault signatures with a note of how they were made (e.g. simulated on
@@ -211,8 +332,8 @@ impl DetectorCalibration {
     }
 
     /// A fresh alarm monitor with this calibration.
-    pub fn monitor(&self) -> Result<Monitor, DetectError> {
-        Monitor::new(self.calibration.clone())
+    pub fn monitor(&self) -> Result<WindowMonitor, DetectError> {
+        WindowMonitor::new(self.calibration.clone())
     }
 
     /// The plain form, for writing.

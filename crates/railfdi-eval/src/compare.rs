@@ -1192,6 +1192,7 @@ fn mechanism(result: &SuiteResult, vi: usize) -> String {
         K::RelativeVariance => {
             "with the consistent input the primary resonance dominates the corner variances and a front damper fault barely lowers its corner's variance (SPEC §3); the healthy front/rear asymmetry also varies with speed".to_string()
         }
+        K::Plugin(p) => format!("the plug-in `{}` has no known mechanism here", p.name()),
     }
 }
 

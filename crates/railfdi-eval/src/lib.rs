@@ -4,6 +4,8 @@
 //! * [`reproduce`]: the same tables recomputed on our vehicle, with
 //!   standard errors.
 //! * [`report`]: CSV, Markdown and SVG output of a reproduction.
+//! * [`shipped`]: what a user gets: the library's calibrator and monitor
+//!   on simulated vehicles, fresh recordings monitored from a cold start.
 //! * [`suite`]: the Monte Carlo scenario suite scoring every detector.
 //! * [`tracks`]: the suite's track families, in the catalogue and outside.
 //! * [`compare`]: scores of a suite and its report.
@@ -14,6 +16,7 @@ mod error;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod shipped;
 pub mod suite;
 pub mod thesis;
 pub mod tracks;

@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectError, Detector, DetectorConfig, DetectorKind, DetectorSet, DetectorSpec,
-    Frame, IndicatorSeries, Monitor, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap,
+    Frame, IndicatorSeries, Prefilter, Rule, SignatureFamily, Signatures, SpreadMap, WindowMonitor,
     DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_sim::{
@@ -1230,13 +1230,13 @@ fn alarm_times(
 
 /// Alarm times of the per-window rule's monitor over a series, each row's
 /// deviation handed to `each(row, deviation)` on the way
-/// ([`Monitor::scan_each`]).
+/// ([`WindowMonitor::scan_each`]).
 fn window_alarm_times(
     series: &IndicatorSeries,
     calibration: &Calibration,
     each: &mut impl FnMut(usize, f64),
 ) -> Result<Vec<f64>, EvalError> {
-    Ok(Monitor::new(calibration.clone())?
+    Ok(WindowMonitor::new(calibration.clone())?
         .scan_each(series, each)?
         .into_iter()
         .map(|a| a.time_s)

@@ -29,6 +29,7 @@
 mod error;
 pub mod identify;
 pub mod scenario;
+pub mod signatures;
 
 pub use error::SimError;
 pub use identify::{
@@ -41,3 +42,4 @@ pub use scenario::{
     SignatureRuns, SpreadRuns, MAX_RUN_SAMPLES, MIN_NOISE_PREFIX_ROWS, MIN_PROFILE_NYQUIST_HZ,
     MIN_SPREAD_RUN_S, SPREAD_RUN_S, SPREAD_VEHICLES,
 };
+pub use signatures::{SignatureTrack, SimulatedSignatures, SIGNATURE_LEVELS};

@@ -11,7 +11,7 @@
 
 use railfdi_detect::{
     lowest_rv_rule, thesis_ccf_rule, Calibration, Detector, DetectorConfig, DetectorKind,
-    IndicatorSeries, Monitor, Rule, Signatures,
+    IndicatorSeries, Rule, Signatures, WindowMonitor,
 };
 use railfdi_sim::{calibrate_signatures, Scenario};
 use railfdi_track::InputVariant;
@@ -77,7 +77,7 @@ fn run_fault(
     };
     let frames = s.simulate().expect("simulates");
     let series = make(kind)().expect("valid").run(&frames[bogie.index()]);
-    let alarms = Monitor::new(cal.clone())
+    let alarms = WindowMonitor::new(cal.clone())
         .expect("valid")
         .scan(&series)
         .expect("the calibrated detector");
@@ -279,7 +279,7 @@ fn complete_failure() {
 }
 
 fn alarms(cal: &Calibration, series: &IndicatorSeries) -> usize {
-    Monitor::new(cal.clone())
+    WindowMonitor::new(cal.clone())
         .expect("valid")
         .scan(series)
         .expect("the calibrated detector")
@@ -373,7 +373,7 @@ fn rms_and_variance_thresholds_do_not_carry_over_to_another_speed() {
             };
             let frames = s.simulate().expect("simulates");
             let series = make(kind)().expect("valid").run(&frames[0]);
-            let found = Monitor::new(cal.clone())
+            let found = WindowMonitor::new(cal.clone())
                 .expect("valid")
                 .scan(&series)
                 .expect("the calibrated detector")

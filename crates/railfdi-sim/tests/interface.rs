@@ -5,7 +5,7 @@
 use railfdi_detect::BogieGeometry;
 use railfdi_detect::{
     Baseline, Calibration, DetectError, DetectorConfig, DetectorKind, Frame, IndicatorSeries,
-    Monitor, Prefilter, Rule, Timing,
+    Prefilter, Rule, Timing, WindowMonitor,
 };
 use railfdi_sim::Scenario;
 use railfdi_track::{InputVariant, SpeedProfile};
@@ -437,7 +437,7 @@ fn noise_series() -> IndicatorSeries {
 
 /// Alarm events of a monitor fed 0, except 50 on the rows where `high` holds.
 fn events(
-    mut m: Monitor,
+    mut m: WindowMonitor,
     rows: usize,
     high: impl Fn(usize) -> bool,
 ) -> Vec<railfdi_detect::AlarmEvent> {
@@ -454,14 +454,14 @@ fn monitor_raises_one_alarm_per_excursion() {
     let s = noise_series();
     let excursions = |i: usize| (20..30).contains(&i) || (60..65).contains(&i);
     let cal = Calibration::fit(&s, Rule::Immediate, 1.0).expect("calibrates");
-    let e = events(Monitor::new(cal).expect("valid"), 100, excursions);
+    let e = events(WindowMonitor::new(cal).expect("valid"), 100, excursions);
     assert_eq!(e.len(), 2);
     assert_eq!(e[0].frame, 20);
     assert!((e[1].time_s - 6.0).abs() < 1e-12);
     assert_eq!(e[0].indicator, "a");
     // persistence of 8: the 5-sample excursion does not alarm
     let cal = Calibration::fit(&s, Rule::Persistence { samples: 8 }, 1.0).expect("calibrates");
-    let e = events(Monitor::new(cal).expect("valid"), 100, excursions);
+    let e = events(WindowMonitor::new(cal).expect("valid"), 100, excursions);
     assert_eq!(e.len(), 1);
     assert_eq!(e[0].frame, 27);
 }
@@ -475,12 +475,12 @@ fn rearm_merges_a_flickering_excursion() {
     let pattern = |i: usize| matches!(i, 10..=12 | 16..=18 | 40..=41);
     assert_eq!(cal.timing.rearm_rows, 5);
     assert_eq!(
-        events(Monitor::new(cal.clone()).expect("valid"), 60, pattern).len(),
+        events(WindowMonitor::new(cal.clone()).expect("valid"), 60, pattern).len(),
         2
     );
     cal.timing.rearm_rows = 0;
     assert_eq!(
-        events(Monitor::new(cal).expect("valid"), 60, pattern).len(),
+        events(WindowMonitor::new(cal).expect("valid"), 60, pattern).len(),
         3
     );
 }
@@ -488,7 +488,7 @@ fn rearm_merges_a_flickering_excursion() {
 #[test]
 fn the_monitor_rejects_series_of_another_detector() {
     let cal = Calibration::fit(&noise_series(), Rule::Immediate, 1.0).expect("calibrates");
-    let mut m = Monitor::new(cal.clone()).expect("valid");
+    let mut m = WindowMonitor::new(cal.clone()).expect("valid");
     assert!(matches!(
         m.update(0, &[0.0, 1.0]),
         Err(DetectError::Indicators { .. })
@@ -512,7 +512,7 @@ fn the_monitor_rejects_series_of_another_detector() {
     empty.baseline.mean.clear();
     empty.baseline.std.clear();
     assert!(matches!(
-        Monitor::new(empty),
+        WindowMonitor::new(empty),
         Err(DetectError::Field { .. })
     ));
     let negative = Calibration {
@@ -520,7 +520,7 @@ fn the_monitor_rejects_series_of_another_detector() {
         ..cal
     };
     assert!(matches!(
-        Monitor::new(negative),
+        WindowMonitor::new(negative),
         Err(DetectError::Field { .. })
     ));
 }

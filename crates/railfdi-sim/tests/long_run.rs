@@ -11,7 +11,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
 use railfdi_detect::{
-    Calibration, Detector, DetectorConfig, DetectorKind, Frame, IndicatorSeries, Monitor, Rule,
+    Calibration, Detector, DetectorConfig, DetectorKind, Frame, IndicatorSeries, Rule,
+    WindowMonitor,
 };
 use railfdi_vehicle::excitation::WhiteVelocityTrack;
 use railfdi_vehicle::simulate::{Accelerations, SimConfig, Simulator, WheelInput};
@@ -133,7 +134,7 @@ fn long_run(frames: u64, every: u64) -> LongRun {
     let mut tail = vec![Frame::default(); TAIL];
     let calibration_frames = 600_000u64;
     let mut healthy = IndicatorSeries::new(detector.indicator_names().to_vec(), detector.timing());
-    let mut monitor: Option<Monitor> = None;
+    let mut monitor: Option<WindowMonitor> = None;
     let mut last = [0.0; 9];
     let (mut alarms, mut worst, mut checkpoints) = (0usize, 0.0f64, 0usize);
     let mut heap: Option<(isize, isize)> = None;
@@ -162,7 +163,7 @@ fn long_run(frames: u64, every: u64) -> LongRun {
             k += 1;
             if k == calibration_frames {
                 let c = Calibration::fit(&healthy, Rule::Immediate, 0.01).expect("calibrates");
-                monitor = Some(Monitor::new(c).expect("valid"));
+                monitor = Some(WindowMonitor::new(c).expect("valid"));
                 healthy = IndicatorSeries::new(Vec::new(), detector.timing());
             }
             if k > calibration_frames && k.is_multiple_of(every) {

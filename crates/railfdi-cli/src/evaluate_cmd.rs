@@ -1,0 +1,104 @@
+//! `railfdi evaluate`: what a user gets from `calibrate` and `detect`, the
+//! library's calibrator and monitor scored on simulated vehicles, each
+//! calibrated on its own healthy recording and monitoring fresh ones from
+//! a cold start ([`railfdi_eval::shipped`]).
+
+use std::path::PathBuf;
+
+use railfdi_detect::{CalibratorConfig, DecisionRule, DetectorKind};
+use railfdi_eval::shipped::{markdown, run_shipped, ShippedConfig};
+use railfdi_track::TrackSpectrum;
+use railfdi_vehicle::DamperLaw;
+
+/// Options of `evaluate`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Detector, as `calibrate --detector`.
+    #[arg(long, default_value = "ccf_coefficient")]
+    detector: DetectorKind,
+    /// Decision, as `calibrate --rule`.
+    #[arg(long, default_value = "immediate")]
+    rule: DecisionRule,
+    /// Target false alarms per hour per bogie.
+    #[arg(long, default_value_t = 0.01)]
+    false_alarms_per_hour: f64,
+    /// Speeds, m/s.
+    #[arg(long, value_delimiter = ',', default_value = "30,50,70")]
+    speeds: Vec<f64>,
+    /// Track spectra.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "thesis,fra4,fra6,erri-high"
+    )]
+    spectra: Vec<String>,
+    /// Damper laws.
+    #[arg(long, value_delimiter = ',', default_value = "linear,bilinear")]
+    dampers: Vec<DamperLaw>,
+    /// Vehicles per condition.
+    #[arg(long, default_value_t = 1)]
+    vehicles: usize,
+    /// Each vehicle's healthy recording for `calibrate`, s.
+    #[arg(long, default_value_t = 300.0)]
+    healthy_seconds: f64,
+    /// Faulty recordings per vehicle (90 s, onset in 10-30 s, remaining
+    /// damping in 0-0.9).
+    #[arg(long, default_value_t = 8)]
+    faulty: usize,
+    /// Fresh healthy recordings per vehicle.
+    #[arg(long, default_value_t = 10)]
+    fresh: usize,
+    /// Length of each fresh healthy recording, s.
+    #[arg(long, default_value_t = 120.0)]
+    fresh_seconds: f64,
+    /// Each vehicle's long healthy recording, s (0: none).
+    #[arg(long, default_value_t = 1800.0)]
+    long_seconds: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 46)]
+    seed: u64,
+    /// Write the table to this Markdown file too.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let spectra = args
+        .spectra
+        .iter()
+        .map(|n| {
+            TrackSpectrum::from_name(n).ok_or_else(|| {
+                format!(
+                    "--spectra: unknown spectrum `{n}`; expected {}",
+                    railfdi_track::psd::SPECTRUM_NAMES.join(", ")
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let config = ShippedConfig {
+        calibrator: CalibratorConfig {
+            detector: args.detector,
+            decision: args.rule,
+            false_alarms_per_hour: args.false_alarms_per_hour,
+            ..CalibratorConfig::default()
+        },
+        speeds_mps: args.speeds.clone(),
+        spectra,
+        dampers: args.dampers.clone(),
+        vehicles_per_condition: args.vehicles,
+        healthy_s: args.healthy_seconds,
+        faulty_per_vehicle: args.faulty,
+        fresh_per_vehicle: args.fresh,
+        fresh_s: args.fresh_seconds,
+        long_s: args.long_seconds,
+        seed: args.seed,
+        ..ShippedConfig::default()
+    };
+    let result = run_shipped(&config)?;
+    let table = markdown(&config, &result);
+    print!("{table}");
+    if let Some(path) = &args.out {
+        std::fs::write(path, &table).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,515 @@
+//! What a user gets: the library's [`Calibrator`] and [`Monitor`], as
+//! `railfdi calibrate` and `railfdi detect` run them, scored on simulated
+//! vehicles with nothing known to them that a user would not know.
+//!
+//! Each vehicle has its own operating condition (speed, track, damper
+//! law), manufacturing spread of every primary spring and damper (uniform
+//! within ± [`ShippedConfig::spread`]), sensor-noise level and tracks. It
+//! is calibrated on its own healthy recording of both bogies, with
+//! signatures simulated by [`SimulatedSignatures`] on the nominal vehicle
+//! over the track identified from that recording (bilinear dampers
+//! assumed, the ±5 % tolerance the command line assumes, the speeds the
+//! recording covers). Then every test recording is a file of its own,
+//! monitored from a cold start by a fresh [`Monitor`] on both bogies:
+//!
+//! * faulty recordings: one of the eight dampers, its remaining damping
+//!   drawn uniformly in [`ShippedConfig::remaining`], its onset uniformly
+//!   in [`ShippedConfig::onset_s`], on new track;
+//! * fresh healthy recordings of [`ShippedConfig::fresh_s`] on new track;
+//! * one long healthy recording of [`ShippedConfig::long_s`] on new track.
+//!
+//! A faulty recording is detected when the faulty bogie alarms at or after
+//! the onset; end to end when, in addition, the monitor's finding names
+//! the faulty damper among the eight and its remaining damping within
+//! [`END_TO_END_TOLERANCE`]. Alarms on the other bogie and alarms before
+//! the onset are counted apart. False alarms per hour count every alarm
+//! of both bogies of the healthy recordings (fresh and long reported
+//! apart) over the bogie-hours monitored.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use railfdi_detect::pipeline::Event;
+use railfdi_detect::{Bogie, Calibrator, CalibratorConfig, Corner, DamperId, Finding, Monitor};
+use railfdi_sim::{Scenario, SimulatedSignatures};
+use railfdi_track::{TrackFeatures, TrackSpectrum};
+use railfdi_vehicle::{CheckedParams, DamperLaw, NoiseScale, SensorNoise, VehicleParams};
+
+use crate::suite::{Condition, SAMPLE_RATE_HZ};
+use crate::tracks::SuiteTrack;
+use crate::EvalError;
+
+/// Largest error of the remaining damping for an end-to-end success.
+pub const END_TO_END_TOLERANCE: f64 = 0.15;
+
+/// How the shipped path is scored.
+#[derive(Debug, Clone)]
+pub struct ShippedConfig {
+    /// What the calibrator fits (its `sample_rate_hz` is the suite's).
+    pub calibrator: CalibratorConfig,
+    /// Speeds, m/s.
+    pub speeds_mps: Vec<f64>,
+    /// Track spectra.
+    pub spectra: Vec<TrackSpectrum>,
+    /// Damper laws.
+    pub dampers: Vec<DamperLaw>,
+    /// Vehicles per condition.
+    pub vehicles_per_condition: usize,
+    /// Each vehicle's healthy recording it is calibrated on, s.
+    pub healthy_s: f64,
+    /// Faulty recordings per vehicle.
+    pub faulty_per_vehicle: usize,
+    /// Length of a faulty recording, s.
+    pub faulty_s: f64,
+    /// Range of the fault onset, s.
+    pub onset_s: (f64, f64),
+    /// Range of the remaining damping of a fault.
+    pub remaining: (f64, f64),
+    /// Fresh healthy recordings per vehicle.
+    pub fresh_per_vehicle: usize,
+    /// Length of a fresh healthy recording, s.
+    pub fresh_s: f64,
+    /// Length of each vehicle's long healthy recording, s (0: none).
+    pub long_s: f64,
+    /// Largest sensor-noise level (fraction of each channel's peak).
+    pub max_noise: f64,
+    /// Manufacturing spread of the primary springs and dampers, ± fraction.
+    pub spread: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for ShippedConfig {
+    /// 30, 50 and 70 m/s; the thesis track, FRA 4, FRA 6 and ERRI high;
+    /// linear and bilinear dampers; one vehicle per condition (24), each
+    /// calibrated on 300 s, with 8 faulty recordings of 90 s (onset in
+    /// 10-30 s, remaining damping in 0-0.9), 10 fresh healthy recordings
+    /// of 2 min and 30 min of long healthy running; noise up to 2.5 %,
+    /// ±5 % spread.
+    fn default() -> Self {
+        Self {
+            calibrator: CalibratorConfig::default(),
+            speeds_mps: vec![30.0, 50.0, 70.0],
+            spectra: ["thesis", "fra4", "fra6", "erri-high"]
+                .iter()
+                .map(|n| TrackSpectrum::from_name(n).expect("a catalogue name"))
+                .collect(),
+            dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
+            vehicles_per_condition: 1,
+            healthy_s: 300.0,
+            faulty_per_vehicle: 8,
+            faulty_s: 90.0,
+            onset_s: (10.0, 30.0),
+            remaining: (0.0, 0.9),
+            fresh_per_vehicle: 10,
+            fresh_s: 120.0,
+            long_s: 1800.0,
+            max_noise: 0.025,
+            spread: 0.05,
+            seed: 46,
+        }
+    }
+}
+
+/// One faulty recording's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultyOutcome {
+    /// The vehicle.
+    pub vehicle: usize,
+    /// The faulty damper.
+    pub damper: DamperId,
+    /// Its remaining damping.
+    pub remaining: f64,
+    /// The onset, s.
+    pub onset_s: f64,
+    /// Delay of the faulty bogie's first alarm at or after the onset, s.
+    pub delay_s: Option<f64>,
+    /// Alarms of the faulty bogie before the onset.
+    pub early_alarms: usize,
+    /// Alarms of the other bogie.
+    pub other_bogie_alarms: usize,
+    /// The damper the finding names, and its remaining damping.
+    pub found: Option<(DamperId, f64)>,
+    /// Whether the finding was "no single damper".
+    pub no_single_damper: bool,
+}
+
+impl FaultyOutcome {
+    /// Detected, the right damper of eight, and the remaining damping
+    /// within [`END_TO_END_TOLERANCE`].
+    pub fn end_to_end(&self) -> bool {
+        self.delay_s.is_some()
+            && self.found.is_some_and(|(d, r)| {
+                d == self.damper && (r - self.remaining).abs() <= END_TO_END_TOLERANCE
+            })
+    }
+}
+
+/// What the healthy recordings of one vehicle gave.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HealthyOutcome {
+    /// Alarms over the fresh recordings (both bogies).
+    pub fresh_alarms: usize,
+    /// Fresh recordings with at least one alarm.
+    pub fresh_recordings_alarmed: usize,
+    /// Bogie-hours of fresh recordings.
+    pub fresh_bogie_hours: f64,
+    /// Alarms over the long recording (both bogies).
+    pub long_alarms: usize,
+    /// Bogie-hours of the long recording.
+    pub long_bogie_hours: f64,
+}
+
+/// Everything a shipped evaluation gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShippedResult {
+    /// Every faulty recording.
+    pub faulty: Vec<FaultyOutcome>,
+    /// The healthy recordings, summed over the vehicles.
+    pub healthy: HealthyOutcome,
+    /// Fresh recordings in all.
+    pub fresh_recordings: usize,
+}
+
+/// The shares a report prints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShippedScores {
+    /// Faulty recordings with remaining damping at most 0.5.
+    pub severe: usize,
+    /// Of those, end to end.
+    pub severe_end_to_end: usize,
+    /// Faulty recordings with remaining damping in (0.5, 0.8].
+    pub moderate: usize,
+    /// Of those, detected within 60 s of the onset.
+    pub moderate_within_60_s: usize,
+    /// Faulty recordings with an alarm on the healthy bogie.
+    pub other_bogie_alarmed: usize,
+    /// Faulty recordings.
+    pub faulty: usize,
+    /// False alarms per bogie-hour, fresh recordings.
+    pub fresh_per_hour: f64,
+    /// False alarms per bogie-hour, long recordings.
+    pub long_per_hour: f64,
+    /// False alarms per bogie-hour, all healthy recordings.
+    pub per_hour: f64,
+    /// Bogie-hours of healthy recordings.
+    pub healthy_bogie_hours: f64,
+}
+
+impl ShippedResult {
+    /// The shares of the must-show figures.
+    pub fn scores(&self) -> ShippedScores {
+        let severe: Vec<_> = self.faulty.iter().filter(|f| f.remaining <= 0.5).collect();
+        let moderate: Vec<_> = self
+            .faulty
+            .iter()
+            .filter(|f| f.remaining > 0.5 && f.remaining <= 0.8)
+            .collect();
+        let h = &self.healthy;
+        let hours = h.fresh_bogie_hours + h.long_bogie_hours;
+        let rate = |n: usize, hours: f64| if hours > 0.0 { n as f64 / hours } else { 0.0 };
+        ShippedScores {
+            severe: severe.len(),
+            severe_end_to_end: severe.iter().filter(|f| f.end_to_end()).count(),
+            moderate: moderate.len(),
+            moderate_within_60_s: moderate
+                .iter()
+                .filter(|f| f.delay_s.is_some_and(|d| d <= 60.0))
+                .count(),
+            other_bogie_alarmed: self
+                .faulty
+                .iter()
+                .filter(|f| f.other_bogie_alarms > 0)
+                .count(),
+            faulty: self.faulty.len(),
+            fresh_per_hour: rate(h.fresh_alarms, h.fresh_bogie_hours),
+            long_per_hour: rate(h.long_alarms, h.long_bogie_hours),
+            per_hour: rate(h.fresh_alarms + h.long_alarms, hours),
+            healthy_bogie_hours: hours,
+        }
+    }
+}
+
+/// One vehicle: its condition, spread, noise and seeds.
+#[derive(Debug, Clone)]
+struct VehicleDraw {
+    index: usize,
+    condition: Condition,
+    params: VehicleParams,
+    noise: f64,
+    seed: u64,
+}
+
+fn conditions(config: &ShippedConfig) -> Vec<Condition> {
+    let mut out = Vec::new();
+    for spectrum in &config.spectra {
+        for damper in &config.dampers {
+            for speed_mps in &config.speeds_mps {
+                out.push(Condition {
+                    speed_mps: *speed_mps,
+                    track: SuiteTrack::Spectrum(*spectrum),
+                    spectrum: *spectrum,
+                    features: TrackFeatures::default(),
+                    damper: *damper,
+                    varying_mps: None,
+                });
+            }
+        }
+    }
+    out
+}
+
+fn draw_vehicles(config: &ShippedConfig) -> Vec<VehicleDraw> {
+    let conditions = conditions(config);
+    (0..conditions.len() * config.vehicles_per_condition)
+        .map(|index| {
+            let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+            rng.set_stream(index as u64 + 1);
+            let mut factor = || 1.0 + config.spread * (2.0 * rng.random::<f64>() - 1.0);
+            let stiffness = std::array::from_fn(|_| factor());
+            let damping = std::array::from_fn(|_| factor());
+            VehicleDraw {
+                index,
+                condition: conditions[index % conditions.len()].clone(),
+                params: VehicleParams {
+                    primary_stiffness_factors: stiffness,
+                    primary_damping_factors: damping,
+                    ..VehicleParams::default()
+                },
+                noise: config.max_noise * rng.random::<f64>(),
+                seed: 1_000_000 * (config.seed + 1) + 1000 * index as u64,
+            }
+        })
+        .collect()
+}
+
+impl VehicleDraw {
+    /// The vehicle's recording on track `seed` for `duration_s`.
+    fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
+        let base = self.condition.scenario(duration_s, seed)?;
+        Ok(Scenario {
+            params: self.params.clone(),
+            noise: (self.noise > 0.0).then_some(SensorNoise {
+                level: self.noise,
+                scale: NoiseScale::Peak,
+                seed: 0,
+            }),
+            ..base
+        })
+    }
+}
+
+/// Monitors both bogies of `frames` from a cold start.
+fn monitor(
+    calibration: &railfdi_detect::VehicleCalibration,
+    frames: &[Vec<railfdi_detect::Frame>; 2],
+) -> Result<(Monitor, [Vec<f64>; 2]), EvalError> {
+    let mut m = Monitor::new(calibration)?;
+    let mut events = Vec::new();
+    let mut alarms: [Vec<f64>; 2] = Default::default();
+    for (b, bogie) in Bogie::ALL.into_iter().enumerate() {
+        if m.pipeline(bogie).is_none() {
+            continue;
+        }
+        events.clear();
+        m.push_frames(bogie, 0.0, &frames[b], &mut events)?;
+        alarms[b] = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Alarm(a) => Some(a.time_s),
+                _ => None,
+            })
+            .collect();
+    }
+    Ok((m, alarms))
+}
+
+/// Runs the evaluation: every vehicle in parallel.
+pub fn run_shipped(config: &ShippedConfig) -> Result<ShippedResult, EvalError> {
+    let per_vehicle = draw_vehicles(config)
+        .par_iter()
+        .map(|v| vehicle(config, v))
+        .collect::<Result<Vec<_>, EvalError>>()?;
+    let mut faulty = Vec::new();
+    let mut healthy = HealthyOutcome::default();
+    for (f, h) in per_vehicle {
+        faulty.extend(f);
+        healthy.fresh_alarms += h.fresh_alarms;
+        healthy.fresh_recordings_alarmed += h.fresh_recordings_alarmed;
+        healthy.fresh_bogie_hours += h.fresh_bogie_hours;
+        healthy.long_alarms += h.long_alarms;
+        healthy.long_bogie_hours += h.long_bogie_hours;
+    }
+    Ok(ShippedResult {
+        faulty,
+        healthy,
+        fresh_recordings: draw_vehicles(config).len() * config.fresh_per_vehicle,
+    })
+}
+
+/// A vehicle's calibration on its healthy `frames` (each calibrated
+/// bogie's, without dropouts) at `sample_rate_hz`, exactly as `railfdi
+/// calibrate` makes it with no flags but the detector, rule and rate of
+/// `config`: the thesis vehicle's signatures on the identified track,
+/// ±5 % tolerance.
+pub fn calibrate_vehicle(
+    config: &CalibratorConfig,
+    sample_rate_hz: f64,
+    frames: &[(Bogie, &[railfdi_detect::Frame])],
+) -> Result<railfdi_detect::VehicleCalibration, EvalError> {
+    let signatures = SimulatedSignatures::new(CheckedParams::default(), "the thesis vehicle");
+    let mut calibrator = Calibrator::new(
+        CalibratorConfig {
+            sample_rate_hz,
+            bogies: frames.iter().map(|(b, _)| *b).collect(),
+            ..config.clone()
+        },
+        Some(&signatures),
+    )?;
+    for (bogie, f) in frames {
+        calibrator.push(*bogie, f)?;
+    }
+    Ok(calibrator.finish()?.calibration)
+}
+
+fn vehicle(
+    config: &ShippedConfig,
+    v: &VehicleDraw,
+) -> Result<(Vec<FaultyOutcome>, HealthyOutcome), EvalError> {
+    // calibration on the vehicle's own healthy recording, as `calibrate`
+    let own = v.scenario(config.healthy_s, v.seed)?.simulate()?;
+    let calibration = calibrate_vehicle(
+        &config.calibrator,
+        SAMPLE_RATE_HZ,
+        &[(Bogie::Leading, &own[0]), (Bogie::Trailing, &own[1])],
+    )?;
+    drop(own);
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x5eed);
+    rng.set_stream(v.index as u64 + 1);
+    let mut faulty = Vec::new();
+    for k in 0..config.faulty_per_vehicle {
+        let damper = DamperId::ALL[rng.random_range(0..8)];
+        let remaining =
+            config.remaining.0 + (config.remaining.1 - config.remaining.0) * rng.random::<f64>();
+        let onset_s =
+            config.onset_s.0 + (config.onset_s.1 - config.onset_s.0) * rng.random::<f64>();
+        let scenario = v
+            .scenario(config.faulty_s, v.seed + 1 + k as u64)?
+            .with_fault(damper.bogie, damper.corner, remaining, onset_s)?;
+        let (m, alarms) = monitor(&calibration, &scenario.simulate()?)?;
+        let (own, other) = match damper.bogie {
+            Bogie::Leading => (&alarms[0], &alarms[1]),
+            Bogie::Trailing => (&alarms[1], &alarms[0]),
+        };
+        let finding = m.finding();
+        faulty.push(FaultyOutcome {
+            vehicle: v.index,
+            damper,
+            remaining,
+            onset_s,
+            delay_s: own.iter().find(|t| **t >= onset_s).map(|t| t - onset_s),
+            early_alarms: own.iter().filter(|t| **t < onset_s).count(),
+            other_bogie_alarms: other.len(),
+            found: finding.damper().zip(finding.remaining()),
+            no_single_damper: matches!(finding, Finding::NoSingleDamper { .. }),
+        });
+    }
+    let bogies = calibration.bogies().len() as f64;
+    let mut healthy = HealthyOutcome::default();
+    for k in 0..config.fresh_per_vehicle {
+        let frames = v
+            .scenario(config.fresh_s, v.seed + 500 + k as u64)?
+            .simulate()?;
+        let (_, alarms) = monitor(&calibration, &frames)?;
+        let n = alarms[0].len() + alarms[1].len();
+        healthy.fresh_alarms += n;
+        healthy.fresh_recordings_alarmed += usize::from(n > 0);
+        healthy.fresh_bogie_hours += bogies * config.fresh_s / 3600.0;
+    }
+    if config.long_s > 0.0 {
+        let frames = v.scenario(config.long_s, v.seed + 999)?.simulate()?;
+        let (_, alarms) = monitor(&calibration, &frames)?;
+        healthy.long_alarms += alarms[0].len() + alarms[1].len();
+        healthy.long_bogie_hours += bogies * config.long_s / 3600.0;
+    }
+    Ok((faulty, healthy))
+}
+
+/// Corners in a short form for tables, e.g. `trailing RL`.
+pub fn damper_label(d: DamperId) -> String {
+    let corner: Corner = d.corner;
+    format!("{} {corner}", d.bogie)
+}
+
+/// The scores as a Markdown table, with the set-up.
+pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
+    let s = result.scores();
+    let pct = |n: usize, d: usize| {
+        if d == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.1} % ({n} of {d})", 100.0 * n as f64 / d as f64)
+        }
+    };
+    let c = &config.calibrator;
+    let mut out = String::new();
+    out.push_str(&format!(
+        "Detector `{}` ({} s window), decision `{}` at {} false alarms/h per bogie; each vehicle calibrated on {:.0} s of its own healthy running (both bogies), signatures simulated on the track identified from it; every test recording monitored from a cold start on both bogies.\n\n",
+        c.detector, c.window_s, c.decision, c.false_alarms_per_hour, config.healthy_s
+    ));
+    out.push_str("| figure | value |\n| --- | --- |\n");
+    out.push_str(&format!(
+        "| end to end, remaining ≤ 0.5 (detected, right damper of eight, remaining within {END_TO_END_TOLERANCE}) | {} |\n",
+        pct(s.severe_end_to_end, s.severe)
+    ));
+    out.push_str(&format!(
+        "| detected within 60 s, remaining in 0.5-0.8 | {} |\n",
+        pct(s.moderate_within_60_s, s.moderate)
+    ));
+    out.push_str(&format!(
+        "| faulty recordings with an alarm on the healthy bogie | {} |\n",
+        pct(s.other_bogie_alarmed, s.faulty)
+    ));
+    out.push_str(&format!(
+        "| false alarms per bogie-hour, all healthy recordings | {:.3} ({} in {:.1} h) |\n",
+        s.per_hour,
+        result.healthy.fresh_alarms + result.healthy.long_alarms,
+        s.healthy_bogie_hours
+    ));
+    out.push_str(&format!(
+        "| of them fresh recordings of {:.0} s | {:.3} ({} alarms in {} of {} recordings, {:.1} h) |\n",
+        config.fresh_s,
+        s.fresh_per_hour,
+        result.healthy.fresh_alarms,
+        result.healthy.fresh_recordings_alarmed,
+        result.fresh_recordings,
+        result.healthy.fresh_bogie_hours
+    ));
+    out.push_str(&format!(
+        "| of them long recordings of {:.0} s | {:.3} ({} alarms in {:.1} h) |\n",
+        config.long_s, s.long_per_hour, result.healthy.long_alarms, result.healthy.long_bogie_hours
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vehicles_are_drawn_from_their_own_streams() {
+        let config = ShippedConfig::default();
+        let a = draw_vehicles(&config);
+        assert_eq!(a.len(), 24);
+        let b = draw_vehicles(&ShippedConfig {
+            vehicles_per_condition: 2,
+            ..config.clone()
+        });
+        // more vehicles leave the first ones as they were
+        assert_eq!(a[3].params, b[3].params);
+        assert_eq!(a[3].noise, b[3].noise);
+        assert!(a.iter().all(|v| v.noise <= config.max_noise));
+        assert_ne!(a[0].params, a[1].params);
+    }
+}
