@@ -35,6 +35,10 @@ pub(crate) struct Args {
     /// Damper laws.
     #[arg(long, value_delimiter = ',', default_value = "linear,bilinear")]
     dampers: Vec<DamperLaw>,
+    /// A varying-speed condition per spectrum and damper law, speed
+    /// wandering within LOW:HIGH m/s, or `none`.
+    #[arg(long, default_value = "30:70")]
+    varying_speed: String,
     /// Vehicles per condition.
     #[arg(long, default_value_t = 1)]
     vehicles: usize,
@@ -75,7 +79,25 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let varying_speed_mps = match args.varying_speed.as_str() {
+        "none" => None,
+        s => {
+            let parsed = s
+                .split_once(':')
+                .and_then(|(lo, hi)| {
+                    Some((
+                        lo.trim().parse::<f64>().ok()?,
+                        hi.trim().parse::<f64>().ok()?,
+                    ))
+                })
+                .filter(|(lo, hi)| lo.is_finite() && *lo > 0.0 && hi > lo);
+            Some(parsed.ok_or_else(|| {
+                format!("--varying-speed {s}: LOW:HIGH in m/s with 0 < LOW < HIGH, or none")
+            })?)
+        }
+    };
     let config = ShippedConfig {
+        varying_speed_mps,
         calibrator: CalibratorConfig {
             detector: args.detector,
             decision: args.rule,

@@ -567,7 +567,8 @@ fn fleet(what: &'static str, table: &str, calibration: &str) -> Case {
     )
 }
 
-/// A real calibration file to mutate: 100 s of simulated running.
+/// A real calibration file to mutate: 100 s of simulated running, the
+/// leading bogie's.
 fn good_calibration() -> String {
     let d = scratch("calibration");
     std::fs::write(d.join("s.toml"), "duration_s = 100.0\n").expect("written");
@@ -581,6 +582,8 @@ fn good_calibration() -> String {
             "c.toml",
             "--signatures",
             "none",
+            "--bogie",
+            "1",
         ],
     ] {
         let (code, line) = outcome(&d, &args);

@@ -54,6 +54,9 @@ pub struct ShippedConfig {
     pub spectra: Vec<TrackSpectrum>,
     /// Damper laws.
     pub dampers: Vec<DamperLaw>,
+    /// A varying-speed condition per spectrum and damper law, the speed
+    /// wandering within this range, m/s ([`Condition::scenario`]).
+    pub varying_speed_mps: Option<(f64, f64)>,
     /// Vehicles per condition.
     pub vehicles_per_condition: usize,
     /// Each vehicle's healthy recording it is calibrated on, s.
@@ -81,8 +84,9 @@ pub struct ShippedConfig {
 }
 
 impl Default for ShippedConfig {
-    /// 30, 50 and 70 m/s; the thesis track, FRA 4, FRA 6 and ERRI high;
-    /// linear and bilinear dampers; one vehicle per condition (24), each
+    /// 30, 50 and 70 m/s and a speed varying over 30-70 m/s; the thesis
+    /// track, FRA 4, FRA 6 and ERRI high; linear and bilinear dampers; one
+    /// vehicle per condition (32), each
     /// calibrated on 300 s, with 8 faulty recordings of 90 s (onset in
     /// 10-30 s, remaining damping in 0-0.9), 10 fresh healthy recordings
     /// of 2 min and 30 min of long healthy running; noise up to 2.5 %,
@@ -96,6 +100,7 @@ impl Default for ShippedConfig {
                 .map(|n| TrackSpectrum::from_name(n).expect("a catalogue name"))
                 .collect(),
             dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
+            varying_speed_mps: Some((30.0, 70.0)),
             vehicles_per_condition: 1,
             healthy_s: 300.0,
             faulty_per_vehicle: 8,
@@ -245,14 +250,18 @@ fn conditions(config: &ShippedConfig) -> Vec<Condition> {
     let mut out = Vec::new();
     for spectrum in &config.spectra {
         for damper in &config.dampers {
-            for speed_mps in &config.speeds_mps {
+            let steady = config.speeds_mps.iter().map(|v| (*v, None));
+            let varying = config
+                .varying_speed_mps
+                .map(|(lo, hi)| (0.5 * (lo + hi), Some((lo, hi))));
+            for (speed_mps, varying_mps) in steady.chain(varying) {
                 out.push(Condition {
-                    speed_mps: *speed_mps,
+                    speed_mps,
                     track: SuiteTrack::Spectrum(*spectrum),
                     spectrum: *spectrum,
                     features: TrackFeatures::default(),
                     damper: *damper,
-                    varying_mps: None,
+                    varying_mps,
                 });
             }
         }
@@ -501,7 +510,13 @@ mod tests {
     fn vehicles_are_drawn_from_their_own_streams() {
         let config = ShippedConfig::default();
         let a = draw_vehicles(&config);
-        assert_eq!(a.len(), 24);
+        assert_eq!(a.len(), 32);
+        assert_eq!(
+            a.iter()
+                .filter(|v| v.condition.varying_mps.is_some())
+                .count(),
+            8
+        );
         let b = draw_vehicles(&ShippedConfig {
             vehicles_per_condition: 2,
             ..config.clone()
