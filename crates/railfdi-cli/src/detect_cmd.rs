@@ -90,7 +90,7 @@ pub(crate) fn parse_calibration(path: &Path, text: &str) -> Result<VehicleCalibr
 /// indicator levels.
 enum Runs {
     Calibrated(Monitor),
-    Levels(Pipeline),
+    Levels(Box<Pipeline>),
 }
 
 impl Runs {
@@ -161,7 +161,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                     ..DetectorConfig::default()
                 },
             );
-            Runs::Levels(Pipeline::uncalibrated(spec)?)
+            Runs::Levels(Box::new(Pipeline::uncalibrated(spec)?))
         }
     };
     let mut tables = FleetReport {

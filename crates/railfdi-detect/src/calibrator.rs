@@ -631,15 +631,16 @@ mod tests {
     #[test]
     fn one_pass_is_the_two_pass_fit() {
         let data = frames(30_000, 0);
-        let mut c = Calibrator::new(config(DecisionRule::Window(Rule::Immediate)), None).unwrap();
+        let mut c =
+            Calibrator::new(config(DecisionRule::Window(Rule::Immediate)), None).expect("valid");
         for b in Bogie::ALL {
-            c.push(b, &data[..12_345]).unwrap();
-            c.gap(b).unwrap();
-            c.push(b, &data[12_345..]).unwrap();
+            c.push(b, &data[..12_345]).expect("valid");
+            c.gap(b).expect("valid");
+            c.push(b, &data[12_345..]).expect("valid");
         }
-        let got = c.finish().unwrap();
+        let got = c.finish().expect("valid");
         let spec = config(DecisionRule::Window(Rule::Immediate)).spec();
-        let mut det = spec.build().unwrap();
+        let mut det = spec.build().expect("valid");
         let mut base = BaselineBuilder::new(det.indicator_names().to_vec());
         let mut rows = Vec::new();
         for (i, f) in data.iter().enumerate() {
@@ -653,15 +654,18 @@ mod tests {
         }
         let mut fit = WindowFit::new(
             det.indicator_names(),
-            base.finish().unwrap(),
+            base.finish().expect("valid"),
             Rule::Immediate,
             det.timing(),
         )
-        .unwrap();
+        .expect("valid");
         rows.iter().for_each(|r| fit.push(r));
-        let want = fit.finish(0.01).unwrap();
+        let want = fit.finish(0.01).expect("valid");
         for b in Bogie::ALL {
-            assert_eq!(got.calibration.bogie(b).unwrap().calibration(), &want);
+            assert_eq!(
+                got.calibration.bogie(b).expect("valid").calibration(),
+                &want
+            );
         }
         assert_eq!(got.reports[0].gaps, 1);
         assert_eq!(got.reports[0].longest_stretch, 30_000 - 12_345);
@@ -680,24 +684,24 @@ mod tests {
                 },
                 None,
             )
-            .unwrap();
-            c.push(Bogie::Trailing, &data).unwrap();
+            .expect("valid");
+            c.push(Bogie::Trailing, &data).expect("valid");
             if replay {
-                c.replay().unwrap();
+                c.replay().expect("valid");
                 let n = if short { data.len() - 1 } else { data.len() };
-                c.push(Bogie::Trailing, &data[..n]).unwrap();
+                c.push(Bogie::Trailing, &data[..n]).expect("valid");
             }
             c.finish()
         };
-        let e = run(false, false).unwrap_err().to_string();
+        let e = run(false, false).expect_err("refused").to_string();
         assert!(e.contains("second time"), "{e}");
-        let e = run(true, true).unwrap_err().to_string();
+        let e = run(true, true).expect_err("refused").to_string();
         assert!(e.contains("19999 frames"), "{e}");
-        let cal = run(true, false).unwrap();
+        let cal = run(true, false).expect("valid");
         let c = cal
             .calibration
             .bogie(Bogie::Trailing)
-            .unwrap()
+            .expect("valid")
             .calibration();
         assert_eq!(c.rule, Rule::Persistence { samples: 5 });
         assert!(cal.calibration.bogie(Bogie::Leading).is_none());
@@ -712,7 +716,7 @@ mod tests {
             },
             None,
         )
-        .unwrap_err();
+        .expect_err("refused");
         assert!(e.to_string().contains("no bogie"), "{e}");
         let e = Calibrator::new(
             CalibratorConfig {
@@ -721,10 +725,10 @@ mod tests {
             },
             None,
         )
-        .unwrap_err();
+        .expect_err("refused");
         assert!(e.to_string().contains("at most once"), "{e}");
-        let e =
-            Calibrator::new(config(DecisionRule::Sequential(Statistic::Glr)), None).unwrap_err();
+        let e = Calibrator::new(config(DecisionRule::Sequential(Statistic::Glr)), None)
+            .expect_err("refused");
         assert!(e.to_string().contains("needs fault signatures"), "{e}");
         let mut c = Calibrator::new(
             CalibratorConfig {
@@ -733,15 +737,17 @@ mod tests {
             },
             None,
         )
-        .unwrap();
-        let e = c.push(Bogie::Trailing, &frames(10, 0)).unwrap_err();
+        .expect("valid");
+        let e = c
+            .push(Bogie::Trailing, &frames(10, 0))
+            .expect_err("refused");
         assert!(
             e.to_string().contains("trailing bogie is not calibrated"),
             "{e}"
         );
-        let e = c.finish().unwrap_err();
+        let e = c.finish().expect_err("refused");
         assert!(e.to_string().contains("leading bogie"), "{e}");
-        let e = "sometimes".parse::<DecisionRule>().unwrap_err();
+        let e = "sometimes".parse::<DecisionRule>().expect_err("refused");
         assert!(e.to_string().contains("glr, mewma"), "{e}");
     }
 
@@ -755,8 +761,8 @@ mod tests {
             "mewma:0.1",
             "hotelling",
         ] {
-            let d: DecisionRule = s.parse().unwrap();
-            assert_eq!(d.to_string().parse::<DecisionRule>().unwrap(), d);
+            let d: DecisionRule = s.parse().expect("valid");
+            assert_eq!(d.to_string().parse::<DecisionRule>().expect("valid"), d);
         }
     }
 }
