@@ -55,15 +55,17 @@ pub(crate) struct Args {
     #[arg(long, default_value_t = 0.01)]
     false_alarms_per_hour: f64,
     /// Alarm rule. Sequential, on one block per window, the healthy mean
-    /// and covariance scheduled on speed: `glr` (likelihood ratio over the
-    /// fault signatures: detects and names the damper), `chi2-cusum[:K]`
-    /// (CUSUM of Hotelling's T², any change), `mewma[:R]` (T² of the
-    /// exponentially weighted mean, smoothing R: small persistent
-    /// changes), `hotelling` (T² of each block). Per window on the largest
-    /// |z|: `immediate` (the default),
-    /// `persistence:N` or `cusum:D`.
-    #[arg(long, default_value = "immediate")]
-    rule: DecisionRule,
+    /// and covariance scheduled on speed: `glr` (the default: likelihood
+    /// ratio over the fault signatures, detects and names the damper),
+    /// `chi2-cusum[:K]` (CUSUM of Hotelling's T², any change), `mewma[:R]`
+    /// (T² of the exponentially weighted mean, smoothing R: small
+    /// persistent changes), `hotelling` (T² of each block). Per window on
+    /// the largest |z|: `immediate` (the default with `--signatures
+    /// none`, which the GLR cannot do without), `persistence:N` or
+    /// `cusum:D`. The GLR measures best on every figure of `railfdi
+    /// evaluate` (BENCHMARKS.md, "What calibrate and detect give").
+    #[arg(long)]
+    rule: Option<DecisionRule>,
     /// Fault signatures for isolation, simulated at the recording's mean
     /// speed: `identified` (on the track identified from this recording:
     /// its spectrum and cross-level, through the vehicle's own response),
@@ -122,13 +124,18 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         None => vec![Bogie::Leading],
     };
     let sample_rate_hz = source.open(bogies[0])?.sample_rate_hz();
+    let rule = args.rule.unwrap_or(if args.signatures == "none" {
+        DecisionRule::Window(railfdi_detect::Rule::Immediate)
+    } else {
+        DecisionRule::Sequential(railfdi_detect::sequential::Statistic::Glr)
+    });
     let signatures = signature_source(args, &vehicle)?;
     let config = CalibratorConfig {
         detector: args.detector,
         sample_rate_hz,
         window_s: args.window_s,
         geometry: vehicle.bogie_geometry(),
-        decision: args.rule,
+        decision: rule,
         false_alarms_per_hour: args.false_alarms_per_hour,
         bogies: bogies.clone(),
         ..CalibratorConfig::default()
@@ -137,7 +144,7 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         config,
         signatures.as_ref().map(|s| s as &dyn SignatureSource),
     )
-    .map_err(|e| rule_hint(args.rule, e))?;
+    .map_err(|e| rule_hint(rule, e))?;
     let mut frames = Vec::new();
     for &bogie in &bogies {
         let read = feed(
@@ -168,7 +175,7 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
     }
     let calibrated = calibrator
         .finish()
-        .map_err(|e| rule_hint(args.rule, e))
+        .map_err(|e| rule_hint(rule, e))
         .map_err(|e| match e {
             DetectError::Signatures { reason } if reason.contains("spread vehicles") => {
                 format!("--tolerance {}: {reason}", args.tolerance).into()

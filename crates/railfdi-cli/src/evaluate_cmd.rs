@@ -16,8 +16,8 @@ pub(crate) struct Args {
     /// Detector, as `calibrate --detector`.
     #[arg(long, default_value = "ccf_coefficient")]
     detector: DetectorKind,
-    /// Decision, as `calibrate --rule`.
-    #[arg(long, default_value = "immediate")]
+    /// Decision, as `calibrate --rule` (its default, the GLR).
+    #[arg(long, default_value = "glr")]
     rule: DecisionRule,
     /// Target false alarms per hour per bogie.
     #[arg(long, default_value_t = 0.01)]

@@ -147,15 +147,16 @@ pub struct CalibratorConfig {
 
 impl Default for CalibratorConfig {
     /// The CCF coefficient detector with the thesis's 2 s window at 1 kHz
-    /// on the thesis bogie, the immediate per-window rule at 0.01 false
-    /// alarms per hour, both bogies.
+    /// on the thesis bogie, the GLR at 0.01 false alarms per hour (it needs
+    /// a [`SignatureSource`]), both bogies: of the decisions `railfdi
+    /// evaluate` scores, the GLR measures best on every figure.
     fn default() -> Self {
         Self {
             detector: DetectorKind::CcfCoefficient,
             sample_rate_hz: 1000.0,
             window_s: 2.0,
             geometry: BogieGeometry::THESIS,
-            decision: DecisionRule::Window(Rule::Immediate),
+            decision: DecisionRule::Sequential(Statistic::Glr),
             false_alarms_per_hour: 0.01,
             bogies: Bogie::ALL.to_vec(),
             sequential: SequentialConfig::default(),

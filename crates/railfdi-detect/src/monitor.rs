@@ -12,9 +12,10 @@
 //!
 //! ```
 //! use railfdi_detect::monitor::{Finding, Monitor};
-//! use railfdi_detect::calibrator::{Calibrator, CalibratorConfig};
-//! use railfdi_detect::{Bogie, DetectorKind, Frame};
+//! use railfdi_detect::calibrator::{Calibrator, CalibratorConfig, DecisionRule};
+//! use railfdi_detect::{Bogie, DetectorKind, Frame, Rule};
 //! let config = CalibratorConfig { detector: DetectorKind::Rms, sample_rate_hz: 200.0, window_s: 1.0,
+//!                                 decision: DecisionRule::Window(Rule::Immediate),
 //!                                 ..CalibratorConfig::default() };
 //! let frame = |k: u64| Frame { bounce_mps2: ((k * 7919) % 1000) as f64 / 1000.0 - 0.5,
 //!                              pitch_radps2: ((k * 104_729) % 997) as f64 / 997.0 - 0.5,

@@ -390,7 +390,16 @@ pub(crate) fn fit_threshold(
     let sxx: f64 = tail.iter().map(|(x, _)| (x - mx).powi(2)).sum();
     let sxy: f64 = tail.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
     let slope = sxy / sxx;
-    if !(slope < 0.0 && slope.is_finite()) {
+    // a plateau of equal counts (every excursion of the stream reaching
+    // past the tail's thresholds) leaves a slope of rounding error, whose
+    // extrapolation is no threshold at all: the count must halve at least
+    // over the tail
+    let fall = tail
+        .iter()
+        .map(|(_, y)| *y)
+        .fold(f64::NEG_INFINITY, f64::max)
+        - tail.iter().map(|(_, y)| *y).fold(f64::INFINITY, f64::min);
+    if !(slope < 0.0 && slope.is_finite()) || fall < std::f64::consts::LN_2 {
         return Err(DetectError::Calibration {
             reason:
                 "the alarm count of the resampled healthy stream does not fall with the threshold"
@@ -528,6 +537,21 @@ mod tests {
         let (lo, hi) = poisson_interval(10, 0.95);
         assert!((lo - 4.795_389).abs() < 1e-5, "{lo}");
         assert!((hi - 18.390_356).abs() < 1e-5, "{hi}");
+    }
+
+    #[test]
+    fn a_plateau_of_equal_counts_is_no_tail_to_extrapolate() {
+        // 400 small excursions, then 12 straight to 1000 and back: every
+        // threshold between the small ones and the top counts the same 12
+        let mut stream = vec![0.0; 100_000];
+        for k in 0..400 {
+            stream[10 + 200 * k] = 1.0;
+        }
+        for k in 0..12 {
+            stream[105 + 6000 * k] = 1000.0;
+        }
+        let e = fit_threshold(&stream, 2.0, 0.01, 1, TAIL_MAX_COUNT).expect_err("a plateau");
+        assert!(e.to_string().contains("does not fall"), "{e}");
     }
 
     #[test]
