@@ -1722,7 +1722,7 @@ fn with_no_flags_calibrate_and_detect_name_the_faulty_bogie_and_damper() {
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(
-        out.contains("no alarm") && !out.contains("vehicle: "),
+        out.contains("0 alarms;") && out.contains("glr threshold") && !out.contains("vehicle: "),
         "{out}"
     );
     let one = d.join("one.toml");
