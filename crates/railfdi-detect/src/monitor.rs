@@ -90,6 +90,11 @@ impl Finding {
     }
 }
 
+/// The error of a bogie the calibration does not have.
+fn not_calibrated(bogie: Bogie) -> DetectError {
+    field("bogie", format!("the {bogie} bogie is not calibrated"))
+}
+
 /// Monitors a vehicle; see the [module](self).
 #[derive(Debug)]
 pub struct Monitor {
@@ -132,10 +137,7 @@ impl Monitor {
         events: &mut Vec<Event>,
     ) -> Result<bool, DetectError> {
         let Some((_, p)) = self.bogies.iter_mut().find(|(b, _)| *b == bogie) else {
-            return Err(field(
-                "bogie",
-                format!("the {bogie} bogie is not calibrated"),
-            ));
+            return Err(not_calibrated(bogie));
         };
         p.push(time_s, frame, events)
     }
@@ -152,12 +154,7 @@ impl Monitor {
     ) -> Result<usize, DetectError> {
         let rate = match self.pipeline(bogie) {
             Some(p) => p.spec().config.sample_rate_hz,
-            None => {
-                return Err(field(
-                    "bogie",
-                    format!("the {bogie} bogie is not calibrated"),
-                ))
-            }
+            None => return Err(not_calibrated(bogie)),
         };
         let mut rows = 0;
         for (k, f) in frames.iter().enumerate() {
@@ -173,16 +170,16 @@ impl Monitor {
 
     /// The vehicle's finding so far; see the [module](self).
     pub fn finding(&self) -> Finding {
-        let alarmed: Vec<(Bogie, Summary)> = self
+        let alarmed: Vec<(Bogie, f64, Summary)> = self
             .summaries()
             .into_iter()
-            .filter(|(_, s)| s.first_alarm_s.is_some())
+            .filter_map(|(b, s)| Some((b, s.first_alarm_s?, s)))
             .collect();
         match alarmed.as_slice() {
             [] => Finding::Healthy,
-            [(bogie, s)] => Finding::Alarm {
+            [(bogie, time_s, s)] => Finding::Alarm {
                 bogie: *bogie,
-                time_s: s.first_alarm_s.unwrap_or(f64::NAN),
+                time_s: *time_s,
                 isolation: s
                     .isolation
                     .map(|i| (DamperId::new(*bogie, i.isolation.corner), i)),
@@ -191,9 +188,8 @@ impl Monitor {
                 let time = |b: Bogie| {
                     alarmed
                         .iter()
-                        .find(|(x, _)| *x == b)
-                        .and_then(|(_, s)| s.first_alarm_s)
-                        .unwrap_or(f64::NAN)
+                        .find(|(x, ..)| *x == b)
+                        .map_or(f64::NAN, |(_, t, _)| *t)
                 };
                 Finding::NoSingleDamper {
                     times_s: [time(Bogie::Leading), time(Bogie::Trailing)],

@@ -31,7 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use railfdi_detect::pipeline::Event;
-use railfdi_detect::{Bogie, Calibrator, CalibratorConfig, Corner, DamperId, Finding, Monitor};
+use railfdi_detect::{Bogie, Calibrator, CalibratorConfig, DamperId, Finding, Monitor};
 use railfdi_sim::{Scenario, SimulatedSignatures};
 use railfdi_track::{TrackFeatures, TrackSpectrum};
 use railfdi_vehicle::{CheckedParams, DamperLaw, NoiseScale, SensorNoise, VehicleParams};
@@ -336,7 +336,8 @@ fn monitor(
 
 /// Runs the evaluation: every vehicle in parallel.
 pub fn run_shipped(config: &ShippedConfig) -> Result<ShippedResult, EvalError> {
-    let per_vehicle = draw_vehicles(config)
+    let vehicles = draw_vehicles(config);
+    let per_vehicle = vehicles
         .par_iter()
         .map(|v| vehicle(config, v))
         .collect::<Result<Vec<_>, EvalError>>()?;
@@ -353,7 +354,7 @@ pub fn run_shipped(config: &ShippedConfig) -> Result<ShippedResult, EvalError> {
     Ok(ShippedResult {
         faulty,
         healthy,
-        fresh_recordings: draw_vehicles(config).len() * config.fresh_per_vehicle,
+        fresh_recordings: vehicles.len() * config.fresh_per_vehicle,
     })
 }
 
@@ -443,12 +444,6 @@ fn vehicle(
         healthy.long_bogie_hours += bogies * config.long_s / 3600.0;
     }
     Ok((faulty, healthy))
-}
-
-/// Corners in a short form for tables, e.g. `trailing RL`.
-pub fn damper_label(d: DamperId) -> String {
-    let corner: Corner = d.corner;
-    format!("{} {corner}", d.bogie)
 }
 
 /// The scores as a Markdown table, with the set-up.
