@@ -66,6 +66,11 @@ pub(crate) struct Args {
     /// evaluate` (BENCHMARKS.md, "What calibrate and detect give").
     #[arg(long)]
     rule: Option<DecisionRule>,
+    /// The GLR's margin for the healthy baseline's own error, standard
+    /// errors of its mean: an error of the baseline within it along a
+    /// fault hypothesis is no evidence for that fault.
+    #[arg(long, default_value_t = railfdi_detect::sequential::BASELINE_MARGIN)]
+    baseline_margin: f64,
     /// Fault signatures for isolation, simulated at the recording's mean
     /// speed: `identified` (on the track identified from this recording:
     /// its spectrum and cross-level, through the vehicle's own response),
@@ -138,7 +143,10 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         decision: rule,
         false_alarms_per_hour: args.false_alarms_per_hour,
         bogies: bogies.clone(),
-        ..CalibratorConfig::default()
+        sequential: railfdi_detect::sequential::SequentialConfig {
+            baseline_margin: args.baseline_margin,
+            ..railfdi_detect::sequential::SequentialConfig::default()
+        },
     };
     let mut calibrator = Calibrator::new(
         config,

@@ -40,26 +40,31 @@ pub(crate) struct Args {
     #[arg(long, default_value = "30:70")]
     varying_speed: String,
     /// Vehicles per condition.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = ShippedConfig::default().vehicles_per_condition)]
     vehicles: usize,
     /// Each vehicle's healthy recording for `calibrate`, s.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = ShippedConfig::default().healthy_s)]
     healthy_seconds: f64,
     /// Faulty recordings per vehicle (90 s, onset in 10-30 s, remaining
     /// damping in 0-0.9).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = ShippedConfig::default().faulty_per_vehicle)]
     faulty: usize,
     /// Fresh healthy recordings per vehicle.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = ShippedConfig::default().fresh_per_vehicle)]
     fresh: usize,
     /// Length of each fresh healthy recording, s.
-    #[arg(long, default_value_t = 120.0)]
+    #[arg(long, default_value_t = ShippedConfig::default().fresh_s)]
     fresh_seconds: f64,
     /// Each vehicle's long healthy recording, s (0: none).
-    #[arg(long, default_value_t = 1800.0)]
+    #[arg(long, default_value_t = ShippedConfig::default().long_s)]
     long_seconds: f64,
+    /// The GLR's margin for the healthy baseline's own error, standard
+    /// errors of its mean: an error of the baseline within it along a
+    /// fault hypothesis is no evidence for that fault.
+    #[arg(long, default_value_t = railfdi_detect::sequential::BASELINE_MARGIN)]
+    baseline_margin: f64,
     /// Seed.
-    #[arg(long, default_value_t = 46)]
+    #[arg(long, default_value_t = ShippedConfig::default().seed)]
     seed: u64,
     /// Write the table to this Markdown file too.
     #[arg(long)]
@@ -102,6 +107,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             detector: args.detector,
             decision: args.rule,
             false_alarms_per_hour: args.false_alarms_per_hour,
+            sequential: railfdi_detect::sequential::SequentialConfig {
+                baseline_margin: args.baseline_margin,
+                ..railfdi_detect::sequential::SequentialConfig::default()
+            },
             ..CalibratorConfig::default()
         },
         speeds_mps: args.speeds.clone(),

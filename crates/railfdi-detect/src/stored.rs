@@ -396,6 +396,7 @@ impl DetectorCalibration {
                     method: q.method.to_string(),
                     blocks: q.blocks,
                     rearm_blocks: q.rearm_blocks,
+                    baseline_margin: q.baseline_margin,
                     lowest_mps,
                     highest_mps,
                     margin_mps: q.schedule.margin_mps(),
@@ -477,6 +478,7 @@ impl StoredSequential {
                 .map_err(|e: DetectError| field("sequential.method", e.to_string()))?,
             blocks: self.blocks,
             rearm_blocks: self.rearm_blocks,
+            baseline_margin: self.baseline_margin,
             timing,
         };
         calibration.validate()?;
@@ -858,12 +860,16 @@ pub struct StoredSequential {
     pub threshold: f64,
     /// Target false alarms per hour.
     pub false_alarms_per_hour: f64,
-    /// `interpolated` or `exponential-tail:DECAY`.
+    /// `interpolated`, `exponential-tail:DECAY` or `likelihood-bound:N`.
     pub method: String,
     /// Healthy blocks fitted on.
     pub blocks: usize,
     /// Blocks below the threshold that clear an alarm.
     pub rearm_blocks: usize,
+    /// The GLR's baseline margin, standard errors of the healthy mean (0,
+    /// as calibrations written before it behave, when absent).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub baseline_margin: f64,
     /// Slowest calibration block, m/s.
     pub lowest_mps: f64,
     /// Fastest calibration block, m/s.

@@ -4,7 +4,16 @@
 //!
 //! Each vehicle has its own operating condition (speed, track, damper
 //! law), manufacturing spread of every primary spring and damper (uniform
-//! within ± [`ShippedConfig::spread`]), sensor-noise level and tracks. It
+//! within ± [`ShippedConfig::spread`]), sensors and tracks. Its sensors
+//! have a noise floor of their own ([`SensorFloor`]): each channel's
+//! standard deviation is the vehicle's noise level times that channel's
+//! peak on the vehicle's healthy recording (the thesis's definition, read
+//! once), the same in every recording of the vehicle, as a physical
+//! sensor's is. (A level relative to each recording's own peak, as
+//! [`railfdi_vehicle::NoiseScale::Peak`] gives, moves the noise from one
+//! recording to the next with its largest sample: on FRA 4 at 30 m/s with
+//! 1.8 % it moves the CCF coefficients' healthy means between recordings
+//! by several times their scatter, which no sensor does.) It
 //! is calibrated on its own healthy recording of both bogies, with
 //! signatures simulated by [`SimulatedSignatures`] on the nominal vehicle
 //! over the track identified from that recording (bilinear dampers
@@ -34,7 +43,8 @@ use railfdi_detect::pipeline::Event;
 use railfdi_detect::{Bogie, Calibrator, CalibratorConfig, DamperId, Finding, Monitor};
 use railfdi_sim::{Scenario, SimulatedSignatures};
 use railfdi_track::{TrackFeatures, TrackSpectrum};
-use railfdi_vehicle::{CheckedParams, DamperLaw, NoiseScale, SensorNoise, VehicleParams};
+use railfdi_vehicle::{CheckedParams, DamperLaw, VehicleParams};
+use rand_distr::StandardNormal;
 
 use crate::suite::{Condition, SAMPLE_RATE_HZ};
 use crate::tracks::SuiteTrack;
@@ -75,7 +85,8 @@ pub struct ShippedConfig {
     pub fresh_s: f64,
     /// Length of each vehicle's long healthy recording, s (0: none).
     pub long_s: f64,
-    /// Largest sensor-noise level (fraction of each channel's peak).
+    /// Largest sensor-noise level (fraction of each channel's peak on the
+    /// vehicle's healthy recording, [`SensorFloor`]).
     pub max_noise: f64,
     /// Manufacturing spread of the primary springs and dampers, ± fraction.
     pub spread: f64,
@@ -88,9 +99,9 @@ impl Default for ShippedConfig {
     /// track, FRA 4, FRA 6 and ERRI high; linear and bilinear dampers; one
     /// vehicle per condition (32), each
     /// calibrated on 300 s, with 8 faulty recordings of 90 s (onset in
-    /// 10-30 s, remaining damping in 0-0.9), 10 fresh healthy recordings
-    /// of 2 min and 30 min of long healthy running; noise up to 2.5 %,
-    /// ±5 % spread.
+    /// 10-30 s, remaining damping in 0-0.9), 15 fresh healthy recordings
+    /// of 2 min and 30 min of long healthy running (half the healthy hours
+    /// fresh); noise up to 2.5 %, ±5 % spread.
     fn default() -> Self {
         Self {
             calibrator: CalibratorConfig::default(),
@@ -107,7 +118,7 @@ impl Default for ShippedConfig {
             faulty_s: 90.0,
             onset_s: (10.0, 30.0),
             remaining: (0.0, 0.9),
-            fresh_per_vehicle: 10,
+            fresh_per_vehicle: 15,
             fresh_s: 120.0,
             long_s: 1800.0,
             max_noise: 0.025,
@@ -166,11 +177,30 @@ pub struct HealthyOutcome {
     pub long_bogie_hours: f64,
 }
 
+/// One vehicle of the evaluation: what it is and what its healthy
+/// recordings gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleOutcome {
+    /// The vehicle.
+    pub vehicle: usize,
+    /// Its operating condition, as `spectrum speed damper-law`.
+    pub condition: String,
+    /// Its sensor-noise level (fraction of each channel's peak).
+    pub noise: f64,
+    /// Its healthy recordings.
+    pub healthy: HealthyOutcome,
+    /// Times of the false alarms, s from each recording's start, with the
+    /// bogie and whether the recording was a fresh one.
+    pub false_alarms: Vec<(Bogie, bool, f64)>,
+}
+
 /// Everything a shipped evaluation gave.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShippedResult {
     /// Every faulty recording.
     pub faulty: Vec<FaultyOutcome>,
+    /// Every vehicle.
+    pub vehicles: Vec<VehicleOutcome>,
     /// The healthy recordings, summed over the vehicles.
     pub healthy: HealthyOutcome,
     /// Fresh recordings in all.
@@ -294,18 +324,51 @@ fn draw_vehicles(config: &ShippedConfig) -> Vec<VehicleDraw> {
 }
 
 impl VehicleDraw {
-    /// The vehicle's recording on track `seed` for `duration_s`.
+    /// The vehicle's clean recording on track `seed` for `duration_s`.
     fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
         let base = self.condition.scenario(duration_s, seed)?;
         Ok(Scenario {
             params: self.params.clone(),
-            noise: (self.noise > 0.0).then_some(SensorNoise {
-                level: self.noise,
-                scale: NoiseScale::Peak,
-                seed: 0,
-            }),
+            noise: None,
             ..base
         })
+    }
+}
+
+/// A vehicle's sensor noise: the standard deviation of each channel of
+/// each bogie's sensor box (bounce m/s², pitch and roll rad/s²), fixed for
+/// every recording of the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorFloor {
+    /// Standard deviations, by bogie (leading first) and channel.
+    pub sigma: [[f64; 3]; 2],
+}
+
+impl SensorFloor {
+    /// `level` times each channel's peak absolute value on `reference`.
+    pub fn from_peaks(level: f64, reference: &[Vec<railfdi_detect::Frame>; 2]) -> Self {
+        let peak = |frames: &[railfdi_detect::Frame], c: usize| {
+            frames.iter().fold(0.0_f64, |m, f| {
+                m.max([f.bounce_mps2, f.pitch_radps2, f.roll_radps2][c].abs())
+            })
+        };
+        Self {
+            sigma: std::array::from_fn(|b| std::array::from_fn(|c| level * peak(&reference[b], c))),
+        }
+    }
+
+    /// Adds this noise to both bogies' `frames`, drawn from `seed`.
+    pub fn apply(&self, frames: &mut [Vec<railfdi_detect::Frame>; 2], seed: u64) {
+        for (b, bogie) in frames.iter_mut().enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(b as u64);
+            let [sb, sp, sr] = self.sigma[b];
+            for f in bogie.iter_mut() {
+                f.bounce_mps2 += sb * rng.sample::<f64, _>(StandardNormal);
+                f.pitch_radps2 += sp * rng.sample::<f64, _>(StandardNormal);
+                f.roll_radps2 += sr * rng.sample::<f64, _>(StandardNormal);
+            }
+        }
     }
 }
 
@@ -343,16 +406,20 @@ pub fn run_shipped(config: &ShippedConfig) -> Result<ShippedResult, EvalError> {
         .collect::<Result<Vec<_>, EvalError>>()?;
     let mut faulty = Vec::new();
     let mut healthy = HealthyOutcome::default();
-    for (f, h) in per_vehicle {
+    let mut outcomes = Vec::new();
+    for (f, o) in per_vehicle {
         faulty.extend(f);
+        let h = o.healthy;
         healthy.fresh_alarms += h.fresh_alarms;
         healthy.fresh_recordings_alarmed += h.fresh_recordings_alarmed;
         healthy.fresh_bogie_hours += h.fresh_bogie_hours;
         healthy.long_alarms += h.long_alarms;
         healthy.long_bogie_hours += h.long_bogie_hours;
+        outcomes.push(o);
     }
     Ok(ShippedResult {
         faulty,
+        vehicles: outcomes,
         healthy,
         fresh_recordings: vehicles.len() * config.fresh_per_vehicle,
     })
@@ -386,9 +453,11 @@ pub fn calibrate_vehicle(
 fn vehicle(
     config: &ShippedConfig,
     v: &VehicleDraw,
-) -> Result<(Vec<FaultyOutcome>, HealthyOutcome), EvalError> {
+) -> Result<(Vec<FaultyOutcome>, VehicleOutcome), EvalError> {
     // calibration on the vehicle's own healthy recording, as `calibrate`
-    let own = v.scenario(config.healthy_s, v.seed)?.simulate()?;
+    let mut own = v.scenario(config.healthy_s, v.seed)?.simulate()?;
+    let floor = SensorFloor::from_peaks(v.noise, &own);
+    floor.apply(&mut own, v.seed);
     let calibration = calibrate_vehicle(
         &config.calibrator,
         SAMPLE_RATE_HZ,
@@ -404,10 +473,13 @@ fn vehicle(
             config.remaining.0 + (config.remaining.1 - config.remaining.0) * rng.random::<f64>();
         let onset_s =
             config.onset_s.0 + (config.onset_s.1 - config.onset_s.0) * rng.random::<f64>();
-        let scenario = v
-            .scenario(config.faulty_s, v.seed + 1 + k as u64)?
-            .with_fault(damper.bogie, damper.corner, remaining, onset_s)?;
-        let (m, alarms) = monitor(&calibration, &scenario.simulate()?)?;
+        let seed = v.seed + 1 + k as u64;
+        let mut frames = v
+            .scenario(config.faulty_s, seed)?
+            .with_fault(damper.bogie, damper.corner, remaining, onset_s)?
+            .simulate()?;
+        floor.apply(&mut frames, seed);
+        let (m, alarms) = monitor(&calibration, &frames)?;
         let (own, other) = match damper.bogie {
             Bogie::Leading => (&alarms[0], &alarms[1]),
             Bogie::Trailing => (&alarms[1], &alarms[0]),
@@ -427,23 +499,47 @@ fn vehicle(
     }
     let bogies = calibration.bogies().len() as f64;
     let mut healthy = HealthyOutcome::default();
+    let mut false_alarms = Vec::new();
+    let mut note = |alarms: &[Vec<f64>; 2], fresh: bool| {
+        for (bogie, times) in Bogie::ALL.into_iter().zip(alarms) {
+            false_alarms.extend(times.iter().map(|t| (bogie, fresh, *t)));
+        }
+    };
     for k in 0..config.fresh_per_vehicle {
-        let frames = v
-            .scenario(config.fresh_s, v.seed + 500 + k as u64)?
-            .simulate()?;
+        let seed = v.seed + 500 + k as u64;
+        let mut frames = v.scenario(config.fresh_s, seed)?.simulate()?;
+        floor.apply(&mut frames, seed);
         let (_, alarms) = monitor(&calibration, &frames)?;
+        note(&alarms, true);
         let n = alarms[0].len() + alarms[1].len();
         healthy.fresh_alarms += n;
         healthy.fresh_recordings_alarmed += usize::from(n > 0);
         healthy.fresh_bogie_hours += bogies * config.fresh_s / 3600.0;
     }
     if config.long_s > 0.0 {
-        let frames = v.scenario(config.long_s, v.seed + 999)?.simulate()?;
+        let seed = v.seed + 999;
+        let mut frames = v.scenario(config.long_s, seed)?.simulate()?;
+        floor.apply(&mut frames, seed);
         let (_, alarms) = monitor(&calibration, &frames)?;
+        note(&alarms, false);
         healthy.long_alarms += alarms[0].len() + alarms[1].len();
         healthy.long_bogie_hours += bogies * config.long_s / 3600.0;
     }
-    Ok((faulty, healthy))
+    let c = &v.condition;
+    let speed = match c.varying_mps {
+        Some((lo, hi)) => format!("{lo}-{hi} m/s"),
+        None => format!("{} m/s", c.speed_mps),
+    };
+    Ok((
+        faulty,
+        VehicleOutcome {
+            vehicle: v.index,
+            condition: format!("{} {speed} {}", c.track, c.damper),
+            noise: v.noise,
+            healthy,
+            false_alarms,
+        },
+    ))
 }
 
 /// The scores as a Markdown table, with the set-up.
@@ -490,16 +586,131 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
         result.fresh_recordings,
         result.healthy.fresh_bogie_hours
     ));
-    out.push_str(&format!(
-        "| of them long recordings of {:.0} s | {:.3} ({} alarms in {:.1} h) |\n",
-        config.long_s, s.long_per_hour, result.healthy.long_alarms, result.healthy.long_bogie_hours
-    ));
+    if config.long_s > 0.0 {
+        out.push_str(&format!(
+            "| of them long recordings of {:.0} s | {:.3} ({} alarms in {:.1} h) |\n",
+            config.long_s,
+            s.long_per_hour,
+            result.healthy.long_alarms,
+            result.healthy.long_bogie_hours
+        ));
+    }
+    let missed: Vec<_> = result
+        .faulty
+        .iter()
+        .filter(|f| f.remaining <= 0.5 && !f.end_to_end())
+        .collect();
+    if !missed.is_empty() {
+        out.push_str("\nThe faults with remaining damping ≤ 0.5 not found end to end:\n\n| vehicle | condition | damper | remaining | onset | delay | finding |\n| --- | --- | --- | --- | --- | --- | --- |\n");
+        for f in missed {
+            let condition = result
+                .vehicles
+                .iter()
+                .find(|v| v.vehicle == f.vehicle)
+                .map_or("", |v| v.condition.as_str());
+            let delay = f
+                .delay_s
+                .map_or_else(|| "not detected".to_string(), |d| format!("{d:.1} s"));
+            let finding = match (f.found, f.no_single_damper) {
+                (Some((d, r)), _) => format!("{d}, {r:.2} left"),
+                (None, true) => "no single damper".to_string(),
+                (None, false) => "none".to_string(),
+            };
+            out.push_str(&format!(
+                "| {} | {condition} | {} | {:.2} | {:.1} s | {delay} | {finding} |\n",
+                f.vehicle, f.damper, f.remaining, f.onset_s
+            ));
+        }
+    }
+    let alarmed: Vec<_> = result
+        .vehicles
+        .iter()
+        .filter(|v| !v.false_alarms.is_empty())
+        .collect();
+    if !alarmed.is_empty() {
+        out.push_str("\nThe vehicles with false alarms (bogie, fresh or long recording, time from the recording's start):\n\n| vehicle | condition | noise | false alarms |\n| --- | --- | --- | --- |\n");
+        for v in alarmed {
+            let alarms: Vec<String> = v
+                .false_alarms
+                .iter()
+                .map(|(b, fresh, t)| {
+                    format!("{b} {} {t:.0} s", if *fresh { "fresh" } else { "long" })
+                })
+                .collect();
+            out.push_str(&format!(
+                "| {} | {} | {:.1} % | {} |\n",
+                v.vehicle,
+                v.condition,
+                100.0 * v.noise,
+                alarms.join(", ")
+            ));
+        }
+    }
     out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn frames(n: usize, scale: f64) -> Vec<railfdi_detect::Frame> {
+        (0..n)
+            .map(|k| railfdi_detect::Frame {
+                bounce_mps2: scale * (k as f64 * 0.37).sin(),
+                pitch_radps2: -2.0 * scale * (k as f64 * 0.11).cos(),
+                roll_radps2: 0.5 * scale * (k as f64 * 0.05).sin(),
+                speed_mps: 50.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_sensor_floor_is_read_once_and_the_same_in_every_recording() {
+        let reference = [frames(10_000, 1.0), frames(10_000, 3.0)];
+        let floor = SensorFloor::from_peaks(0.1, &reference);
+        for (b, scale) in [(0, 1.0), (1, 3.0)] {
+            for (c, amp) in [1.0, 2.0, 0.5].into_iter().enumerate() {
+                let want = 0.1 * scale * amp;
+                assert!((floor.sigma[b][c] - want).abs() < 1e-3 * want);
+            }
+        }
+        // a recording of ten times the level gets the same noise: the
+        // difference from its clean frames has the floor's deviations
+        let clean = [frames(40_000, 10.0), frames(40_000, 10.0)];
+        let mut noisy = clean.clone();
+        floor.apply(&mut noisy, 7);
+        for b in 0..2 {
+            let sd = |get: fn(&railfdi_detect::Frame) -> f64| {
+                let n = clean[b].len() as f64;
+                (noisy[b]
+                    .iter()
+                    .zip(&clean[b])
+                    .map(|(x, y)| (get(x) - get(y)).powi(2))
+                    .sum::<f64>()
+                    / n)
+                    .sqrt()
+            };
+            let got = [
+                sd(|f| f.bounce_mps2),
+                sd(|f| f.pitch_radps2),
+                sd(|f| f.roll_radps2),
+            ];
+            for (c, (got, want)) in got.iter().zip(floor.sigma[b]).enumerate() {
+                assert!((got - want).abs() < 0.02 * want, "{b} {c}: {got} {want}");
+            }
+            assert!(noisy[b]
+                .iter()
+                .zip(&clean[b])
+                .all(|(x, y)| x.speed_mps == y.speed_mps));
+        }
+        // the seed decides the draw
+        let mut again = clean.clone();
+        floor.apply(&mut again, 7);
+        assert_eq!(again, noisy);
+        let mut other = clean.clone();
+        floor.apply(&mut other, 8);
+        assert_ne!(other[0][0], noisy[0][0]);
+    }
 
     #[test]
     fn vehicles_are_drawn_from_their_own_streams() {

@@ -85,6 +85,10 @@ use crate::isolate::Signatures;
 /// The shortest resampled healthy stream a threshold is fitted on, blocks.
 pub const MIN_RESAMPLED_BLOCKS: usize = 10_000;
 
+/// The GLR's default baseline margin ([`SequentialConfig::baseline_margin`]),
+/// standard errors of the healthy mean.
+pub const BASELINE_MARGIN: f64 = 3.0;
+
 /// How a [`SequentialCalibration`] is fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SequentialConfig {
@@ -125,12 +129,25 @@ pub struct SequentialConfig {
     pub speed_held: bool,
     /// Seed of the resampling.
     pub seed: u64,
+    /// The GLR's margin for the healthy baseline's own error, in standard
+    /// errors of its mean (>= 0): each hypothesis' increment loses
+    /// `margin · |w| · √(Σ c_k²/n_k)` (`w` its whitened change; `n_k` the
+    /// blocks of the speed bins the mean interpolates, with weights
+    /// `c_k`), so an error of the baseline within the margin along a
+    /// hypothesis is no evidence for it. A baseline from 150 blocks (300 s
+    /// of 2 s windows) is off by 0.08 noise units on average, which a
+    /// mild hypothesis' drift of `|w|²/2` does not outweigh: its CUSUM then
+    /// climbs on healthy running for as long as the vehicle runs. The cost
+    /// is a slower rise under a fault by the same amount per block. The
+    /// other statistics ignore it.
+    pub baseline_margin: f64,
 }
 
 impl Default for SequentialConfig {
     /// The GLR at 0.01 false alarms per hour, default speed bins, 30
-    /// blocks (a minute of 2 s windows) to clear, 200 000 resampled blocks one at a time, five
-    /// folds.
+    /// blocks (a minute of 2 s windows) to clear, 200 000 resampled blocks
+    /// one at a time, five folds, a baseline margin of
+    /// [`BASELINE_MARGIN`].
     fn default() -> Self {
         Self {
             statistic: Statistic::Glr,
@@ -142,6 +159,7 @@ impl Default for SequentialConfig {
             bootstrap_run_blocks: 1,
             speed_held: false,
             seed: 0,
+            baseline_margin: BASELINE_MARGIN,
         }
     }
 }
@@ -165,6 +183,9 @@ pub struct SequentialCalibration {
     pub blocks: usize,
     /// Blocks below the threshold that clear an alarm.
     pub rearm_blocks: usize,
+    /// The GLR's baseline margin ([`SequentialConfig::baseline_margin`];
+    /// 0 for calibrations stored before it).
+    pub baseline_margin: f64,
     /// The detector's timing.
     pub timing: MonitorTiming,
 }
@@ -295,6 +316,12 @@ impl SequentialCalibration {
     ) -> Result<Self, DetectError> {
         config.statistic.validate()?;
         let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
+        if !(config.baseline_margin.is_finite() && config.baseline_margin >= 0.0) {
+            return Err(field(
+                "baseline_margin",
+                format!("must be finite and >= 0, got {}", config.baseline_margin),
+            ));
+        }
         if config.folds < 2
             || config.rearm_blocks == 0
             || config.resampled_blocks < MIN_RESAMPLED_BLOCKS
@@ -333,7 +360,7 @@ impl SequentialCalibration {
         // not seen it, so the threshold carries the estimation error
         let width = Kernel::width(config.statistic, hypotheses.len(), p);
         let folds = config.folds.min(n / (p + 2)).max(2);
-        let mut kernel = Kernel::new(config.statistic, p);
+        let mut kernel = Kernel::new(config.statistic, p, config.baseline_margin);
         let mut out = vec![0.0; width];
         // each block's increments at its place in time (block `k` is the
         // `k / folds`-th of fold `k mod folds`), so what persists over
@@ -401,16 +428,34 @@ impl SequentialCalibration {
                 )
             }
         };
-        // the GLR whose statistic never rose on the resampled healthy
-        // stream (every hypothesis far from healthy): its likelihood bound
+        // the GLR: an extrapolated threshold never below its likelihood
+        // bound. The bound holds the target wherever the whitened healthy
+        // vector is standard normal around a right baseline; an
+        // extrapolation can only show where the healthy record is worse
+        // than that (heavier tails, a persistent error), as a higher
+        // threshold. Below the bound its tail is that of a few hundred
+        // resampled blocks, which cannot reach beyond the largest of
+        // them: on one vehicle's two bogies (150 blocks, 300 s, each) the
+        // fits were 0.30 and 1.60 times the bound, and the bogie at 0.30
+        // raised 9 alarms in 50 min of healthy running on new track. An
+        // interpolated threshold (the stream holds the target count) is
+        // taken as it is. Where the statistic never rose on the stream
+        // (every hypothesis far from healthy) the bound is all there is.
         let fit = match (config.statistic, resampled) {
+            (_, Ok(fit)) if fit.method == ThresholdMethod::Interpolated => fit,
+            (Statistic::Glr, fit) => {
+                let bound = threshold::ThresholdFit {
+                    threshold: threshold::likelihood_bound(hypotheses.len(), timing.window_s, rate),
+                    method: ThresholdMethod::LikelihoodBound {
+                        hypotheses: hypotheses.len(),
+                    },
+                };
+                match fit {
+                    Ok(fit) if fit.threshold > bound.threshold => fit,
+                    _ => bound,
+                }
+            }
             (_, Ok(fit)) => fit,
-            (Statistic::Glr, Err(_)) => threshold::ThresholdFit {
-                threshold: threshold::likelihood_bound(hypotheses.len(), timing.window_s, rate),
-                method: ThresholdMethod::LikelihoodBound {
-                    hypotheses: hypotheses.len(),
-                },
-            },
             (_, Err(e)) => return Err(e),
         };
         let calibration = Self {
@@ -422,6 +467,7 @@ impl SequentialCalibration {
             method: fit.method,
             blocks: n,
             rearm_blocks: config.rearm_blocks,
+            baseline_margin: config.baseline_margin,
             timing,
         };
         calibration.validate()?;
@@ -509,6 +555,12 @@ impl SequentialCalibration {
         }
         if self.rearm_blocks == 0 {
             return Err(field("sequential.rearm_blocks", "must be >= 1"));
+        }
+        if !(self.baseline_margin.is_finite() && self.baseline_margin >= 0.0) {
+            return Err(field(
+                "sequential.baseline_margin",
+                format!("must be finite and >= 0, got {}", self.baseline_margin),
+            ));
         }
         self.timing.validate()
     }

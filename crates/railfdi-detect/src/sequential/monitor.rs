@@ -106,7 +106,7 @@ impl SequentialMonitor {
         let p = calibration.schedule.names().len();
         let width = Kernel::width(calibration.statistic, calibration.hypotheses.len(), p);
         Ok(Self {
-            kernel: Kernel::new(calibration.statistic, p),
+            kernel: Kernel::new(calibration.statistic, p, calibration.baseline_margin),
             recursion: Recursion::new(calibration.statistic, width),
             excursions: Excursions::new(calibration.rearm_blocks),
             increments: vec![0.0; width],

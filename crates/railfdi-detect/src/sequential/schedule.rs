@@ -390,6 +390,21 @@ impl SpeedSchedule {
         }
     }
 
+    /// The variance of the schedule's mean at `speed_mps` from its
+    /// estimation, in units of the covariance there: `Σ_k c_k² / n_k` over
+    /// the bins the mean interpolates (weights `c_k`, `n_k` blocks each), as
+    /// if the blocks were independent.
+    pub fn mean_error_factor(&self, speed_mps: f64) -> f64 {
+        let bins = &self.bins;
+        let (a, b, t) = bracket(bins.len(), |k| bins[k].centre_mps, speed_mps);
+        let inv = |k: usize| 1.0 / bins[k].blocks.max(1) as f64;
+        if a == b {
+            inv(a)
+        } else {
+            (1.0 - t).powi(2) * inv(a) + t * t * inv(b)
+        }
+    }
+
     /// Mean and covariance at `speed_mps` into `mean` (`p`) and `cov`
     /// (`p × p`).
     pub(crate) fn at(&self, speed_mps: f64, mean: &mut [f64], cov: &mut [f64]) {
@@ -612,6 +627,7 @@ pub(crate) struct Whitener {
     mean: Vec<f64>,
     cov: Vec<f64>,
     chol: Vec<f64>,
+    mean_error: f64,
 }
 
 impl Whitener {
@@ -621,6 +637,7 @@ impl Whitener {
             mean: vec![0.0; p],
             cov: vec![0.0; p * p],
             chol: vec![0.0; p * p],
+            mean_error: 0.0,
         }
     }
 
@@ -628,7 +645,13 @@ impl Whitener {
     /// factored (it always can for a checked schedule).
     pub(crate) fn set_speed(&mut self, schedule: &SpeedSchedule, speed_mps: f64) -> bool {
         schedule.at(speed_mps, &mut self.mean, &mut self.cov);
+        self.mean_error = schedule.mean_error_factor(speed_mps);
         cholesky(&self.cov, self.p, &mut self.chol)
+    }
+
+    /// [`SpeedSchedule::mean_error_factor`] at the speed set last.
+    pub(crate) fn mean_error(&self) -> f64 {
+        self.mean_error
     }
 
     /// `z = L⁻¹ (x − μ)` at the speed set last.

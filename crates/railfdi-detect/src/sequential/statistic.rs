@@ -189,16 +189,22 @@ impl FaultHypothesis {
 pub(crate) struct Kernel {
     statistic: Statistic,
     p: usize,
+    /// The GLR's baseline margin ([`super::SequentialConfig::baseline_margin`]).
+    margin: f64,
     whitener: Whitener,
     z: Vec<f64>,
     w: Vec<f64>,
 }
 
 impl Kernel {
-    pub(crate) fn new(statistic: Statistic, p: usize) -> Self {
+    /// The kernel of `statistic` over `p` indicators; the GLR's
+    /// increments lose `margin` standard errors of the baseline's mean
+    /// along each hypothesis.
+    pub(crate) fn new(statistic: Statistic, p: usize, margin: f64) -> Self {
         Self {
             statistic,
             p,
+            margin,
             whitener: Whitener::new(p),
             z: vec![0.0; p],
             w: vec![0.0; p],
@@ -237,11 +243,15 @@ impl Kernel {
             }
             Statistic::Mewma { .. } => out[..self.p].copy_from_slice(&self.z),
             Statistic::Glr => {
+                // the baseline's mean error along `w` has a standard
+                // deviation of |w| √(mean_error) in whitened units: a
+                // persistent error within `margin` of those makes no drift
+                let error = self.margin * self.whitener.mean_error().sqrt();
                 for (o, h) in out.iter_mut().zip(hypotheses) {
                     self.whitener.whiten_change(&h.change, &mut self.w);
                     let wz: f64 = self.w.iter().zip(&self.z).map(|(a, b)| a * b).sum();
                     let ww: f64 = self.w.iter().map(|a| a * a).sum();
-                    *o = wz - 0.5 * ww;
+                    *o = wz - 0.5 * ww - error * ww.sqrt();
                 }
             }
         }

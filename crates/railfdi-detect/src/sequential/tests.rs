@@ -35,10 +35,23 @@ pub(super) fn gaussian(seed: u64) -> impl FnMut() -> f64 {
 /// at speeds uniform in 30-70 m/s, the mean a function of speed; `shift`
 /// is added from block `from` on.
 fn series(blocks: usize, seed: u64, shift: [f64; P], from: usize) -> IndicatorSeries {
+    series_at(blocks, seed, shift, from, |k| {
+        30.0 + 40.0 * (0.5 + 0.5 * (k as f64 / 977.0).sin())
+    })
+}
+
+/// [`series`] at the speed `speed(k)` of block `k`.
+fn series_at(
+    blocks: usize,
+    seed: u64,
+    shift: [f64; P],
+    from: usize,
+    speed: impl Fn(usize) -> f64,
+) -> IndicatorSeries {
     let mut gauss = gaussian(seed);
     let mut s = IndicatorSeries::new(names(), TIMING);
     for k in 0..blocks {
-        let v = 30.0 + 40.0 * (0.5 + 0.5 * (k as f64 / 977.0).sin());
+        let v = speed(k);
         let e = [gauss(), gauss(), gauss()];
         let m = healthy_mean(v);
         let on = if k >= from { 1.0 } else { 0.0 };
@@ -339,4 +352,110 @@ fn blocks_after_a_gap_stay_on_the_clean_records_grid() {
         .filter(|&f| grid.take(f))
         .collect();
     assert_eq!(taken, expected);
+}
+
+#[test]
+fn a_glr_fitted_on_a_short_record_holds_its_target_on_new_data() {
+    // a vehicle holding 50 m/s, calibrated on 150 blocks (300 s of 2 s
+    // windows); hypotheses of a fifth to four fifths of a noise unit along
+    // one indicator, whose CUSUMs rise often: the baseline's own error
+    // (0.08 noise units on average) is comparable with their drift, and
+    // the resampled stream's tail cannot reach beyond its 150 blocks
+    let sig = mild_signatures();
+    let config = SequentialConfig {
+        statistic: Statistic::Glr,
+        false_alarms_per_hour: 0.1,
+        ..SequentialConfig::default()
+    };
+    let hypotheses = FaultHypothesis::from_signatures(&sig).len();
+    let bound = threshold::likelihood_bound(hypotheses, TIMING.window_s, 0.1);
+    let mut total = 0;
+    let mut fitted = 0;
+    for seed in 0..12 {
+        let cal = SequentialCalibration::fit(
+            &series_at(150, 100 + seed, [0.0; P], 0, |_| 50.0),
+            Some(&sig),
+            &config,
+        )
+        .expect("fits");
+        assert!(
+            cal.threshold >= bound - 1e-12,
+            "{} below {bound}",
+            cal.threshold
+        );
+        fitted += usize::from(matches!(
+            cal.method,
+            ThresholdMethod::ExponentialTail { .. }
+        ));
+        let events = cal
+            .monitor()
+            .expect("valid")
+            .scan(&series_at(7200, 200 + seed, [0.0; P], 0, |_| 50.0))
+            .expect("scans");
+        total += alarms(&events).len();
+    }
+    // 24 h at 0.1 per hour: 2.4 expected; Poisson(2.4) exceeds 9 with
+    // probability 3e-4 (the bound is conservative on Gaussian blocks)
+    assert!(total <= 9, "{total} alarms in 24 h");
+    let _ = fitted;
+}
+
+/// Signatures of a fifth to four fifths of a noise unit along one
+/// indicator per corner (the fourth corner against the first).
+fn mild_signatures() -> Signatures {
+    let levels = vec![0.75, 0.5, 0.25, 0.0];
+    let points: [Vec<Vec<f64>>; 4] = std::array::from_fn(|c| {
+        levels
+            .iter()
+            .map(|l| {
+                let mut d = [0.0; P];
+                d[c % P] = if c < P { 0.04 } else { -0.04 } * (1.0 - l);
+                d.to_vec()
+            })
+            .collect()
+    });
+    Signatures::new(names(), vec![0.0; P], vec![0.05; P], levels, points).expect("valid")
+}
+
+#[test]
+fn the_baseline_margin_keeps_the_baselines_own_error_from_raising_alarms() {
+    // calibrated on 150 blocks at 50 m/s; the vehicle's true healthy mean
+    // lies two standard errors of that baseline along the first indicator
+    // (the direction of the front-left hypotheses), as one calibration in
+    // 40 does: without the margin the mildest hypothesis drifts up and
+    // alarms (one standing alarm); with the default margin it stays quiet
+    let sig = mild_signatures();
+    let (mut without, mut with) = (0, 0);
+    for seed in 0..5 {
+        let record = series_at(150, 300 + seed, [0.0; P], 0, |_| 50.0);
+        let fitted = |baseline_margin| {
+            SequentialCalibration::fit(
+                &record,
+                Some(&sig),
+                &SequentialConfig {
+                    statistic: Statistic::Glr,
+                    false_alarms_per_hour: 0.1,
+                    baseline_margin,
+                    ..SequentialConfig::default()
+                },
+            )
+            .expect("fits")
+        };
+        let (plain, margined) = (fitted(0.0), fitted(BASELINE_MARGIN));
+        // the fitted schedule's own mean along `a`, moved by two standard
+        // errors of it
+        let bin = &plain.schedule.bins()[0];
+        let offset = bin.mean[0] - healthy_mean(50.0)[0] + 2.0 * (bin.cov[0] / 150.0).sqrt();
+        let run = series_at(3600, 400 + seed, [offset, 0.0, 0.0], 0, |_| 50.0);
+        let alarmed = |cal: &SequentialCalibration| {
+            !alarms(&cal.monitor().expect("valid").scan(&run).expect("scans")).is_empty()
+        };
+        without += usize::from(alarmed(&plain));
+        with += usize::from(alarmed(&margined));
+    }
+    assert!(
+        without >= 4,
+        "without the margin {without} of 5 hours alarmed"
+    );
+    assert_eq!(with, 0, "with the margin {with} of 5 hours alarmed");
 }

@@ -48,8 +48,10 @@ pub enum ThresholdMethod {
         /// Threshold increase per factor e fewer excursions.
         decay: f64,
     },
-    /// The GLR's likelihood bound, where the resampled statistic rose too
-    /// seldom for a fit (every hypothesis far from healthy): each hypothesis' CUSUM of a
+    /// The GLR's likelihood bound, the GLR's threshold wherever the
+    /// resampled stream does not ask for a higher one (its statistic rose
+    /// too seldom for a fit, or the fit lies below the bound): each
+    /// hypothesis' CUSUM of a
     /// log-likelihood ratio, started at 0, reaches `h` before returning to
     /// 0 with probability at most `e^{−h}` when the healthy whitened vector
     /// is standard normal (Wald's inequality: `e^S` is a non-negative
