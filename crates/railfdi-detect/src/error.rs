@@ -131,6 +131,19 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, DetectErr
     }
 }
 
+/// `value` if it is finite and at least 0, else a [`DetectError::Field`]
+/// naming `field`.
+pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, DetectError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(self::field(
+            field,
+            format!("must be finite and >= 0, got {value}"),
+        ))
+    }
+}
+
 /// A [`DetectError::Field`]: the field's path and what is wrong with it.
 pub(crate) fn field(field: impl Into<String>, reason: impl Into<String>) -> DetectError {
     DetectError::Field {

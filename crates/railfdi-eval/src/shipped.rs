@@ -152,6 +152,12 @@ pub struct FaultyOutcome {
 }
 
 impl FaultyOutcome {
+    /// A severe fault: remaining damping at most 0.5 (the end-to-end
+    /// figure's faults).
+    pub fn severe(&self) -> bool {
+        self.remaining <= 0.5
+    }
+
     /// Detected, the right damper of eight, and the remaining damping
     /// within [`END_TO_END_TOLERANCE`].
     pub fn end_to_end(&self) -> bool {
@@ -235,7 +241,7 @@ pub struct ShippedScores {
 impl ShippedResult {
     /// The shares of the must-show figures.
     pub fn scores(&self) -> ShippedScores {
-        let severe: Vec<_> = self.faulty.iter().filter(|f| f.remaining <= 0.5).collect();
+        let severe: Vec<_> = self.faulty.iter().filter(|f| f.severe()).collect();
         let moderate: Vec<_> = self
             .faulty
             .iter()
@@ -598,7 +604,7 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
     let missed: Vec<_> = result
         .faulty
         .iter()
-        .filter(|f| f.remaining <= 0.5 && !f.end_to_end())
+        .filter(|f| f.severe() && !f.end_to_end())
         .collect();
     if !missed.is_empty() {
         out.push_str("\nThe faults with remaining damping ≤ 0.5 not found end to end:\n\n| vehicle | condition | damper | remaining | onset | delay | finding |\n| --- | --- | --- | --- | --- | --- | --- |\n");

@@ -79,7 +79,7 @@ use statistic::Kernel;
 use crate::config::Timing;
 use crate::decision::MonitorTiming;
 use crate::detector::IndicatorSeries;
-use crate::error::{field, positive, DetectError};
+use crate::error::{field, non_negative, positive, DetectError};
 use crate::isolate::Signatures;
 
 /// The shortest resampled healthy stream a threshold is fitted on, blocks.
@@ -316,12 +316,7 @@ impl SequentialCalibration {
     ) -> Result<Self, DetectError> {
         config.statistic.validate()?;
         let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
-        if !(config.baseline_margin.is_finite() && config.baseline_margin >= 0.0) {
-            return Err(field(
-                "baseline_margin",
-                format!("must be finite and >= 0, got {}", config.baseline_margin),
-            ));
-        }
+        non_negative("baseline_margin", config.baseline_margin)?;
         if config.folds < 2
             || config.rearm_blocks == 0
             || config.resampled_blocks < MIN_RESAMPLED_BLOCKS
@@ -556,12 +551,7 @@ impl SequentialCalibration {
         if self.rearm_blocks == 0 {
             return Err(field("sequential.rearm_blocks", "must be >= 1"));
         }
-        if !(self.baseline_margin.is_finite() && self.baseline_margin >= 0.0) {
-            return Err(field(
-                "sequential.baseline_margin",
-                format!("must be finite and >= 0, got {}", self.baseline_margin),
-            ));
-        }
+        non_negative("sequential.baseline_margin", self.baseline_margin)?;
         self.timing.validate()
     }
 

@@ -370,7 +370,6 @@ fn a_glr_fitted_on_a_short_record_holds_its_target_on_new_data() {
     let hypotheses = FaultHypothesis::from_signatures(&sig).len();
     let bound = threshold::likelihood_bound(hypotheses, TIMING.window_s, 0.1);
     let mut total = 0;
-    let mut fitted = 0;
     for seed in 0..12 {
         let cal = SequentialCalibration::fit(
             &series_at(150, 100 + seed, [0.0; P], 0, |_| 50.0),
@@ -383,10 +382,6 @@ fn a_glr_fitted_on_a_short_record_holds_its_target_on_new_data() {
             "{} below {bound}",
             cal.threshold
         );
-        fitted += usize::from(matches!(
-            cal.method,
-            ThresholdMethod::ExponentialTail { .. }
-        ));
         let events = cal
             .monitor()
             .expect("valid")
@@ -397,7 +392,6 @@ fn a_glr_fitted_on_a_short_record_holds_its_target_on_new_data() {
     // 24 h at 0.1 per hour: 2.4 expected; Poisson(2.4) exceeds 9 with
     // probability 3e-4 (the bound is conservative on Gaussian blocks)
     assert!(total <= 9, "{total} alarms in 24 h");
-    let _ = fitted;
 }
 
 /// Signatures of a fifth to four fifths of a noise unit along one
