@@ -1,30 +1,26 @@
-//! Where the CCF coefficient's blind severity error comes from: the suite's
-//! 50 % faults with the manufacturing spread and the sensor noise each
-//! switched on or off, with and without each vehicle's own spread map.
+//! Where the shipped severity error comes from: `railfdi evaluate`'s
+//! vehicles with the manufacturing spread and the sensor noise each
+//! switched on or off, the default calibrator and monitor otherwise.
 //!
-//! `cargo run --release --example severity_sources -- --runs 240` (about
-//! 8 min per row on 2 cores): the default grid of the scenario suite
-//! (every track, both damper laws, 20-80 m/s and a varying speed), faulty
-//! runs of 65 s only, the CCF coefficient alone. Each row: the share of
-//! 50 % faults isolated to the right damper with the remaining damping
-//! within 0.15 from blind signatures (on the track identified from a
-//! healthy recording), and the mean and standard deviation of the
-//! remaining-damping error. Every vehicle's blind signatures get the
-//! sensor noise read off its own healthy minute; the last row also
-//! carries its healthy offset into them through the condition's spread map.
+//! `cargo run --release --example severity_sources -- --faulty 8` (about
+//! 4 min per row on 2 cores): every vehicle of the default evaluation
+//! (four tracks, two damper laws, 30/50/70 m/s and a varying speed),
+//! faulty recordings only. Each row: of the faults the monitor detected
+//! and named the right damper of, the share with the remaining damping
+//! within 0.15, and the mean and standard deviation of the error.
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use railfdi::eval::suite::{default_variants, run_suite, SuiteConfig};
+use railfdi::eval::shipped::{run_shipped, ShippedConfig, END_TO_END_TOLERANCE};
 use railfdi::eval::EvalError;
 
 #[derive(Debug, Parser)]
-#[command(about = "Sources of the CCF coefficient's blind severity error on the suite")]
+#[command(about = "Sources of the shipped severity error")]
 struct Args {
-    /// Runs per row.
-    #[arg(long, default_value_t = 240)]
-    runs: usize,
+    /// Faulty recordings per vehicle.
+    #[arg(long, default_value_t = 8)]
+    faulty: usize,
 }
 
 fn main() -> ExitCode {
@@ -37,72 +33,46 @@ fn main() -> ExitCode {
     }
 }
 
-/// Share within 0.15 (right damper), mean and sd of the error, count.
-fn row(config: &SuiteConfig) -> Result<(f64, f64, f64, usize), EvalError> {
-    let variants: Vec<_> = default_variants()
-        .into_iter()
-        .filter(|v| v.name == "ccf_coefficient")
-        .collect();
-    let result = run_suite(config, &variants, &|_| {})?;
-    let mut errors = Vec::new();
-    let mut good = 0usize;
-    for o in &result.outcomes {
-        let Some(fault) = o.fault.filter(|f| f.remaining == 0.5) else {
-            continue;
-        };
-        match o.isolated_blind {
-            Some(found) => {
-                let e = found.remaining - fault.remaining;
-                errors.push(e);
-                if found.corner == fault.corner && e.abs() <= 0.15 {
-                    good += 1;
-                }
-            }
-            None => errors.push(f64::NAN),
-        }
-    }
-    let n = errors.len();
-    let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
-    let mean = finite.iter().sum::<f64>() / finite.len() as f64;
-    let sd = (finite.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / finite.len() as f64).sqrt();
-    Ok((good as f64 / n as f64, mean, sd, n))
-}
-
 fn run(args: &Args) -> Result<(), EvalError> {
-    let base = SuiteConfig {
-        runs: args.runs,
-        healthy_fraction: 0.0,
-        run_s: 65.0,
-        ..SuiteConfig::default()
+    let base = ShippedConfig {
+        faulty_per_vehicle: args.faulty,
+        fresh_per_vehicle: 0,
+        long_s: 0.0,
+        ..ShippedConfig::default()
     };
     println!(
-        "| spread | noise | spread map | 50 % faults within 0.15 | error mean | error sd | runs |"
+        "| spread | noise | right damper | within {END_TO_END_TOLERANCE} | error mean | error sd |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
-    for (spread, noise, vehicles) in [
-        (0.0, 0.0, 0),
-        (0.0, 0.025, 0),
-        (0.05, 0.0, 0),
-        (0.05, 0.025, 0),
-        (0.05, 0.025, railfdi::sim::SPREAD_VEHICLES),
-    ] {
-        let config = SuiteConfig {
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for (spread, noise) in [(0.0, 0.0), (0.0, 0.025), (0.05, 0.0), (0.05, 0.025)] {
+        let result = run_shipped(&ShippedConfig {
             spread,
             max_noise: noise,
-            spread_vehicles: vehicles,
             ..base.clone()
-        };
-        let (share, mean, sd, n) = row(&config)?;
+        })?;
+        let detected = result.faulty.iter().filter(|f| f.delay_s.is_some()).count();
+        let errors: Vec<f64> = result
+            .faulty
+            .iter()
+            .filter(|f| f.delay_s.is_some())
+            .filter_map(|f| match f.found {
+                Some((d, r)) if d == f.damper => Some(r - f.remaining),
+                _ => None,
+            })
+            .collect();
+        let n = errors.len().max(1) as f64;
+        let mean = errors.iter().sum::<f64>() / n;
+        let sd = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let within = errors
+            .iter()
+            .filter(|e| e.abs() <= END_TO_END_TOLERANCE)
+            .count();
         println!(
-            "| ±{:.0} % | 0-{:.1} % of peak | {} | {:.0} % | {mean:+.3} | {sd:.3} | {n} |",
+            "| ±{:.0} % | 0-{:.1} % of peak | {} of {detected} | {:.0} % | {mean:+.3} | {sd:.3} |",
             100.0 * spread,
             100.0 * noise,
-            if vehicles > 0 {
-                format!("{vehicles} vehicles")
-            } else {
-                "none".into()
-            },
-            100.0 * share
+            errors.len(),
+            100.0 * within as f64 / n
         );
     }
     Ok(())

@@ -7,12 +7,23 @@ use std::path::PathBuf;
 
 use railfdi_detect::{CalibratorConfig, DecisionRule, DetectorKind};
 use railfdi_eval::shipped::{markdown, run_shipped, ShippedConfig};
-use railfdi_track::TrackSpectrum;
+use railfdi_eval::tracks::SuiteTrack;
 use railfdi_vehicle::DamperLaw;
 
 /// Options of `evaluate`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
+    #[command(flatten)]
+    vehicles: VehicleArgs,
+    /// Write the table to this Markdown file too.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// The simulated vehicles and recordings of `evaluate` and `compare`, and
+/// the default variant's calibration.
+#[derive(Debug, clap::Args)]
+pub(crate) struct VehicleArgs {
     /// Detector, as `calibrate --detector`.
     #[arg(long, default_value = "ccf_coefficient")]
     detector: DetectorKind,
@@ -25,13 +36,17 @@ pub(crate) struct Args {
     /// Speeds, m/s.
     #[arg(long, value_delimiter = ',', default_value = "30,50,70")]
     speeds: Vec<f64>,
-    /// Track spectra.
+    /// Tracks: catalogue spectra (thesis, fra1-fra6, erri-low,
+    /// erri-high), `random` (the FRA/ERRI shape with constants drawn per
+    /// condition) and any spectrum with `+joints` (dipped rail joints every
+    /// 25 m) or `+defects` (isolated dips).
     #[arg(
         long,
+        alias = "spectra",
         value_delimiter = ',',
         default_value = "thesis,fra4,fra6,erri-high"
     )]
-    spectra: Vec<String>,
+    tracks: Vec<SuiteTrack>,
     /// Damper laws.
     #[arg(long, value_delimiter = ',', default_value = "linear,bilinear")]
     dampers: Vec<DamperLaw>,
@@ -66,66 +81,78 @@ pub(crate) struct Args {
     /// Seed.
     #[arg(long, default_value_t = ShippedConfig::default().seed)]
     seed: u64,
-    /// Write the table to this Markdown file too.
+    /// Worker threads (default: all cores). The result does not depend
+    /// on it.
     #[arg(long)]
-    out: Option<PathBuf>,
+    jobs: Option<usize>,
+}
+
+impl VehicleArgs {
+    /// Runs `job` on `--jobs` worker threads.
+    pub(crate) fn install<T: Send>(
+        &self,
+        job: impl FnOnce() -> T + Send,
+    ) -> Result<T, Box<dyn std::error::Error>> {
+        match self.jobs {
+            None => Ok(job()),
+            Some(0) => Err("--jobs must be at least 1".into()),
+            Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()?
+                .install(job)),
+        }
+    }
+
+    /// The evaluation these options ask for.
+    pub(crate) fn config(&self) -> Result<ShippedConfig, String> {
+        let args = self;
+        let varying_speed_mps = match args.varying_speed.as_str() {
+            "none" => None,
+            s => {
+                let parsed = s
+                    .split_once(':')
+                    .and_then(|(lo, hi)| {
+                        Some((
+                            lo.trim().parse::<f64>().ok()?,
+                            hi.trim().parse::<f64>().ok()?,
+                        ))
+                    })
+                    .filter(|(lo, hi)| lo.is_finite() && *lo > 0.0 && hi > lo);
+                Some(parsed.ok_or_else(|| {
+                    format!("--varying-speed {s}: LOW:HIGH in m/s with 0 < LOW < HIGH, or none")
+                })?)
+            }
+        };
+        Ok(ShippedConfig {
+            varying_speed_mps,
+            calibrator: CalibratorConfig {
+                detector: args.detector,
+                decision: args.rule,
+                false_alarms_per_hour: args.false_alarms_per_hour,
+                sequential: railfdi_detect::sequential::SequentialConfig {
+                    baseline_margin: args.baseline_margin,
+                    ..railfdi_detect::sequential::SequentialConfig::default()
+                },
+                ..CalibratorConfig::default()
+            },
+            speeds_mps: args.speeds.clone(),
+            tracks: args.tracks.clone(),
+            dampers: args.dampers.clone(),
+            vehicles_per_condition: args.vehicles,
+            healthy_s: args.healthy_seconds,
+            faulty_per_vehicle: args.faulty,
+            fresh_per_vehicle: args.fresh,
+            fresh_s: args.fresh_seconds,
+            long_s: args.long_seconds,
+            seed: args.seed,
+            ..ShippedConfig::default()
+        })
+    }
 }
 
 pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    let spectra = args
-        .spectra
-        .iter()
-        .map(|n| {
-            TrackSpectrum::from_name(n).ok_or_else(|| {
-                format!(
-                    "--spectra: unknown spectrum `{n}`; expected {}",
-                    railfdi_track::psd::SPECTRUM_NAMES.join(", ")
-                )
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let varying_speed_mps = match args.varying_speed.as_str() {
-        "none" => None,
-        s => {
-            let parsed = s
-                .split_once(':')
-                .and_then(|(lo, hi)| {
-                    Some((
-                        lo.trim().parse::<f64>().ok()?,
-                        hi.trim().parse::<f64>().ok()?,
-                    ))
-                })
-                .filter(|(lo, hi)| lo.is_finite() && *lo > 0.0 && hi > lo);
-            Some(parsed.ok_or_else(|| {
-                format!("--varying-speed {s}: LOW:HIGH in m/s with 0 < LOW < HIGH, or none")
-            })?)
-        }
-    };
-    let config = ShippedConfig {
-        varying_speed_mps,
-        calibrator: CalibratorConfig {
-            detector: args.detector,
-            decision: args.rule,
-            false_alarms_per_hour: args.false_alarms_per_hour,
-            sequential: railfdi_detect::sequential::SequentialConfig {
-                baseline_margin: args.baseline_margin,
-                ..railfdi_detect::sequential::SequentialConfig::default()
-            },
-            ..CalibratorConfig::default()
-        },
-        speeds_mps: args.speeds.clone(),
-        spectra,
-        dampers: args.dampers.clone(),
-        vehicles_per_condition: args.vehicles,
-        healthy_s: args.healthy_seconds,
-        faulty_per_vehicle: args.faulty,
-        fresh_per_vehicle: args.fresh,
-        fresh_s: args.fresh_seconds,
-        long_s: args.long_seconds,
-        seed: args.seed,
-        ..ShippedConfig::default()
-    };
-    let result = run_shipped(&config)?;
+    let config = args.vehicles.config()?;
+    let result = args.vehicles.install(|| run_shipped(&config))??;
     let table = markdown(&config, &result);
     print!("{table}");
     if let Some(path) = &args.out {

@@ -324,43 +324,41 @@ fn rules_and_calibration_modes() {
             "{bad}: {err}"
         );
     }
-    let o = railfdi(&["compare", "--calibration", "sometimes"]);
-    assert!(text(&o).1.contains("unknown calibration `sometimes`"));
-    // the part of each signature run noise is read over: seconds or `full`
-    let o = railfdi(&["compare", "--noise-estimate-seconds", "most"]);
-    refused(&o, 2, "expected seconds or `full`, got `most`");
-    let o = railfdi(&["compare", "--noise-estimate-seconds", "25"]);
-    refused(&o, 1, "noise_estimate_s");
-    let o = railfdi(&["compare", "--signature-noise-seed", "ten"]);
-    refused(&o, 2, "--signature-noise-seed");
-    let o = railfdi(&["compare", "--blind-noise", "sometimes"]);
-    refused(&o, 2, "--blind-noise");
+    let o = railfdi(&["compare", "--variants", "rms"]);
+    refused(&o, 1, "expected DETECTOR/DECISION");
+    let o = railfdi(&["compare", "--variants", "rms/often"]);
+    refused(&o, 1, "decision rule");
+    let o = railfdi(&["compare", "--jobs", "0"]);
+    refused(&o, 1, "--jobs must be at least 1");
     let out = d.join("cmp");
     let o = railfdi(&[
         "compare",
-        "--calibration",
-        "fleet",
-        "--rule",
-        "persistence:100",
-        "--runs",
-        "6",
+        "--variants",
+        "ccf_coefficient/persistence:100",
         "--speeds",
         "50",
-        "--spectra",
+        "--tracks",
         "thesis",
         "--dampers",
         "bilinear",
-        "--calibration-seconds",
-        "100",
-        "--quiet",
+        "--varying-speed",
+        "none",
+        "--healthy-seconds",
+        "120",
+        "--faulty",
+        "1",
+        "--fresh",
+        "1",
+        "--long-seconds",
+        "0",
         "--out",
         p(&out),
     ]);
     let (stdout, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(stdout.contains("calibration mode: fleet"), "{stdout}");
+    assert!(stdout.contains("ccf_coefficient/glr "), "{stdout}");
     assert!(
-        stdout.contains("alarm rule: Persistence { samples: 100 }"),
+        stdout.contains("ccf_coefficient/persistence:100 "),
         "{stdout}"
     );
     assert!(out.join("compare.md").is_file());
@@ -1276,19 +1274,25 @@ fn simulate_and_compare_are_byte_for_byte_reproducible() {
         let out = d.join(format!("compare-{jobs}"));
         let o = railfdi(&[
             "compare",
-            "--runs",
-            "4",
+            // the default alone (it is always the first variant)
+            "--variants",
+            "ccf_coefficient/glr",
             "--speeds",
             "50",
-            "--spectra",
-            "thesis",
+            "--tracks",
+            "thesis,fra4",
             "--dampers",
             "linear",
             "--varying-speed",
             "none",
-            "--calibration-seconds",
-            "100",
-            "--quiet",
+            "--healthy-seconds",
+            "120",
+            "--faulty",
+            "1",
+            "--fresh",
+            "1",
+            "--long-seconds",
+            "0",
             "--jobs",
             jobs,
             "--out",

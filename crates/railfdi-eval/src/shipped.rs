@@ -40,13 +40,16 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use railfdi_detect::pipeline::Event;
-use railfdi_detect::{Bogie, Calibrator, CalibratorConfig, DamperId, Finding, Monitor};
+use railfdi_detect::sequential::Statistic;
+use railfdi_detect::{
+    Bogie, Calibrator, CalibratorConfig, DamperId, DecisionRule, DetectorKind, Finding, Monitor,
+    Rule,
+};
 use railfdi_sim::{Scenario, SimulatedSignatures};
-use railfdi_track::{TrackFeatures, TrackSpectrum};
 use railfdi_vehicle::{CheckedParams, DamperLaw, VehicleParams};
 use rand_distr::StandardNormal;
 
-use crate::suite::{Condition, SAMPLE_RATE_HZ};
+use crate::condition::{Condition, SAMPLE_RATE_HZ};
 use crate::tracks::SuiteTrack;
 use crate::EvalError;
 
@@ -60,8 +63,9 @@ pub struct ShippedConfig {
     pub calibrator: CalibratorConfig,
     /// Speeds, m/s.
     pub speeds_mps: Vec<f64>,
-    /// Track spectra.
-    pub spectra: Vec<TrackSpectrum>,
+    /// Track families ([`SuiteTrack`]: catalogue spectra and tracks
+    /// outside the catalogue).
+    pub tracks: Vec<SuiteTrack>,
     /// Damper laws.
     pub dampers: Vec<DamperLaw>,
     /// A varying-speed condition per spectrum and damper law, the speed
@@ -106,9 +110,9 @@ impl Default for ShippedConfig {
         Self {
             calibrator: CalibratorConfig::default(),
             speeds_mps: vec![30.0, 50.0, 70.0],
-            spectra: ["thesis", "fra4", "fra6", "erri-high"]
+            tracks: ["thesis", "fra4", "fra6", "erri-high"]
                 .iter()
-                .map(|n| TrackSpectrum::from_name(n).expect("a catalogue name"))
+                .map(|n| n.parse().expect("a catalogue name"))
                 .collect(),
             dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
             varying_speed_mps: Some((30.0, 70.0)),
@@ -284,18 +288,19 @@ struct VehicleDraw {
 
 fn conditions(config: &ShippedConfig) -> Vec<Condition> {
     let mut out = Vec::new();
-    for spectrum in &config.spectra {
+    for track in &config.tracks {
         for damper in &config.dampers {
             let steady = config.speeds_mps.iter().map(|v| (*v, None));
             let varying = config
                 .varying_speed_mps
                 .map(|(lo, hi)| (0.5 * (lo + hi), Some((lo, hi))));
             for (speed_mps, varying_mps) in steady.chain(varying) {
+                let (spectrum, features) = track.resolve(config.seed, out.len());
                 out.push(Condition {
                     speed_mps,
-                    track: SuiteTrack::Spectrum(*spectrum),
-                    spectrum: *spectrum,
-                    features: TrackFeatures::default(),
+                    track: *track,
+                    spectrum,
+                    features,
                     damper: *damper,
                     varying_mps,
                 });
@@ -403,32 +408,105 @@ fn monitor(
     Ok((m, alarms))
 }
 
-/// Runs the evaluation: every vehicle in parallel.
+/// A detector and decision the evaluation scores: what `railfdi calibrate
+/// --detector D --rule R` fits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    /// Name in the tables, `detector/decision`.
+    pub name: String,
+    /// What the calibrator fits (its `sample_rate_hz` and bogies are the
+    /// evaluation's).
+    pub calibrator: CalibratorConfig,
+}
+
+impl Variant {
+    /// `config` named by its detector and decision.
+    pub fn of(config: CalibratorConfig) -> Self {
+        Self {
+            name: format!("{}/{}", config.detector, config.decision),
+            calibrator: config,
+        }
+    }
+}
+
+/// The variants `railfdi compare` scores by default: `default` (what
+/// `calibrate` does with no flags) first, the per-window immediate rule
+/// and the MEWMA on the same detector, then every other built-in detector
+/// with the default decision.
+pub fn default_variants(default: &CalibratorConfig) -> Vec<Variant> {
+    let mut out = vec![Variant::of(default.clone())];
+    for decision in [
+        DecisionRule::Window(Rule::Immediate),
+        DecisionRule::Sequential(Statistic::Mewma {
+            smoothing: Statistic::DEFAULT_SMOOTHING,
+        }),
+    ] {
+        if decision != default.decision {
+            out.push(Variant::of(CalibratorConfig {
+                decision,
+                ..default.clone()
+            }));
+        }
+    }
+    for detector in DetectorKind::ALL {
+        if detector != default.detector {
+            out.push(Variant::of(CalibratorConfig {
+                detector,
+                ..default.clone()
+            }));
+        }
+    }
+    out
+}
+
+/// Runs the evaluation of `config.calibrator`: every vehicle in parallel.
 pub fn run_shipped(config: &ShippedConfig) -> Result<ShippedResult, EvalError> {
+    let mut results = run_variants(config, &[Variant::of(config.calibrator.clone())])?;
+    Ok(results.remove(0))
+}
+
+/// Runs the evaluation of every variant on the same vehicles and the same
+/// recordings (each simulated once, calibrated on and monitored by every
+/// variant), every vehicle in parallel: one result per variant, in order.
+/// A variant's result is the one [`run_shipped`] gives it alone.
+pub fn run_variants(
+    config: &ShippedConfig,
+    variants: &[Variant],
+) -> Result<Vec<ShippedResult>, EvalError> {
+    if variants.is_empty() {
+        return Err(EvalError::Setting {
+            field: "variants",
+            reason: "no detector to evaluate".into(),
+        });
+    }
     let vehicles = draw_vehicles(config);
     let per_vehicle = vehicles
         .par_iter()
-        .map(|v| vehicle(config, v))
+        .map(|v| vehicle(config, variants, v))
         .collect::<Result<Vec<_>, EvalError>>()?;
-    let mut faulty = Vec::new();
-    let mut healthy = HealthyOutcome::default();
-    let mut outcomes = Vec::new();
-    for (f, o) in per_vehicle {
-        faulty.extend(f);
-        let h = o.healthy;
-        healthy.fresh_alarms += h.fresh_alarms;
-        healthy.fresh_recordings_alarmed += h.fresh_recordings_alarmed;
-        healthy.fresh_bogie_hours += h.fresh_bogie_hours;
-        healthy.long_alarms += h.long_alarms;
-        healthy.long_bogie_hours += h.long_bogie_hours;
-        outcomes.push(o);
+    let mut results: Vec<ShippedResult> = variants
+        .iter()
+        .map(|_| ShippedResult {
+            faulty: Vec::new(),
+            vehicles: Vec::new(),
+            healthy: HealthyOutcome::default(),
+            fresh_recordings: vehicles.len() * config.fresh_per_vehicle,
+        })
+        .collect();
+    for per_variant in per_vehicle {
+        for (result, (f, o)) in results.iter_mut().zip(per_variant) {
+            result.faulty.extend(f);
+            let h = o.healthy;
+            let sum = &mut result.healthy;
+            sum.fresh_alarms += h.fresh_alarms;
+            sum.fresh_recordings_alarmed += h.fresh_recordings_alarmed;
+            sum.fresh_bogie_hours += h.fresh_bogie_hours;
+            sum.long_alarms += h.long_alarms;
+            sum.long_bogie_hours += h.long_bogie_hours;
+            result.vehicles.push(o);
+        }
     }
-    Ok(ShippedResult {
-        faulty,
-        vehicles: outcomes,
-        healthy,
-        fresh_recordings: vehicles.len() * config.fresh_per_vehicle,
-    })
+    Ok(results)
 }
 
 /// A vehicle's calibration on its healthy `frames` (each calibrated
@@ -453,26 +531,40 @@ pub fn calibrate_vehicle(
     for (bogie, f) in frames {
         calibrator.push(*bogie, f)?;
     }
+    if calibrator.needs_replay() {
+        calibrator.replay()?;
+        for (bogie, f) in frames {
+            calibrator.push(*bogie, f)?;
+        }
+    }
     Ok(calibrator.finish()?.calibration)
 }
 
+/// One vehicle, every variant: what its recordings gave each.
 fn vehicle(
     config: &ShippedConfig,
+    variants: &[Variant],
     v: &VehicleDraw,
-) -> Result<(Vec<FaultyOutcome>, VehicleOutcome), EvalError> {
+) -> Result<Vec<(Vec<FaultyOutcome>, VehicleOutcome)>, EvalError> {
     // calibration on the vehicle's own healthy recording, as `calibrate`
     let mut own = v.scenario(config.healthy_s, v.seed)?.simulate()?;
     let floor = SensorFloor::from_peaks(v.noise, &own);
     floor.apply(&mut own, v.seed);
-    let calibration = calibrate_vehicle(
-        &config.calibrator,
-        SAMPLE_RATE_HZ,
-        &[(Bogie::Leading, &own[0]), (Bogie::Trailing, &own[1])],
-    )?;
+    let calibrations = variants
+        .iter()
+        .map(|x| {
+            calibrate_vehicle(
+                &x.calibrator,
+                SAMPLE_RATE_HZ,
+                &[(Bogie::Leading, &own[0]), (Bogie::Trailing, &own[1])],
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     drop(own);
+    let n = variants.len();
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x5eed);
     rng.set_stream(v.index as u64 + 1);
-    let mut faulty = Vec::new();
+    let mut faulty: Vec<Vec<FaultyOutcome>> = vec![Vec::new(); n];
     for k in 0..config.faulty_per_vehicle {
         let damper = DamperId::ALL[rng.random_range(0..8)];
         let remaining =
@@ -485,67 +577,75 @@ fn vehicle(
             .with_fault(damper.bogie, damper.corner, remaining, onset_s)?
             .simulate()?;
         floor.apply(&mut frames, seed);
-        let (m, alarms) = monitor(&calibration, &frames)?;
-        let (own, other) = match damper.bogie {
-            Bogie::Leading => (&alarms[0], &alarms[1]),
-            Bogie::Trailing => (&alarms[1], &alarms[0]),
-        };
-        let finding = m.finding();
-        faulty.push(FaultyOutcome {
-            vehicle: v.index,
-            damper,
-            remaining,
-            onset_s,
-            delay_s: own.iter().find(|t| **t >= onset_s).map(|t| t - onset_s),
-            early_alarms: own.iter().filter(|t| **t < onset_s).count(),
-            other_bogie_alarms: other.len(),
-            found: finding.damper().zip(finding.remaining()),
-            no_single_damper: matches!(finding, Finding::NoSingleDamper { .. }),
-        });
-    }
-    let bogies = calibration.bogies().len() as f64;
-    let mut healthy = HealthyOutcome::default();
-    let mut false_alarms = Vec::new();
-    let mut note = |alarms: &[Vec<f64>; 2], fresh: bool| {
-        for (bogie, times) in Bogie::ALL.into_iter().zip(alarms) {
-            false_alarms.extend(times.iter().map(|t| (bogie, fresh, *t)));
+        for (calibration, out) in calibrations.iter().zip(faulty.iter_mut()) {
+            let (m, alarms) = monitor(calibration, &frames)?;
+            let (own, other) = match damper.bogie {
+                Bogie::Leading => (&alarms[0], &alarms[1]),
+                Bogie::Trailing => (&alarms[1], &alarms[0]),
+            };
+            let finding = m.finding();
+            out.push(FaultyOutcome {
+                vehicle: v.index,
+                damper,
+                remaining,
+                onset_s,
+                delay_s: own.iter().find(|t| **t >= onset_s).map(|t| t - onset_s),
+                early_alarms: own.iter().filter(|t| **t < onset_s).count(),
+                other_bogie_alarms: other.len(),
+                found: finding.damper().zip(finding.remaining()),
+                no_single_damper: matches!(finding, Finding::NoSingleDamper { .. }),
+            });
         }
+    }
+    let mut healthy = vec![HealthyOutcome::default(); n];
+    let mut false_alarms: Vec<Vec<(Bogie, bool, f64)>> = vec![Vec::new(); n];
+    let mut healthy_recording = |duration_s: f64, seed: u64, fresh: bool| {
+        let mut frames = v.scenario(duration_s, seed)?.simulate()?;
+        floor.apply(&mut frames, seed);
+        for (i, calibration) in calibrations.iter().enumerate() {
+            let (_, alarms) = monitor(calibration, &frames)?;
+            for (bogie, times) in Bogie::ALL.into_iter().zip(&alarms) {
+                false_alarms[i].extend(times.iter().map(|t| (bogie, fresh, *t)));
+            }
+            let count = alarms[0].len() + alarms[1].len();
+            let hours = calibration.bogies().len() as f64 * duration_s / 3600.0;
+            let h = &mut healthy[i];
+            if fresh {
+                h.fresh_alarms += count;
+                h.fresh_recordings_alarmed += usize::from(count > 0);
+                h.fresh_bogie_hours += hours;
+            } else {
+                h.long_alarms += count;
+                h.long_bogie_hours += hours;
+            }
+        }
+        Ok::<(), EvalError>(())
     };
     for k in 0..config.fresh_per_vehicle {
-        let seed = v.seed + 500 + k as u64;
-        let mut frames = v.scenario(config.fresh_s, seed)?.simulate()?;
-        floor.apply(&mut frames, seed);
-        let (_, alarms) = monitor(&calibration, &frames)?;
-        note(&alarms, true);
-        let n = alarms[0].len() + alarms[1].len();
-        healthy.fresh_alarms += n;
-        healthy.fresh_recordings_alarmed += usize::from(n > 0);
-        healthy.fresh_bogie_hours += bogies * config.fresh_s / 3600.0;
+        healthy_recording(config.fresh_s, v.seed + 500 + k as u64, true)?;
     }
     if config.long_s > 0.0 {
-        let seed = v.seed + 999;
-        let mut frames = v.scenario(config.long_s, seed)?.simulate()?;
-        floor.apply(&mut frames, seed);
-        let (_, alarms) = monitor(&calibration, &frames)?;
-        note(&alarms, false);
-        healthy.long_alarms += alarms[0].len() + alarms[1].len();
-        healthy.long_bogie_hours += bogies * config.long_s / 3600.0;
+        healthy_recording(config.long_s, v.seed + 999, false)?;
     }
     let c = &v.condition;
-    let speed = match c.varying_mps {
-        Some((lo, hi)) => format!("{lo}-{hi} m/s"),
-        None => format!("{} m/s", c.speed_mps),
-    };
-    Ok((
-        faulty,
-        VehicleOutcome {
-            vehicle: v.index,
-            condition: format!("{} {speed} {}", c.track, c.damper),
-            noise: v.noise,
-            healthy,
-            false_alarms,
-        },
-    ))
+    let condition = format!("{} {} {}", c.track, c.speed_label(), c.damper);
+    Ok(faulty
+        .into_iter()
+        .zip(healthy)
+        .zip(false_alarms)
+        .map(|((faulty, healthy), false_alarms)| {
+            (
+                faulty,
+                VehicleOutcome {
+                    vehicle: v.index,
+                    condition: condition.clone(),
+                    noise: v.noise,
+                    healthy,
+                    false_alarms,
+                },
+            )
+        })
+        .collect())
 }
 
 /// The scores as a Markdown table, with the set-up.
