@@ -14,12 +14,13 @@ use std::path::{Path, PathBuf};
 
 use railfdi_detect::calibrator::{BogieReport, Calibrator, CalibratorConfig, DecisionRule};
 use railfdi_detect::timeline::Gap;
-use railfdi_detect::{DetectError, DetectorKind, SignatureSource};
+use railfdi_detect::{DetectError, SignatureSource};
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_recording::samples as recording;
 use railfdi_sim::{IdentifiedExcitation, SignatureTrack, SimulatedSignatures, SPREAD_RUN_S};
 use railfdi_vehicle::{Bogie, CheckedParams};
 
+use crate::decision_args::DecisionArgs;
 use crate::input::Source;
 use crate::scenario::parse_input;
 
@@ -40,37 +41,13 @@ pub(crate) struct Args {
     /// Calibration file to write (TOML): one calibration per bogie.
     #[arg(long)]
     out: PathBuf,
-    /// Detector: rms, variance, ccf_value, ccf_coefficient, relative_variance.
-    #[arg(long, default_value = "ccf_coefficient")]
-    detector: DetectorKind,
+    #[command(flatten)]
+    decision: DecisionArgs,
     /// Calibrate only this bogie: 1 or leading (bounce,pitch,roll), 2 or
     /// trailing (bounce2,...). By default both, when the recording has the
     /// trailing bogie's columns, else the leading one.
     #[arg(long)]
     bogie: Option<Bogie>,
-    /// Running window of the detector, s (the thesis's 2 s by default).
-    #[arg(long, default_value_t = 2.0)]
-    window_s: f64,
-    /// Target false alarms per hour of running, per bogie.
-    #[arg(long, default_value_t = 0.01)]
-    false_alarms_per_hour: f64,
-    /// Alarm rule. Sequential, on one block per window, the healthy mean
-    /// and covariance scheduled on speed: `glr` (the default: likelihood
-    /// ratio over the fault signatures, detects and names the damper),
-    /// `chi2-cusum[:K]` (CUSUM of Hotelling's T², any change), `mewma[:R]`
-    /// (T² of the exponentially weighted mean, smoothing R: small
-    /// persistent changes), `hotelling` (T² of each block). Per window on
-    /// the largest |z|: `immediate` (the default with `--signatures
-    /// none`, which the GLR cannot do without), `persistence:N` or
-    /// `cusum:D`. The GLR measures best on every figure of `railfdi
-    /// evaluate` (BENCHMARKS.md, "What calibrate and detect give").
-    #[arg(long)]
-    rule: Option<DecisionRule>,
-    /// The GLR's margin for the healthy baseline's own error, standard
-    /// errors of its mean: an error of the baseline within it along a
-    /// fault hypothesis is no evidence for that fault.
-    #[arg(long, default_value_t = railfdi_detect::sequential::BASELINE_MARGIN)]
-    baseline_margin: f64,
     /// Fault signatures for isolation, simulated at the recording's mean
     /// speed: `identified` (on the track identified from this recording:
     /// its spectrum and cross-level, through the vehicle's own response),
@@ -129,25 +106,14 @@ pub(crate) fn run(args: &Args) -> Result<(), CliError> {
         None => vec![Bogie::Leading],
     };
     let sample_rate_hz = source.open(bogies[0])?.sample_rate_hz();
-    let rule = args.rule.unwrap_or(if args.signatures == "none" {
-        DecisionRule::Window(railfdi_detect::Rule::Immediate)
-    } else {
-        DecisionRule::Sequential(railfdi_detect::sequential::Statistic::Glr)
-    });
     let signatures = signature_source(args, &vehicle)?;
     let config = CalibratorConfig {
-        detector: args.detector,
         sample_rate_hz,
-        window_s: args.window_s,
         geometry: vehicle.bogie_geometry(),
-        decision: rule,
-        false_alarms_per_hour: args.false_alarms_per_hour,
         bogies: bogies.clone(),
-        sequential: railfdi_detect::sequential::SequentialConfig {
-            baseline_margin: args.baseline_margin,
-            ..railfdi_detect::sequential::SequentialConfig::default()
-        },
+        ..args.decision.calibrator(args.signatures != "none")
     };
+    let rule = config.decision;
     let mut calibrator = Calibrator::new(
         config,
         signatures.as_ref().map(|s| s as &dyn SignatureSource),

@@ -6,6 +6,7 @@
 
 use std::path::PathBuf;
 
+use railfdi_detect::sequential::{Resampling, SequentialConfig};
 use railfdi_detect::{CalibratorConfig, DecisionRule, DetectorKind};
 use railfdi_eval::compare::write_report;
 use railfdi_eval::shipped::{default_variants, run_variants, Variant};
@@ -17,10 +18,12 @@ use crate::evaluate_cmd::VehicleArgs;
 pub(crate) struct Args {
     #[command(flatten)]
     vehicles: VehicleArgs,
-    /// Variants besides the default (`--detector`/`--rule`), as
-    /// DETECTOR/DECISION (e.g. `ccf_coefficient/mewma,rms/glr`); default:
-    /// the immediate rule and the MEWMA on the default detector, then
-    /// every other built-in detector with the default decision.
+    /// Variants besides the default (`--detector`, `--rule`,
+    /// `--resampling`), as DETECTOR/DECISION[/RESAMPLING] (e.g.
+    /// `ccf_coefficient/mewma/speed-held:30,rms/glr`); default: the
+    /// immediate rule, the MEWMA, and the MEWMA with speed-held resampling
+    /// on the default detector, then every other built-in detector with
+    /// the default decision.
     #[arg(long, value_delimiter = ',')]
     variants: Option<Vec<String>>,
     /// Output directory for compare.md, summary.csv, runs.csv and
@@ -30,20 +33,30 @@ pub(crate) struct Args {
 }
 
 fn parse_variant(default: &CalibratorConfig, text: &str) -> Result<Variant, String> {
-    let (detector, decision) = text.split_once('/').ok_or_else(|| {
-        format!("--variants {text}: expected DETECTOR/DECISION, e.g. ccf_coefficient/mewma")
-    })?;
-    let detector: DetectorKind = detector
-        .trim()
-        .parse()
-        .map_err(|e| format!("--variants {text}: {e}"))?;
-    let decision: DecisionRule = decision
-        .trim()
-        .parse()
-        .map_err(|e| format!("--variants {text}: {e}"))?;
+    let parts: Vec<&str> = text.split('/').map(str::trim).collect();
+    let (detector, decision, resampling) = match parts.as_slice() {
+        [d, r] => (*d, *r, None),
+        [d, r, s] => (*d, *r, Some(*s)),
+        _ => {
+            return Err(format!(
+                "--variants {text}: expected DETECTOR/DECISION[/RESAMPLING], e.g. ccf_coefficient/mewma/speed-held:30"
+            ))
+        }
+    };
+    let bad = |e: railfdi_detect::DetectError| format!("--variants {text}: {e}");
+    let detector: DetectorKind = detector.parse().map_err(bad)?;
+    let decision: DecisionRule = decision.parse().map_err(bad)?;
+    let resampling: Resampling = match resampling {
+        Some(r) => r.parse().map_err(bad)?,
+        None => default.sequential.resampling,
+    };
     Ok(Variant::of(CalibratorConfig {
         detector,
         decision,
+        sequential: SequentialConfig {
+            resampling,
+            ..default.sequential
+        },
         ..default.clone()
     }))
 }

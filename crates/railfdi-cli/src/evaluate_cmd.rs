@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use railfdi_detect::{CalibratorConfig, DecisionRule, DetectorKind};
+use crate::decision_args::DecisionArgs;
 use railfdi_eval::shipped::{markdown, run_shipped, ShippedConfig};
 use railfdi_eval::tracks::SuiteTrack;
 use railfdi_vehicle::DamperLaw;
@@ -24,15 +24,8 @@ pub(crate) struct Args {
 /// the default variant's calibration.
 #[derive(Debug, clap::Args)]
 pub(crate) struct VehicleArgs {
-    /// Detector, as `calibrate --detector`.
-    #[arg(long, default_value = "ccf_coefficient")]
-    detector: DetectorKind,
-    /// Decision, as `calibrate --rule` (its default, the GLR).
-    #[arg(long, default_value = "glr")]
-    rule: DecisionRule,
-    /// Target false alarms per hour per bogie.
-    #[arg(long, default_value_t = 0.01)]
-    false_alarms_per_hour: f64,
+    #[command(flatten)]
+    decision: DecisionArgs,
     /// Speeds, m/s.
     #[arg(long, value_delimiter = ',', default_value = "30,50,70")]
     speeds: Vec<f64>,
@@ -73,11 +66,6 @@ pub(crate) struct VehicleArgs {
     /// Each vehicle's long healthy recording, s (0: none).
     #[arg(long, default_value_t = ShippedConfig::default().long_s)]
     long_seconds: f64,
-    /// The GLR's margin for the healthy baseline's own error, standard
-    /// errors of its mean: an error of the baseline within it along a
-    /// fault hypothesis is no evidence for that fault.
-    #[arg(long, default_value_t = railfdi_detect::sequential::BASELINE_MARGIN)]
-    baseline_margin: f64,
     /// Seed.
     #[arg(long, default_value_t = ShippedConfig::default().seed)]
     seed: u64,
@@ -125,16 +113,7 @@ impl VehicleArgs {
         };
         Ok(ShippedConfig {
             varying_speed_mps,
-            calibrator: CalibratorConfig {
-                detector: args.detector,
-                decision: args.rule,
-                false_alarms_per_hour: args.false_alarms_per_hour,
-                sequential: railfdi_detect::sequential::SequentialConfig {
-                    baseline_margin: args.baseline_margin,
-                    ..railfdi_detect::sequential::SequentialConfig::default()
-                },
-                ..CalibratorConfig::default()
-            },
+            calibrator: args.decision.calibrator(true),
             speeds_mps: args.speeds.clone(),
             tracks: args.tracks.clone(),
             dampers: args.dampers.clone(),

@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 
 mod calibrate_cmd;
 mod compare_cmd;
+mod decision_args;
 mod detect_cmd;
 mod evaluate_cmd;
 #[cfg(feature = "fleet")]

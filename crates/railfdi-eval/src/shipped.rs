@@ -40,7 +40,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use railfdi_detect::pipeline::Event;
-use railfdi_detect::sequential::Statistic;
+use railfdi_detect::sequential::{Resampling, SequentialConfig, Statistic};
 use railfdi_detect::{
     Bogie, Calibrator, CalibratorConfig, DamperId, DecisionRule, DetectorKind, Finding, Monitor,
     Rule,
@@ -420,32 +420,56 @@ pub struct Variant {
 }
 
 impl Variant {
-    /// `config` named by its detector and decision.
+    /// `config` named by its detector and decision, and its resampling
+    /// when that is not the default: `ccf_coefficient/glr`,
+    /// `ccf_coefficient/mewma:0.2/speed-held:30`.
     pub fn of(config: CalibratorConfig) -> Self {
+        let mut name = format!("{}/{}", config.detector, config.decision);
+        let resampling = config.sequential.resampling;
+        if matches!(config.decision, DecisionRule::Sequential(_))
+            && resampling != Resampling::default()
+        {
+            name = format!("{name}/{resampling}");
+        }
         Self {
-            name: format!("{}/{}", config.detector, config.decision),
+            name,
             calibrator: config,
         }
     }
 }
 
+/// Blocks per run of the speed-held resampling `railfdi compare` scores
+/// the MEWMA with (a minute of 2 s blocks).
+pub const SPEED_HELD_RUN_BLOCKS: usize = 30;
+
 /// The variants `railfdi compare` scores by default: `default` (what
-/// `calibrate` does with no flags) first, the per-window immediate rule
-/// and the MEWMA on the same detector, then every other built-in detector
-/// with the default decision.
+/// `calibrate` does with no flags) first; on the same detector the
+/// per-window immediate rule, the MEWMA, and the MEWMA with speed-held
+/// resampling ([`SPEED_HELD_RUN_BLOCKS`]); then every other built-in
+/// detector with the default decision.
 pub fn default_variants(default: &CalibratorConfig) -> Vec<Variant> {
     let mut out = vec![Variant::of(default.clone())];
-    for decision in [
-        DecisionRule::Window(Rule::Immediate),
-        DecisionRule::Sequential(Statistic::Mewma {
-            smoothing: Statistic::DEFAULT_SMOOTHING,
-        }),
+    let mewma = DecisionRule::Sequential(Statistic::Mewma {
+        smoothing: Statistic::DEFAULT_SMOOTHING,
+    });
+    let speed_held = SequentialConfig {
+        resampling: Resampling::SpeedHeld {
+            run_blocks: SPEED_HELD_RUN_BLOCKS,
+        },
+        ..default.sequential
+    };
+    for (decision, sequential) in [
+        (DecisionRule::Window(Rule::Immediate), default.sequential),
+        (mewma, default.sequential),
+        (mewma, speed_held),
     ] {
-        if decision != default.decision {
-            out.push(Variant::of(CalibratorConfig {
-                decision,
-                ..default.clone()
-            }));
+        let v = Variant::of(CalibratorConfig {
+            decision,
+            sequential,
+            ..default.clone()
+        });
+        if out.iter().all(|x| x.name != v.name) {
+            out.push(v);
         }
     }
     for detector in DetectorKind::ALL {

@@ -89,6 +89,97 @@ pub const MIN_RESAMPLED_BLOCKS: usize = 10_000;
 /// standard errors of the healthy mean.
 pub const BASELINE_MARGIN: f64 = 3.0;
 
+/// How the healthy blocks are resampled into the stream a sequential
+/// threshold is fitted on. Written `in-time:N` or `speed-held:N`.
+///
+/// ```
+/// use railfdi_detect::sequential::Resampling;
+/// assert_eq!("speed-held:30".parse::<Resampling>()?, Resampling::SpeedHeld { run_blocks: 30 });
+/// assert_eq!(Resampling::default().to_string(), "in-time:1");
+/// assert!("in-time:0".parse::<Resampling>().is_err());
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resampling {
+    /// Runs of `run_blocks` blocks consecutive in time from a random
+    /// start: the moving block bootstrap (1, the default: blocks drawn
+    /// independently). Longer runs keep what persists over neighbouring
+    /// blocks, but a short healthy record then has few distinct runs and
+    /// the tail of the resampled statistic cannot reach beyond them.
+    InTime {
+        /// Blocks per run (>= 1).
+        run_blocks: usize,
+    },
+    /// Runs of `run_blocks` blocks held at one speed, drawn uniformly
+    /// over the calibrated range, its blocks from those within
+    /// [`SPEED_HELD_HALF_WIDTH_MPS`] of it (at least the
+    /// [`SPEED_HELD_NEIGHBOURS`] nearest): the schedule's error at a speed
+    /// then persists in the stream as it does while a vehicle holds that
+    /// speed, and speeds the healthy record visited seldom weigh as much
+    /// as the others.
+    SpeedHeld {
+        /// Blocks per run (>= 1).
+        run_blocks: usize,
+    },
+}
+
+impl Default for Resampling {
+    /// Blocks drawn independently in time.
+    fn default() -> Self {
+        Resampling::InTime { run_blocks: 1 }
+    }
+}
+
+impl Resampling {
+    /// Blocks per run.
+    pub fn run_blocks(&self) -> usize {
+        match *self {
+            Resampling::InTime { run_blocks } | Resampling::SpeedHeld { run_blocks } => run_blocks,
+        }
+    }
+
+    /// Checks that a run has at least one block.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        if self.run_blocks() == 0 {
+            return Err(field(
+                "resampling",
+                format!("{self}: a run needs at least 1 block"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for Resampling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Resampling::InTime { run_blocks } => write!(f, "in-time:{run_blocks}"),
+            Resampling::SpeedHeld { run_blocks } => write!(f, "speed-held:{run_blocks}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Resampling {
+    type Err = DetectError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let unknown = || DetectError::UnknownName {
+            what: "resampling",
+            value: s.to_string(),
+            expected: "in-time:N or speed-held:N (N blocks per run, >= 1)",
+        };
+        let (kind, n) = s.trim().split_once(':').ok_or_else(unknown)?;
+        let run_blocks: usize = n.trim().parse().map_err(|_| unknown())?;
+        let r = match kind.trim() {
+            "in-time" => Resampling::InTime { run_blocks },
+            "speed-held" => Resampling::SpeedHeld { run_blocks },
+            _ => return Err(unknown()),
+        };
+        r.validate().map_err(|_| unknown())?;
+        Ok(r)
+    }
+}
+
 /// How a [`SequentialCalibration`] is fitted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SequentialConfig {
@@ -112,21 +203,9 @@ pub struct SequentialConfig {
     /// schedule fitted on the other folds (>= 2), so the threshold carries
     /// the schedule's estimation error.
     pub folds: usize,
-    /// Consecutive blocks per run of the moving block bootstrap (>= 1;
-    /// 1 resamples blocks independently). Longer runs keep what persists
-    /// over neighbouring blocks, but a short healthy record then has few
-    /// distinct runs and the tail of the resampled statistic cannot
-    /// reach beyond them.
-    pub bootstrap_run_blocks: usize,
-    /// Whether each run of the resampling is held at one speed (drawn
-    /// uniformly over the calibrated range, its blocks from those within
-    /// [`SPEED_HELD_HALF_WIDTH_MPS`] of it, at least the
-    /// [`SPEED_HELD_NEIGHBOURS`] nearest) instead of
-    /// consecutive in time: the schedule's error at a speed then persists
-    /// in the stream as it does while a vehicle holds that speed, and
-    /// speeds the healthy record visited seldom weigh as much as the
-    /// others.
-    pub speed_held: bool,
+    /// How the healthy blocks are resampled into the stream the
+    /// threshold is fitted on.
+    pub resampling: Resampling,
     /// Seed of the resampling.
     pub seed: u64,
     /// The GLR's margin for the healthy baseline's own error, in standard
@@ -156,8 +235,7 @@ impl Default for SequentialConfig {
             rearm_blocks: 30,
             resampled_blocks: 200_000,
             folds: 5,
-            bootstrap_run_blocks: 1,
-            speed_held: false,
+            resampling: Resampling::default(),
             seed: 0,
             baseline_margin: BASELINE_MARGIN,
         }
@@ -317,6 +395,7 @@ impl SequentialCalibration {
         config.statistic.validate()?;
         let rate = positive("false_alarms_per_hour", config.false_alarms_per_hour)?;
         non_negative("baseline_margin", config.baseline_margin)?;
+        config.resampling.validate()?;
         if config.folds < 2
             || config.rearm_blocks == 0
             || config.resampled_blocks < MIN_RESAMPLED_BLOCKS
@@ -406,11 +485,12 @@ impl SequentialCalibration {
                     &increments,
                     width,
                     config.resampled_blocks,
-                    config.bootstrap_run_blocks,
-                    if config.speed_held {
-                        threshold::Runs::SpeedHeld { speeds: &speeds }
-                    } else {
-                        threshold::Runs::InTime
+                    config.resampling.run_blocks(),
+                    match config.resampling {
+                        Resampling::InTime { .. } => threshold::Runs::InTime,
+                        Resampling::SpeedHeld { .. } => {
+                            threshold::Runs::SpeedHeld { speeds: &speeds }
+                        }
                     },
                     config.seed,
                 );

@@ -295,6 +295,37 @@ fn rebasing_moves_the_mean_to_the_vehicles_own() {
     assert!(alarms(&moved.monitor().expect("valid").scan(&run).expect("scans")).is_empty());
 }
 
+/// The MEWMA's threshold from blocks resampled one at a time and from
+/// runs held at one speed: one draw is another, and the speed-held runs
+/// keep the speed's share of the schedule's error, so they differ.
+#[test]
+fn the_resampling_asked_for_is_the_one_used() {
+    let healthy = series(3600, 16, [0.0; P], 0);
+    let threshold = |resampling| {
+        SequentialCalibration::fit(
+            &healthy,
+            None,
+            &SequentialConfig {
+                statistic: Statistic::Mewma { smoothing: 0.2 },
+                resampling,
+                ..SequentialConfig::default()
+            },
+        )
+        .expect("fits")
+        .threshold
+    };
+    let independent = threshold(Resampling::default());
+    assert_eq!(independent, threshold(Resampling::InTime { run_blocks: 1 }));
+    assert_ne!(
+        independent,
+        threshold(Resampling::InTime { run_blocks: 30 })
+    );
+    assert_ne!(
+        independent,
+        threshold(Resampling::SpeedHeld { run_blocks: 30 })
+    );
+}
+
 #[test]
 fn bad_settings_are_refused_naming_them() {
     let healthy = series(3600, 14, [0.0; P], 0);
@@ -306,6 +337,17 @@ fn bad_settings_are_refused_naming_them() {
     let few = series(20, 15, [0.0; P], 0);
     let e = fit(&few, Statistic::Hotelling).expect_err("too few blocks");
     assert!(e.to_string().contains("blocks"), "{e}");
+    let no_runs = SequentialCalibration::fit(
+        &healthy,
+        None,
+        &SequentialConfig {
+            statistic: Statistic::Hotelling,
+            resampling: Resampling::SpeedHeld { run_blocks: 0 },
+            ..SequentialConfig::default()
+        },
+    );
+    let e = no_runs.expect_err("runs of no block");
+    assert!(e.to_string().contains("resampling"), "{e}");
     let mut cal = fit(&healthy, Statistic::Hotelling).expect("fits");
     cal.threshold = -1.0;
     assert!(cal
