@@ -194,9 +194,11 @@ fn print_finding(finding: &Finding) {
             time_s,
             isolation: Some((damper, found)),
         } => println!(
-            "vehicle: alarm on the {bogie} bogie at {time_s:.1} s; the {} damper of the {bogie} bogie, remaining damping about {:.0} %",
+            "vehicle: alarm on the {bogie} bogie at {time_s:.1} s; the {} damper of the {bogie} bogie, remaining damping about {:.0} % (95 %: {:.0}-{:.0} %)",
             damper.corner,
-            100.0 * found.isolation.remaining
+            100.0 * found.isolation.remaining,
+            100.0 * found.remaining_interval.0,
+            100.0 * found.remaining_interval.1
         ),
         Finding::Alarm { bogie, time_s, .. } => {
             println!("vehicle: alarm on the {bogie} bogie at {time_s:.1} s; not isolated")
@@ -344,9 +346,11 @@ fn detect_bogie(
             Some(found) => {
                 let iso = found.isolation;
                 println!(
-                    "isolated: {} damper, remaining damping about {:.0} % (from {} rows after {:.1} s; distance {:.1} vs next {:.1})",
+                    "isolated: {} damper, remaining damping about {:.0} % (95 %: {:.0}-{:.0} %; from {} rows after {:.1} s; distance {:.1} vs next {:.1})",
                     iso.corner,
                     100.0 * iso.remaining,
+                    100.0 * found.remaining_interval.0,
+                    100.0 * found.remaining_interval.1,
                     found.rows,
                     found.from_s,
                     iso.distance,
@@ -430,6 +434,17 @@ fn print_event(run: &Pipeline, e: &Event, line: u64) {
         }
         Event::SpeedInRange { time_s, speed_mps } => {
             println!("speed back in range at {time_s:.3} s ({speed_mps:.1} m/s)")
+        }
+        Event::Estimate { time_s, isolation } => {
+            let (lo, hi) = isolation.remaining_interval;
+            println!(
+                "estimate at {time_s:.3} s: {} damper, remaining damping about {:.0} % (95 %: {:.0}-{:.0} %) from {} rows",
+                isolation.isolation.corner,
+                100.0 * isolation.isolation.remaining,
+                100.0 * lo,
+                100.0 * hi,
+                isolation.rows
+            )
         }
     }
 }

@@ -258,19 +258,7 @@ impl SignatureFamily {
         observed: &[f64],
         weights: &[f64],
     ) -> Result<Isolation, DetectError> {
-        let total: f64 = weights.iter().sum();
-        if weights.len() != self.members.len() || total.is_nan() || total <= 0.0 {
-            return Err(field(
-                "signature family weights",
-                format!(
-                    "{} weights summing to {total}; need {} with a positive sum",
-                    weights.len(),
-                    self.members.len()
-                ),
-            ));
-        }
-        let w: Vec<f64> = weights.iter().map(|x| x / total).collect();
-        self.mixed(&w).isolate(observed)
+        self.weighted(weights)?.isolate(observed)
     }
 }
 

@@ -303,6 +303,120 @@ impl Signatures {
     }
 }
 
+/// χ² quantile of one degree of freedom at 0.95: the half-width, in
+/// squared standard errors, of [`Signatures::remaining_interval`].
+const CHI2_1_95: f64 = 3.841_458_820_694_124;
+
+/// Steps of the remaining-damping grid [`Signatures::remaining_interval`]
+/// scans.
+const INTERVAL_STEPS: usize = 200;
+
+impl Signatures {
+    /// The remaining damping of `corner` consistent with `observed`, the
+    /// mean of `blocks` independent windows: the levels on the corner's
+    /// curve whose squared distance from the observation is within
+    /// χ²₁(0.95) squared standard errors of the closest point's (a profile
+    /// interval). The standard error of the mean is `1/√blocks` noise
+    /// units, or, when the observation is farther from the curve than that
+    /// noise explains, the misfit per indicator (`d²/(p − 1)` for `p`
+    /// indicators): a signature that fits badly widens the interval
+    /// instead of narrowing it. Within the signatures' levels (the curve
+    /// ends at the lowest).
+    ///
+    /// ```
+    /// use railfdi_detect::{Corner, Signatures};
+    /// let sig = Signatures::new(
+    ///     vec!["a".into(), "b".into()], vec![0.0, 0.0], vec![1.0, 1.0], vec![0.5, 0.0],
+    ///     [0, 1, 2, 3].map(|c| vec![vec![2.0 * c as f64, 2.0], vec![4.0 * c as f64, 4.0]]),
+    /// )?;
+    /// // halfway to the 50 % point of the front-left curve (b rises 4 per unit of damping lost)
+    /// let (lo, hi) = sig.remaining_interval(&[0.0, 1.0], Corner::FrontLeft, 100.0)?;
+    /// assert!(lo < 0.75 && 0.75 < hi && hi - lo < 0.2);
+    /// // more windows, a narrower interval
+    /// let (lo2, hi2) = sig.remaining_interval(&[0.0, 1.0], Corner::FrontLeft, 10_000.0)?;
+    /// assert!(hi2 - lo2 < 0.2 * (hi - lo));
+    /// # Ok::<(), railfdi_detect::DetectError>(())
+    /// ```
+    pub fn remaining_interval(
+        &self,
+        observed: &[f64],
+        corner: Corner,
+        blocks: f64,
+    ) -> Result<(f64, f64), DetectError> {
+        if observed.len() != self.names.len() {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "observed vector has {} values, signatures {}",
+                    observed.len(),
+                    self.names.len()
+                ),
+            });
+        }
+        if !(blocks.is_finite() && blocks > 0.0) {
+            return Err(crate::error::field(
+                "blocks",
+                format!("the windows averaged must be finite and > 0, got {blocks}"),
+            ));
+        }
+        let c = Corner::ALL
+            .iter()
+            .position(|x| *x == corner)
+            .expect("ALL holds every corner");
+        let scaled =
+            |v: &[f64]| -> Vec<f64> { v.iter().zip(&self.scale).map(|(x, s)| x / s).collect() };
+        let obs = scaled(observed);
+        let mut curve: Vec<(f64, Vec<f64>)> = vec![(1.0, scaled(&self.healthy))];
+        curve.extend(
+            self.levels
+                .iter()
+                .zip(&self.points[c])
+                .map(|(l, p)| (*l, scaled(p))),
+        );
+        let lowest = curve.last().map_or(1.0, |(l, _)| *l);
+        // squared distance of the observation from the curve's point at r
+        let d2_at = |r: f64| -> f64 {
+            let seg = curve
+                .windows(2)
+                .find(|w| r <= w[0].0 && r >= w[1].0)
+                .unwrap_or(&curve[curve.len() - 2..]);
+            let ((la, a), (lb, b)) = (&seg[0], &seg[1]);
+            let t = if la > lb { (la - r) / (la - lb) } else { 0.0 };
+            obs.iter()
+                .zip(a.iter().zip(b))
+                .map(|(o, (x, y))| {
+                    let q = x + t * (y - x);
+                    (o - q) * (o - q)
+                })
+                .sum()
+        };
+        let mut best = (f64::INFINITY, 1.0);
+        for seg in curve.windows(2) {
+            let ((la, a), (lb, b)) = (&seg[0], &seg[1]);
+            let (t, d) = closest_on_segment(&obs, a, b);
+            if d * d < best.0 {
+                best = (d * d, la + t * (lb - la));
+            }
+        }
+        let (d2_min, r_best) = best;
+        let p = obs.len();
+        let variance = if p > 1 {
+            (1.0 / blocks).max(d2_min / (p - 1) as f64)
+        } else {
+            1.0 / blocks
+        };
+        let limit = d2_min + CHI2_1_95 * variance;
+        let (mut lo, mut hi) = (r_best, r_best);
+        for k in 0..=INTERVAL_STEPS {
+            let r = lowest + (1.0 - lowest) * k as f64 / INTERVAL_STEPS as f64;
+            if d2_at(r) <= limit {
+                lo = lo.min(r);
+                hi = hi.max(r);
+            }
+        }
+        Ok((lo, hi))
+    }
+}
+
 /// An isolation from a series, with the rows it averaged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IsolationAfter {

@@ -96,11 +96,21 @@ pub enum Event {
         /// Speed, m/s.
         speed_mps: f64,
     },
+    /// The damper and its remaining damping, estimated again from the
+    /// rows after the first alarm: after one window of them, then each
+    /// time they have doubled, as the estimate's standard error falls by
+    /// √2 (needs signatures).
+    Estimate {
+        /// Time, s.
+        time_s: f64,
+        /// The estimate.
+        isolation: PipelineIsolation,
+    },
 }
 
 impl Event {
     /// The event's name in tables: `dropout`, `rejected`, `alarm`,
-    /// `cleared`, `speed_out_of_range`, `speed_in_range`.
+    /// `cleared`, `speed_out_of_range`, `speed_in_range`, `estimate`.
     pub fn kind(&self) -> &'static str {
         match self {
             Event::Dropout { .. } => "dropout",
@@ -109,6 +119,7 @@ impl Event {
             Event::Cleared { .. } => "cleared",
             Event::SpeedOutOfRange { .. } => "speed_out_of_range",
             Event::SpeedInRange { .. } => "speed_in_range",
+            Event::Estimate { .. } => "estimate",
         }
     }
 }
@@ -183,6 +194,21 @@ pub struct PipelineIsolation {
     pub from_s: f64,
     /// Rows averaged.
     pub rows: usize,
+    /// The remaining damping of the isolated damper consistent with those
+    /// rows, 95 % ([`crate::Signatures::remaining_interval`], the rows
+    /// counted as independent windows).
+    pub remaining_interval: (f64, f64),
+}
+
+/// The rows after the first alarm: from which frame they count, their
+/// mean, their summed interpolation weights over the signature family's
+/// speeds, and the row count at which the next estimate is reported.
+#[derive(Debug, Clone)]
+struct AfterAlarm {
+    from: usize,
+    mean: RunningMean,
+    weights: Vec<f64>,
+    next_estimate_rows: usize,
 }
 
 /// The streaming run of one bogie's record; see the [module](self).
@@ -196,9 +222,8 @@ pub struct Pipeline {
     row: Vec<f64>,
     row_time_s: f64,
     all_rows: RunningMean,
-    /// Frame from which rows count for isolation, their mean, and their
-    /// summed interpolation weights over the signature family's speeds.
-    after_alarm: Option<(usize, RunningMean, Vec<f64>)>,
+    /// The rows that count for isolation.
+    after_alarm: Option<AfterAlarm>,
     samples: u64,
     rows: usize,
     rejected: usize,
@@ -329,11 +354,20 @@ impl Pipeline {
         self.rows += 1;
         self.row_time_s = self.timeline.time_of(index);
         self.all_rows.add(&self.row);
-        if let Some((from, m, weights)) = &mut self.after_alarm {
-            if index >= *from {
-                m.add(&self.row);
+        if let Some(after) = &mut self.after_alarm {
+            if index >= after.from {
+                after.mean.add(&self.row);
                 if let Some(family) = &self.signatures {
-                    family.add_weights(frame.speed_mps, 1.0, weights);
+                    family.add_weights(frame.speed_mps, 1.0, &mut after.weights);
+                }
+                if after.mean.rows == after.next_estimate_rows {
+                    after.next_estimate_rows *= 2;
+                    if let Some(isolation) = self.isolation() {
+                        events.push(Event::Estimate {
+                            time_s: self.row_time_s,
+                            isolation,
+                        });
+                    }
                 }
             }
         }
@@ -399,11 +433,12 @@ impl Pipeline {
                     let timing = self.detector.timing();
                     let settle = (timing.settle_s() * timing.sample_rate_hz).round() as usize;
                     let members = self.signatures.as_ref().map_or(0, |f| f.members().len());
-                    self.after_alarm = Some((
-                        index + settle,
-                        RunningMean::new(self.names.len()),
-                        vec![0.0; members],
-                    ));
+                    self.after_alarm = Some(AfterAlarm {
+                        from: index + settle,
+                        mean: RunningMean::new(self.names.len()),
+                        weights: vec![0.0; members],
+                        next_estimate_rows: self.window_rows(),
+                    });
                 }
             }
         }
@@ -415,19 +450,39 @@ impl Pipeline {
         (self.row_time_s, &self.row)
     }
 
+    /// Rows of one detector window (at least 1).
+    fn window_rows(&self) -> usize {
+        let timing = self.detector.timing();
+        (timing.window_s * timing.sample_rate_hz).round().max(1.0) as usize
+    }
+
+    /// The isolation from the rows after the first alarm, if there are
+    /// signatures and such rows.
+    fn isolation(&self) -> Option<PipelineIsolation> {
+        let (Some(family), Some(after)) = (&self.signatures, &self.after_alarm) else {
+            return None;
+        };
+        if after.mean.rows == 0 {
+            return None;
+        }
+        let signatures = family.weighted(&after.weights).ok()?;
+        let observed = after.mean.mean();
+        let isolation = signatures.isolate(&observed).ok()?;
+        let windows = after.mean.rows as f64 / self.window_rows() as f64;
+        let remaining_interval = signatures
+            .remaining_interval(&observed, isolation.corner, windows)
+            .ok()?;
+        Some(PipelineIsolation {
+            isolation,
+            from_s: self.timeline.time_of(after.from),
+            rows: after.mean.rows,
+            remaining_interval,
+        })
+    }
+
     /// What the record gave so far.
     pub fn summary(&self) -> Summary {
-        let isolation = match (&self.signatures, &self.after_alarm) {
-            (Some(family), Some((from, m, weights))) if m.rows > 0 => family
-                .isolate_weighted(&m.mean(), weights)
-                .ok()
-                .map(|isolation| PipelineIsolation {
-                    isolation,
-                    from_s: self.timeline.time_of(*from),
-                    rows: m.rows,
-                }),
-            _ => None,
-        };
+        let isolation = self.isolation();
         Summary {
             samples: self.samples,
             rows: self.rows,

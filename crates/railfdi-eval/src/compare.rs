@@ -52,6 +52,11 @@ pub struct VariantScore {
     pub right_damper: usize,
     /// Median |found − true remaining damping| where the damper is right.
     pub median_severity_error: Option<f64>,
+    /// Where the damper is right, the true remaining damping inside the
+    /// finding's 95 % interval.
+    pub interval_covers: usize,
+    /// Median width of those intervals.
+    pub median_interval_width: Option<f64>,
     /// Faulty recordings with an alarm on the healthy bogie.
     pub other_bogie_alarmed: usize,
     /// Faulty recordings with an alarm of the faulty bogie before the onset.
@@ -176,6 +181,13 @@ pub fn score(name: &str, result: &ShippedResult) -> VariantScore {
             right
                 .iter()
                 .filter_map(|o| o.found.map(|(_, r)| (r - o.remaining).abs()))
+                .collect(),
+        ),
+        interval_covers: right.iter().filter(|o| o.interval_covers()).count(),
+        median_interval_width: median(
+            right
+                .iter()
+                .filter_map(|o| o.interval.map(|(lo, hi)| hi - lo))
                 .collect(),
         ),
         other_bogie_alarmed: s.other_bogie_alarmed,
@@ -392,9 +404,9 @@ fn summary_table(scores: &[VariantScore]) -> String {
          faults. False alarms count every alarm of both bogies on the healthy recordings; \
          \"fresh alarmed\" is the share of fresh recordings with an alarm (false alarms per \
          recording start).\n\n| variant | end to end, remaining ≤ 0.5 | detected ≤ 60 s, 0.5-0.8 | \
-         detected | median delay | right damper | median severity error | healthy bogie alarmed | \
-         alarmed before onset | false alarms/h (95 %) | fresh alarmed | fresh /h | long /h |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+         detected | median delay | right damper | median severity error | in 95 % interval (median width) | \
+         healthy bogie alarmed | alarmed before onset | false alarms/h (95 %) | fresh alarmed | fresh /h | long /h |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
     );
     for v in scores {
         let (lo, hi) = v.false_alarm_interval();
@@ -407,7 +419,7 @@ fn summary_table(scores: &[VariantScore]) -> String {
         };
         let _ = writeln!(
             s,
-            "| `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} ({lo:.3}-{hi:.3}) | {} | {} | {} |",
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} | {:.3} ({lo:.3}-{hi:.3}) | {} | {} | {} |",
             v.name,
             pct(v.severe_end_to_end, v.severe),
             pct(v.moderate_within_60_s, v.moderate),
@@ -416,6 +428,9 @@ fn summary_table(scores: &[VariantScore]) -> String {
             pct(v.right_damper, v.detected),
             v.median_severity_error
                 .map_or_else(|| "-".to_string(), |e| format!("{e:.3}")),
+            pct(v.interval_covers, v.right_damper),
+            v.median_interval_width
+                .map_or_else(|| "-".to_string(), |e| format!("{e:.2}")),
             pct(v.other_bogie_alarmed, v.faulty),
             pct(v.early_alarmed, v.faulty),
             v.false_alarms_per_hour(),
@@ -538,7 +553,8 @@ fn detection_chart(scores: &[VariantScore]) -> Chart {
 fn summary_csv(scores: &[VariantScore]) -> String {
     let mut s = String::from(
         "variant,severe,severe_end_to_end,moderate,moderate_within_60_s,faulty,detected,\
-         median_delay_s,right_damper,median_severity_error,other_bogie_alarmed,early_alarmed,\
+         median_delay_s,right_damper,median_severity_error,interval_covers,median_interval_width,\
+         other_bogie_alarmed,early_alarmed,\
          no_single_damper,fresh_alarms,fresh_recordings_alarmed,fresh_recordings,\
          fresh_bogie_hours,long_alarms,long_bogie_hours,false_alarms_per_hour\n",
     );
@@ -546,7 +562,7 @@ fn summary_csv(scores: &[VariantScore]) -> String {
     for v in scores {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.5}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.5}",
             v.name,
             v.severe,
             v.severe_end_to_end,
@@ -557,6 +573,8 @@ fn summary_csv(scores: &[VariantScore]) -> String {
             opt(v.median_delay_s),
             v.right_damper,
             opt(v.median_severity_error),
+            v.interval_covers,
+            opt(v.median_interval_width),
             v.other_bogie_alarmed,
             v.early_alarmed,
             v.no_single_damper,
@@ -575,7 +593,8 @@ fn summary_csv(scores: &[VariantScore]) -> String {
 fn runs_csv(variants: &[Variant], results: &[ShippedResult]) -> String {
     let mut s = String::from(
         "variant,vehicle,condition,damper,remaining,onset_s,delay_s,early_alarms,\
-         other_bogie_alarms,found_damper,found_remaining,no_single_damper,end_to_end\n",
+         other_bogie_alarms,found_damper,found_remaining,interval_low,interval_high,no_single_damper,\
+         end_to_end\n",
     );
     for (v, r) in variants.iter().zip(results) {
         for f in &r.faulty {
@@ -586,7 +605,7 @@ fn runs_csv(variants: &[Variant], results: &[ShippedResult]) -> String {
                 .map_or("", |x| x.condition.as_str());
             let _ = writeln!(
                 s,
-                "{},{},{},{},{:.4},{:.3},{},{},{},{},{},{},{}",
+                "{},{},{},{},{:.4},{:.3},{},{},{},{},{},{},{},{},{}",
                 v.name,
                 f.vehicle,
                 condition,
@@ -598,6 +617,10 @@ fn runs_csv(variants: &[Variant], results: &[ShippedResult]) -> String {
                 f.other_bogie_alarms,
                 f.found.map_or_else(String::new, |(d, _)| d.to_string()),
                 f.found.map_or_else(String::new, |(_, r)| format!("{r:.4}")),
+                f.interval
+                    .map_or_else(String::new, |(lo, _)| format!("{lo:.4}")),
+                f.interval
+                    .map_or_else(String::new, |(_, hi)| format!("{hi:.4}")),
                 f.no_single_damper,
                 f.end_to_end()
             );
@@ -626,6 +649,7 @@ mod tests {
             early_alarms: 0,
             other_bogie_alarms: 0,
             found,
+            interval: found.map(|(_, r)| (r - 0.05, r + 0.05)),
             no_single_damper: false,
         }
     }
@@ -680,6 +704,8 @@ mod tests {
         assert_eq!(s.median_delay_s, Some(5.0));
         let e = s.median_severity_error.expect("two right dampers");
         assert!((e - 0.125).abs() < 1e-12, "{e}");
+        // 0.3 in 0.30-0.40; 0.1 not in 0.25-0.35
+        assert_eq!(s.interval_covers, 1);
         assert_eq!(s.confusion[0][0], 2);
         assert_eq!(s.confusion[5][0], 1);
         assert_eq!(s.confusion[5][8], 1);

@@ -151,11 +151,22 @@ pub struct FaultyOutcome {
     pub other_bogie_alarms: usize,
     /// The damper the finding names, and its remaining damping.
     pub found: Option<(DamperId, f64)>,
+    /// The finding's 95 % interval of the remaining damping.
+    pub interval: Option<(f64, f64)>,
     /// Whether the finding was "no single damper".
     pub no_single_damper: bool,
 }
 
 impl FaultyOutcome {
+    /// The right damper named, and the true remaining damping inside the
+    /// finding's 95 % interval.
+    pub fn interval_covers(&self) -> bool {
+        self.found.is_some_and(|(d, _)| d == self.damper)
+            && self
+                .interval
+                .is_some_and(|(lo, hi)| lo <= self.remaining && self.remaining <= hi)
+    }
+
     /// A severe fault: remaining damping at most 0.5 (the end-to-end
     /// figure's faults).
     pub fn severe(&self) -> bool {
@@ -230,6 +241,10 @@ pub struct ShippedScores {
     pub moderate_within_60_s: usize,
     /// Faulty recordings with an alarm on the healthy bogie.
     pub other_bogie_alarmed: usize,
+    /// Detected faults with the right damper named.
+    pub right_damper: usize,
+    /// Of those, the true remaining damping inside the 95 % interval.
+    pub interval_covers: usize,
     /// Faulty recordings.
     pub faulty: usize,
     /// False alarms per bogie-hour, fresh recordings.
@@ -266,6 +281,16 @@ impl ShippedResult {
                 .faulty
                 .iter()
                 .filter(|f| f.other_bogie_alarms > 0)
+                .count(),
+            right_damper: self
+                .faulty
+                .iter()
+                .filter(|f| f.delay_s.is_some() && f.found.is_some_and(|(d, _)| d == f.damper))
+                .count(),
+            interval_covers: self
+                .faulty
+                .iter()
+                .filter(|f| f.delay_s.is_some() && f.interval_covers())
                 .count(),
             faulty: self.faulty.len(),
             fresh_per_hour: rate(h.fresh_alarms, h.fresh_bogie_hours),
@@ -617,6 +642,13 @@ fn vehicle(
                 early_alarms: own.iter().filter(|t| **t < onset_s).count(),
                 other_bogie_alarms: other.len(),
                 found: finding.damper().zip(finding.remaining()),
+                interval: match &finding {
+                    Finding::Alarm {
+                        isolation: Some((_, i)),
+                        ..
+                    } => Some(i.remaining_interval),
+                    _ => None,
+                },
                 no_single_damper: matches!(finding, Finding::NoSingleDamper { .. }),
             });
         }
@@ -700,6 +732,10 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
     out.push_str(&format!(
         "| faulty recordings with an alarm on the healthy bogie | {} |\n",
         pct(s.other_bogie_alarmed, s.faulty)
+    ));
+    out.push_str(&format!(
+        "| detected, right damper: true remaining damping inside the 95 % interval | {} |\n",
+        pct(s.interval_covers, s.right_damper)
     ));
     out.push_str(&format!(
         "| false alarms per bogie-hour, all healthy recordings | {:.3} ({} in {:.1} h) |\n",

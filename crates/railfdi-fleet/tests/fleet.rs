@@ -120,9 +120,9 @@ fn alone(path: &Path, bogie: Bogie, cal: &DetectorCalibration) -> Vec<Key> {
                     (e.kind().to_string(), *time_s, Some(*statistic))
                 }
                 Event::Dropout { gap } => (e.kind().to_string(), gap.to_s, None),
-                Event::SpeedOutOfRange { time_s, .. } | Event::SpeedInRange { time_s, .. } => {
-                    (e.kind().to_string(), *time_s, None)
-                }
+                Event::SpeedOutOfRange { time_s, .. }
+                | Event::SpeedInRange { time_s, .. }
+                | Event::Estimate { time_s, .. } => (e.kind().to_string(), *time_s, None),
                 Event::Rejected { .. } => continue,
             };
             out.push(key);

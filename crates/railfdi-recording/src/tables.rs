@@ -16,7 +16,7 @@ pub struct FleetEvent {
     /// The bogie, 1 or 2.
     pub bogie: i64,
     /// `alarm`, `cleared`, `dropout`, `rejected`, `speed_out_of_range`,
-    /// `speed_in_range`.
+    /// `speed_in_range`, `estimate`.
     pub kind: String,
     /// Time, s.
     pub time_s: f64,
@@ -30,11 +30,12 @@ pub struct FleetEvent {
     pub indicator: Option<String>,
     /// Sequential alarms: the estimated onset, s.
     pub onset_s: Option<f64>,
-    /// GLR alarms: the most likely damper.
+    /// GLR alarms and estimates: the most likely damper.
     pub damper: Option<String>,
-    /// GLR alarms: its remaining damping fraction.
+    /// GLR alarms and estimates: its remaining damping fraction.
     pub remaining: Option<f64>,
-    /// Dropouts and rejected samples: what happened.
+    /// Dropouts and rejected samples: what happened; estimates: the
+    /// remaining damping's 95 % interval and the rows behind it.
     pub detail: Option<String>,
 }
 
@@ -114,6 +115,16 @@ impl FleetEvent {
             | Event::SpeedInRange { time_s, speed_mps } => {
                 r.time_s = *time_s;
                 r.speed_mps = Some(*speed_mps);
+            }
+            Event::Estimate { time_s, isolation } => {
+                r.time_s = *time_s;
+                r.damper = Some(isolation.isolation.corner.to_string());
+                r.remaining = Some(isolation.isolation.remaining);
+                let (lo, hi) = isolation.remaining_interval;
+                r.detail = Some(format!(
+                    "remaining {lo:.2}-{hi:.2} (95 %) from {} rows after {} s",
+                    isolation.rows, isolation.from_s
+                ));
             }
         }
         r
