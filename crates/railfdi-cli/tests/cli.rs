@@ -1710,9 +1710,35 @@ fn with_no_flags_calibrate_and_detect_name_the_faulty_bogie_and_damper() {
         .expect("the vehicle's finding");
     assert!(
         verdict.contains("alarm on the trailing bogie")
-            && verdict.contains("the RL damper of the trailing bogie"),
+            && verdict.contains("the RL damper of the trailing bogie")
+            && verdict.contains("(95 %: "),
         "{out}"
     );
+    // the estimate is reported again after one window of rows after the
+    // alarm (2000 at 1 kHz) and each time they double, within its interval
+    let estimates: Vec<(usize, f64, f64, f64)> = out
+        .lines()
+        .filter(|l| l.starts_with("estimate at "))
+        .map(|l| {
+            let number = |after: &str, until: &str| -> f64 {
+                let rest = &l[l.find(after).expect("field") + after.len()..];
+                rest[..rest.find(until).expect("end")]
+                    .trim()
+                    .parse()
+                    .expect("a number")
+            };
+            let rows = number(") from ", " rows") as usize;
+            let remaining = number("about ", " %");
+            let lo = number("(95 %: ", "-");
+            let hi = number(&format!("(95 %: {lo:.0}-"), " %)");
+            (rows, remaining, lo, hi)
+        })
+        .collect();
+    assert!(estimates.len() >= 3, "{out}");
+    for (k, (rows, remaining, lo, hi)) in estimates.iter().enumerate() {
+        assert_eq!(*rows, 2000 << k, "{out}");
+        assert!(lo <= remaining && remaining <= hi, "{out}");
+    }
     // one bogie alone with --bogie, and a bogie the file does not have
     let o = railfdi(&[
         "detect",
