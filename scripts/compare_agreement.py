@@ -3,43 +3,56 @@
 
     python3 scripts/compare_agreement.py A/summary.csv B/summary.csv
 
-For every detector and fault level of the two `summary.csv` files, each
-share counted over runs (detection, isolation, blind isolation, blind end
-to end) is tested for a difference by Fisher's exact test on the two
-counts. Prints the six closest calls and how many differ at p < 0.05
-(about 5 % of them would by chance). Needs scipy.
+For every variant in both `summary.csv` files, each share counted over
+recordings (end to end of the severe faults, moderate faults detected
+within 60 s, faults detected, right damper of the detected, true remaining
+damping inside the interval, faulty recordings with an alarm on the
+healthy bogie, fresh recordings with an alarm) is tested for a difference
+by Fisher's exact test on the two counts. Prints the six closest calls and
+how many differ at p < 0.05 (about 5 % of them would by chance). Needs
+scipy.
 """
 import csv
 import sys
 
 from scipy.stats import fisher_exact
 
-SHARES = ["detection_rate", "isolation_accuracy", "blind_isolation_accuracy", "blind_end_to_end"]
+# (successes, out of)
+SHARES = [
+    ("severe_end_to_end", "severe"),
+    ("moderate_within_60_s", "moderate"),
+    ("detected", "faulty"),
+    ("right_damper", "detected"),
+    ("interval_covers", "right_damper"),
+    ("other_bogie_alarmed", "faulty"),
+    ("fresh_recordings_alarmed", "fresh_recordings"),
+]
 
 
 def load(path):
     with open(path, newline="") as f:
-        return {(r["detector"], r["level"]): r for r in csv.DictReader(f)}
+        return {row["variant"]: row for row in csv.DictReader(f)}
 
 
-def main(a_path, b_path):
-    a, b = load(a_path), load(b_path)
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    a, b = load(sys.argv[1]), load(sys.argv[2])
     tests = []
-    for key in sorted(a.keys() & b.keys()):
-        na, nb = int(a[key]["runs"]), int(b[key]["runs"])
-        for share in SHARES:
-            ka = round(float(a[key][share]) * na)
-            kb = round(float(b[key][share]) * nb)
-            p = fisher_exact([[ka, na - ka], [kb, nb - kb]])[1]
-            tests.append((p, key, share, ka, na, kb, nb))
+    for variant in sorted(set(a) & set(b)):
+        for hit, total in SHARES:
+            ka, na = int(a[variant][hit]), int(a[variant][total])
+            kb, nb = int(b[variant][hit]), int(b[variant][total])
+            if na == 0 or nb == 0:
+                continue
+            _, p = fisher_exact([[ka, na - ka], [kb, nb - kb]])
+            tests.append((p, variant, hit, ka, na, kb, nb))
     tests.sort()
-    for p, (detector, level), share, ka, na, kb, nb in tests[:6]:
-        print(f"p = {p:.3f}  {detector} {level} {share}: {ka}/{na} against {kb}/{nb}")
+    for p, variant, hit, ka, na, kb, nb in tests[:6]:
+        print(f"{variant:40} {hit:26} {ka}/{na} vs {kb}/{nb}: p = {p:.3f}")
     differ = sum(1 for t in tests if t[0] < 0.05)
-    print(f"{differ} of {len(tests)} shares differ at p < 0.05 (about {0.05 * len(tests):.1f} would by chance)")
+    print(f"{differ} of {len(tests)} shares differ at p < 0.05")
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit(__doc__)
-    main(sys.argv[1], sys.argv[2])
+    main()

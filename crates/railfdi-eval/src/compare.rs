@@ -166,7 +166,7 @@ pub fn score(name: &str, result: &ShippedResult) -> VariantScore {
             (in_band.len(), delays.len(), median(delays))
         })
         .collect();
-    let h = &result.healthy;
+    let h = &result.healthy();
     VariantScore {
         name: name.to_string(),
         severe: s.severe,
@@ -673,7 +673,6 @@ mod tests {
                     .map(|_| (Bogie::Leading, true, 5.0))
                     .collect(),
             }],
-            healthy,
             fresh_recordings: 300,
         }
     }

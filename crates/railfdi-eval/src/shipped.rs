@@ -222,8 +222,6 @@ pub struct ShippedResult {
     pub faulty: Vec<FaultyOutcome>,
     /// Every vehicle.
     pub vehicles: Vec<VehicleOutcome>,
-    /// The healthy recordings, summed over the vehicles.
-    pub healthy: HealthyOutcome,
     /// Fresh recordings in all.
     pub fresh_recordings: usize,
 }
@@ -257,7 +255,26 @@ pub struct ShippedScores {
     pub healthy_bogie_hours: f64,
 }
 
+impl HealthyOutcome {
+    fn add(&mut self, other: &HealthyOutcome) {
+        self.fresh_alarms += other.fresh_alarms;
+        self.fresh_recordings_alarmed += other.fresh_recordings_alarmed;
+        self.fresh_bogie_hours += other.fresh_bogie_hours;
+        self.long_alarms += other.long_alarms;
+        self.long_bogie_hours += other.long_bogie_hours;
+    }
+}
+
 impl ShippedResult {
+    /// The healthy recordings, summed over the vehicles.
+    pub fn healthy(&self) -> HealthyOutcome {
+        let mut sum = HealthyOutcome::default();
+        for v in &self.vehicles {
+            sum.add(&v.healthy);
+        }
+        sum
+    }
+
     /// The shares of the must-show figures.
     pub fn scores(&self) -> ShippedScores {
         let severe: Vec<_> = self.faulty.iter().filter(|f| f.severe()).collect();
@@ -266,7 +283,7 @@ impl ShippedResult {
             .iter()
             .filter(|f| f.remaining > 0.5 && f.remaining <= 0.8)
             .collect();
-        let h = &self.healthy;
+        let h = &self.healthy();
         let hours = h.fresh_bogie_hours + h.long_bogie_hours;
         let rate = |n: usize, hours: f64| if hours > 0.0 { n as f64 / hours } else { 0.0 };
         ShippedScores {
@@ -538,20 +555,12 @@ pub fn run_variants(
         .map(|_| ShippedResult {
             faulty: Vec::new(),
             vehicles: Vec::new(),
-            healthy: HealthyOutcome::default(),
             fresh_recordings: vehicles.len() * config.fresh_per_vehicle,
         })
         .collect();
     for per_variant in per_vehicle {
         for (result, (f, o)) in results.iter_mut().zip(per_variant) {
             result.faulty.extend(f);
-            let h = o.healthy;
-            let sum = &mut result.healthy;
-            sum.fresh_alarms += h.fresh_alarms;
-            sum.fresh_recordings_alarmed += h.fresh_recordings_alarmed;
-            sum.fresh_bogie_hours += h.fresh_bogie_hours;
-            sum.long_alarms += h.long_alarms;
-            sum.long_bogie_hours += h.long_bogie_hours;
             result.vehicles.push(o);
         }
     }
@@ -707,6 +716,7 @@ fn vehicle(
 /// The scores as a Markdown table, with the set-up.
 pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
     let s = result.scores();
+    let healthy = result.healthy();
     let pct = |n: usize, d: usize| {
         if d == 0 {
             "-".to_string()
@@ -740,25 +750,22 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
     out.push_str(&format!(
         "| false alarms per bogie-hour, all healthy recordings | {:.3} ({} in {:.1} h) |\n",
         s.per_hour,
-        result.healthy.fresh_alarms + result.healthy.long_alarms,
+        healthy.fresh_alarms + healthy.long_alarms,
         s.healthy_bogie_hours
     ));
     out.push_str(&format!(
         "| of them fresh recordings of {:.0} s | {:.3} ({} alarms in {} of {} recordings, {:.1} h) |\n",
         config.fresh_s,
         s.fresh_per_hour,
-        result.healthy.fresh_alarms,
-        result.healthy.fresh_recordings_alarmed,
+        healthy.fresh_alarms,
+        healthy.fresh_recordings_alarmed,
         result.fresh_recordings,
-        result.healthy.fresh_bogie_hours
+        healthy.fresh_bogie_hours
     ));
     if config.long_s > 0.0 {
         out.push_str(&format!(
             "| of them long recordings of {:.0} s | {:.3} ({} alarms in {:.1} h) |\n",
-            config.long_s,
-            s.long_per_hour,
-            result.healthy.long_alarms,
-            result.healthy.long_bogie_hours
+            config.long_s, s.long_per_hour, healthy.long_alarms, healthy.long_bogie_hours
         ));
     }
     let missed: Vec<_> = result
