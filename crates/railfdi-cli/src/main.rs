@@ -1,6 +1,7 @@
 //! The `railfdi` command line.
 //!
-//! * `railfdi compare`: every detector on the Monte Carlo scenario suite.
+//! * `railfdi evaluate`: what `calibrate` and `detect` give, on simulated vehicles.
+//! * `railfdi compare --out DIR`: detectors and decisions side by side, as they ship.
 //! * `railfdi reproduce --out DIR`: the thesis's tables and figures beside ours.
 //! * `railfdi simulate --config scenario.toml --out run.csv`: a scenario to a recording.
 //! * `railfdi calibrate --input healthy.csv --out calibration.toml`: thresholds and fault signatures.
@@ -42,7 +43,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Score every detector on the Monte Carlo scenario suite (the main job).
+    /// Score detectors and decisions side by side as they ship, each
+    /// calibrated on every simulated vehicle's own healthy recording (the
+    /// default first).
     Compare(compare_cmd::Args),
     /// Recompute the thesis's tables and figures beside the thesis's values.
     Reproduce(reproduce_cmd::Args),
@@ -53,7 +56,7 @@ enum Command {
     /// Run a detector on a recording: alarms and isolation.
     Detect(detect_cmd::Args),
     /// Score what `calibrate` and `detect` give on simulated vehicles,
-    /// each calibrated on its own healthy recording.
+    /// each calibrated on its own healthy recording (the main job).
     Evaluate(evaluate_cmd::Args),
     /// Run every vehicle of a fleet's Parquet archive on DataFusion.
     #[cfg(feature = "fleet")]
