@@ -9,7 +9,7 @@ use railfdi_detect::{
 };
 use railfdi_eval::plot::{Chart, Line};
 use railfdi_recording::table::NumberTableWriter;
-use railfdi_recording::{EventRecorder, FleetReport};
+use railfdi_recording::{EventRecorder, FleetEvent, FleetReport};
 use railfdi_vehicle::Bogie;
 
 use crate::input::Source;
@@ -168,8 +168,22 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         events: Vec::new(),
         summaries: Vec::new(),
     };
+    let mut read = Vec::new();
     for &bogie in &bogies {
-        detect_bogie(args, &source, bogie, &mut runs, &mut tables)?;
+        read.push(detect_bogie(args, &source, bogie, &mut runs, &mut tables)?);
+    }
+    if let Runs::Calibrated(m) = &runs {
+        // the vehicle's finding, in the tables as the fleet job has it
+        let finding = m.finding();
+        let vehicle_id = read.first().map_or("-", |(v, _)| v.as_str());
+        let end_s = read.iter().map(|(_, t)| *t).fold(f64::MIN, f64::max);
+        tables.summaries = std::mem::take(&mut tables.summaries)
+            .into_iter()
+            .map(|s| s.with_finding(&finding))
+            .collect();
+        tables
+            .events
+            .push(FleetEvent::finding(vehicle_id, &finding, end_s));
     }
     if let Some(path) = &args.events {
         tables.events_table().write(path)?;
@@ -211,14 +225,15 @@ fn print_finding(finding: &Finding) {
 }
 
 /// Reads `bogie`'s columns of the recording through `runs`, printing its
-/// events and summary and adding its rows to `tables`.
+/// events and summary and adding its rows to `tables`. Returns the
+/// vehicle's id and the last sample's time.
 fn detect_bogie(
     args: &Args,
     source: &Source,
     bogie: Bogie,
     runs: &mut Runs,
     tables: &mut FleetReport,
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<(String, f64), Box<dyn std::error::Error>> {
     let spec = *runs.pipeline(bogie).spec();
     let mut samples = source.open(bogie)?;
     if let Runs::Calibrated(_) = runs {
@@ -370,7 +385,7 @@ fn detect_bogie(
         )?;
         println!("chart written to {}", path.display());
     }
-    Ok(())
+    Ok((vehicle_id, end))
 }
 
 /// Points of the chart at most: beyond, every other one is dropped.

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use railfdi_detect::{DetectorCalibration, VehicleCalibration};
 use railfdi_fleet::{find_recordings, Calibrations, Engine, FleetJob};
 use railfdi_vehicle::Bogie;
 
@@ -19,9 +20,10 @@ pub(crate) struct Args {
     /// pattern such as `archive/2026-*.parquet`.
     #[arg(long)]
     recordings: String,
-    /// The fleet's calibrations: CSV with columns vehicle_id, bogie (1 or
-    /// 2) and calibration (a file from `railfdi calibrate`, relative to the
-    /// table's directory).
+    /// The fleet's calibrations: CSV with columns vehicle_id and
+    /// calibration (a file from `railfdi calibrate`, relative to the
+    /// table's directory), and optionally bogie (1 or 2: that bogie of the
+    /// file; a vehicle may have a line per bogie).
     #[arg(long)]
     calibrations: PathBuf,
     /// Write every event here (Parquet for a `.parquet` name, else CSV).
@@ -42,7 +44,10 @@ pub(crate) struct Args {
     engine: Engine,
 }
 
-/// Reads the calibrations table.
+/// Reads the calibrations table: `vehicle_id,calibration`, each line a
+/// file from `railfdi calibrate` (relative to the table's directory); an
+/// optional `bogie` column (1 or 2, or empty for every bogie of the file)
+/// takes one bogie of its file, so a vehicle may have a line per bogie.
 pub(crate) fn load_calibrations(table: &Path) -> Result<Calibrations, String> {
     let name = table.display().to_string();
     let file = std::fs::File::open(table).map_err(|e| format!("{name}: {e}"))?;
@@ -54,13 +59,15 @@ pub(crate) fn load_calibrations(table: &Path) -> Result<Calibrations, String> {
         .headers()
         .map_err(|e| format!("{name}: header: {e}"))?
         .clone();
+    let position = |w: &str| headers.iter().position(|h| h == w);
     let col = |w: &str| {
-        headers.iter().position(|h| h == w).ok_or_else(|| {
-            format!("{name}: line 1: no column `{w}` (a calibrations table has vehicle_id,bogie,calibration)")
+        position(w).ok_or_else(|| {
+            format!("{name}: line 1: no column `{w}` (a calibrations table has vehicle_id,calibration and optionally bogie)")
         })
     };
-    let (v, b, c) = (col("vehicle_id")?, col("bogie")?, col("calibration")?);
-    let mut out: Calibrations = HashMap::new();
+    let (v, c, b) = (col("vehicle_id")?, col("calibration")?, position("bogie"));
+    // each vehicle's bogies, with the line that gave each, in table order
+    let mut lines: Vec<(String, Vec<(u64, DetectorCalibration)>)> = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
@@ -74,33 +81,52 @@ pub(crate) fn load_calibrations(table: &Path) -> Result<Calibrations, String> {
                 .ok_or_else(|| format!("{name}: line {line}: no `{w}`"))
         };
         let vehicle = field(v, "vehicle_id")?.to_string();
-        let bogie: Bogie = field(b, "bogie")?
-            .parse()
-            .map_err(|e| format!("{name}: line {line}, column `bogie`: {e}"))?;
+        let bogie: Option<Bogie> = b
+            .and_then(|b| record.get(b))
+            .filter(|s| !s.is_empty())
+            .map(|s| {
+                s.parse()
+                    .map_err(|e| format!("{name}: line {line}, column `bogie`: {e}"))
+            })
+            .transpose()?;
         let path = dir.join(field(c, "calibration")?);
-        let cal = crate::detect_cmd::load_calibration(&path)
+        let mut cal = crate::detect_cmd::load_calibration(&path)
             .map_err(|e| format!("{name}: line {line}: {e}"))?;
-        let Some(cal) = cal.bogie(bogie).cloned() else {
-            return Err(format!(
-                "{name}: line {line}: {} has no calibration of the {bogie} bogie (it has the {})",
-                path.display(),
-                cal.bogies()
-                    .iter()
-                    .map(|c| c.bogie().to_string())
-                    .collect::<Vec<_>>()
-                    .join(" and ")
-            ));
-        };
-        let key = (vehicle, i64::from(bogie.number()));
-        if out.insert(key.clone(), Arc::new(cal)).is_some() {
-            return Err(format!(
-                "{name}: line {line}: vehicle `{}` bogie {} appears twice",
-                key.0, key.1
-            ));
+        if let Some(bogie) = bogie {
+            cal = cal.restricted(bogie).map_err(|e| {
+                format!(
+                    "{name}: line {line}: {}: {}",
+                    path.display(),
+                    match e {
+                        railfdi_detect::DetectError::Field { reason, .. } => reason,
+                        e => e.to_string(),
+                    }
+                )
+            })?;
+        }
+        let bogies = cal.bogies().iter().cloned().map(|b| (line, b));
+        match lines.iter_mut().find(|(id, _)| *id == vehicle) {
+            Some((_, have)) => have.extend(bogies),
+            None => lines.push((vehicle, bogies.collect())),
         }
     }
-    if out.is_empty() {
+    if lines.is_empty() {
         return Err(format!("{name}: no calibrations"));
+    }
+    let mut out: Calibrations = HashMap::new();
+    for (vehicle, bogies) in lines {
+        for (i, (line, b)) in bogies.iter().enumerate() {
+            if bogies[..i].iter().any(|(_, a)| a.bogie() == b.bogie()) {
+                return Err(format!(
+                    "{name}: line {line}: vehicle `{vehicle}` bogie {} appears twice",
+                    b.bogie().number()
+                ));
+            }
+        }
+        let line = bogies.last().map_or(0, |(l, _)| *l);
+        let cal = VehicleCalibration::new(bogies.into_iter().map(|(_, b)| b).collect())
+            .map_err(|e| format!("{name}: line {line}: vehicle `{vehicle}`: {e}"))?;
+        out.insert(vehicle, Arc::new(cal));
     }
     Ok(out)
 }
@@ -116,9 +142,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         other => format!("Ballista engine ({other})"),
     };
     println!(
-        "{} recordings, {} calibrated bogies; {engine}, {partitions} partitions",
+        "{} recordings, {} calibrated vehicles ({} bogies); {engine}, {partitions} partitions",
         recordings.len(),
-        calibrations.len()
+        calibrations.len(),
+        calibrations.values().map(|c| c.bogies().len()).sum::<usize>()
     );
     let started = Instant::now();
     let report = railfdi_fleet::run(&FleetJob {
@@ -137,6 +164,13 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             s.alarms,
             s.first_alarm_s.unwrap_or(f64::NAN),
             s.verdict()
+        );
+    }
+    for f in report.findings().filter(|f| f.onset_s.is_some()) {
+        println!(
+            "vehicle {}: {}",
+            f.vehicle_id,
+            f.detail.as_deref().unwrap_or("")
         );
     }
     let flagged = report.summaries.iter().filter(|s| s.alarms > 0).count();

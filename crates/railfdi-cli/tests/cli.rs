@@ -1523,7 +1523,12 @@ fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
                 .lines()
                 .filter(|l| l.starts_with(&prefix))
                 .collect();
-            let alone_rows: Vec<&str> = alone.lines().skip(1).collect();
+            // the vehicle's finding is the bogie's own when it alarmed
+            let alone_rows: Vec<&str> = alone
+                .lines()
+                .skip(1)
+                .filter(|l| l.starts_with(&prefix))
+                .collect();
             assert_eq!(fleet_rows, alone_rows, "{id} bogie {bogie}");
         }
     }
@@ -1536,6 +1541,13 @@ fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
         alarmed[0].starts_with("V2,1,") && alarmed[1].starts_with("V3,2,"),
         "{summary}"
     );
+    // each vehicle's finding: the bogie that alarmed, or none
+    let findings: Vec<&str> = fleet_events
+        .lines()
+        .filter(|l| l.contains(",finding,"))
+        .map(|l| &l[..l.find(",finding,").unwrap_or(0)])
+        .collect();
+    assert_eq!(findings, ["V1,0", "V2,1", "V3,2"], "{fleet_events}");
     // a vehicle without a calibration is named, and nothing is written
     std::fs::write(&calibrations, table.replace("V3,2,cal2.toml\n", "")).expect("written");
     let o = railfdi(&[
@@ -1548,7 +1560,7 @@ fn fleet_gives_every_bogie_the_events_detect_gives_its_file() {
     refused(
         &o,
         1,
-        "vehicle `V3` bogie 2: no calibration in the calibrations table",
+        "vehicle `V3` bogie 2: the vehicle's calibration has no trailing bogie (it has the leading)",
     );
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

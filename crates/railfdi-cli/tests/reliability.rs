@@ -416,8 +416,13 @@ fn fleet_cases(good_calibration: &str) -> Vec<Case> {
             good_calibration,
         ),
         fleet(
-            "a calibrations table without `bogie`",
-            "vehicle_id,calibration\nV1,c.toml\n",
+            "a calibrations table without `calibration`",
+            "vehicle_id,bogie\nV1,1\n",
+            good_calibration,
+        ),
+        fleet(
+            "a vehicle without a calibration",
+            "vehicle_id,calibration\nV2,c.toml\n",
             good_calibration,
         ),
         fleet(

@@ -18,6 +18,7 @@ use railfdi_detect::pipeline::Pipeline;
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
+    VehicleCalibration,
 };
 use railfdi_fleet::{run, Calibrations, Engine, FleetJob};
 use railfdi_recording::parquet::{long_batch, write_table, BogieRecord, ParquetSamples};
@@ -42,7 +43,7 @@ fn setup() -> (Vec<PathBuf>, Arc<Calibrations>) {
         DetectorKind::CcfCoefficient,
         DetectorConfig::default(),
     );
-    let cals = Bogie::ALL.map(|bogie| {
+    let bogies = Bogie::ALL.map(|bogie| {
         let series = spec.build().expect("detector").run(&healthy[bogie.index()]);
         let window = Calibration::fit(&series, Rule::Immediate, 0.01).expect("fits");
         let seq = SequentialCalibration::fit(
@@ -54,12 +55,11 @@ fn setup() -> (Vec<PathBuf>, Arc<Calibrations>) {
             },
         )
         .expect("fits");
-        Arc::new(
-            DetectorCalibration::new(spec, bogie, window, None)
-                .and_then(|c| c.with_sequential(seq))
-                .expect("consistent"),
-        )
+        DetectorCalibration::new(spec, bogie, window, None)
+            .and_then(|c| c.with_sequential(seq))
+            .expect("consistent")
     });
+    let vehicle = Arc::new(VehicleCalibration::new(bogies.to_vec()).expect("one detector"));
     let dir = std::env::temp_dir().join(format!("railfdi-fleet-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let mut files = Vec::new();
@@ -78,9 +78,7 @@ fn setup() -> (Vec<PathBuf>, Arc<Calibrations>) {
         let path = dir.join(format!("{id}.parquet"));
         write_table(&path, &long_batch(&id, &records).expect("batch")).expect("written");
         files.push(path);
-        for (b, c) in cals.iter().enumerate() {
-            calibrations.insert((id.clone(), b as i64 + 1), c.clone());
-        }
+        calibrations.insert(id, vehicle.clone());
     }
     (files, Arc::new(calibrations))
 }
@@ -108,7 +106,9 @@ fn fleet(c: &mut Criterion) {
             let mut alarms = 0;
             for (v, path) in files.iter().enumerate() {
                 for bogie in Bogie::ALL {
-                    let cal = &calibrations[&(format!("V{v}"), bogie.number() as i64)];
+                    let cal = calibrations[&format!("V{v}")]
+                        .bogie(bogie)
+                        .expect("calibrated");
                     let mut samples = ParquetSamples::open(path, bogie).expect("opens");
                     let mut run = Pipeline::new(cal).expect("pipeline");
                     let mut events = Vec::new();

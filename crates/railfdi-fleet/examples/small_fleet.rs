@@ -1,8 +1,10 @@
 //! A small fleet end to end: 40 vehicles of two bogies, four with a
-//! damper fault, each vehicle calibrated on its own healthy running (the
-//! track identified from it, fault signatures simulated on that track, a
-//! GLR decision), the fleet's runs written as long-form Parquet, then the
-//! fleet job on DataFusion names the vehicles and dampers to change.
+//! damper fault, each vehicle calibrated on its own healthy running by
+//! the library's `Calibrator` with its defaults (as `railfdi calibrate`
+//! does: the track identified from the recording, fault signatures
+//! simulated on it, the GLR decision), the fleet's runs written as
+//! long-form Parquet, then the fleet job on DataFusion runs each vehicle's
+//! `Monitor` and names the vehicles and dampers to change.
 //!
 //! ```text
 //! cargo run --release -p railfdi-fleet --example small_fleet
@@ -12,19 +14,17 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Instant;
 
-use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
-use railfdi_detect::{
-    CalibratedSignatures, Calibration, DetectorCalibration, DetectorConfig, DetectorKind,
-    DetectorSpec, Rule,
-};
+use railfdi_detect::{Calibrator, CalibratorConfig, VehicleCalibration};
 use railfdi_fleet::{find_recordings, run, Calibrations, Engine, FleetJob};
 use railfdi_recording::parquet::{long_batch, write_table, BogieRecord};
-use railfdi_sim::{calibrate_signatures, identify_excitation, IdentifyConfig, Scenario};
+use railfdi_sim::{Scenario, SimulatedSignatures};
 use railfdi_track::InputVariant;
 use railfdi_vehicle::{Bogie, CheckedParams, Corner};
 
+type Error = Box<dyn std::error::Error + Send + Sync>;
+
 const VEHICLES: usize = 40;
-const HEALTHY_S: f64 = 180.0;
+const HEALTHY_S: f64 = 300.0;
 const RUN_S: f64 = 60.0;
 const ONSET_S: f64 = 20.0;
 
@@ -40,45 +40,7 @@ fn id(v: usize) -> String {
     format!("V{:02}", v + 1)
 }
 
-/// One bogie's calibration on the vehicle's own healthy running, as
-/// `railfdi calibrate --rule glr` makes it.
-fn calibrate(
-    healthy: &[railfdi_detect::Frame],
-    bogie: Bogie,
-) -> Result<DetectorCalibration, Box<dyn std::error::Error + Send + Sync>> {
-    let spec = DetectorSpec::with_default_prefilter(
-        DetectorKind::CcfCoefficient,
-        DetectorConfig::default(),
-    );
-    let make = || spec.build();
-    let series = make()?.run(healthy);
-    let window = Calibration::fit(&series, Rule::Immediate, 0.01)?;
-    let vehicle = CheckedParams::default();
-    let excitation =
-        identify_excitation(healthy, 1000.0, &vehicle, bogie, &IdentifyConfig::default())?;
-    let base = excitation.signature_scenario(50.0, 1000.0, vehicle.into_inner())?;
-    let signatures = calibrate_signatures(&make, &base, bogie, &[0.75, 0.5, 0.25, 0.0])?;
-    let glr = SequentialCalibration::fit(
-        &series,
-        Some(&signatures),
-        &SequentialConfig {
-            statistic: Statistic::Glr,
-            ..SequentialConfig::default()
-        },
-    )?;
-    let signatures = CalibratedSignatures {
-        signatures,
-        source: format!("identified track ({})", excitation.summary()),
-        excitation: Some(excitation.stored()),
-        family: None,
-    };
-    Ok(DetectorCalibration::new(spec, bogie, window, Some(signatures))?.with_sequential(glr)?)
-}
-
-fn scenario(
-    duration_s: f64,
-    seed: u64,
-) -> Result<Scenario, Box<dyn std::error::Error + Send + Sync>> {
+fn scenario(duration_s: f64, seed: u64) -> Result<Scenario, Error> {
     Ok(Scenario {
         duration_s,
         seed,
@@ -86,13 +48,39 @@ fn scenario(
     })
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+/// Vehicle `v`: calibrated on its own healthy running, its run written to
+/// `dir`.
+fn vehicle(v: usize, dir: &std::path::Path) -> Result<VehicleCalibration, Error> {
+    let signatures = SimulatedSignatures::new(CheckedParams::default(), "the thesis vehicle");
+    let mut calibrator = Calibrator::new(CalibratorConfig::default(), Some(&signatures))?;
+    let healthy = scenario(HEALTHY_S, 1000 + v as u64)?.simulate()?;
+    for (bogie, frames) in Bogie::ALL.into_iter().zip(&healthy) {
+        calibrator.push(bogie, frames)?;
+    }
+    let calibration = calibrator.finish()?.calibration;
+    let mut run = scenario(RUN_S, 2000 + v as u64)?;
+    if let Some((_, bogie, corner, remaining)) = FAULTS.iter().find(|f| f.0 == v) {
+        run = run.with_fault(*bogie, *corner, *remaining, ONSET_S)?;
+    }
+    let frames = run.simulate()?;
+    let times: Vec<f64> = (0..frames[0].len()).map(|k| k as f64 / 1000.0).collect();
+    let records = Bogie::ALL.map(|bogie| BogieRecord {
+        bogie,
+        time_s: &times,
+        frames: &frames[bogie.index()],
+    });
+    write_table(
+        &dir.join(format!("{}.parquet", id(v))),
+        &long_batch(&id(v), &records)?,
+    )?;
+    Ok(calibration)
+}
+
+fn main() -> Result<(), Error> {
     let dir = std::env::temp_dir().join("railfdi-small-fleet");
     std::fs::create_dir_all(&dir)?;
     let started = Instant::now();
-    // each vehicle: its healthy running, calibrated; then its run
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut calibrations: Calibrations = HashMap::new();
     let work: Vec<usize> = (0..VEHICLES).collect();
     let done = std::thread::scope(|s| {
         let handles: Vec<_> = work
@@ -100,44 +88,19 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             .map(|chunk| {
                 let dir = &dir;
                 s.spawn(move || {
-                    let mut out = Vec::new();
-                    for &v in chunk {
-                        let healthy = scenario(HEALTHY_S, 1000 + v as u64)?.simulate()?;
-                        let cals = [
-                            calibrate(&healthy[0], Bogie::Leading)?,
-                            calibrate(&healthy[1], Bogie::Trailing)?,
-                        ];
-                        let mut run = scenario(RUN_S, 2000 + v as u64)?;
-                        if let Some((_, bogie, corner, remaining)) =
-                            FAULTS.iter().find(|f| f.0 == v)
-                        {
-                            run = run.with_fault(*bogie, *corner, *remaining, ONSET_S)?;
-                        }
-                        let frames = run.simulate()?;
-                        let times: Vec<f64> =
-                            (0..frames[0].len()).map(|k| k as f64 / 1000.0).collect();
-                        let records = Bogie::ALL.map(|bogie| BogieRecord {
-                            bogie,
-                            time_s: &times,
-                            frames: &frames[bogie.index()],
-                        });
-                        let batch = long_batch(&id(v), &records)?;
-                        write_table(&dir.join(format!("{}.parquet", id(v))), &batch)?;
-                        out.push((v, cals));
-                    }
-                    Ok::<_, Box<dyn std::error::Error + Send + Sync>>(out)
+                    chunk
+                        .iter()
+                        .map(|&v| Ok((id(v), Arc::new(vehicle(v, dir)?))))
+                        .collect::<Result<Vec<_>, Error>>()
                 })
             })
             .collect();
         handles
             .into_iter()
             .map(|h| h.join().map_err(|_| "a worker panicked")?)
-            .collect::<Result<Vec<_>, _>>()
+            .collect::<Result<Vec<_>, Error>>()
     })?;
-    for (v, [c1, c2]) in done.into_iter().flatten() {
-        calibrations.insert((id(v), 1), Arc::new(c1));
-        calibrations.insert((id(v), 2), Arc::new(c2));
-    }
+    let calibrations: Calibrations = done.into_iter().flatten().collect::<HashMap<_, _>>();
     println!(
         "{VEHICLES} vehicles calibrated on {HEALTHY_S} s of their own healthy running and their {RUN_S} s runs written as Parquet in {:.1} s",
         started.elapsed().as_secs_f64()
@@ -156,27 +119,26 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         started.elapsed().as_secs_f64()
     );
     let mut right = 0;
-    for s in report.summaries.iter().filter(|s| s.alarms > 0) {
-        let truth = FAULTS
-            .iter()
-            .find(|f| id(f.0) == s.vehicle_id && i64::from(f.1.number()) == s.bogie);
-        let truth_text = truth.map_or("healthy".to_string(), |f| {
-            format!("{} at {:.0} %", f.2, 100.0 * f.3)
+    for f in report.findings().filter(|f| f.onset_s.is_some()) {
+        let truth = FAULTS.iter().find(|t| id(t.0) == f.vehicle_id);
+        let truth_text = truth.map_or("healthy".to_string(), |t| {
+            format!("{} bogie {} at {:.0} %", t.1, t.2, 100.0 * t.3)
         });
-        if truth.is_some_and(|f| s.damper.as_deref() == Some(&f.2.to_string())) {
+        if truth.is_some_and(|t| {
+            i64::from(t.1.number()) == f.bogie && f.damper.as_deref() == Some(&t.2.to_string())
+        }) {
             right += 1;
         }
         println!(
-            "  {} bogie {}: {} (truth: {truth_text})",
-            s.vehicle_id,
-            s.bogie,
-            s.verdict()
+            "  {}: {} (truth: {truth_text})",
+            f.vehicle_id,
+            f.detail.as_deref().unwrap_or("")
         );
     }
     println!(
-        "{right} of {} faulty bogies named with the right damper; {} bogies with alarms",
+        "{right} of {} faulty vehicles named with the right bogie and damper; {} vehicles with alarms",
         FAULTS.len(),
-        report.summaries.iter().filter(|s| s.alarms > 0).count()
+        report.findings().filter(|f| f.onset_s.is_some()).count()
     );
     std::fs::remove_dir_all(&dir)?;
     Ok(())

@@ -24,17 +24,15 @@ pub enum FleetError {
         /// The directory, file or pattern.
         pattern: String,
     },
-    /// A vehicle's bogie without a calibration.
-    #[error("vehicle `{vehicle_id}` bogie {bogie}: no calibration in the calibrations table (it has {known})")]
+    /// A vehicle without a calibration.
+    #[error("vehicle `{vehicle_id}`: no calibration in the calibrations table (it has {known})")]
     MissingCalibration {
         /// The vehicle.
         vehicle_id: String,
-        /// The bogie, 1 or 2.
-        bogie: i64,
-        /// The pairs it has, for the message.
+        /// The vehicles it has, for the message.
         known: String,
     },
-    /// A calibration that does not fit its row of the table.
+    /// A recording's bogie that its vehicle's calibration does not fit.
     #[error("vehicle `{vehicle_id}` bogie {bogie}: {reason}")]
     Calibration {
         /// The vehicle.

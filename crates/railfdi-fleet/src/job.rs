@@ -20,12 +20,13 @@ use crate::error::FleetError;
 use crate::udwf::{Calibrations, EventsFunction};
 
 /// The query the job runs over the `recordings` table: the events of each
-/// (vehicle, bogie) in time order, rows without events dropped.
+/// vehicle, its bogies in order and each in time order, rows without
+/// events dropped (each event names its bogie).
 pub const EVENTS_SQL: &str =
-    "SELECT CAST(vehicle_id AS VARCHAR) AS vehicle_id, CAST(bogie AS BIGINT) AS bogie, events \
-FROM (SELECT vehicle_id, bogie, \
+    "SELECT CAST(vehicle_id AS VARCHAR) AS vehicle_id, events \
+FROM (SELECT vehicle_id, \
 railfdi_events(vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll) \
-OVER (PARTITION BY vehicle_id, bogie ORDER BY time_s) AS events FROM recordings) \
+OVER (PARTITION BY vehicle_id ORDER BY bogie, time_s) AS events FROM recordings) \
 WHERE events IS NOT NULL";
 
 /// The recordings `pattern` names: a Parquet file, a directory (its
@@ -105,9 +106,10 @@ fn wildcard(pattern: &str, name: &str) -> bool {
 pub struct FleetJob {
     /// Long-form Parquet recordings ([`find_recordings`]).
     pub recordings: Vec<PathBuf>,
-    /// Each bogie's calibration.
+    /// Each vehicle's calibration.
     pub calibrations: Arc<Calibrations>,
     /// Partitions the engine runs in parallel (its threads); at least 1.
+    /// A vehicle is one partition's work.
     pub partitions: usize,
     /// Where the query runs.
     pub engine: Engine,
@@ -304,8 +306,6 @@ fn collect(batch: &RecordBatch, report: &mut FleetReport) -> Result<(), FleetErr
     };
     let vehicles = cast(column("vehicle_id")?, &DataType::Utf8).map_err(engine)?;
     let vehicles: &StringArray = vehicles.as_string();
-    let bogies = cast(column("bogie")?, &DataType::Int64).map_err(engine)?;
-    let bogies: &Int64Array = bogies.as_primitive();
     let lists = column("events")?.as_list::<i32>();
     for r in 0..batch.num_rows() {
         if lists.is_null(r) {
@@ -341,9 +341,10 @@ fn collect(batch: &RecordBatch, report: &mut FleetReport) -> Result<(), FleetErr
             f("remaining")?,
             s("detail")?,
         );
+        let bogies = i("bogie")?;
         for k in 0..items.len() {
             let vehicle_id = vehicles.value(r).to_string();
-            let bogie = bogies.value(r);
+            let bogie = bogies.value(k);
             if kind.value(k) == "summary" {
                 report.summaries.push(BogieSummary {
                     vehicle_id,

@@ -5,15 +5,17 @@
 //!   bounce, pitch, roll`) and the event and summary tables are
 //!   `railfdi-recording`'s, which `railfdi detect` reads and writes too;
 //!   [`FleetEvent`], [`BogieSummary`] and [`FleetReport`] are re-exported.
-//! * [`udwf`]: `railfdi_events(...) OVER (PARTITION BY vehicle_id, bogie
-//!   ORDER BY time_s)`, a user-defined window function that runs each
-//!   bogie's calibrated [`Pipeline`](railfdi_detect::pipeline::Pipeline),
-//!   the very code `railfdi detect` runs on one file.
-//! * [`job`]: the fleet job on an embedded engine: recordings and
-//!   calibrations in, every bogie's events and a summary out.
+//! * [`udwf`]: `railfdi_events(...) OVER (PARTITION BY vehicle_id ORDER
+//!   BY bogie, time_s)`, a user-defined window function that runs each
+//!   vehicle's calibrated [`Monitor`](railfdi_detect::Monitor), the very
+//!   code `railfdi detect` runs on one file: every bogie's pipeline and the
+//!   vehicle's finding among all its dampers.
+//! * [`job`]: the fleet job on an embedded engine: recordings and one
+//!   calibration per vehicle in, every bogie's events and summary and each
+//!   vehicle's finding out.
 //!
-//! The engine plans the scan, the partitioning by vehicle and bogie, the
-//! sort by time and the parallel evaluation; the job adds no loop of its
+//! The engine plans the scan, the partitioning by vehicle, the sort by
+//! bogie and time and the parallel evaluation; the job adds no loop of its
 //! own over vehicles.
 //!
 //! # Scale-out on Apache Ballista

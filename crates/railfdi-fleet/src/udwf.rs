@@ -1,17 +1,21 @@
-//! `railfdi_events`, the detector and its decision as a DataFusion
-//! user-defined window function.
+//! `railfdi_events`, the vehicle's monitor as a DataFusion user-defined
+//! window function.
 //!
 //! ```sql
 //! railfdi_events(vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll)
-//!     OVER (PARTITION BY vehicle_id, bogie ORDER BY time_s)
+//!     OVER (PARTITION BY vehicle_id ORDER BY bogie, time_s)
 //! ```
 //!
-//! The engine sorts each (vehicle, bogie) partition by time and hands it
-//! to one evaluator, which looks up that bogie's calibration and runs a
-//! [`Pipeline`] over the rows in order. The value at a row is the list of
-//! events the row caused (NULL for none); the partition's last row also
-//! carries a `summary` event (samples, rows, alarms, dropouts and the
-//! isolation after the first alarm).
+//! The engine sorts each vehicle's partition by bogie and time and hands
+//! it to one evaluator, which looks up the vehicle's calibration and runs
+//! its [`Monitor`] over the rows in order, every bogie's rows through its
+//! own pipeline, as `railfdi detect` runs one file. The value at a row is
+//! the list of events the row caused (NULL for none);
+//! the partition's last row also carries a `summary` event per bogie
+//! (samples, rows, alarms, dropouts and the isolation after the first
+//! alarm, at that bogie's last time) and the vehicle's `finding` ([`FleetEvent::finding`]: the damper among all the
+//! vehicle's monitored dampers, or that no single damper fits). Each event
+//! carries its own bogie (0 for a finding about the whole vehicle).
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -27,27 +31,27 @@ use datafusion::error::{DataFusionError, Result};
 use datafusion::logical_expr::function::{PartitionEvaluatorArgs, WindowUDFFieldArgs};
 use datafusion::logical_expr::{PartitionEvaluator, Signature, Volatility, WindowUDFImpl};
 use railfdi_core::Bogie;
-use railfdi_detect::pipeline::Pipeline;
-use railfdi_detect::{DetectError, DetectorCalibration, Frame};
+use railfdi_detect::{Frame, Monitor, VehicleCalibration};
 
 use crate::error::FleetError;
 use railfdi_recording::{BogieSummary, EventRecorder, FleetEvent};
 
-/// Calibrations by `(vehicle_id, bogie number)`.
-pub type Calibrations = HashMap<(String, i64), Arc<DetectorCalibration>>;
+/// Each vehicle's calibration (one or both bogies) by `vehicle_id`.
+pub type Calibrations = HashMap<String, Arc<VehicleCalibration>>;
 
 /// The name of the function in SQL.
 pub const NAME: &str = "railfdi_events";
 
-/// The fields of one event, in order: `kind, time_s, statistic,
+/// The fields of one event, in order: `kind, bogie, time_s, statistic,
 /// threshold, speed_mps, indicator, onset_s, damper, remaining, detail`,
 /// then the summary's `samples, rows, alarms, dropouts, rejected,
 /// first_alarm_s, hours` (the fields of [`FleetEvent`] and
 /// [`BogieSummary`]).
 pub fn event_fields() -> Fields {
-    let f = |n: &str, t: DataType| Field::new(n, t, n != "kind");
+    let f = |n: &str, t: DataType| Field::new(n, t, n != "kind" && n != "bogie");
     Fields::from(vec![
         f("kind", DataType::Utf8),
+        f("bogie", DataType::Int64),
         f("time_s", DataType::Float64),
         f("statistic", DataType::Float64),
         f("threshold", DataType::Float64),
@@ -145,6 +149,7 @@ fn exec(e: FleetError) -> DataFusionError {
 #[derive(Debug, Default)]
 struct Columns {
     kind: Vec<String>,
+    bogie: Vec<i64>,
     time_s: Vec<Option<f64>>,
     statistic: Vec<Option<f64>>,
     threshold: Vec<Option<f64>>,
@@ -167,6 +172,7 @@ impl Columns {
 
     fn push(&mut self, e: FleetEvent) {
         self.kind.push(e.kind);
+        self.bogie.push(e.bogie);
         self.time_s.push(Some(e.time_s));
         self.statistic.push(e.statistic);
         self.threshold.push(e.threshold);
@@ -182,6 +188,7 @@ impl Columns {
 
     fn summary(&mut self, s: BogieSummary, time_s: f64) {
         self.kind.push("summary".into());
+        self.bogie.push(s.bogie);
         self.time_s.push(Some(time_s));
         for v in [
             &mut self.statistic,
@@ -208,6 +215,7 @@ impl Columns {
         let strs = |v: Vec<Option<String>>| Arc::new(StringArray::from(v)) as ArrayRef;
         let mut arrays: Vec<ArrayRef> = vec![
             Arc::new(StringArray::from(self.kind)),
+            Arc::new(Int64Array::from(self.bogie)),
             f64s(self.time_s),
             f64s(self.statistic),
             f64s(self.threshold),
@@ -256,59 +264,92 @@ impl PartitionEvaluator for EventsEvaluator {
         let vehicles: &StringArray = vehicles.as_string();
         let bogies = cast(&values[1], &DataType::Int64)?;
         let bogies: &Int64Array = bogies.as_primitive();
-        if vehicles.is_null(0) || bogies.is_null(0) {
+        if vehicles.is_null(0) {
             return Err(DataFusionError::Execution(
-                "a recording row without vehicle_id or bogie".into(),
+                "a recording row without vehicle_id".into(),
             ));
         }
         let vehicle_id = vehicles.value(0).to_string();
-        let bogie = bogies.value(0);
-        let calibration = self
-            .calibrations
-            .get(&(vehicle_id.clone(), bogie))
-            .ok_or_else(|| {
-                let mut known: Vec<String> = self
-                    .calibrations
-                    .keys()
-                    .take(6)
-                    .map(|(v, b)| format!("`{v}` {b}"))
-                    .collect();
-                known.sort();
-                if self.calibrations.len() > 6 {
-                    known.push(format!("… {} in all", self.calibrations.len()));
-                }
-                exec(FleetError::MissingCalibration {
-                    vehicle_id: vehicle_id.clone(),
-                    bogie,
-                    known: if known.is_empty() {
-                        "none".into()
-                    } else {
-                        known.join(", ")
-                    },
-                })
-            })?;
-        if Bogie::from_number(bogie) != Some(calibration.bogie()) {
-            return Err(exec(FleetError::Calibration {
-                vehicle_id,
-                bogie,
-                reason: format!("its calibration is for the {} bogie", calibration.bogie()),
-            }));
-        }
-        let detect_err = |time_s: f64, source: DetectError| {
+        let calibration = self.calibrations.get(&vehicle_id).ok_or_else(|| {
+            let mut known: Vec<String> = self
+                .calibrations
+                .keys()
+                .take(6)
+                .map(|v| format!("`{v}`"))
+                .collect();
+            known.sort();
+            if self.calibrations.len() > 6 {
+                known.push(format!("… {} in all", self.calibrations.len()));
+            }
+            exec(FleetError::MissingCalibration {
+                vehicle_id: vehicle_id.clone(),
+                known: if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                },
+            })
+        })?;
+        let mut monitor = Monitor::new(calibration).map_err(|source| {
             exec(FleetError::Detect {
                 vehicle_id: vehicle_id.clone(),
-                bogie,
-                time_s,
+                bogie: 0,
+                time_s: f64::NAN,
                 source,
             })
-        };
-        let mut run = Pipeline::new(calibration).map_err(|e| detect_err(f64::NAN, e))?;
+        })?;
         let cols: Vec<Float64Array> = (2..7)
             .map(|k| float_column(values, k))
             .collect::<Result<_>>()?;
         let mut events = Vec::new();
-        let mut recorder = EventRecorder::new(&vehicle_id, bogie);
+        // the bogie being read, its recorder and its last time; the bogies read
+        let mut current: Option<(i64, EventRecorder, f64)> = None;
+        let mut finished: Vec<(i64, EventRecorder, f64)> = Vec::new();
         for r in 0..num_rows {
+            if bogies.is_null(r) {
+                return Err(DataFusionError::Execution(format!(
+                    "vehicle `{vehicle_id}`: a row without bogie (after {r} rows)"
+                )));
+            }
+            let number = bogies.value(r);
+            let before = columns.len();
+            if current.as_ref().is_none_or(|(b, ..)| *b != number) {
+                if let Some(done) = current.take() {
+                    finished.push(done);
+                }
+                if finished.iter().any(|(b, ..)| *b == number) {
+                    return Err(DataFusionError::Execution(format!(
+                        "vehicle `{vehicle_id}` bogie {number}: rows not ordered by bogie"
+                    )));
+                }
+                let Some(bogie) = Bogie::from_number(number) else {
+                    return Err(exec(FleetError::Calibration {
+                        vehicle_id,
+                        bogie: number,
+                        reason: "a bogie is 1 (leading) or 2 (trailing)".into(),
+                    }));
+                };
+                if calibration.bogie(bogie).is_none() {
+                    return Err(exec(FleetError::Calibration {
+                        vehicle_id,
+                        bogie: number,
+                        reason: format!(
+                            "the vehicle's calibration has no {bogie} bogie (it has the {})",
+                            calibration
+                                .bogies()
+                                .iter()
+                                .map(|c| c.bogie().to_string())
+                                .collect::<Vec<_>>()
+                                .join(" and ")
+                        ),
+                    }));
+                }
+                current = Some((number, EventRecorder::new(&vehicle_id, number), f64::NAN));
+            }
+            let Some((_, recorder, last)) = current.as_mut() else {
+                unreachable!("a bogie is being read")
+            };
+            let bogie = Bogie::from_number(number).unwrap_or(Bogie::Leading);
             let mut v = [f64::NAN; 5];
             for (k, c) in cols.iter().enumerate() {
                 if !c.is_null(r) {
@@ -317,7 +358,7 @@ impl PartitionEvaluator for EventsEvaluator {
             }
             if !v[0].is_finite() {
                 return Err(DataFusionError::Execution(format!(
-                    "vehicle `{vehicle_id}` bogie {bogie}: a row with {} time_s (after {} rows)",
+                    "vehicle `{vehicle_id}` bogie {number}: a row with {} time_s (after {} rows)",
                     if cols[0].is_null(r) {
                         "a null"
                     } else {
@@ -333,12 +374,30 @@ impl PartitionEvaluator for EventsEvaluator {
                 roll_radps2: v[4],
             };
             events.clear();
-            run.push(v[0], &frame, &mut events)
-                .map_err(|e| detect_err(v[0], e))?;
-            let before = columns.len();
+            monitor
+                .push(bogie, v[0], &frame, &mut events)
+                .map_err(|source| {
+                    exec(FleetError::Detect {
+                        vehicle_id: vehicle_id.clone(),
+                        bogie: number,
+                        time_s: v[0],
+                        source,
+                    })
+                })?;
+            *last = v[0];
             recorder.record(&events, v[0], |e| columns.push(e));
             if r + 1 == num_rows {
-                columns.summary(recorder.summary(&run.summary()), v[0]);
+                finished.extend(current.take());
+                let finding = monitor.finding();
+                for (number, recorder, last_s) in &finished {
+                    let bogie = Bogie::from_number(*number).unwrap_or(Bogie::Leading);
+                    if let Some(pipeline) = monitor.pipeline(bogie) {
+                        let summary = recorder.summary(&pipeline.summary());
+                        columns.summary(summary.with_finding(&finding), *last_s);
+                    }
+                }
+                let end_s = finished.iter().map(|(.., t)| *t).fold(f64::MIN, f64::max);
+                columns.push(FleetEvent::finding(&vehicle_id, &finding, end_s));
             }
             let added = columns.len() - before;
             valid.push(added > 0);

@@ -1,6 +1,7 @@
 //! The fleet job on a small simulated fleet: the engine's events are the
-//! events of the same pipeline run on each vehicle's file alone; bad
-//! files and missing calibrations are named.
+//! events of the same pipeline run on each vehicle's file alone, and each
+//! vehicle's finding is its monitor's; bad files and missing calibrations
+//! are named.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -12,12 +13,13 @@ use railfdi_detect::pipeline::{Event, Pipeline};
 use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig, Statistic};
 use railfdi_detect::{
     Calibration, DetectorCalibration, DetectorConfig, DetectorKind, DetectorSpec, Rule,
+    VehicleCalibration,
 };
 use railfdi_fleet::{explain, find_recordings, run, Calibrations, Engine, FleetError, FleetJob};
 use railfdi_recording::parquet::{long_batch, write_table, BogieRecord, ParquetSamples};
 use railfdi_sim::Scenario;
 use railfdi_track::InputVariant;
-use railfdi_vehicle::{Bogie, Corner};
+use railfdi_vehicle::{Bogie, Corner, DamperId, Fault, FaultSchedule};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("railfdi-fleet-{name}-{}", std::process::id()));
@@ -25,8 +27,9 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-/// A Hotelling calibration of each bogie on 300 s of healthy running.
-fn calibrations() -> [Arc<DetectorCalibration>; 2] {
+/// A vehicle's Hotelling calibration of both bogies on 300 s of healthy
+/// running.
+fn calibration() -> Arc<VehicleCalibration> {
     let healthy = Scenario {
         duration_s: 300.0,
         seed: 42,
@@ -38,7 +41,7 @@ fn calibrations() -> [Arc<DetectorCalibration>; 2] {
         DetectorKind::CcfCoefficient,
         DetectorConfig::default(),
     );
-    Bogie::ALL.map(|bogie| {
+    let bogies = Bogie::ALL.map(|bogie| {
         let series = spec.build().expect("detector").run(&healthy[bogie.index()]);
         let cal = Calibration::fit(&series, Rule::Immediate, 0.01).expect("fits");
         let seq = SequentialCalibration::fit(
@@ -50,30 +53,31 @@ fn calibrations() -> [Arc<DetectorCalibration>; 2] {
             },
         )
         .expect("fits");
-        Arc::new(
-            DetectorCalibration::new(spec, bogie, cal, None)
-                .and_then(|c| c.with_sequential(seq))
-                .expect("consistent"),
-        )
-    })
+        DetectorCalibration::new(spec, bogie, cal, None)
+            .and_then(|c| c.with_sequential(seq))
+            .expect("consistent")
+    });
+    Arc::new(VehicleCalibration::new(bogies.to_vec()).expect("one detector"))
 }
 
 /// A fault: bogie, corner, remaining damping, onset (s).
-type Fault = (Bogie, Corner, f64, f64);
+type Damage = (Bogie, Corner, f64, f64);
 
 /// One vehicle's 60 s run written as a long-form Parquet file; `drop`
 /// removes the trailing bogie's samples in [30, 31) s.
-fn vehicle(d: &Path, id: &str, seed: u64, fault: Option<Fault>, drop: bool) -> PathBuf {
-    let mut s = Scenario {
+fn vehicle(d: &Path, id: &str, seed: u64, faults: &[Damage], drop: bool) -> PathBuf {
+    let s = Scenario {
         duration_s: 60.0,
         seed,
+        faults: FaultSchedule::new(
+            faults
+                .iter()
+                .map(|&(b, c, r, t)| Fault::new(DamperId::new(b, c), r, t))
+                .collect(),
+        )
+        .expect("faults"),
         ..Scenario::thesis(50.0, InputVariant::Consistent).expect("scenario")
     };
-    if let Some((bogie, corner, remaining, onset)) = fault {
-        s = s
-            .with_fault(bogie, corner, remaining, onset)
-            .expect("fault");
-    }
     let frames = s.simulate().expect("simulated");
     let times: Vec<f64> = (0..frames[0].len()).map(|k| k as f64 / 1000.0).collect();
     let keep: Vec<usize> = (0..times.len())
@@ -149,11 +153,10 @@ fn ballista_standalone_gives_each_bogie_the_events_of_its_file_alone() {
 #[cfg(not(feature = "ballista"))]
 #[test]
 fn ballista_without_its_feature_is_refused_by_name() {
-    let [c1, _] = calibrations();
     let mut c: Calibrations = HashMap::new();
-    c.insert(("V01".into(), 1), c1);
+    c.insert("V01".into(), calibration());
     let d = dir("no-ballista");
-    let file = vehicle(&d, "V01", 7, None, false);
+    let file = vehicle(&d, "V01", 7, &[], false);
     for engine in ["ballista-standalone", "df://localhost:50050"] {
         let engine: Engine = engine.parse().expect("an engine");
         assert!(!engine.is_available());
@@ -203,29 +206,21 @@ fn engines_are_named_as_the_command_line_gives_them() {
 
 fn small_fleet_on(engine: Engine, name: &str) {
     let d = dir(name);
-    let [c1, c2] = calibrations();
-    let fleet: Vec<(&str, u64, Option<Fault>, bool)> = vec![
-        ("V01", 101, None, false),
-        (
-            "V02",
-            102,
-            Some((Bogie::Leading, Corner::FrontLeft, 0.5, 20.0)),
-            false,
-        ),
-        (
-            "V03",
-            103,
-            Some((Bogie::Trailing, Corner::RearRight, 0.25, 10.0)),
-            false,
-        ),
-        ("V04", 104, None, true),
+    let cal = calibration();
+    let front = (Bogie::Leading, Corner::FrontLeft, 0.5, 20.0);
+    let rear = (Bogie::Trailing, Corner::RearRight, 0.25, 10.0);
+    let fleet: Vec<(&str, u64, Vec<Damage>, bool)> = vec![
+        ("V01", 101, vec![], false),
+        ("V02", 102, vec![front], false),
+        ("V03", 103, vec![rear], false),
+        ("V04", 104, vec![], true),
+        ("V05", 105, vec![front, rear], false),
     ];
     let mut calibrations: Calibrations = HashMap::new();
     let mut files = Vec::new();
-    for (id, seed, fault, drop) in &fleet {
-        files.push(vehicle(&d, id, *seed, *fault, *drop));
-        calibrations.insert((id.to_string(), 1), c1.clone());
-        calibrations.insert((id.to_string(), 2), c2.clone());
+    for (id, seed, faults, drop) in &fleet {
+        files.push(vehicle(&d, id, *seed, faults, *drop));
+        calibrations.insert(id.to_string(), cal.clone());
     }
     let calibrations = Arc::new(calibrations);
     let job = FleetJob {
@@ -243,16 +238,15 @@ fn small_fleet_on(engine: Engine, name: &str) {
     };
     assert!(plan.contains(operator), "{plan}");
     let report = run(&job).expect("the job runs");
-    assert_eq!(report.summaries.len(), 8);
+    assert_eq!(report.summaries.len(), 10);
     for ((id, ..), path) in fleet.iter().zip(&files) {
         for bogie in Bogie::ALL {
-            let cal = &calibrations[&(id.to_string(), bogie.number() as i64)];
-            let expected = alone(path, bogie, cal);
+            let expected = alone(path, bogie, cal.bogie(bogie).expect("calibrated"));
             let got: Vec<Key> = report
                 .events
                 .iter()
                 .filter(|e| e.vehicle_id == *id && e.bogie == bogie.number() as i64)
-                .filter(|e| e.kind != "rejected")
+                .filter(|e| e.kind != "rejected" && e.kind != "finding")
                 .map(|e| (e.kind.clone(), e.time_s, e.statistic))
                 .collect();
             assert_eq!(got, expected, "{id} bogie {bogie}");
@@ -273,10 +267,46 @@ fn small_fleet_on(engine: Engine, name: &str) {
         .collect();
     assert_eq!(
         alarmed,
-        vec![("V02".to_string(), 1), ("V03".to_string(), 2)],
+        vec![
+            ("V02".to_string(), 1),
+            ("V03".to_string(), 2),
+            ("V05".to_string(), 1),
+            ("V05".to_string(), 2)
+        ],
         "{:?}",
         report.summaries
     );
+    // one finding per vehicle, the monitor's: the bogie that alarmed, or
+    // (0) none or both
+    let findings: Vec<(String, i64, bool)> = report
+        .findings()
+        .map(|f| (f.vehicle_id.clone(), f.bogie, f.onset_s.is_some()))
+        .collect();
+    assert_eq!(
+        findings,
+        [
+            ("V01", 0, false),
+            ("V02", 1, true),
+            ("V03", 2, true),
+            ("V04", 0, false),
+            ("V05", 0, true)
+        ]
+        .map(|(v, b, a)| (v.to_string(), b, a))
+        .to_vec()
+    );
+    let both = report.findings().find(|f| f.vehicle_id == "V05").expect("V05");
+    assert!(
+        both.detail
+            .as_deref()
+            .is_some_and(|d| d.contains("no single damper fits")),
+        "{both:?}"
+    );
+    for s in report.summaries.iter().filter(|s| s.vehicle_id == "V05") {
+        assert_eq!(
+            s.verdict(),
+            "inspect (both bogies alarmed: no single damper fits)"
+        );
+    }
     let v04 = report
         .events
         .iter()
@@ -317,7 +347,7 @@ fn write_batch(path: &Path, columns: Vec<(&str, ArrayRef)>) {
 #[test]
 fn bad_files_and_missing_calibrations_are_named() {
     let d = dir("bad");
-    let [c1, _] = calibrations();
+    let leading = Arc::new(calibration().restricted(Bogie::Leading).expect("leading"));
     let n = 3000;
     let t: Vec<f64> = (0..n).map(|k| k as f64 / 1000.0).collect();
     let x: ArrayRef = Arc::new(Float64Array::from(vec![0.1; n]));
@@ -374,7 +404,7 @@ fn bad_files_and_missing_calibrations_are_named() {
     };
     let with_v9 = || {
         let mut c: Calibrations = HashMap::new();
-        c.insert(("V9".into(), 1), c1.clone());
+        c.insert("V9".into(), leading.clone());
         c
     };
     let err = run(&job(vec![missing.clone()], with_v9())).expect_err("refused");
@@ -401,12 +431,34 @@ fn bad_files_and_missing_calibrations_are_named() {
     let err = run(&job(vec![good.clone()], HashMap::new())).expect_err("refused");
     let msg = err.to_string();
     assert!(
-        msg.contains("vehicle `V9` bogie 1: no calibration in the calibrations table"),
+        msg.contains("vehicle `V9`: no calibration in the calibrations table (it has none)"),
+        "{msg}"
+    );
+    // rows of a bogie the vehicle's calibration does not have
+    let trailing = d.join("trailing.parquet");
+    let b2: ArrayRef = Arc::new(datafusion::arrow::array::Int32Array::from(vec![2; n]));
+    write_batch(
+        &trailing,
+        vec![
+            ("vehicle_id", v.clone()),
+            ("bogie", b2),
+            ("time_s", Arc::new(Float64Array::from(t.clone()))),
+            ("speed_mps", Arc::new(Float64Array::from(vec![50.0; n]))),
+            ("bounce", x.clone()),
+            ("pitch", x.clone()),
+            ("roll", x.clone()),
+        ],
+    );
+    let err = run(&job(vec![trailing], with_v9())).expect_err("refused");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("vehicle `V9` bogie 2: the vehicle's calibration has no trailing bogie (it has the leading)"),
         "{msg}"
     );
     assert!(find_recordings(d.join("nothing-*.parquet").to_str().expect("utf-8")).is_err());
     // a flat signal is refused by no one: the job runs and reports no alarm
     let report = run(&job(vec![good], with_v9())).expect("runs");
     assert_eq!(report.summaries.len(), 1);
+    assert_eq!(report.findings().count(), 1);
     std::fs::remove_dir_all(&d).expect("cleaned");
 }

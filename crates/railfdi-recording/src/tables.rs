@@ -3,7 +3,8 @@
 //! --events/--summary` and the fleet job write the same columns, as
 //! CSV or Parquet ([`Table::write`]).
 
-use railfdi_core::Corner;
+use railfdi_core::{Bogie, Corner};
+use railfdi_detect::monitor::Finding;
 use railfdi_detect::pipeline::{Event, Summary};
 
 use crate::table::{Column, Table};
@@ -13,10 +14,12 @@ use crate::table::{Column, Table};
 pub struct FleetEvent {
     /// The vehicle.
     pub vehicle_id: String,
-    /// The bogie, 1 or 2.
+    /// The bogie, 1 or 2; 0 for a `finding` about the whole vehicle
+    /// (no alarm, or no single damper fits).
     pub bogie: i64,
     /// `alarm`, `cleared`, `dropout`, `rejected`, `speed_out_of_range`,
-    /// `speed_in_range`, `estimate`.
+    /// `speed_in_range`, `estimate`, and `finding`: the vehicle's
+    /// [`Finding`] at the end of its recordings.
     pub kind: String,
     /// Time, s.
     pub time_s: f64,
@@ -124,6 +127,61 @@ impl FleetEvent {
                 r.detail = Some(format!(
                     "remaining {lo:.2}-{hi:.2} (95 %) from {} rows after {} s",
                     isolation.rows, isolation.from_s
+                ));
+            }
+        }
+        r
+    }
+
+    /// The record of `vehicle_id`'s [`Finding`] at the end of its
+    /// recordings (`time_s`, the last sample's): kind `finding`, the bogie
+    /// that alarmed (0 when none or both did), its damper, remaining
+    /// damping and 95 % interval, and in `detail` what was found.
+    pub fn finding(vehicle_id: &str, finding: &Finding, time_s: f64) -> Self {
+        let mut r = FleetEvent {
+            vehicle_id: vehicle_id.to_string(),
+            bogie: 0,
+            kind: "finding".to_string(),
+            time_s,
+            statistic: None,
+            threshold: None,
+            speed_mps: None,
+            indicator: None,
+            onset_s: None,
+            damper: None,
+            remaining: None,
+            detail: None,
+        };
+        match finding {
+            Finding::Healthy => r.detail = Some("no alarm on any monitored bogie".into()),
+            Finding::Alarm {
+                bogie,
+                time_s: alarm_s,
+                isolation,
+            } => {
+                r.bogie = i64::from(bogie.number());
+                r.onset_s = Some(*alarm_s);
+                r.detail = Some(match isolation {
+                    Some((damper, found)) => {
+                        r.damper = Some(damper.corner.to_string());
+                        r.remaining = Some(found.isolation.remaining);
+                        let (lo, hi) = found.remaining_interval;
+                        format!(
+                            "alarm at {alarm_s:.1} s on the {bogie} bogie: the {} damper, remaining {:.2} ({lo:.2}-{hi:.2}, 95 %) from {} rows after {:.1} s",
+                            damper.corner, found.isolation.remaining, found.rows, found.from_s
+                        )
+                    }
+                    None => format!("alarm at {alarm_s:.1} s on the {bogie} bogie; not isolated"),
+                });
+            }
+            Finding::NoSingleDamper { times_s } => {
+                r.onset_s = Some(times_s[0].min(times_s[1]));
+                r.detail = Some(format!(
+                    "both bogies alarmed ({} at {:.1} s, {} at {:.1} s): no single damper fits",
+                    Bogie::Leading,
+                    times_s[0],
+                    Bogie::Trailing,
+                    times_s[1]
                 ));
             }
         }
@@ -238,15 +296,36 @@ impl BogieSummary {
         }
     }
 
+    /// This bogie's summary as the vehicle's `finding` has it: when both
+    /// bogies alarmed no single damper fits, so neither bogie's own
+    /// isolation is its answer and the verdict is to inspect.
+    pub fn with_finding(mut self, finding: &Finding) -> Self {
+        if let Finding::NoSingleDamper { .. } = finding {
+            if self.alarms > 0 {
+                self.damper = None;
+                self.remaining = None;
+                self.detail = Some("both bogies alarmed: no single damper fits".into());
+            }
+        }
+        self
+    }
+
     /// What to do: `change the <damper> damper (about N % left)`,
-    /// `inspect` (an alarm without isolation) or `ok`.
+    /// `inspect` (an alarm without isolation, or both bogies alarmed) or
+    /// `ok`.
     pub fn verdict(&self) -> String {
         match (self.alarms, &self.damper, self.remaining) {
             (0, _, _) => "ok".into(),
             (_, Some(d), Some(r)) => {
                 format!("change the {d} damper (about {:.0} % left)", 100.0 * r)
             }
-            _ => "inspect (alarm without isolation)".into(),
+            _ => format!(
+                "inspect ({})",
+                match &self.detail {
+                    Some(d) if d.starts_with("both bogies") => d.as_str(),
+                    _ => "alarm without isolation",
+                }
+            ),
         }
     }
 }
@@ -261,6 +340,11 @@ pub struct FleetReport {
 }
 
 impl FleetReport {
+    /// Each vehicle's `finding` event.
+    pub fn findings(&self) -> impl Iterator<Item = &FleetEvent> {
+        self.events.iter().filter(|e| e.kind == "finding")
+    }
+
     /// The events as a table: `vehicle_id, bogie, event, time_s,
     /// statistic, threshold, speed_mps, indicator, onset_s, damper,
     /// remaining, detail` (the fields of [`FleetEvent`]).
