@@ -145,7 +145,10 @@ pub(crate) fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         "{} recordings, {} calibrated vehicles ({} bogies); {engine}, {partitions} partitions",
         recordings.len(),
         calibrations.len(),
-        calibrations.values().map(|c| c.bogies().len()).sum::<usize>()
+        calibrations
+            .values()
+            .map(|c| c.bogies().len())
+            .sum::<usize>()
     );
     let started = Instant::now();
     let report = railfdi_fleet::run(&FleetJob {

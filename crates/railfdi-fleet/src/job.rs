@@ -22,8 +22,7 @@ use crate::udwf::{Calibrations, EventsFunction};
 /// The query the job runs over the `recordings` table: the events of each
 /// vehicle, its bogies in order and each in time order, rows without
 /// events dropped (each event names its bogie).
-pub const EVENTS_SQL: &str =
-    "SELECT CAST(vehicle_id AS VARCHAR) AS vehicle_id, events \
+pub const EVENTS_SQL: &str = "SELECT CAST(vehicle_id AS VARCHAR) AS vehicle_id, events \
 FROM (SELECT vehicle_id, \
 railfdi_events(vehicle_id, bogie, time_s, speed_mps, bounce, pitch, roll) \
 OVER (PARTITION BY vehicle_id ORDER BY bogie, time_s) AS events FROM recordings) \

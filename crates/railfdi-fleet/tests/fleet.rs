@@ -294,7 +294,10 @@ fn small_fleet_on(engine: Engine, name: &str) {
         .map(|(v, b, a)| (v.to_string(), b, a))
         .to_vec()
     );
-    let both = report.findings().find(|f| f.vehicle_id == "V05").expect("V05");
+    let both = report
+        .findings()
+        .find(|f| f.vehicle_id == "V05")
+        .expect("V05");
     assert!(
         both.detail
             .as_deref()
