@@ -115,8 +115,8 @@ pub struct FleetJob {
 }
 
 /// Where the fleet job's query runs. The plan is the same on each: the
-/// scan of the recordings, the partitioning by vehicle and bogie, the sort
-/// by time and `railfdi_events` over each partition.
+/// scan of the recordings, the partitioning by vehicle, the sort by bogie
+/// and time and `railfdi_events` over each partition.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub enum Engine {
     /// DataFusion inside this process (the default).
