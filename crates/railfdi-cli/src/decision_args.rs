@@ -25,8 +25,10 @@ pub(crate) struct DecisionArgs {
     /// persistent changes), `hotelling` (T² of each block). Per window on
     /// the largest |z|: `immediate` (the default of `calibrate
     /// --signatures none`, which the GLR cannot do without),
-    /// `persistence:N` or `cusum:D`. The GLR measures best on every figure
-    /// of `railfdi compare` (docs/compare/compare.md).
+    /// `persistence:N` or `cusum:D`. The GLR is the measured best of
+    /// `railfdi compare` (docs/compare/compare.md): of the decisions within
+    /// twice the false-alarm target, it finds the most severe faults end
+    /// to end.
     #[arg(long)]
     pub(crate) rule: Option<DecisionRule>,
     /// The GLR's margin for the healthy baseline's own error, standard

@@ -148,8 +148,9 @@ pub struct CalibratorConfig {
 impl Default for CalibratorConfig {
     /// The CCF coefficient detector with the thesis's 2 s window at 1 kHz
     /// on the thesis bogie, the GLR at 0.01 false alarms per hour (it needs
-    /// a [`SignatureSource`]), both bogies: of the decisions `railfdi
-    /// evaluate` scores, the GLR measures best on every figure.
+    /// a [`SignatureSource`]), both bogies: the measured best of `railfdi
+    /// compare` (`docs/compare/compare.md`: of the variants within twice
+    /// the false-alarm target, the most severe faults found end to end).
     fn default() -> Self {
         Self {
             detector: DetectorKind::CcfCoefficient,
