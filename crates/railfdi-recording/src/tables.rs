@@ -31,11 +31,12 @@ pub struct FleetEvent {
     pub speed_mps: Option<f64>,
     /// Per-window alarms: the indicator with the largest deviation.
     pub indicator: Option<String>,
-    /// Sequential alarms: the estimated onset, s.
+    /// Sequential alarms: the estimated onset, s; findings: the first
+    /// alarm's time (none when no bogie alarmed).
     pub onset_s: Option<f64>,
-    /// GLR alarms and estimates: the most likely damper.
+    /// GLR alarms, estimates and findings: the most likely damper.
     pub damper: Option<String>,
-    /// GLR alarms and estimates: its remaining damping fraction.
+    /// GLR alarms, estimates and findings: its remaining damping fraction.
     pub remaining: Option<f64>,
     /// Dropouts and rejected samples: what happened; estimates: the
     /// remaining damping's 95 % interval and the rows behind it.
