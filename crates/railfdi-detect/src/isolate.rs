@@ -265,31 +265,11 @@ impl Signatures {
     /// Isolates the corner and estimates its remaining damping from an
     /// observed mean indicator vector.
     pub fn isolate(&self, observed: &[f64]) -> Result<Isolation, DetectError> {
-        if observed.len() != self.names.len() {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "observed vector has {} values, signatures {}",
-                    observed.len(),
-                    self.names.len()
-                ),
-            });
-        }
-        let scaled =
-            |v: &[f64]| -> Vec<f64> { v.iter().zip(&self.scale).map(|(x, s)| x / s).collect() };
-        let obs = scaled(observed);
+        let obs = self.scaled_observation(observed)?;
         let mut distances = [f64::INFINITY; 4];
         let mut remaining = [1.0; 4];
-        for (c, pts) in self.points.iter().enumerate() {
-            let mut curve: Vec<(f64, Vec<f64>)> = vec![(1.0, scaled(&self.healthy))];
-            curve.extend(self.levels.iter().zip(pts).map(|(l, p)| (*l, scaled(p))));
-            for seg in curve.windows(2) {
-                let ((la, a), (lb, b)) = (&seg[0], &seg[1]);
-                let (t, d) = closest_on_segment(&obs, a, b);
-                if d < distances[c] {
-                    distances[c] = d;
-                    remaining[c] = la + t * (lb - la);
-                }
-            }
+        for c in 0..Corner::ALL.len() {
+            (distances[c], remaining[c]) = closest_on_curve(&obs, &self.scaled_curve(c));
         }
         let mut order = [0usize, 1, 2, 3];
         order.sort_by(|&i, &j| distances[i].total_cmp(&distances[j]));
@@ -301,6 +281,52 @@ impl Signatures {
             distances,
         })
     }
+
+    /// `observed` in the scaled units the curves are in. Errors: another
+    /// size than the signatures.
+    fn scaled_observation(&self, observed: &[f64]) -> Result<Vec<f64>, DetectError> {
+        if observed.len() != self.names.len() {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "observed vector has {} values, signatures {}",
+                    observed.len(),
+                    self.names.len()
+                ),
+            });
+        }
+        Ok(self.scaled(observed))
+    }
+
+    fn scaled(&self, v: &[f64]) -> Vec<f64> {
+        v.iter().zip(&self.scale).map(|(x, s)| x / s).collect()
+    }
+
+    /// Corner `c`'s curve in scaled units: (remaining damping, point),
+    /// healthy first, then each level.
+    fn scaled_curve(&self, c: usize) -> Vec<(f64, Vec<f64>)> {
+        let mut curve = vec![(1.0, self.scaled(&self.healthy))];
+        curve.extend(
+            self.levels
+                .iter()
+                .zip(&self.points[c])
+                .map(|(l, p)| (*l, self.scaled(p))),
+        );
+        curve
+    }
+}
+
+/// The point of a piecewise-linear `curve` closest to `obs`: its distance
+/// and its remaining damping.
+fn closest_on_curve(obs: &[f64], curve: &[(f64, Vec<f64>)]) -> (f64, f64) {
+    let mut best = (f64::INFINITY, 1.0);
+    for seg in curve.windows(2) {
+        let ((la, a), (lb, b)) = (&seg[0], &seg[1]);
+        let (t, d) = closest_on_segment(obs, a, b);
+        if d < best.0 {
+            best = (d, la + t * (lb - la));
+        }
+    }
+    best
 }
 
 /// χ² quantile of one degree of freedom at 0.95: the half-width, in
@@ -343,15 +369,7 @@ impl Signatures {
         corner: Corner,
         blocks: f64,
     ) -> Result<(f64, f64), DetectError> {
-        if observed.len() != self.names.len() {
-            return Err(DetectError::Indicators {
-                what: format!(
-                    "observed vector has {} values, signatures {}",
-                    observed.len(),
-                    self.names.len()
-                ),
-            });
-        }
+        let obs = self.scaled_observation(observed)?;
         if !(blocks.is_finite() && blocks > 0.0) {
             return Err(crate::error::field(
                 "blocks",
@@ -362,16 +380,7 @@ impl Signatures {
             .iter()
             .position(|x| *x == corner)
             .expect("ALL holds every corner");
-        let scaled =
-            |v: &[f64]| -> Vec<f64> { v.iter().zip(&self.scale).map(|(x, s)| x / s).collect() };
-        let obs = scaled(observed);
-        let mut curve: Vec<(f64, Vec<f64>)> = vec![(1.0, scaled(&self.healthy))];
-        curve.extend(
-            self.levels
-                .iter()
-                .zip(&self.points[c])
-                .map(|(l, p)| (*l, scaled(p))),
-        );
+        let curve = self.scaled_curve(c);
         let lowest = curve.last().map_or(1.0, |(l, _)| *l);
         // squared distance of the observation from the curve's point at r
         let d2_at = |r: f64| -> f64 {
@@ -389,15 +398,8 @@ impl Signatures {
                 })
                 .sum()
         };
-        let mut best = (f64::INFINITY, 1.0);
-        for seg in curve.windows(2) {
-            let ((la, a), (lb, b)) = (&seg[0], &seg[1]);
-            let (t, d) = closest_on_segment(&obs, a, b);
-            if d * d < best.0 {
-                best = (d * d, la + t * (lb - la));
-            }
-        }
-        let (d2_min, r_best) = best;
+        let (d_min, r_best) = closest_on_curve(&obs, &curve);
+        let d2_min = d_min * d_min;
         let p = obs.len();
         let variance = if p > 1 {
             (1.0 / blocks).max(d2_min / (p - 1) as f64)

@@ -236,6 +236,20 @@ impl Columns {
     }
 }
 
+/// One bogie's rows as they are read: its recorder and its last time.
+#[derive(Debug)]
+struct Reading {
+    bogie: Bogie,
+    recorder: EventRecorder,
+    last_s: f64,
+}
+
+impl Reading {
+    fn number(&self) -> i64 {
+        i64::from(self.bogie.number())
+    }
+}
+
 fn float_column(values: &[ArrayRef], k: usize) -> Result<Float64Array> {
     Ok(cast(&values[k], &DataType::Float64)?.as_primitive().clone())
 }
@@ -302,9 +316,9 @@ impl PartitionEvaluator for EventsEvaluator {
             .map(|k| float_column(values, k))
             .collect::<Result<_>>()?;
         let mut events = Vec::new();
-        // the bogie being read, its recorder and its last time; the bogies read
-        let mut current: Option<(i64, EventRecorder, f64)> = None;
-        let mut finished: Vec<(i64, EventRecorder, f64)> = Vec::new();
+        // the bogie being read, and the bogies read
+        let mut current: Option<Reading> = None;
+        let mut finished: Vec<Reading> = Vec::new();
         for r in 0..num_rows {
             if bogies.is_null(r) {
                 return Err(DataFusionError::Execution(format!(
@@ -313,11 +327,11 @@ impl PartitionEvaluator for EventsEvaluator {
             }
             let number = bogies.value(r);
             let before = columns.len();
-            if current.as_ref().is_none_or(|(b, ..)| *b != number) {
+            if current.as_ref().is_none_or(|c| c.number() != number) {
                 if let Some(done) = current.take() {
                     finished.push(done);
                 }
-                if finished.iter().any(|(b, ..)| *b == number) {
+                if finished.iter().any(|c| c.number() == number) {
                     return Err(DataFusionError::Execution(format!(
                         "vehicle `{vehicle_id}` bogie {number}: rows not ordered by bogie"
                     )));
@@ -344,12 +358,15 @@ impl PartitionEvaluator for EventsEvaluator {
                         ),
                     }));
                 }
-                current = Some((number, EventRecorder::new(&vehicle_id, number), f64::NAN));
+                current = Some(Reading {
+                    bogie,
+                    recorder: EventRecorder::new(&vehicle_id, number),
+                    last_s: f64::NAN,
+                });
             }
-            let Some((_, recorder, last)) = current.as_mut() else {
+            let Some(reading) = current.as_mut() else {
                 unreachable!("a bogie is being read")
             };
-            let bogie = Bogie::from_number(number).unwrap_or(Bogie::Leading);
             let mut v = [f64::NAN; 5];
             for (k, c) in cols.iter().enumerate() {
                 if !c.is_null(r) {
@@ -375,7 +392,7 @@ impl PartitionEvaluator for EventsEvaluator {
             };
             events.clear();
             monitor
-                .push(bogie, v[0], &frame, &mut events)
+                .push(reading.bogie, v[0], &frame, &mut events)
                 .map_err(|source| {
                     exec(FleetError::Detect {
                         vehicle_id: vehicle_id.clone(),
@@ -384,19 +401,18 @@ impl PartitionEvaluator for EventsEvaluator {
                         source,
                     })
                 })?;
-            *last = v[0];
-            recorder.record(&events, v[0], |e| columns.push(e));
+            reading.last_s = v[0];
+            reading.recorder.record(&events, v[0], |e| columns.push(e));
             if r + 1 == num_rows {
                 finished.extend(current.take());
                 let finding = monitor.finding();
-                for (number, recorder, last_s) in &finished {
-                    let bogie = Bogie::from_number(*number).unwrap_or(Bogie::Leading);
-                    if let Some(pipeline) = monitor.pipeline(bogie) {
-                        let summary = recorder.summary(&pipeline.summary());
-                        columns.summary(summary.with_finding(&finding), *last_s);
+                for read in &finished {
+                    if let Some(pipeline) = monitor.pipeline(read.bogie) {
+                        let summary = read.recorder.summary(&pipeline.summary());
+                        columns.summary(summary.with_finding(&finding), read.last_s);
                     }
                 }
-                let end_s = finished.iter().map(|(.., t)| *t).fold(f64::MIN, f64::max);
+                let end_s = finished.iter().map(|c| c.last_s).fold(f64::MIN, f64::max);
                 columns.push(FleetEvent::finding(&vehicle_id, &finding, end_s));
             }
             let added = columns.len() - before;

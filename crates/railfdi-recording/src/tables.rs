@@ -73,14 +73,13 @@ pub struct BogieSummary {
 }
 
 impl FleetEvent {
-    /// The record of a pipeline event of `vehicle_id`'s `bogie`, raised by
-    /// the sample at `sample_time_s`.
-    pub fn new(vehicle_id: &str, bogie: i64, e: &Event, sample_time_s: f64) -> Self {
-        let mut r = FleetEvent {
+    /// An event of `kind` with every optional field empty.
+    fn bare(vehicle_id: &str, bogie: i64, kind: &str, time_s: f64) -> Self {
+        FleetEvent {
             vehicle_id: vehicle_id.to_string(),
             bogie,
-            kind: e.kind().to_string(),
-            time_s: sample_time_s,
+            kind: kind.to_string(),
+            time_s,
             statistic: None,
             threshold: None,
             speed_mps: None,
@@ -89,7 +88,13 @@ impl FleetEvent {
             damper: None,
             remaining: None,
             detail: None,
-        };
+        }
+    }
+
+    /// The record of a pipeline event of `vehicle_id`'s `bogie`, raised by
+    /// the sample at `sample_time_s`.
+    pub fn new(vehicle_id: &str, bogie: i64, e: &Event, sample_time_s: f64) -> Self {
+        let mut r = Self::bare(vehicle_id, bogie, e.kind(), sample_time_s);
         match e {
             Event::Dropout { gap } => {
                 r.time_s = gap.to_s;
@@ -139,20 +144,7 @@ impl FleetEvent {
     /// that alarmed (0 when none or both did), its damper, remaining
     /// damping and 95 % interval, and in `detail` what was found.
     pub fn finding(vehicle_id: &str, finding: &Finding, time_s: f64) -> Self {
-        let mut r = FleetEvent {
-            vehicle_id: vehicle_id.to_string(),
-            bogie: 0,
-            kind: "finding".to_string(),
-            time_s,
-            statistic: None,
-            threshold: None,
-            speed_mps: None,
-            indicator: None,
-            onset_s: None,
-            damper: None,
-            remaining: None,
-            detail: None,
-        };
+        let mut r = Self::bare(vehicle_id, 0, "finding", time_s);
         match finding {
             Finding::Healthy => r.detail = Some("no alarm on any monitored bogie".into()),
             Finding::Alarm {
@@ -320,12 +312,11 @@ impl BogieSummary {
             (_, Some(d), Some(r)) => {
                 format!("change the {d} damper (about {:.0} % left)", 100.0 * r)
             }
+            // an alarm without a damper has a detail only when the
+            // vehicle's finding set one (both bogies alarmed)
             _ => format!(
                 "inspect ({})",
-                match &self.detail {
-                    Some(d) if d.starts_with("both bogies") => d.as_str(),
-                    _ => "alarm without isolation",
-                }
+                self.detail.as_deref().unwrap_or("alarm without isolation")
             ),
         }
     }
