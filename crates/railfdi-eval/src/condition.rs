@@ -83,7 +83,7 @@ impl Condition {
         Ok(Scenario {
             profile: ProfileConfig {
                 features: steady.profile.features,
-                ..ProfileConfig::new(self.spectrum, Generator::Spectral)
+                ..ProfileConfig::new(self.spectrum.clone(), Generator::Spectral)
             },
             speed: SpeedProfile::Table(points),
             ..steady
@@ -98,7 +98,7 @@ impl Condition {
         let profile = if self.spectrum == TrackSpectrum::thesis_default() {
             ProfileConfig::thesis(self.speed_mps, SAMPLE_RATE_HZ)?
         } else {
-            ProfileConfig::new(self.spectrum, Generator::Spectral)
+            ProfileConfig::new(self.spectrum.clone(), Generator::Spectral)
         };
         let mut features = self.features;
         if let Some(j) = features.joints.as_mut() {

@@ -340,7 +340,7 @@ fn conditions(config: &ShippedConfig) -> Vec<Condition> {
                 let (spectrum, features) = track.resolve(config.seed, out.len());
                 out.push(Condition {
                     speed_mps,
-                    track: *track,
+                    track: track.clone(),
                     spectrum,
                     features,
                     damper: *damper,

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use railfdi_track::{IsolatedDefects, RailJoints, TrackFeatures, TrackSpectrum};
 
 /// A family of tracks the suite runs on.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SuiteTrack {
     /// One spectrum, as it is (a catalogue name, or any other).
     Spectrum(TrackSpectrum),
@@ -49,17 +49,17 @@ impl SuiteTrack {
     /// in [`RANDOM_CRITICAL_RAD_PER_M`], a low corner in
     /// [`RANDOM_LOW_CORNER_RAD_PER_M`] or none, even odds).
     pub fn resolve(&self, seed: u64, index: usize) -> (TrackSpectrum, TrackFeatures) {
-        match *self {
-            SuiteTrack::Spectrum(s) => (s, TrackFeatures::none()),
+        match self {
+            SuiteTrack::Spectrum(s) => (s.clone(), TrackFeatures::none()),
             SuiteTrack::Joints(s) => (
-                s,
+                s.clone(),
                 TrackFeatures {
                     joints: Some(RailJoints::typical()),
                     defects: None,
                 },
             ),
             SuiteTrack::Defects(s) => (
-                s,
+                s.clone(),
                 TrackFeatures {
                     joints: None,
                     defects: Some(IsolatedDefects::typical()),
@@ -89,8 +89,10 @@ impl SuiteTrack {
 
     /// The spectrum the family is built on, if it has a fixed one.
     pub fn base_spectrum(&self) -> Option<TrackSpectrum> {
-        match *self {
-            SuiteTrack::Spectrum(s) | SuiteTrack::Joints(s) | SuiteTrack::Defects(s) => Some(s),
+        match self {
+            SuiteTrack::Spectrum(s) | SuiteTrack::Joints(s) | SuiteTrack::Defects(s) => {
+                Some(s.clone())
+            }
             SuiteTrack::RandomShape => None,
         }
     }

@@ -148,7 +148,7 @@ impl IdentifiedExcitation {
             rails: RailPair::IndependentDifference {
                 fraction: self.cross_level_ratio.sqrt(),
             },
-            ..ProfileConfig::new(self.spectrum, Generator::Spectral)
+            ..ProfileConfig::new(self.spectrum.clone(), Generator::Spectral)
         }
     }
 

@@ -204,7 +204,7 @@ impl Scenario {
                 let track = TrackInput {
                     profile: ProfileConfig {
                         seed: self.seed,
-                        ..self.profile
+                        ..self.profile.clone()
                     },
                     speed: self.speed.clone(),
                     sample_rate_hz: fs,

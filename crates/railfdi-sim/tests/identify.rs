@@ -102,11 +102,11 @@ fn worst_identified_db(spectra: &[&str], like: &Scenario) -> f64 {
 
 fn worst_identified_db_of(spectra: &[TrackSpectrum], like: &Scenario) -> f64 {
     let mut worst = 0.0f64;
-    for &truth in spectra {
+    for truth in spectra {
         let name = truth.to_string();
         for v in [30.0, 70.0] {
             let scenario = Scenario {
-                profile: ProfileConfig::new(truth, Generator::Spectral),
+                profile: ProfileConfig::new(truth.clone(), Generator::Spectral),
                 duration_s: 240.0,
                 ..Scenario::thesis(v, InputVariant::Consistent).expect("valid")
             };
@@ -205,7 +205,7 @@ fn a_varying_speed_is_identified_segment_by_segment() {
     for name in ["thesis", "fra4", "erri-high"] {
         let truth: TrackSpectrum = name.parse().expect("catalogue");
         let [ramp, _] = Scenario {
-            profile: ProfileConfig::new(truth, Generator::Spectral),
+            profile: ProfileConfig::new(truth.clone(), Generator::Spectral),
             duration_s: 240.0,
             damper_law: DamperLaw::Linear,
             seed: 8,
@@ -286,7 +286,7 @@ fn the_model_s_acceleration_spectra_from_the_identified_track_match_the_recordin
     for name in ["thesis", "fra4"] {
         let truth: TrackSpectrum = name.parse().expect("catalogue");
         let scenario = Scenario {
-            profile: ProfileConfig::new(truth, Generator::Spectral),
+            profile: ProfileConfig::new(truth.clone(), Generator::Spectral),
             duration_s: 240.0,
             damper_law: DamperLaw::Linear,
             seed: 5,

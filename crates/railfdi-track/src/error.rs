@@ -115,6 +115,13 @@ pub enum TrackError {
         /// What is wrong.
         what: String,
     },
+    /// A tabulated spectrum that cannot be used: `reason` names the point
+    /// or the exponent.
+    #[error("tabulated spectrum: {reason}")]
+    Tabulated {
+        /// What is wrong.
+        reason: String,
+    },
     /// A spectrum name that is not in the catalogue.
     #[error("unknown track spectrum `{0}`; one of {names}", names = crate::psd::SPECTRUM_NAMES.join(", "))]
     UnknownSpectrum(String),

@@ -25,7 +25,7 @@
 //! let plain = ProfileConfig::new(TrackSpectrum::Fra(FraClass::Class4), Generator::Spectral);
 //! let jointed = ProfileConfig {
 //!     features: TrackFeatures { joints: Some(joints), defects: None },
-//!     ..plain
+//!     ..plain.clone()
 //! };
 //! let (a, b) = (plain.generate(0.0, 100.0)?, jointed.generate(0.0, 100.0)?);
 //! // 1.5 mm lower at the joint at 35 m, untouched between joints

@@ -10,6 +10,7 @@
 //! * [`psd`]: the thesis spectra (eq 2.37, 2.38), FRA classes 1-6, ERRI B176.
 //! * [`profile`]: three generators (thesis scheme, shaping filter,
 //!   spectral) and the left/right rail pair, in distance.
+//! * [`tabulated`]: a spectrum through banded values (a measured line's).
 //! * [`features`]: dipped rail joints and isolated defects on top.
 //! * [`speed`]: constant, ramp or tabulated speed; exact distance.
 //! * [`wheel`]: displacement and velocity under each wheel with the
@@ -36,6 +37,7 @@ pub mod features;
 pub mod profile;
 pub mod psd;
 pub mod speed;
+pub mod tabulated;
 pub mod wheel;
 
 pub use error::TrackError;
@@ -45,6 +47,7 @@ pub use profile::{
     WavelengthBand, MIN_MEASURED_POINTS,
 };
 pub use psd::{ErriLevel, FraClass, TrackSpectrum};
+pub use tabulated::{TabulatedSpectrum, MIN_TABULATED_POINTS};
 pub use speed::{Kinematics, SpeedPoint, SpeedProfile};
 pub use wheel::{
     run_on_profile, wheel_inputs, wheelset_offsets_m, InputVariant, TrackInput, TrackRun, WheelRun,

@@ -139,7 +139,7 @@ impl Generator {
 }
 
 /// How the right rail relates to the left.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum RailPair {
     /// Thesis 2.6: right = left + `fraction` × an independent track of the
     /// same spectrum (the thesis uses about 10 %).
@@ -172,7 +172,7 @@ pub enum Rail {
 }
 
 /// Everything that defines a random profile.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ProfileConfig {
     /// Target spectrum of the vertical profile.
     pub spectrum: TrackSpectrum,
@@ -239,10 +239,10 @@ impl ProfileConfig {
             });
         }
         self.features.check(dx)?;
-        let main = self.component(self.spectrum)?;
-        let rails = match self.rails {
+        let main = self.component(&self.spectrum)?;
+        let rails = match &self.rails {
             RailPair::IndependentDifference { fraction } => CheckedRails::Difference {
-                fraction: non_negative("fraction", fraction)?,
+                fraction: non_negative("fraction", *fraction)?,
             },
             RailPair::CrossLevel { spectrum } => {
                 spectrum.validate()?;
@@ -250,7 +250,7 @@ impl ProfileConfig {
             }
         };
         Ok(CheckedProfile {
-            config: *self,
+            config: self.clone(),
             main,
             rails,
         })
@@ -273,10 +273,23 @@ impl ProfileConfig {
         self.check()?.cross_level_density(omega_rad_per_m)
     }
 
-    fn component(&self, spectrum: TrackSpectrum) -> Result<Component, TrackError> {
+    fn component(&self, spectrum: &TrackSpectrum) -> Result<Component, TrackError> {
         let dx = self.spacing_m;
         let (lo, hi) = self.band.wavenumbers_rad_per_m();
-        let (a, r, c) = spectrum.rational_form();
+        let Some((a, r, c)) = spectrum.rational_form() else {
+            return match self.generator {
+                Generator::Spectral => Ok(Component::Spectral {
+                    spectrum: spectrum.clone(),
+                    lo,
+                    hi,
+                    dx,
+                }),
+                g => Err(TrackError::Unsupported {
+                    generator: g.name(),
+                    spectrum: "a tabulated spectrum (the spectral generator makes it)".into(),
+                }),
+            };
+        };
         match self.generator {
             Generator::Thesis => match spectrum {
                 TrackSpectrum::Thesis { .. } | TrackSpectrum::ThesisCritical { .. } => {
@@ -315,7 +328,7 @@ impl ProfileConfig {
                 })
             }
             Generator::Spectral => Ok(Component::Spectral {
-                spectrum,
+                spectrum: spectrum.clone(),
                 lo,
                 hi,
                 dx,
@@ -767,7 +780,7 @@ impl CellWeights {
 }
 
 /// A generator bound to one spectrum.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 enum Component {
     Thesis {
         slope_density: f64,
@@ -791,7 +804,7 @@ enum Component {
 impl Component {
     /// The realised one-sided density at `w` rad/m.
     fn density(&self, w: f64) -> f64 {
-        match *self {
+        match self {
             Component::Thesis {
                 slope_density,
                 pole: a,
@@ -799,12 +812,14 @@ impl Component {
             } => {
                 // white slope (density S₀ up to π/dx), y[n] = a y[n-1] + (1-a) w[n],
                 // z[n] = z[n-1] + dx (y[n] + y[n-1]) / 2
+                let (a, dx) = (*a, *dx);
                 let th = w * dx;
                 let lowpass = (1.0 - a).powi(2) / (1.0 - 2.0 * a * th.cos() + a * a);
                 let trapezoid = (0.5 * dx / (0.5 * th).tan()).powi(2);
                 slope_density * lowpass * trapezoid
             }
             Component::Shaping { gain, r, c, dx } => {
+                let (gain, r, c) = (*gain, *r, *c);
                 // sampled continuous process: aliased images of the analog density
                 let ws = 2.0 * PI / dx;
                 let f = |w: f64| gain / ((w * w + r * r) * (w * w + c * c));
@@ -816,7 +831,7 @@ impl Component {
             Component::Spectral {
                 spectrum, lo, hi, ..
             } => {
-                if (lo..=hi).contains(&w) {
+                if (*lo..=*hi).contains(&w) {
                     spectrum.density_distance(w).unwrap_or(0.0)
                 } else {
                     0.0
@@ -827,6 +842,12 @@ impl Component {
 
     fn generate(&self, n: usize, rng: &mut ChaCha8Rng) -> Result<RailProfile, TrackError> {
         match *self {
+            Component::Spectral {
+                ref spectrum,
+                lo,
+                hi,
+                dx,
+            } => spectral(spectrum, lo, hi, dx, n, rng),
             Component::Thesis {
                 slope_density,
                 pole: a,
@@ -858,12 +879,6 @@ impl Component {
                 })
             }
             Component::Shaping { gain, r, c, dx } => shaping(gain, r, c, dx, n, rng),
-            Component::Spectral {
-                spectrum,
-                lo,
-                hi,
-                dx,
-            } => spectral(spectrum, lo, hi, dx, n, rng),
         }
     }
 }
@@ -967,7 +982,7 @@ type Amplitudes = Arc<[Option<f64>]>;
 /// all `N` bins, so `X_k = A/2 e^{iφ}`. The same for every profile of one
 /// spectrum, so kept per thread.
 fn bin_amplitudes(
-    spectrum: TrackSpectrum,
+    spectrum: &TrackSpectrum,
     lo: f64,
     hi: f64,
     dx: f64,
@@ -1009,7 +1024,7 @@ fn bin_amplitudes(
 }
 
 fn spectral(
-    spectrum: TrackSpectrum,
+    spectrum: &TrackSpectrum,
     lo: f64,
     hi: f64,
     dx: f64,

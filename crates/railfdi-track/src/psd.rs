@@ -4,7 +4,10 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
 
+use std::sync::Arc;
+
 use crate::error::{non_negative, positive, TrackError};
+use crate::tabulated::TabulatedSpectrum;
 
 /// US Federal Railroad Administration track classes 1 (worst) to 6 (best).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -76,7 +79,9 @@ pub const ERRI_CRITICAL_RAD_PER_M: f64 = 0.8246;
 pub const ERRI_CORNER_RAD_PER_M: f64 = 0.0206;
 
 /// A one-sided vertical irregularity density `S(Ω)` in m²/(rad/m).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Cheap to clone: a tabulated spectrum is shared.
+#[derive(Debug, Clone, PartialEq)]
 pub enum TrackSpectrum {
     /// Thesis eq 2.38: `S = A_v / Ω²`, `A_v` in m²·rad/m. The track
     /// velocity at speed `V` is then white with one-sided density `A_v V`
@@ -125,6 +130,11 @@ pub enum TrackSpectrum {
         /// Critical wavenumber `Ω_c`, rad/m.
         critical_rad_per_m: f64,
     },
+    /// Through tabulated points, log-log between them
+    /// ([`TabulatedSpectrum`]): a banded estimate of a measured line, a
+    /// shape no formula of the catalogue has. The spectral generator
+    /// realises it.
+    Tabulated(Arc<TabulatedSpectrum>),
 }
 
 /// The catalogue name ([`TrackSpectrum::catalogue_name`]), or the formula
@@ -204,12 +214,23 @@ impl TrackSpectrum {
 
     /// One line: formula, constants and units.
     pub fn describe(&self) -> String {
-        match *self {
+        match self {
             TrackSpectrum::Thesis {
                 roughness_m2_rad_per_m: a,
             } => format!(
                 "S(Ω) = A_v / Ω² (thesis eq 2.38), A_v = {a:.4e} m²·rad/m; Ω in rad/m, S in m²/(rad/m), one-sided"
             ),
+            TrackSpectrum::Tabulated(t) => {
+                let (first, last) = (t.points().next(), t.points().last());
+                let (lo, hi) = t.exponents();
+                match (first, last) {
+                    (Some((w0, _)), Some((w1, _))) => format!(
+                        "S(Ω) tabulated at {} points over {w0:.3}-{w1:.3} rad/m, log-log between them, Ω^{lo:.2} below and Ω^{hi:.2} above; one-sided",
+                        t.points().len()
+                    ),
+                    _ => "S(Ω) tabulated".to_string(),
+                }
+            }
             TrackSpectrum::ThesisCritical {
                 roughness_m2_rad_per_m: a,
                 critical_rad_per_m: c,
@@ -263,14 +284,23 @@ impl TrackSpectrum {
                 }
                 Ok(())
             }
-            TrackSpectrum::Fra(_) | TrackSpectrum::Erri(_) => Ok(()),
+            // checked when it was made
+            TrackSpectrum::Fra(_) | TrackSpectrum::Erri(_) | TrackSpectrum::Tabulated(_) => Ok(()),
         }
     }
 
     /// Shape of the density as `a / ((Ω² + r²)(Ω² + c²))` (with `c = ∞`
-    /// meaning the second factor is absent): `(a, r, c)`.
-    pub(crate) fn rational_form(&self) -> (f64, f64, f64) {
-        match *self {
+    /// meaning the second factor is absent): `(a, r, c)`; `None` for a
+    /// tabulated spectrum.
+    pub(crate) fn rational_form(&self) -> Option<(f64, f64, f64)> {
+        match self.form() {
+            Form::Rational(a, r, c) => Some((a, r, c)),
+            Form::Tabulated(_) => None,
+        }
+    }
+
+    fn form(&self) -> Form<'_> {
+        let (a, r, c) = match *self {
             TrackSpectrum::Thesis {
                 roughness_m2_rad_per_m,
             } => (roughness_m2_rad_per_m, 0.0, f64::INFINITY),
@@ -296,14 +326,19 @@ impl TrackSpectrum {
                 low_corner_rad_per_m: r,
                 critical_rad_per_m: c,
             } => (a * c * c, r, c),
-        }
+            TrackSpectrum::Tabulated(ref t) => return Form::Tabulated(t),
+        };
+        Form::Rational(a, r, c)
     }
 
     /// `S(Ω)` in m²/(rad/m) at wavenumber `Ω` (rad/m, > 0).
     pub fn density_distance(&self, omega_rad_per_m: f64) -> Result<f64, TrackError> {
         self.validate()?;
         let w = positive("omega_rad_per_m", omega_rad_per_m)?;
-        let (a, r, c) = self.rational_form();
+        let (a, r, c) = match self.form() {
+            Form::Rational(a, r, c) => (a, r, c),
+            Form::Tabulated(t) => return Ok(t.density(w)),
+        };
         let second = if c.is_infinite() { 1.0 } else { w * w + c * c };
         Ok(a / ((w * w + r * r) * second))
     }
@@ -324,7 +359,10 @@ impl TrackSpectrum {
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
             return Err(TrackError::Band { low: lo, high: hi });
         }
-        let (a, r, c) = self.rational_form();
+        let (a, r, c) = match self.form() {
+            Form::Rational(a, r, c) => (a, r, c),
+            Form::Tabulated(t) => return Ok(t.variance(lo, hi)),
+        };
         // ∫ dΩ/(Ω² + q²) = atan(Ω/q)/q, or -1/Ω for q = 0.
         let prim = |q: f64| -> f64 {
             if q == 0.0 {
@@ -340,6 +378,13 @@ impl TrackSpectrum {
             a / (c * c - r * r) * (prim(r) - prim(c))
         })
     }
+}
+
+/// How a spectrum's density is computed.
+enum Form<'a> {
+    /// `a / ((Ω² + r²)(Ω² + c²))`.
+    Rational(f64, f64, f64),
+    Tabulated(&'a TabulatedSpectrum),
 }
 
 #[cfg(test)]
@@ -434,8 +479,8 @@ mod tests {
         };
         for w in [0.01, 0.3, 1.0, 7.0, 40.0] {
             let pairs = [
-                (erri, TrackSpectrum::Erri(ErriLevel::High)),
-                (fra, TrackSpectrum::Fra(FraClass::Class2)),
+                (&erri, TrackSpectrum::Erri(ErriLevel::High)),
+                (&fra, TrackSpectrum::Fra(FraClass::Class2)),
             ];
             for (ours, theirs) in pairs {
                 let (a, b) = (

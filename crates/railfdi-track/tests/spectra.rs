@@ -26,7 +26,7 @@ fn cases() -> Vec<(String, ProfileConfig)> {
         for g in Generator::ALL {
             let cfg = ProfileConfig {
                 seed: 100 + out.len() as u64,
-                ..ProfileConfig::new(s, g)
+                ..ProfileConfig::new(s.clone(), g)
             };
             if cfg.validate().is_ok() {
                 out.push((format!("{name}/{}", g.name()), cfg));
@@ -110,7 +110,7 @@ fn band_variance_is_within_5_percent_of_the_integral() {
             let in_band = |seed| {
                 let p = ProfileConfig {
                     seed: cfg.seed * 1000 + seed,
-                    ..cfg
+                    ..cfg.clone()
                 }
                 .generate(0.0, length)
                 .expect("valid");
@@ -152,7 +152,7 @@ fn time_domain_density_is_the_distance_density_over_speed() {
     let mut levels = Vec::new();
     for v in [25.0, 50.0] {
         let track = TrackInput {
-            profile,
+            profile: profile.clone(),
             speed: SpeedProfile::Constant { speed_mps: v },
             sample_rate_hz: fs,
             variant: InputVariant::Consistent,
@@ -299,13 +299,13 @@ fn spectral_profiles_do_not_depend_on_what_the_thread_generated_before() {
             seed: 7 + k as u64,
             ..ProfileConfig::new(spectrum, Generator::Spectral)
         };
-        configs.push(base);
+        configs.push(base.clone());
         configs.push(ProfileConfig {
             band: WavelengthBand {
                 shortest_m: 0.5,
                 longest_m: 50.0,
             },
-            ..base
+            ..base.clone()
         });
         configs.push(ProfileConfig {
             spacing_m: 0.05,
@@ -320,7 +320,7 @@ fn spectral_profiles_do_not_depend_on_what_the_thread_generated_before() {
     let alone: Vec<_> = configs
         .iter()
         .map(|cfg| {
-            let cfg = *cfg;
+            let cfg = cfg.clone();
             std::thread::spawn(move || {
                 cfg.check()
                     .and_then(|c| c.generate(0.0, 2000.0))

@@ -403,7 +403,7 @@ fn each_contact_reads_the_profile_at_its_wheel_s_position() {
         for speed in [SpeedProfile::Constant { speed_mps: 37.0 }, varying.clone()] {
             let samples = 1500;
             let run = TrackInput {
-                profile,
+                profile: profile.clone(),
                 speed: speed.clone(),
                 sample_rate_hz: FS,
                 variant,
