@@ -115,6 +115,12 @@ pub enum TrackError {
         /// What is wrong.
         what: String,
     },
+    /// A mean/cross-level correlation outside [−1, 1].
+    #[error("cross-level coherence must be a correlation in [-1, 1], got {value}")]
+    Coherence {
+        /// The value given.
+        value: f64,
+    },
     /// A tabulated spectrum that cannot be used: `reason` names the point
     /// or the exponent.
     #[error("tabulated spectrum: {reason}")]

@@ -148,11 +148,19 @@ pub enum RailPair {
         fraction: f64,
     },
     /// Mean vertical profile from the main spectrum and a cross-level
-    /// `c = z_left − z_right` (m) from its own spectrum, independent of
-    /// it: left = mean + c/2, right = mean − c/2.
+    /// `c = z_left − z_right` (m) from its own spectrum: left = mean +
+    /// c/2, right = mean − c/2. The cross-level is
+    /// `ρ u + √(1 − ρ²) w`, `u` drawn from the mean's own random numbers
+    /// (so fully coherent with it) and `w` from independent ones, both of
+    /// the cross-level's spectrum: its coherence with the mean is `ρ²` at
+    /// every wavenumber, the sign saying which rail is the rougher (ρ > 0:
+    /// the left). A line with one rail much rougher than the other has
+    /// `|ρ|` near 1; 0 is independent rails' difference.
     CrossLevel {
         /// One-sided density of the cross-level, m²/(rad/m).
         spectrum: TrackSpectrum,
+        /// Correlation `ρ` of the cross-level with the mean, in [−1, 1].
+        coherence: f64,
     },
 }
 
@@ -244,9 +252,15 @@ impl ProfileConfig {
             RailPair::IndependentDifference { fraction } => CheckedRails::Difference {
                 fraction: non_negative("fraction", *fraction)?,
             },
-            RailPair::CrossLevel { spectrum } => {
+            RailPair::CrossLevel {
+                spectrum,
+                coherence,
+            } => {
                 spectrum.validate()?;
-                CheckedRails::CrossLevel(self.component(spectrum)?)
+                if !(coherence.is_finite() && coherence.abs() <= 1.0) {
+                    return Err(TrackError::Coherence { value: *coherence });
+                }
+                CheckedRails::CrossLevel(self.component(spectrum)?, *coherence)
             }
         };
         Ok(CheckedProfile {
@@ -355,7 +369,7 @@ pub struct CheckedProfile {
 #[derive(Debug, Clone)]
 enum CheckedRails {
     Difference { fraction: f64 },
-    CrossLevel(Component),
+    CrossLevel(Component, f64),
 }
 
 impl CheckedProfile {
@@ -380,7 +394,7 @@ impl CheckedProfile {
         let w = positive("omega_rad_per_m", omega_rad_per_m)?;
         Ok(match &self.rails {
             CheckedRails::Difference { fraction } => fraction * fraction * self.main.density(w),
-            CheckedRails::CrossLevel(cross) => cross.density(w),
+            CheckedRails::CrossLevel(cross, _) => cross.density(w),
         })
     }
 
@@ -410,8 +424,17 @@ impl CheckedProfile {
         let main = self.main.generate(n, &mut rng)?;
         rng.set_stream(1);
         let (mut left, mut right) = match &self.rails {
-            CheckedRails::CrossLevel(cross) => {
-                let cross = cross.generate(n, &mut rng)?;
+            CheckedRails::CrossLevel(component, rho) => {
+                let mut cross = component.generate(n, &mut rng)?;
+                if *rho != 0.0 {
+                    // the mean's own draws again (a generator of one kind
+                    // draws the same numbers for any spectrum over one band):
+                    // the same phases through the cross-level's spectrum
+                    let mut again = ChaCha8Rng::seed_from_u64(self.config.seed);
+                    again.set_stream(0);
+                    let coherent = component.generate(n, &mut again)?;
+                    cross = coherent.combine(&cross, *rho, (1.0 - rho * rho).sqrt());
+                }
                 (
                     main.combine(&cross, 1.0, 0.5),
                     main.combine(&cross, 1.0, -0.5),

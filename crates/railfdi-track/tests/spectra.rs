@@ -237,6 +237,7 @@ fn cross_level_option_gives_both_spectra() {
     let cfg = ProfileConfig {
         rails: railfdi_track::RailPair::CrossLevel {
             spectrum: TrackSpectrum::Fra(FraClass::Class6),
+            coherence: 0.0,
         },
         seed: 5,
         ..ProfileConfig::new(TrackSpectrum::Fra(FraClass::Class3), Generator::Spectral)
@@ -335,4 +336,55 @@ fn spectral_profiles_do_not_depend_on_what_the_thread_generated_before() {
             assert!(generate(cfg) == *expected, "round {round}: {cfg:?}");
         }
     }
+}
+
+#[test]
+fn a_coherent_cross_level_correlates_with_the_mean_as_asked() {
+    // a cross-level of the mean's shape at 0.3 of its density, tabulated
+    let fra3 = TrackSpectrum::Fra(FraClass::Class3);
+    let points = (0..40)
+        .map(|k| {
+            let w = 0.05 * 1.2f64.powi(k);
+            (w, 0.3 * fra3.density_distance(w).expect("valid"))
+        })
+        .collect();
+    let cross = TrackSpectrum::Tabulated(std::sync::Arc::new(
+        railfdi_track::TabulatedSpectrum::new(points, -2.0, -4.0).expect("valid"),
+    ));
+    for rho in [0.0, 0.7, -0.4] {
+        let cfg = ProfileConfig {
+            rails: railfdi_track::RailPair::CrossLevel {
+                spectrum: cross.clone(),
+                coherence: rho,
+            },
+            seed: 11,
+            ..ProfileConfig::new(fra3.clone(), Generator::Spectral)
+        };
+        let p = cfg.generate(0.0, 20_000.0).expect("valid");
+        // slopes: their density weighs the short wavelengths, of which 20 km
+        // hold many (elevations are dominated by a few hundred 100 m waves)
+        let (l, r) = (&p.left.slope, &p.right.slope);
+        let mean: Vec<f64> = l.iter().zip(r).map(|(a, b)| 0.5 * (a + b)).collect();
+        let diff: Vec<f64> = l.iter().zip(r).map(|(a, b)| a - b).collect();
+        let centre = |x: &[f64]| {
+            let m = x.iter().sum::<f64>() / x.len() as f64;
+            x.iter().map(|v| v - m).collect::<Vec<_>>()
+        };
+        let (m, c) = (centre(&mean), centre(&diff));
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let corr = dot(&m, &c) / (dot(&m, &m) * dot(&c, &c)).sqrt();
+        let ratio = dot(&c, &c) / dot(&m, &m);
+        println!("ρ {rho}: correlation {corr:.3}, variance ratio {ratio:.3}");
+        assert!((corr - rho).abs() < 0.01, "ρ {rho}: {corr}");
+        assert!((ratio / 0.3 - 1.0).abs() < 0.02, "ρ {rho}: {ratio}");
+    }
+    let bad = ProfileConfig {
+        rails: railfdi_track::RailPair::CrossLevel {
+            spectrum: cross,
+            coherence: 1.5,
+        },
+        ..ProfileConfig::new(fra3, Generator::Spectral)
+    };
+    let e = bad.validate().expect_err("a correlation above 1").to_string();
+    assert!(e.contains("1.5"), "{e}");
 }
