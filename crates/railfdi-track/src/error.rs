@@ -115,6 +115,14 @@ pub enum TrackError {
         /// What is wrong.
         what: String,
     },
+    /// A synthetic line's setting that cannot be used.
+    #[error("line `{field}`: {reason}")]
+    Line {
+        /// The field of the line.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A mean/cross-level correlation outside [−1, 1].
     #[error("cross-level coherence must be a correlation in [-1, 1], got {value}")]
     Coherence {

@@ -11,6 +11,8 @@
 //! * [`profile`]: three generators (thesis scheme, shaping filter,
 //!   spectral) and the left/right rail pair, in distance.
 //! * [`tabulated`]: a spectrum through banded values (a measured line's).
+//! * [`line`]: a synthetic line as a surveyed one is (quality changing
+//!   along it, heavy tails, a cross-level of its own, corrugation).
 //! * [`features`]: dipped rail joints and isolated defects on top.
 //! * [`speed`]: constant, ramp or tabulated speed; exact distance.
 //! * [`wheel`]: displacement and velocity under each wheel with the
@@ -34,6 +36,7 @@
 
 mod error;
 pub mod features;
+pub mod line;
 pub mod profile;
 pub mod psd;
 pub mod speed;
@@ -47,6 +50,7 @@ pub use profile::{
     WavelengthBand, MIN_MEASURED_POINTS,
 };
 pub use psd::{ErriLevel, FraClass, TrackSpectrum};
+pub use line::{LineConfig, CORRUGATION_WAVELENGTHS_M};
 pub use tabulated::{TabulatedSpectrum, MIN_TABULATED_POINTS};
 pub use speed::{Kinematics, SpeedPoint, SpeedProfile};
 pub use wheel::{
