@@ -4,6 +4,7 @@
 
 use std::f64::consts::PI;
 
+use realfft::num_complex::Complex;
 use realfft::RealFftPlanner;
 
 use crate::error::{positive, SignalError};
@@ -86,84 +87,199 @@ impl Psd {
 /// than 2 samples or longer than the signal, an overlap not below the
 /// segment length, or a non-finite sample (reported with its index).
 pub fn welch(x: &[f64], config: &WelchConfig) -> Result<Psd, SignalError> {
-    let fs = positive("sample_rate_hz", config.sample_rate_hz)?;
-    let n = config.segment_len;
-    if n < 2 {
-        return Err(SignalError::Length {
-            field: "segment_len",
-            value: n,
-            reason: "a segment needs at least 2 samples",
-        });
-    }
-    if n > x.len() {
-        return Err(SignalError::Length {
-            field: "segment_len",
-            value: n,
-            reason: "longer than the signal",
-        });
-    }
-    if config.overlap >= n {
-        return Err(SignalError::Length {
-            field: "overlap",
-            value: config.overlap,
-            reason: "must be below segment_len",
-        });
-    }
-    if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(SignalError::NonFinite {
-            index: index as u64,
-            value,
-        });
-    }
-    // periodic Hann, as scipy.signal.get_window("hann", n)
-    let window: Vec<f64> = (0..n)
-        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos())
-        .collect();
-    let window_power: f64 = window.iter().map(|w| w * w).sum();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-    let mut input = fft.make_input_vec();
-    let mut spectrum = fft.make_output_vec();
-    let mut scratch = fft.make_scratch_vec();
-    let mut acc = vec![0.0; spectrum.len()];
-    let step = n - config.overlap;
-    let mut segments = 0;
-    let mut start = 0;
-    while start + n <= x.len() {
-        let seg = &x[start..start + n];
-        input.copy_from_slice(seg);
-        detrend(&mut input, config.detrend);
-        for (v, w) in input.iter_mut().zip(&window) {
-            *v *= w;
-        }
-        fft.process_with_scratch(&mut input, &mut spectrum, &mut scratch)
-            .map_err(|_| SignalError::Length {
-                field: "segment_len",
-                value: n,
-                reason: "FFT buffer mismatch",
-            })?;
-        for (a, c) in acc.iter_mut().zip(&spectrum) {
+    let mut segments = Segments::new(x.len(), config)?;
+    check_finite(x)?;
+    let mut acc = vec![0.0; segments.bins()];
+    let count = segments.each(x, |_, spectrum| {
+        for (a, c) in acc.iter_mut().zip(spectrum) {
             *a += c.norm_sqr();
         }
-        segments += 1;
-        start += step;
-    }
-    let scale = 1.0 / (fs * window_power * segments as f64);
-    let last = acc.len() - 1;
+    })?;
+    let scale = segments.scale(count);
     let density = acc
         .iter()
         .enumerate()
-        .map(|(k, a)| {
-            // one-sided: double every bin that has a negative-frequency twin
-            let twin = k != 0 && !(n.is_multiple_of(2) && k == last);
-            a * scale * if twin { 2.0 } else { 1.0 }
-        })
+        .map(|(k, a)| a * scale * segments.one_sided(k))
         .collect();
-    let frequency_hz = (0..acc.len()).map(|k| k as f64 * fs / n as f64).collect();
     Ok(Psd {
-        frequency_hz,
+        frequency_hz: segments.frequencies(),
         density,
-        segments,
+        segments: count,
     })
+}
+
+/// A one-sided cross-spectral density estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossPsd {
+    /// Bin frequencies, Hz, as [`Psd::frequency_hz`].
+    pub frequency_hz: Vec<f64>,
+    /// `P_xy = E[conj(X) Y]` per Hz, in (x unit)(y unit)/Hz.
+    pub density: Vec<Complex<f64>>,
+    /// Number of segments averaged.
+    pub segments: usize,
+}
+
+/// Welch estimate of the one-sided cross-spectral density of `x` and `y`
+/// (the same length), with the conventions of `scipy.signal.csd`:
+/// `P_xy = conj(X) Y` scaled as [`welch`] scales `|X|²`, so `P_xx` is the
+/// density of `x`. If `y = h * x` (a filter of response `H`), `P_xy = H
+/// P_xx`.
+///
+/// Errors: those of [`welch`], or `x` and `y` of different lengths.
+pub fn csd(x: &[f64], y: &[f64], config: &WelchConfig) -> Result<CrossPsd, SignalError> {
+    if x.len() != y.len() {
+        return Err(SignalError::Length {
+            field: "y",
+            value: y.len(),
+            reason: "must be as long as x",
+        });
+    }
+    let mut segments = Segments::new(x.len(), config)?;
+    check_finite(x)?;
+    check_finite(y)?;
+    let mut xs = Vec::new();
+    segments.each(x, |_, spectrum| xs.extend_from_slice(spectrum))?;
+    let bins = segments.bins();
+    let mut acc = vec![Complex::new(0.0, 0.0); bins];
+    let count = segments.each(y, |i, spectrum| {
+        let xi = &xs[i * bins..(i + 1) * bins];
+        for ((a, cx), cy) in acc.iter_mut().zip(xi).zip(spectrum) {
+            *a += cx.conj() * cy;
+        }
+    })?;
+    let scale = segments.scale(count);
+    let density = acc
+        .iter()
+        .enumerate()
+        .map(|(k, a)| a * (scale * segments.one_sided(k)))
+        .collect();
+    Ok(CrossPsd {
+        frequency_hz: segments.frequencies(),
+        density,
+        segments: count,
+    })
+}
+
+fn check_finite(x: &[f64]) -> Result<(), SignalError> {
+    match x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(SignalError::NonFinite {
+            index: index as u64,
+            value,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The segmentation of a signal: window, FFT and scratch.
+struct Segments {
+    fs: f64,
+    n: usize,
+    step: usize,
+    detrend: Detrend,
+    window: Vec<f64>,
+    window_power: f64,
+    fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    input: Vec<f64>,
+    spectrum: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+impl Segments {
+    fn new(len: usize, config: &WelchConfig) -> Result<Self, SignalError> {
+        let fs = positive("sample_rate_hz", config.sample_rate_hz)?;
+        let n = config.segment_len;
+        if n < 2 {
+            return Err(SignalError::Length {
+                field: "segment_len",
+                value: n,
+                reason: "a segment needs at least 2 samples",
+            });
+        }
+        if n > len {
+            return Err(SignalError::Length {
+                field: "segment_len",
+                value: n,
+                reason: "longer than the signal",
+            });
+        }
+        if config.overlap >= n {
+            return Err(SignalError::Length {
+                field: "overlap",
+                value: config.overlap,
+                reason: "must be below segment_len",
+            });
+        }
+        // periodic Hann, as scipy.signal.get_window("hann", n)
+        let window: Vec<f64> = (0..n)
+            .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos())
+            .collect();
+        let window_power = window.iter().map(|w| w * w).sum();
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        Ok(Self {
+            fs,
+            n,
+            step: n - config.overlap,
+            detrend: config.detrend,
+            window,
+            window_power,
+            input: fft.make_input_vec(),
+            spectrum: fft.make_output_vec(),
+            scratch: fft.make_scratch_vec(),
+            fft,
+        })
+    }
+
+    fn bins(&self) -> usize {
+        self.n / 2 + 1
+    }
+
+    /// Each segment's windowed spectrum, in order, to `f` with its index;
+    /// the number of segments.
+    fn each(
+        &mut self,
+        x: &[f64],
+        mut f: impl FnMut(usize, &[Complex<f64>]),
+    ) -> Result<usize, SignalError> {
+        let (n, mut start, mut count) = (self.n, 0, 0);
+        while start + n <= x.len() {
+            self.input.copy_from_slice(&x[start..start + n]);
+            detrend(&mut self.input, self.detrend);
+            for (v, w) in self.input.iter_mut().zip(&self.window) {
+                *v *= w;
+            }
+            self.fft
+                .process_with_scratch(&mut self.input, &mut self.spectrum, &mut self.scratch)
+                .map_err(|_| SignalError::Length {
+                    field: "segment_len",
+                    value: n,
+                    reason: "FFT buffer mismatch",
+                })?;
+            f(count, &self.spectrum);
+            count += 1;
+            start += self.step;
+        }
+        Ok(count)
+    }
+
+    fn scale(&self, segments: usize) -> f64 {
+        1.0 / (self.fs * self.window_power * segments as f64)
+    }
+
+    /// 2 for a bin with a negative-frequency twin (one-sided), else 1.
+    fn one_sided(&self, k: usize) -> f64 {
+        let last = self.bins() - 1;
+        if k != 0 && !(self.n.is_multiple_of(2) && k == last) {
+            2.0
+        } else {
+            1.0
+        }
+    }
+
+    fn frequencies(&self) -> Vec<f64> {
+        (0..self.bins())
+            .map(|k| k as f64 * self.fs / self.n as f64)
+            .collect()
+    }
 }
 
 fn detrend(x: &mut [f64], how: Detrend) {

@@ -165,3 +165,46 @@ fn welch_matches_scipy() {
         assert!(rel(p.density[i], w[1], scale) < 1e-12, "odd bin {i}");
     }
 }
+
+#[test]
+fn csd_matches_scipy() {
+    let rows = read("filtered.csv");
+    let (x, y) = (column(&rows, 0), column(&rows, 1));
+    for (file, len, cfg) in [
+        ("csd.csv", x.len(), WelchConfig::new(1000.0, 256)),
+        (
+            "csd_odd.csv",
+            4001,
+            WelchConfig {
+                overlap: 100,
+                detrend: Detrend::Linear,
+                ..WelchConfig::new(1000.0, 255)
+            },
+        ),
+    ] {
+        let want = read(file);
+        let p = railfdi_signal::welch::csd(&x[..len], &y[..len], &cfg).expect("valid");
+        assert_eq!(p.density.len(), want.len(), "{file}");
+        let scale = want
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v[1].hypot(v[2])));
+        for (i, w) in want.iter().enumerate() {
+            assert!((p.frequency_hz[i] - w[0]).abs() < 1e-9);
+            let d = p.density[i];
+            assert!(
+                rel(d.re, w[1], scale) < 1e-12 && rel(d.im, w[2], scale) < 1e-12,
+                "{file} bin {i}: {d} vs {} {}",
+                w[1],
+                w[2]
+            );
+        }
+    }
+    // the auto-spectrum is Welch's
+    let cfg = WelchConfig::new(1000.0, 256);
+    let auto = railfdi_signal::welch::csd(&x, &x, &cfg).expect("valid");
+    let p = welch(&x, &cfg).expect("valid");
+    for (a, b) in auto.density.iter().zip(&p.density) {
+        assert!((a.re - b).abs() <= 1e-15 * b.abs().max(1e-30) && a.im.abs() < 1e-15 * b);
+    }
+    assert!(railfdi_signal::welch::csd(&x, &x[1..], &cfg).is_err());
+}
