@@ -88,6 +88,6 @@ pub use monitor::{Finding, Monitor};
 pub use set::DetectorSet;
 pub use spread::{SpreadMap, SpreadShift, DEFAULT_SPREAD_RIDGE};
 pub use stored::{
-    CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredExcitation, StoredMember,
-    StoredVehicleCalibration, VehicleCalibration,
+    CalibratedSignatures, DetectorCalibration, StoredCalibration, StoredCrossLevel,
+    StoredExcitation, StoredMember, StoredVehicleCalibration, VehicleCalibration,
 };

@@ -369,7 +369,7 @@ impl DetectorCalibration {
             },
             signatures: self.signatures.as_ref().map(|s| StoredSignatures {
                 source: s.source.clone(),
-                excitation: s.excitation,
+                excitation: s.excitation.clone(),
                 levels: s.signatures.levels().to_vec(),
                 scale: s.signatures.scale().to_vec(),
                 healthy: s.signatures.healthy().to_vec(),
@@ -755,9 +755,10 @@ pub struct StoredMember {
 /// The track excitation identified from a healthy recording (the
 /// identification of `railfdi_sim`), as stored with the signatures
 /// simulated on it: the mean vertical profile's density
-/// `S(Ω) = 2π A Ω_c² / (Ω² (Ω² + Ω_c²))` fitted over the band, and the
-/// cross-level as a fraction of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// `S(Ω) = 2π A Ω_c² / (Ω² (Ω² + Ω_c²))` fitted over the band, the
+/// cross-level's own fit, which estimate each was simulated on, and the
+/// banded estimate itself.
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -790,13 +791,54 @@ pub struct StoredExcitation {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub sensor_noise: Option<[f64; 3]>,
+    /// The cross-level's own fit; absent in calibrations made before the
+    /// cross-level had a spectrum of its own.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub cross_level: Option<StoredCrossLevel>,
+    /// Which estimate of each component the signatures were simulated on,
+    /// e.g. `vertical fit, cross-level banded`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub estimators: Option<String>,
+    /// The banded estimate: per sixth-octave band its centre (rad/m),
+    /// the vertical and cross-level densities (m²/(rad/m)) and their
+    /// correlation.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
+    pub bands: Vec<[f64; 4]>,
+}
+
+/// The cross-level's FRA-shaped fit, as stored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredCrossLevel {
+    /// Fitted roughness `A`, m²·rad/m.
+    pub roughness_m2_rad_per_m: f64,
+    /// Fitted critical wavenumber `Ω_c`, rad/m.
+    pub critical_rad_per_m: f64,
+    /// RMS deviation of the cross-level bands from the fit, dB.
+    pub fit_rms_db: f64,
+    /// Correlation of the cross-level with the mean profile, in [−1, 1].
+    pub coherence: f64,
 }
 
 impl StoredExcitation {
     /// Checks every value: speeds, band, roughness and critical wavenumber
     /// finite and positive, lowest <= mean <= highest speed (to rounding),
     /// band edges in order, the deviation, ratio and sensor noise finite
-    /// and >= 0.
+    /// and >= 0, the cross-level's fit as the vertical's, the bands'
+    /// values finite and positive with their centres increasing.
     pub fn check(self) -> Result<Self, DetectError> {
         // finite and above (`strict`) or at least 0
         let at_least_zero = |name: &str, v: f64, strict: bool| {
@@ -839,6 +881,41 @@ impl StoredExcitation {
         if let Some(sigma) = self.sensor_noise {
             for (k, v) in sigma.into_iter().enumerate() {
                 non_negative(&format!("sensor_noise[{k}]"), v)?;
+            }
+        }
+        if let Some(c) = &self.cross_level {
+            positive(
+                "cross_level.roughness_m2_rad_per_m",
+                c.roughness_m2_rad_per_m,
+            )?;
+            positive("cross_level.critical_rad_per_m", c.critical_rad_per_m)?;
+            non_negative("cross_level.fit_rms_db", c.fit_rms_db)?;
+            if !(c.coherence.is_finite() && c.coherence.abs() <= 1.0) {
+                return Err(field(
+                    "signatures.excitation.cross_level.coherence",
+                    format!("{}; must be a correlation in [-1, 1]", c.coherence),
+                ));
+            }
+        }
+        for (i, band) in self.bands.iter().enumerate() {
+            for (k, v) in band.iter().take(3).enumerate() {
+                positive(&format!("bands[{i}][{k}]"), *v)?;
+            }
+            if !band[3].is_finite() {
+                return Err(field(
+                    format!("signatures.excitation.bands[{i}][3]"),
+                    format!("{}; the band's correlation must be finite", band[3]),
+                ));
+            }
+            if i > 0 && band[0] <= self.bands[i - 1][0] {
+                return Err(field(
+                    format!("signatures.excitation.bands[{i}][0]"),
+                    format!(
+                        "{} rad/m does not follow the band before it ({} rad/m)",
+                        band[0],
+                        self.bands[i - 1][0]
+                    ),
+                ));
             }
         }
         Ok(self)

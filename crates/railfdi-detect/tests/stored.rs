@@ -108,6 +108,14 @@ fn valid() -> DetectorCalibration {
                 fit_rms_db: 0.2,
                 cross_level_ratio: 0.01,
                 sensor_noise: Some([0.2, 0.1, 0.02]),
+                cross_level: Some(railfdi_detect::StoredCrossLevel {
+                    roughness_m2_rad_per_m: 3e-9,
+                    critical_rad_per_m: 1.2,
+                    fit_rms_db: 0.4,
+                    coherence: -0.3,
+                }),
+                estimators: Some("vertical fit, cross-level banded".into()),
+                bands: vec![[0.3, 1e-6, 2e-8, -0.2], [0.34, 8e-7, 1.5e-8, -0.35]],
             }),
         }),
     )

@@ -185,9 +185,7 @@ fn csd_matches_scipy() {
         let want = read(file);
         let p = railfdi_signal::welch::csd(&x[..len], &y[..len], &cfg).expect("valid");
         assert_eq!(p.density.len(), want.len(), "{file}");
-        let scale = want
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v[1].hypot(v[2])));
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v[1].hypot(v[2])));
         for (i, w) in want.iter().enumerate() {
             assert!((p.frequency_hz[i] - w[0]).abs() < 1e-9);
             let d = p.density[i];

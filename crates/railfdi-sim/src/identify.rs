@@ -37,8 +37,9 @@
 //! Welch's average exactly. The model is linear with the nominal dampers
 //! (the mean of a bilinear law).
 
+use num_complex::Complex64;
 use railfdi_detect::Frame;
-use railfdi_signal::welch::{welch, WelchConfig};
+use railfdi_signal::welch::{csd, welch, WelchConfig};
 use railfdi_track::{Generator, ProfileConfig, RailPair, TrackSpectrum};
 use railfdi_vehicle::{Bogie, CheckedParams, Dof, Output, RailPattern, VehicleModel};
 
@@ -84,7 +85,27 @@ pub struct BandEstimate {
     pub vertical: f64,
     /// Cross-level density, m²/(rad/m).
     pub cross_level: f64,
+    /// Correlation of the cross-level with the mean profile over the
+    /// band: the real part of their cross density over the geometric mean
+    /// of their densities (in [−1, 1] but for estimation noise; > 0 when
+    /// the left rail is the rougher).
+    pub coherence: f64,
+    /// Whether roll observes the cross-level in this band: `false` where
+    /// the bogie's wheelsets cancel more than [`ROLL_CANCELLED`] of roll's
+    /// response (they are near antiphase), and there the roll the
+    /// recording holds is mostly what a linear model does not explain (a
+    /// bilinear damper's modulation, leakage, noise); such bands are left
+    /// out of the cross-level's fit, its banded estimate and the coherence.
+    pub cross_level_observed: bool,
 }
+
+/// Share of roll's response to the cross-level, its wheelsets' shares
+/// added in power, below which the wheelsets' cancelling hides the
+/// cross-level from a band ([`BandEstimate::cross_level_observed`]): at
+/// 50 m/s the thesis bogie's first such stretch is 8-12 Hz around the
+/// antiphase at 9.6 Hz. Measured on drawn lines (`tests/lines.rs`): the
+/// bands inside read the cross-level 2-7 dB high with bilinear dampers.
+pub const ROLL_CANCELLED: f64 = 0.5;
 
 /// One Welch bin of the recording beside the model's prediction from the
 /// identified excitation.
@@ -111,14 +132,21 @@ pub struct IdentifiedExcitation {
     pub band_rad_per_m: (f64, f64),
     /// The banded nonparametric estimate.
     pub bands: Vec<BandEstimate>,
-    /// FRA-shaped fit of the mean vertical profile.
-    pub spectrum: TrackSpectrum,
-    /// RMS deviation of the banded estimate from the fit, dB.
-    pub fit_rms_db: f64,
+    /// The mean vertical profile: its fit, and the spectrum simulated on.
+    pub vertical: ComponentEstimate,
+    /// The cross-level, with a spectrum of its own (not a ratio of the
+    /// vertical's: on a surveyed line the two rails differ in shape).
+    pub cross_level: ComponentEstimate,
     /// Median ratio of the cross-level to the vertical density over the
     /// band (the thesis's rails, right = left + 10 % of an independent
-    /// track, give 0.01).
+    /// track, give 0.01): a summary; signatures use
+    /// [`IdentifiedExcitation::cross_level`].
     pub cross_level_ratio: f64,
+    /// Correlation of the cross-level with the mean profile, one for the
+    /// line: the median of the bands' ([`BandEstimate::coherence`]),
+    /// clamped to [−1, 1]. Independent rails give 0; one rail rougher than
+    /// the other gives up to ±1 (the sign: + for the left).
+    pub coherence: f64,
     /// The recording's acceleration spectra against the model's, per
     /// Welch bin of the band: what `railfdi calibrate --svg` draws.
     pub acceleration: Vec<AccelerationBin>,
@@ -131,6 +159,148 @@ pub struct IdentifiedExcitation {
     pub floor_density: [f64; 3],
 }
 
+/// Which estimate of a component's spectrum signatures are simulated on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Estimator {
+    /// The FRA-shaped fit: its bands lie within [`MAX_FIT_RMS_DB`] of it.
+    Fit,
+    /// The banded nonparametric estimate, log-log between the band
+    /// centres ([`railfdi_track::TabulatedSpectrum`]), continued beyond the
+    /// band with the fit's local slope: the bands lie further from the fit.
+    Banded,
+}
+
+impl Estimator {
+    /// `fit` or `banded`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Estimator::Fit => "fit",
+            Estimator::Banded => "banded",
+        }
+    }
+}
+
+/// RMS deviation of the bands from the FRA-shaped fit, dB, above which the
+/// banded estimate is simulated on instead of the fit (a sixth-octave band
+/// from a few minutes of running scatters by a few tenths of a dB about a
+/// catalogue track's fit; a surveyed line's bands lay 1.5 dB from theirs).
+pub const MAX_FIT_RMS_DB: f64 = 1.0;
+
+/// Range of the critical wavenumber the FRA-shaped fit searches, rad/m; a
+/// best fit at either end is at a bound ([`ComponentEstimate::fit_at_bound`]).
+pub const FIT_CRITICAL_RANGE_RAD_PER_M: (f64, f64) = (0.01, 1000.0);
+
+/// One track component (the mean vertical profile or the cross-level)
+/// as identified.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComponentEstimate {
+    /// FRA-shaped fit `S = 2π A Ω_c² / (Ω² (Ω² + Ω_c²))` of the bands
+    /// ([`TrackSpectrum::ThesisCritical`]).
+    pub fit: TrackSpectrum,
+    /// RMS deviation of the bands from the fit, dB.
+    pub fit_rms_db: f64,
+    /// Each band the fit was made on, its centre (rad/m) and its
+    /// deviation from the fit (dB, band over fit): every band for the
+    /// vertical, those roll observes for the cross-level
+    /// ([`BandEstimate::cross_level_observed`]).
+    pub band_deviation_db: Vec<(f64, f64)>,
+    /// Whether the fit's critical wavenumber is at an end of
+    /// [`FIT_CRITICAL_RANGE_RAD_PER_M`]: the fitted shape does not bend
+    /// within the band, a power law (`Ω⁻²` at the upper end, as the
+    /// thesis's spectrum, `Ω⁻⁴` at the lower). Used if its bands lie
+    /// within [`MAX_FIT_RMS_DB`] of it (the thesis track's do), and always
+    /// reported ([`ComponentEstimate::summary`]).
+    pub fit_at_bound: bool,
+    /// Which estimate [`ComponentEstimate::spectrum`] is.
+    pub estimator: Estimator,
+    /// The spectrum signatures are simulated on.
+    pub spectrum: TrackSpectrum,
+}
+
+impl ComponentEstimate {
+    /// The fit of `bands` (their `(Ω, density)`), and the estimator chosen:
+    /// the fit unless its bands lie further than [`MAX_FIT_RMS_DB`] from
+    /// it.
+    fn of(bands: &[(f64, f64)]) -> Result<Self, SimError> {
+        let fit = fit_fra_shape(bands);
+        let (a, c) = (fit.roughness, fit.critical);
+        let spectrum_fit = TrackSpectrum::ThesisCritical {
+            roughness_m2_rad_per_m: a,
+            critical_rad_per_m: c,
+        };
+        let db = |x: f64| 10.0 * x.max(1e-300).log10();
+        let band_deviation_db = bands
+            .iter()
+            .map(|&(w, d)| (w, db(d) - db(fit.density(w))))
+            .collect();
+        let estimator = if fit.rms_db > MAX_FIT_RMS_DB {
+            Estimator::Banded
+        } else {
+            Estimator::Fit
+        };
+        let spectrum = match estimator {
+            Estimator::Fit => spectrum_fit.clone(),
+            Estimator::Banded => {
+                // beyond the band, the fit's local slope
+                // d ln S / d ln Ω = -2 - 2 Ω² / (Ω² + Ω_c²)
+                let slope = |w: f64| -2.0 - 2.0 * w * w / (w * w + c * c);
+                let (first, last) = (bands[0].0, bands[bands.len() - 1].0);
+                TrackSpectrum::Tabulated(std::sync::Arc::new(
+                    railfdi_track::TabulatedSpectrum::new(
+                        bands.to_vec(),
+                        slope(first),
+                        slope(last),
+                    )
+                    .map_err(|e| bad(format!("banded estimate: {e}")))?,
+                ))
+            }
+        };
+        Ok(Self {
+            fit: spectrum_fit,
+            fit_rms_db: fit.rms_db,
+            band_deviation_db,
+            fit_at_bound: fit.at_bound,
+            estimator,
+            spectrum,
+        })
+    }
+
+    /// Roughness `A` and critical wavenumber `Ω_c` of the fit.
+    pub fn fit_constants(&self) -> (f64, f64) {
+        match self.fit {
+            TrackSpectrum::ThesisCritical {
+                roughness_m2_rad_per_m,
+                critical_rad_per_m,
+            } => (roughness_m2_rad_per_m, critical_rad_per_m),
+            _ => (f64::NAN, f64::NAN),
+        }
+    }
+
+    /// One clause: the fit, its deviation, whether it is at a bound, and
+    /// which estimate is simulated on and why.
+    pub fn summary(&self) -> String {
+        let (a, c) = self.fit_constants();
+        let bound = if self.fit_at_bound {
+            format!(
+                ", Ω_c at the bound of the {}-{} rad/m searched (no corner in the band)",
+                FIT_CRITICAL_RANGE_RAD_PER_M.0, FIT_CRITICAL_RANGE_RAD_PER_M.1
+            )
+        } else {
+            String::new()
+        };
+        let why = match self.estimator {
+            Estimator::Fit => format!("simulated on the fit (within {MAX_FIT_RMS_DB} dB rms)"),
+            Estimator::Banded => format!(
+                "the bands lie more than {MAX_FIT_RMS_DB} dB rms from it: simulated on the banded estimate"
+            ),
+        };
+        format!(
+            "FRA shape with A = {a:.3e} m²·rad/m, Ω_c = {c:.3} rad/m{bound} (bands within {:.2} dB rms of it); {why}",
+            self.fit_rms_db
+        )
+    }
+}
+
 /// The band, as fractions of the Nyquist frequency, over which
 /// [`IdentifiedExcitation::floor_density`] is averaged: above the bogie's
 /// modes and the wavelengths a track generator or a measured profile
@@ -140,15 +310,17 @@ pub const FLOOR_BAND: (f64, f64) = (0.8, 0.96);
 
 impl IdentifiedExcitation {
     /// A random track with the identified spectra, to simulate signatures
-    /// on: the fitted spectrum by the spectral generator, the right rail
-    /// the left plus the independent part that gives the identified
-    /// cross-level.
+    /// on, by the spectral generator: the mean vertical profile of
+    /// [`IdentifiedExcitation::vertical`]'s spectrum and the cross-level of
+    /// [`IdentifiedExcitation::cross_level`]'s, correlated with it by
+    /// [`IdentifiedExcitation::coherence`].
     pub fn profile_config(&self) -> ProfileConfig {
         ProfileConfig {
-            rails: RailPair::IndependentDifference {
-                fraction: self.cross_level_ratio.sqrt(),
+            rails: RailPair::CrossLevel {
+                spectrum: self.cross_level.spectrum.clone(),
+                coherence: self.coherence,
             },
-            ..ProfileConfig::new(self.spectrum.clone(), Generator::Spectral)
+            ..ProfileConfig::new(self.vertical.spectrum.clone(), Generator::Spectral)
         }
     }
 
@@ -199,7 +371,8 @@ impl IdentifiedExcitation {
     /// The identification as a calibration file stores it with the
     /// signatures simulated on it.
     pub fn stored(&self) -> railfdi_detect::StoredExcitation {
-        let (a, c) = self.fitted();
+        let (a, c) = self.vertical.fit_constants();
+        let (ca, cc) = self.cross_level.fit_constants();
         railfdi_detect::StoredExcitation {
             speed_mps: self.speed_mps,
             lowest_mps: self.speed_range_mps.0,
@@ -208,28 +381,31 @@ impl IdentifiedExcitation {
             band_high_rad_per_m: self.band_rad_per_m.1,
             roughness_m2_rad_per_m: a,
             critical_rad_per_m: c,
-            fit_rms_db: self.fit_rms_db,
+            fit_rms_db: self.vertical.fit_rms_db,
             cross_level_ratio: self.cross_level_ratio,
             sensor_noise: None,
+            cross_level: Some(railfdi_detect::StoredCrossLevel {
+                roughness_m2_rad_per_m: ca,
+                critical_rad_per_m: cc,
+                fit_rms_db: self.cross_level.fit_rms_db,
+                coherence: self.coherence,
+            }),
+            estimators: Some(format!(
+                "vertical {}, cross-level {}",
+                self.vertical.estimator.name(),
+                self.cross_level.estimator.name()
+            )),
+            bands: self
+                .bands
+                .iter()
+                .map(|b| [b.omega_rad_per_m, b.vertical, b.cross_level, b.coherence])
+                .collect(),
         }
     }
 
-    /// Roughness and critical wavenumber of the fit (NaN for a spectrum
-    /// of another form, which the identification does not make).
-    fn fitted(&self) -> (f64, f64) {
-        match self.spectrum {
-            TrackSpectrum::ThesisCritical {
-                roughness_m2_rad_per_m,
-                critical_rad_per_m,
-            } => (roughness_m2_rad_per_m, critical_rad_per_m),
-            _ => (f64::NAN, f64::NAN),
-        }
-    }
-
-    /// One line: speed (its range if it varied), band, the fit and its
-    /// deviation, the cross-level.
+    /// One line: speed (its range if it varied), band, and per component
+    /// the fit, its deviation, and which estimate is simulated on.
     pub fn summary(&self) -> String {
-        let (a, c) = self.fitted();
         let (lo, hi) = self.speed_range_mps;
         let speed = if hi - lo > 0.05 * self.speed_mps {
             format!("at {lo:.1}-{hi:.1} m/s (mean {:.1})", self.speed_mps)
@@ -237,8 +413,13 @@ impl IdentifiedExcitation {
             format!("at {:.1} m/s", self.speed_mps)
         };
         format!(
-            "{speed} over {:.2}-{:.2} rad/m: S = 2π A Ω_c² / (Ω² (Ω² + Ω_c²)) with A = {a:.3e} m²·rad/m, Ω_c = {c:.3} rad/m (bands within {:.2} dB rms of it); cross-level {:.4} of the vertical density",
-            self.band_rad_per_m.0, self.band_rad_per_m.1, self.fit_rms_db, self.cross_level_ratio
+            "{speed} over {:.2}-{:.2} rad/m: vertical {}; cross-level {} (median {:.4} of the vertical density, correlation {:+.2} with it)",
+            self.band_rad_per_m.0,
+            self.band_rad_per_m.1,
+            self.vertical.summary(),
+            self.cross_level.summary(),
+            self.cross_level_ratio,
+            self.coherence
         )
     }
 }
@@ -399,6 +580,9 @@ pub struct ExcitationEstimator {
     frequency_hz: Vec<f64>,
     /// Per usable segment: its speed and its periodograms over the band.
     periodograms: Vec<(f64, [Vec<f64>; 3])>,
+    /// Per usable segment: its cross periodograms of bounce and of pitch
+    /// with roll over the band, `conj(B) R` and `conj(P) R`.
+    cross: Vec<[Vec<Complex64>; 2]>,
     /// Welch bins of the floor band, and the sum over usable segments of
     /// each channel's mean density over them.
     floor_bins: Vec<usize>,
@@ -444,6 +628,7 @@ impl ExcitationEstimator {
             bins: Vec::new(),
             frequency_hz: Vec::new(),
             periodograms: Vec::new(),
+            cross: Vec::new(),
             floor_bins: Vec::new(),
             floor_sum: [0.0; 3],
             not_finite: None,
@@ -524,7 +709,15 @@ impl ExcitationEstimator {
                     / self.floor_bins.len() as f64;
             }
         }
+        let channel = |k: usize| -> Vec<f64> { self.recent.iter().map(|f| f.bpr()[k]).collect() };
+        let roll = channel(2);
+        let mut c: [Vec<Complex64>; 2] = Default::default();
+        for (k, ck) in c.iter_mut().enumerate() {
+            let pxy = csd(&channel(k), &roll, &self.welch).map_err(|e| bad(e.to_string()))?;
+            *ck = self.bins.iter().map(|&i| pxy.density[i]).collect();
+        }
         self.periodograms.push((v, p));
+        self.cross.push(c);
         Ok(())
     }
 
@@ -582,6 +775,14 @@ impl ExcitationEstimator {
                 .max(1e-300)
         };
         let (vb, vp) = (var(0), var(1));
+        // the recording's floor ([`FLOOR_BAND`]): white sensor noise adds it
+        // to every bin, and near a zero of a channel's response (roll's,
+        // where the wheelsets are in antiphase) it would pass for track
+        let floor = if self.floor_bins.is_empty() || !SUBTRACT_FLOOR {
+            [0.0; 3]
+        } else {
+            self.floor_sum.map(|x| x / n_seg)
+        };
         // per segment and bin: Ω, then the numerators and denominators of the
         // vertical and cross-level estimates (each numerator carries its
         // segment's V / 2π into the distance domain); a band divides the sums,
@@ -589,26 +790,74 @@ impl ExcitationEstimator {
         // wheelsets) weigh little
         let mut per_bin = Vec::with_capacity(bins.len() * periodograms.len());
         let mut gains: Vec<Vec<[f64; 3]>> = Vec::with_capacity(periodograms.len());
-        // one factorisation per bin, shared by every segment's speed
+        // a periodogram bin sees the response through the Hann window's
+        // kernel, not at its centre alone: near a zero of the response (roll's
+        // where the wheelsets are in antiphase) the bin holds its neighbours'
+        // leakage, so each bin's gain is the response smoothed by the kernel
+        // (one factorisation per sub-bin, shared by every segment's speed)
+        let resolution_hz = frequency_hz.get(1).copied().unwrap_or(1.0);
+        let kernel = hann_kernel();
         let transfers = bins
             .iter()
-            .map(|&i| model.track_transfer(&ss, &outputs, frequency_hz[i]))
+            .map(|&i| {
+                kernel
+                    .iter()
+                    .filter_map(|&(offset, weight)| {
+                        let f = frequency_hz[i] + offset * resolution_hz;
+                        (f > 0.0)
+                            .then(|| model.track_transfer(&ss, &outputs, f).map(|t| (weight, t)))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
             .collect::<Result<Vec<_>, _>>()?;
-        for (v, p) in &periodograms {
+        // the mean/cross-level cross density: P_br = conj(H_b) H_r S_mc
+        // (the same with pitch), least squares over the bins of a band
+        let mut coherent = Vec::with_capacity(bins.len() * periodograms.len());
+        for ((v, p), c) in periodograms.iter().zip(&self.cross) {
             let to_distance = v / (2.0 * std::f64::consts::PI);
             let mut g = Vec::with_capacity(bins.len());
             for (j, (&i, transfer)) in bins.iter().zip(&transfers).enumerate() {
                 let f = frequency_hz[i];
-                let mean = transfer.response(RailPattern::Mean, *v);
-                let cross = transfer.response(RailPattern::CrossLevel, *v);
-                let (hb, hp, hr) = (mean[0].norm_sqr(), mean[1].norm_sqr(), cross[2].norm_sqr());
+                // the kernel-weighted |H|² of each channel and conj(H) H_roll of
+                // bounce and pitch
+                let (mut hb, mut hp, mut hr, mut hr_apart) = (0.0, 0.0, 0.0, 0.0);
+                let (mut gb, mut gp) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+                let mut total = 0.0;
+                for (weight, t) in transfer {
+                    let mean = t.response(RailPattern::Mean, *v);
+                    let cross = t.response(RailPattern::CrossLevel, *v);
+                    hb += weight * mean[0].norm_sqr();
+                    hp += weight * mean[1].norm_sqr();
+                    hr += weight * cross[2].norm_sqr();
+                    hr_apart += weight
+                        * (0..4)
+                            .map(|k| {
+                                t.response_under(RailPattern::CrossLevel, *v, |w| w == k)[2]
+                                    .norm_sqr()
+                            })
+                            .sum::<f64>();
+                    gb += *weight * mean[0].conj() * cross[2];
+                    gp += *weight * mean[1].conj() * cross[2];
+                    total += weight;
+                }
+                let (hb, hp, hr, hr_apart) = (hb / total, hp / total, hr / total, hr_apart / total);
+                let (gb, gp) = (gb / total, gp / total);
                 g.push([hb, hp, hr]);
-                per_bin.push((
-                    2.0 * std::f64::consts::PI * f / v,
-                    (p[0][j] / vb + p[1][j] / vp) * to_distance,
-                    hb / vb + hp / vp,
-                    p[2][j] * to_distance,
-                    hr,
+                let w = 2.0 * std::f64::consts::PI * f / v;
+                per_bin.push(Bin {
+                    omega: w,
+                    vertical: (p[0][j] / vb + p[1][j] / vp) * to_distance,
+                    vertical_noise: (floor[0] / vb + floor[1] / vp) * to_distance,
+                    vertical_gain: hb / vb + hp / vp,
+                    cross: p[2][j] * to_distance,
+                    cross_noise: floor[2] * to_distance,
+                    cross_gain: hr,
+                    cross_gain_apart: hr_apart,
+                });
+                coherent.push((
+                    w,
+                    (gb.conj() * c[0][j] / vb + gp.conj() * c[1][j] / vp) * to_distance,
+                    gb.norm_sqr() / vb + gp.norm_sqr() / vp,
                 ));
             }
             gains.push(g);
@@ -629,18 +878,34 @@ impl ExcitationEstimator {
             let w_hi = (w_lo * 2f64.powf(1.0 / 6.0)).min(band.1);
             let inside: Vec<_> = per_bin
                 .iter()
-                .filter(|b| b.0 >= w_lo && b.0 < w_hi)
+                .filter(|b| b.omega >= w_lo && b.omega < w_hi)
                 .collect();
-            let sum = |k: fn(&(f64, f64, f64, f64, f64)) -> f64| -> f64 {
-                inside.iter().map(|b| k(b)).sum()
-            };
-            let (vn, vd) = (sum(|b| b.1), sum(|b| b.2));
-            let (cn, cd) = (sum(|b| b.3), sum(|b| b.4));
+            let sum = |k: fn(&Bin) -> f64| -> f64 { inside.iter().map(|b| k(b)).sum() };
+            // the noise taken off, but never more than MAX_NOISE_SHARE of a band
+            let less_noise =
+                |raw: f64, noise: f64| (raw - noise).max((1.0 - MAX_NOISE_SHARE) * raw);
+            let vn = less_noise(sum(|b| b.vertical), sum(|b| b.vertical_noise));
+            let cn = less_noise(sum(|b| b.cross), sum(|b| b.cross_noise));
+            let (vd, cd) = (sum(|b| b.vertical_gain), sum(|b| b.cross_gain));
+            let cross_observed = cd >= ROLL_CANCELLED * sum(|b| b.cross_gain_apart);
+            let (mut xn, mut xd) = (Complex64::new(0.0, 0.0), 0.0);
+            for b in coherent.iter().filter(|b| b.0 >= w_lo && b.0 < w_hi) {
+                xn += b.1;
+                xd += b.2;
+            }
             if !inside.is_empty() && vd > 0.0 && cd > 0.0 {
+                let (vertical, cross_level) = (vn / vd, cn / cd);
+                let joint = if xd > 0.0 {
+                    xn / xd
+                } else {
+                    Complex64::new(0.0, 0.0)
+                };
                 bands.push(BandEstimate {
                     omega_rad_per_m: (w_lo * w_hi).sqrt(),
-                    vertical: vn / vd,
-                    cross_level: cn / cd,
+                    vertical,
+                    cross_level,
+                    coherence: joint.re / (vertical * cross_level).sqrt(),
+                    cross_level_observed: cross_observed,
                 });
             }
             w_lo = w_hi;
@@ -653,10 +918,36 @@ impl ExcitationEstimator {
                 config.high_hz
             )));
         }
-        let (spectrum, fit_rms_db) = fit_fra_shape(&bands);
-        let mut ratios: Vec<f64> = bands.iter().map(|b| b.cross_level / b.vertical).collect();
+        let vertical = ComponentEstimate::of(
+            &bands
+                .iter()
+                .map(|b| (b.omega_rad_per_m, b.vertical))
+                .collect::<Vec<_>>(),
+        )?;
+        let observed: Vec<&BandEstimate> =
+            bands.iter().filter(|b| b.cross_level_observed).collect();
+        if observed.len() < 3 {
+            return Err(bad(format!(
+                "roll observes the cross-level in {} of {} bands (its wheelsets cancel in the others); widen the band",
+                observed.len(),
+                bands.len()
+            )));
+        }
+        let cross_level = ComponentEstimate::of(
+            &observed
+                .iter()
+                .map(|b| (b.omega_rad_per_m, b.cross_level))
+                .collect::<Vec<_>>(),
+        )?;
+        let mut ratios: Vec<f64> = observed
+            .iter()
+            .map(|b| b.cross_level / b.vertical)
+            .collect();
         ratios.sort_by(f64::total_cmp);
         let cross_level_ratio = ratios[ratios.len() / 2];
+        let mut rhos: Vec<f64> = observed.iter().map(|b| b.coherence).collect();
+        rhos.sort_by(f64::total_cmp);
+        let coherence = rhos[rhos.len() / 2].clamp(-1.0, 1.0);
         // the recording's mean periodogram against the model's, each segment
         // predicted at its own speed
         let mut acceleration = Vec::with_capacity(bins.len());
@@ -665,16 +956,19 @@ impl ExcitationEstimator {
             let (mut measured, mut predicted) = ([0.0; 3], [0.0; 3]);
             for ((v, p), g) in periodograms.iter().zip(&gains) {
                 // S_t(f) = S(Ω) 2π / V at Ω = 2π f / V, as the bands' inverse
-                let vertical = spectrum
-                    .density_distance(2.0 * std::f64::consts::PI * f / v)
-                    .map_err(|e| bad(e.to_string()))?
-                    * (2.0 * std::f64::consts::PI / v);
+                let w = 2.0 * std::f64::consts::PI * f / v;
+                let in_time = |s: &TrackSpectrum| -> Result<f64, SimError> {
+                    Ok(s.density_distance(w).map_err(|e| bad(e.to_string()))?
+                        * (2.0 * std::f64::consts::PI / v))
+                };
+                let mean = in_time(&vertical.spectrum)?;
+                let cross = in_time(&cross_level.spectrum)?;
                 for k in 0..3 {
                     measured[k] += p[k][j] / n_seg;
                 }
-                predicted[0] += g[j][0] * vertical / n_seg;
-                predicted[1] += g[j][1] * vertical / n_seg;
-                predicted[2] += g[j][2] * vertical * cross_level_ratio / n_seg;
+                predicted[0] += g[j][0] * mean / n_seg;
+                predicted[1] += g[j][1] * mean / n_seg;
+                predicted[2] += g[j][2] * cross / n_seg;
             }
             acceleration.push(AccelerationBin {
                 frequency_hz: f,
@@ -690,41 +984,106 @@ impl ExcitationEstimator {
             speed_range_mps: (v_lo, v_hi),
             band_rad_per_m: band,
             bands,
-            spectrum,
-            fit_rms_db,
+            vertical,
+            cross_level,
             cross_level_ratio,
+            coherence,
             acceleration,
         })
     }
 }
 
-/// Least squares in dB of `2π A Ω_c² / (Ω² (Ω² + Ω_c²))`: for each `Ω_c`
-/// of a log grid the best `A` is closed-form; the best pair wins.
-fn fit_fra_shape(bands: &[BandEstimate]) -> (TrackSpectrum, f64) {
+/// One Welch bin of one segment in the distance domain: its wavenumber,
+/// the numerator (periodogram) and denominator (squared gain) of the
+/// vertical and cross-level estimates, and the numerators' share of the
+/// floor.
+struct Bin {
+    omega: f64,
+    vertical: f64,
+    vertical_noise: f64,
+    vertical_gain: f64,
+    cross: f64,
+    cross_noise: f64,
+    cross_gain: f64,
+    /// The cross-level gain were the wheelsets' shares added in power, not
+    /// in phase.
+    cross_gain_apart: f64,
+}
+
+/// The periodic Hann window's power kernel over ±2 bins (its main lobe,
+/// all but 0.1 % of its power) at quarter-bin offsets: `(offset in bins,
+/// weight)`, the weights summing to 1. Its DTFT is, for a long window,
+/// `0.5 sinc ν + 0.25 (sinc(ν − 1) + sinc(ν + 1))`.
+fn hann_kernel() -> Vec<(f64, f64)> {
+    let sinc = |x: f64| {
+        if x.abs() < 1e-12 {
+            1.0
+        } else {
+            (std::f64::consts::PI * x).sin() / (std::f64::consts::PI * x)
+        }
+    };
+    let taps: Vec<(f64, f64)> = (-8..=8)
+        .map(|m| {
+            let nu = m as f64 / 4.0;
+            let w = 0.5 * sinc(nu) + 0.25 * (sinc(nu - 1.0) + sinc(nu + 1.0));
+            (nu, w * w)
+        })
+        .collect();
+    let sum: f64 = taps.iter().map(|t| t.1).sum();
+    taps.into_iter().map(|(nu, w)| (nu, w / sum)).collect()
+}
+
+/// Whether the bands have the recording's floor taken off.
+const SUBTRACT_FLOOR: bool = false;
+
+/// Largest share of a band's power taken off as the floor.
+const MAX_NOISE_SHARE: f64 = 0.9;
+
+/// The FRA-shaped fit of a component's bands.
+struct FraFit {
+    roughness: f64,
+    critical: f64,
+    rms_db: f64,
+    at_bound: bool,
+}
+
+impl FraFit {
+    fn density(&self, w: f64) -> f64 {
+        let c = self.critical;
+        2.0 * std::f64::consts::PI * self.roughness * c * c / (w * w * (w * w + c * c))
+    }
+}
+
+/// Least squares in dB of `2π A Ω_c² / (Ω² (Ω² + Ω_c²))` to `(Ω, S)`
+/// bands: for each `Ω_c` of a log grid over
+/// [`FIT_CRITICAL_RANGE_RAD_PER_M`] the best `A` is closed-form; the best
+/// pair wins (at a bound if it is at either end of the grid).
+fn fit_fra_shape(bands: &[(f64, f64)]) -> FraFit {
+    const STEPS: usize = 400;
     let db = |x: f64| 10.0 * x.max(1e-300).log10();
-    let mut best = (f64::INFINITY, 1.0, 1.0);
-    for k in 0..=400 {
-        let c = 10f64.powf(-2.0 + 5.0 * k as f64 / 400.0);
+    let (lo, hi) = FIT_CRITICAL_RANGE_RAD_PER_M;
+    let mut best = (f64::INFINITY, 1.0, 1.0, 0);
+    for k in 0..=STEPS {
+        let c = lo * (hi / lo).powf(k as f64 / STEPS as f64);
         let shape = |w: f64| 2.0 * std::f64::consts::PI * c * c / (w * w * (w * w + c * c));
         let offset = bands
             .iter()
-            .map(|b| db(b.vertical) - db(shape(b.omega_rad_per_m)))
+            .map(|&(w, d)| db(d) - db(shape(w)))
             .sum::<f64>()
             / bands.len() as f64;
         let sse: f64 = bands
             .iter()
-            .map(|b| (db(b.vertical) - db(shape(b.omega_rad_per_m)) - offset).powi(2))
+            .map(|&(w, d)| (db(d) - db(shape(w)) - offset).powi(2))
             .sum();
         if sse < best.0 {
-            best = (sse, 10f64.powf(offset / 10.0), c);
+            best = (sse, 10f64.powf(offset / 10.0), c, k);
         }
     }
-    let (sse, a, c) = best;
-    (
-        TrackSpectrum::ThesisCritical {
-            roughness_m2_rad_per_m: a,
-            critical_rad_per_m: c,
-        },
-        (sse / bands.len() as f64).sqrt(),
-    )
+    let (sse, roughness, critical, k) = best;
+    FraFit {
+        roughness,
+        critical,
+        rms_db: (sse / bands.len() as f64).sqrt(),
+        at_bound: k == 0 || k == STEPS,
+    }
 }

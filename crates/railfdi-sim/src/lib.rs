@@ -34,8 +34,9 @@ pub mod signatures;
 pub use error::SimError;
 pub use identify::{
     floor_density, identify_excitation, noise_above_floor, signature_speeds_mps, AccelerationBin,
-    BandEstimate, ExcitationEstimator, IdentifiedExcitation, IdentifyConfig, FLOOR_BAND,
-    FLOOR_RESOLVED, SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
+    BandEstimate, ComponentEstimate, Estimator, ExcitationEstimator, IdentifiedExcitation,
+    IdentifyConfig, FIT_CRITICAL_RANGE_RAD_PER_M, FLOOR_BAND, FLOOR_RESOLVED, MAX_FIT_RMS_DB,
+    SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
     calibrate_signatures, simulate_batch, MakeDetector, NoiseEstimateBase, NoiseResponse, Scenario,

@@ -82,7 +82,7 @@ fn true_db_error(id: &railfdi_sim::IdentifiedExcitation, truth: &TrackSpectrum) 
     (0..=50)
         .map(|k| {
             let w = lo * (hi / lo).powf(k as f64 / 50.0);
-            let fit = id.spectrum.density_distance(w).expect("valid");
+            let fit: f64 = id.vertical.spectrum.density_distance(w).expect("valid");
             let t = truth.density_distance(w).expect("valid");
             (10.0 * (fit / t).log10()).abs()
         })
@@ -128,8 +128,8 @@ fn worst_identified_db_of(spectra: &[TrackSpectrum], like: &Scenario) -> f64 {
             let err = true_db_error(&id, &truth);
             worst = worst.max(err);
             println!(
-                "{name} at {v} m/s: fit {:?}, rms {:.2} dB, cross-level ratio {:.4}, worst {err:.2} dB",
-                id.spectrum, id.fit_rms_db, id.cross_level_ratio
+                "{name} at {v} m/s: fit {:?}, rms {:.2} dB, {}, cross-level ratio {:.4}, worst {err:.2} dB",
+                id.vertical.fit, id.vertical.fit_rms_db, id.vertical.estimator.name(), id.cross_level_ratio
             );
         }
     }

@@ -45,14 +45,14 @@ pub mod wheel;
 
 pub use error::TrackError;
 pub use features::{IsolatedDefects, RailJoints, TrackFeatures, MAX_DIP_DEPTH_M};
+pub use line::{LineConfig, CORRUGATION_WAVELENGTHS_M};
 pub use profile::{
     CheckedProfile, Generator, Profile, ProfileConfig, Rail, RailPair, RailProfile, RailSample,
     WavelengthBand, MIN_MEASURED_POINTS,
 };
 pub use psd::{ErriLevel, FraClass, TrackSpectrum};
-pub use line::{LineConfig, CORRUGATION_WAVELENGTHS_M};
-pub use tabulated::{TabulatedSpectrum, MIN_TABULATED_POINTS};
 pub use speed::{Kinematics, SpeedPoint, SpeedProfile};
+pub use tabulated::{TabulatedSpectrum, MIN_TABULATED_POINTS};
 pub use wheel::{
     run_on_profile, wheel_inputs, wheelset_offsets_m, InputVariant, TrackInput, TrackRun, WheelRun,
 };

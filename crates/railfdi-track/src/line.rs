@@ -105,7 +105,10 @@ impl LineConfig {
         self.profile.validate()?;
         let bad = |field: &'static str, reason: String| Err(TrackError::Line { field, reason });
         if !(self.quality_db.is_finite() && (0.0..=20.0).contains(&self.quality_db)) {
-            return bad("quality_db", format!("{} dB: must be in 0-20", self.quality_db));
+            return bad(
+                "quality_db",
+                format!("{} dB: must be in 0-20", self.quality_db),
+            );
         }
         if !(self.quality_wavelength_m.is_finite() && self.quality_wavelength_m > 0.0) {
             return bad(
@@ -131,7 +134,8 @@ impl LineConfig {
                 format!("{} m: must be finite and >= 0", self.corrugation_rms_m),
             );
         }
-        if self.corrugation_rms_m > 0.0 && self.profile.spacing_m > CORRUGATION_WAVELENGTHS_M.0 / 4.0
+        if self.corrugation_rms_m > 0.0
+            && self.profile.spacing_m > CORRUGATION_WAVELENGTHS_M.0 / 4.0
         {
             return bad(
                 "corrugation_rms_m",
@@ -255,6 +259,93 @@ impl LineConfig {
     }
 }
 
+/// Range of a drawn line's mean-profile roughness `A`, m²·rad/m
+/// (log-uniform; as the suite's drawn shapes, ERRI low to FRA class 1).
+pub const DRAWN_ROUGHNESS_M2_RAD_PER_M: (f64, f64) = (3e-7, 3e-5);
+/// Range of a drawn line's mean-profile critical wavenumber, rad/m.
+pub const DRAWN_CRITICAL_RAD_PER_M: (f64, f64) = (0.4, 1.6);
+/// Range of a drawn line's cross-level critical wavenumber, rad/m: a
+/// corner of its own, from a cross-level steeper than the mean to one
+/// flatter.
+pub const DRAWN_CROSS_CRITICAL_RAD_PER_M: (f64, f64) = (0.2, 3.0);
+/// Range of a drawn line's cross-level density over the mean's at 1
+/// rad/m (log-uniform): the thesis's 0.01 to half again the vertical's.
+pub const DRAWN_CROSS_LEVEL_RATIO: (f64, f64) = (0.01, 1.5);
+/// Largest `|ρ|` of a drawn line's cross-level with the mean (uniform).
+pub const DRAWN_MAX_COHERENCE: f64 = 0.6;
+/// Largest quality change of a drawn line, dB (uniform from 0), over a
+/// wavelength drawn in 2-8 km.
+pub const DRAWN_MAX_QUALITY_DB: f64 = 3.0;
+/// Largest log-amplitude sd of a drawn line's envelope (uniform from 0).
+pub const DRAWN_MAX_ENVELOPE_LOG_SD: f64 = 0.35;
+/// Largest RMS corrugation of a drawn line, m (uniform from 0).
+pub const DRAWN_MAX_CORRUGATION_M: f64 = 20e-6;
+
+impl LineConfig {
+    /// A line drawn from `seed`, for tests and the suite: a mean profile of
+    /// the FRA/ERRI shape with drawn constants (a low corner in half the
+    /// draws), a cross-level of the same form with a corner of its own at
+    /// a drawn level and correlation with the mean, a quality change along
+    /// it, heavy-tailed amplitudes, corrugation, and in half the draws
+    /// rail joints ([`crate::RailJoints::typical`]), in half isolated
+    /// defects ([`crate::IsolatedDefects::typical`]). The ranges are the
+    /// `DRAWN_*` constants of this module.
+    pub fn drawn(seed: u64) -> LineConfig {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(0x6c69_6e65);
+        let mut log_uniform = |(lo, hi): (f64, f64)| -> f64 {
+            (lo.ln() + (hi.ln() - lo.ln()) * rng.random::<f64>()).exp()
+        };
+        let roughness = log_uniform(DRAWN_ROUGHNESS_M2_RAD_PER_M);
+        let critical = log_uniform(DRAWN_CRITICAL_RAD_PER_M);
+        let corner = log_uniform((0.01, 0.05));
+        let cross_critical = log_uniform(DRAWN_CROSS_CRITICAL_RAD_PER_M);
+        let ratio = log_uniform(DRAWN_CROSS_LEVEL_RATIO);
+        let quality_wavelength_m = log_uniform((2000.0, 8000.0));
+        let envelope_length_m = log_uniform((100.0, 400.0));
+        let mut uniform = |hi: f64| hi * rng.random::<f64>();
+        let has_corner = uniform(1.0) < 0.5;
+        let coherence = DRAWN_MAX_COHERENCE * (2.0 * uniform(1.0) - 1.0);
+        let quality_db = uniform(DRAWN_MAX_QUALITY_DB);
+        let envelope_log_sd = uniform(DRAWN_MAX_ENVELOPE_LOG_SD);
+        let corrugation_rms_m = uniform(DRAWN_MAX_CORRUGATION_M);
+        let joints = uniform(1.0) < 0.5;
+        let defects = uniform(1.0) < 0.5;
+        let mean = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: roughness,
+            low_corner_rad_per_m: if has_corner { corner } else { 0.0 },
+            critical_rad_per_m: critical,
+        };
+        // the cross-level's roughness that gives `ratio` of the mean's density at 1 rad/m
+        let shape = |a: f64, r: f64, c: f64| a * c * c / ((1.0 + r * r) * (1.0 + c * c));
+        let at_one = shape(roughness, if has_corner { corner } else { 0.0 }, critical);
+        let cross = TrackSpectrum::Rational {
+            roughness_m2_rad_per_m: ratio * at_one / shape(1.0, 0.0, cross_critical),
+            low_corner_rad_per_m: 0.0,
+            critical_rad_per_m: cross_critical,
+        };
+        LineConfig {
+            profile: ProfileConfig {
+                rails: RailPair::CrossLevel {
+                    spectrum: cross,
+                    coherence,
+                },
+                seed,
+                features: TrackFeatures {
+                    joints: joints.then(crate::RailJoints::typical),
+                    defects: defects.then(crate::IsolatedDefects::typical),
+                },
+                ..ProfileConfig::new(mean, Generator::Spectral)
+            },
+            quality_db,
+            quality_wavelength_m,
+            envelope_log_sd,
+            envelope_length_m,
+            corrugation_rms_m,
+        }
+    }
+}
+
 /// The random constants of a line's envelope.
 struct Envelope {
     quality_phase: f64,
@@ -369,6 +460,33 @@ mod tests {
                 .collect();
             assert!((rms(&d) / 20e-6 - 1.0).abs() < 0.1, "{}", rms(&d));
         }
+    }
+
+    #[test]
+    fn drawn_lines_are_valid_and_spread_over_their_ranges() {
+        let lines: Vec<_> = (0..64).map(LineConfig::drawn).collect();
+        let mut ratios = Vec::new();
+        for l in &lines {
+            l.validate().expect("a valid line");
+            let RailPair::CrossLevel {
+                spectrum,
+                coherence,
+            } = &l.profile.rails
+            else {
+                panic!("{:?}", l.profile.rails)
+            };
+            assert!(coherence.abs() <= DRAWN_MAX_COHERENCE);
+            let r = spectrum.density_distance(1.0).expect("valid")
+                / l.profile.spectrum.density_distance(1.0).expect("valid");
+            assert!(r >= 0.0099 && r <= 1.51, "{r}");
+            ratios.push(r);
+        }
+        ratios.sort_by(f64::total_cmp);
+        assert!(ratios[0] < 0.03 && ratios[63] > 0.7, "{ratios:?}");
+        assert_eq!(LineConfig::drawn(5), LineConfig::drawn(5));
+        assert_ne!(LineConfig::drawn(5), LineConfig::drawn(6));
+        assert!(lines.iter().any(|l| l.profile.features.joints.is_some()));
+        assert!(lines.iter().any(|l| l.profile.features.defects.is_none()));
     }
 
     #[test]

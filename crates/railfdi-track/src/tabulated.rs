@@ -185,7 +185,13 @@ mod tests {
 
     fn wiggly() -> TabulatedSpectrum {
         TabulatedSpectrum::new(
-            vec![(0.3, 2e-5), (0.6, 1e-5), (1.0, 1e-5), (2.0, 4e-7), (5.0, 2e-8)],
+            vec![
+                (0.3, 2e-5),
+                (0.6, 1e-5),
+                (1.0, 1e-5),
+                (2.0, 4e-7),
+                (5.0, 2e-8),
+            ],
             -1.0,
             -3.5,
         )
@@ -212,7 +218,10 @@ mod tests {
             let exact = s.variance(lo, hi);
             let num = simpson(|w| s.density(w), lo, hi);
             // Simpson's rule loses order at the kinks between pieces
-            assert!((exact / num - 1.0).abs() < 1e-7, "{lo}-{hi}: {exact} vs {num}");
+            assert!(
+                (exact / num - 1.0).abs() < 1e-7,
+                "{lo}-{hi}: {exact} vs {num}"
+            );
         }
     }
 

@@ -385,6 +385,9 @@ fn a_coherent_cross_level_correlates_with_the_mean_as_asked() {
         },
         ..ProfileConfig::new(fra3, Generator::Spectral)
     };
-    let e = bad.validate().expect_err("a correlation above 1").to_string();
+    let e = bad
+        .validate()
+        .expect_err("a correlation above 1")
+        .to_string();
     assert!(e.contains("1.5"), "{e}");
 }

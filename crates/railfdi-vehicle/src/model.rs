@@ -86,6 +86,20 @@ impl TrackTransfer {
     /// passing at `speed_mps` (> 0; wheelset `k` sees it `offset_k / V`
     /// later).
     pub fn response(&self, pattern: RailPattern, speed_mps: f64) -> Vec<Complex64> {
+        self.response_under(pattern, speed_mps, |_| true)
+    }
+
+    /// [`TrackTransfer::response`] to the pattern under the wheelsets
+    /// `under` takes (0 the leading wheelset, to 3), the others on level
+    /// track: each wheelset's own share, before the wheelsets' delays add
+    /// them (a bogie's two wheelsets cancel in its bounce and roll where
+    /// they are in antiphase).
+    pub fn response_under(
+        &self,
+        pattern: RailPattern,
+        speed_mps: f64,
+        under: impl Fn(usize) -> bool,
+    ) -> Vec<Complex64> {
         let w = 2.0 * std::f64::consts::PI * self.frequency_hz;
         let mut u = DVector::<Complex64>::zeros(N_INPUT);
         for id in DamperId::ALL {
@@ -99,6 +113,7 @@ impl TrackTransfer {
                 RailPattern::Mean => 1.0,
                 RailPattern::CrossLevel => 0.5 * id.corner.y_sign(),
             };
+            let rail = if under(wheelset) { rail } else { 0.0 };
             let z = Complex64::from_polar(rail, -w * self.offsets_m[wheelset] / speed_mps);
             u[id.index()] = z;
             u[N_DAMPER + id.index()] = Complex64::new(0.0, w) * z;
