@@ -71,10 +71,12 @@ pub(crate) struct Args {
     /// (at least 5): shorter is quicker, a little less exact.
     #[arg(long, default_value_t = SPREAD_RUN_S)]
     spread_seconds: f64,
-    /// Also write an SVG of the identified excitation: the recording's
-    /// bounce, pitch and roll spectra against the model's prediction from
-    /// the identified track (each 4 s segment at its own speed); of the
-    /// first calibrated bogie.
+    /// Also write an SVG of the identified excitation, of the first
+    /// calibrated bogie: the recording's bounce, pitch and roll spectra
+    /// against the model's prediction from the identified track (each 4 s
+    /// segment at its own speed), and below them each rail's spectrum and
+    /// the cross-level's, the banded estimate against what signatures are
+    /// simulated on.
     #[arg(long)]
     svg: Option<PathBuf>,
 }
@@ -297,8 +299,81 @@ fn print_report(report: &BogieReport) {
     }
 }
 
+/// The track as identified: per rail and for the cross-level, the banded
+/// estimate (what the recording shows through the model: each rail
+/// `S_m + S_c/4 ± ρ √(S_m S_c)` of its band's mean, cross-level and
+/// correlation) against the spectra signatures are simulated on.
+fn track_chart(id: &IdentifiedExcitation) -> Result<Chart, String> {
+    let simulated = |w: f64| -> Result<[f64; 3], String> {
+        let sm = id
+            .vertical
+            .spectrum
+            .density_distance(w)
+            .map_err(|e| e.to_string())?;
+        let sc = id
+            .cross_level
+            .spectrum
+            .density_distance(w)
+            .map_err(|e| e.to_string())?;
+        let joint = id.coherence * (sm * sc).sqrt();
+        Ok([sm + sc / 4.0 + joint, sm + sc / 4.0 - joint, sc])
+    };
+    let banded = |b: &railfdi_sim::BandEstimate| {
+        let joint = b.coherence.clamp(-1.0, 1.0) * (b.vertical * b.cross_level).sqrt();
+        let half = b.vertical + b.cross_level / 4.0;
+        [half + joint, half - joint, b.cross_level]
+    };
+    let mut lines = Vec::new();
+    for (k, what) in ["left rail", "right rail", "cross-level"]
+        .iter()
+        .enumerate()
+    {
+        let observed = |b: &&railfdi_sim::BandEstimate| k == 0 || k == 1 || b.cross_level_observed;
+        lines.push(Line {
+            label: format!("{what}, banded estimate"),
+            points: id
+                .bands
+                .iter()
+                .filter(observed)
+                .map(|b| (b.omega_rad_per_m, banded(b)[k].max(1e-300).log10()))
+                .collect(),
+        });
+        lines.push(Line {
+            label: format!(
+                "{what}, simulated on ({})",
+                if k == 2 {
+                    id.cross_level.estimator.name()
+                } else {
+                    id.vertical.estimator.name()
+                }
+            ),
+            points: id
+                .bands
+                .iter()
+                .map(|b| {
+                    Ok((
+                        b.omega_rad_per_m,
+                        simulated(b.omega_rad_per_m)?[k].max(1e-300).log10(),
+                    ))
+                })
+                .collect::<Result<_, String>>()?,
+        });
+    }
+    Ok(Chart {
+        title: format!(
+            "Identified track: each rail and the cross-level (correlation {:+.2} with the mean)",
+            id.coherence
+        ),
+        x_label: "wavenumber, rad/m".into(),
+        y_label: "log10 density, m²/(rad/m)".into(),
+        lines,
+        markers: Vec::new(),
+    })
+}
+
 /// Writes the recording's acceleration spectra against the model's
-/// prediction from the identified excitation, log10 of each density.
+/// prediction from the identified excitation, log10 of each density, and
+/// below them the track as identified ([`track_chart`]).
 fn write_excitation_svg(path: &Path, id: &IdentifiedExcitation) -> Result<(), String> {
     let mut lines = Vec::new();
     for (k, channel) in ["bounce", "pitch", "roll"].iter().enumerate() {
@@ -320,7 +395,7 @@ fn write_excitation_svg(path: &Path, id: &IdentifiedExcitation) -> Result<(), St
             });
         }
     }
-    Chart {
+    let accelerations = Chart {
         title: format!(
             "Identified excitation at {:.1} m/s: recording against the model on the identified track",
             id.speed_mps
@@ -329,9 +404,9 @@ fn write_excitation_svg(path: &Path, id: &IdentifiedExcitation) -> Result<(), St
         y_label: "log10 density per Hz (each channel in its units)".into(),
         lines,
         markers: Vec::new(),
-    }
-    .write_svg(path)
-    .map_err(|e| e.to_string())?;
+    };
+    railfdi_eval::plot::write_stacked_svg(&[accelerations, track_chart(id)?], path)
+        .map_err(|e| e.to_string())?;
     println!("excitation plot written to {}", path.display());
     Ok(())
 }

@@ -31,7 +31,10 @@ pub(crate) struct VehicleArgs {
     speeds: Vec<f64>,
     /// Tracks: catalogue spectra (thesis, fra1-fra6, erri-low,
     /// erri-high), `random` (the FRA/ERRI shape with constants drawn per
-    /// condition) and any spectrum with `+joints` (dipped rail joints every
+    /// condition), `line` (a line as a surveyed one is, drawn per
+    /// condition: a cross-level of its own, quality changing along it,
+    /// heavy tails, corrugation, joints and defects; each recording its own
+    /// stretch) and any spectrum with `+joints` (dipped rail joints every
     /// 25 m) or `+defects` (isolated dips).
     #[arg(
         long,

@@ -732,7 +732,14 @@ fn fra4_at_50_mps_every_damper_isolated_through_the_cli() {
     }
     // the identified excitation's plot: recording and model per channel
     let svg = std::fs::read_to_string(&excitation).expect("plot written");
-    for label in ["bounce, recording", "bounce, model", "roll, model"] {
+    for label in [
+        "bounce, recording",
+        "bounce, model",
+        "roll, model",
+        "left rail, banded estimate",
+        "right rail, simulated on (fit)",
+        "cross-level, banded estimate",
+    ] {
         assert!(svg.contains(label), "{label} missing from the plot");
     }
     // the identification is stored as numbers beside the signatures: an FRA

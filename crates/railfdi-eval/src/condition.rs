@@ -7,7 +7,8 @@ use rand_chacha::ChaCha8Rng;
 
 use railfdi_sim::Scenario;
 use railfdi_track::{
-    Generator, InputVariant, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures, TrackSpectrum,
+    Generator, InputVariant, LineConfig, ProfileConfig, RailJoints, SpeedProfile, TrackFeatures,
+    TrackSpectrum,
 };
 use railfdi_vehicle::{DamperLaw, FaultSchedule, VehicleParams};
 
@@ -27,6 +28,9 @@ pub struct Condition {
     pub spectrum: TrackSpectrum,
     /// Its joints and defects.
     pub features: TrackFeatures,
+    /// The line, for [`SuiteTrack::Line`]: every recording runs on its own
+    /// stretch of it ([`Condition::stretch_start_m`]).
+    pub line: Option<LineConfig>,
     /// Damper law of all eight dampers.
     pub damper: DamperLaw,
     /// For a varying speed, its range, m/s: each run's speed wanders
@@ -43,7 +47,34 @@ pub const VARYING_STEP_S: f64 = 20.0;
 /// m/s (1 m/s² at most).
 pub const VARYING_MAX_CHANGE_MPS: f64 = 20.0;
 
+/// Spacing of the stretches recordings take on a line, m: recording
+/// `seed` starts at `(seed mod 1000)` of these, so recordings of one
+/// vehicle lie kilometres apart on its line, where its quality differs.
+pub const STRETCH_SPACING_M: f64 = 25_000.0;
+
 impl Condition {
+    /// Where recording `seed` starts on the condition's line, m.
+    pub fn stretch_start_m(seed: u64) -> f64 {
+        (seed % 1000) as f64 * STRETCH_SPACING_M
+    }
+
+    /// The stretch of the line recording `seed` runs on for `duration_s`
+    /// at up to `fastest_mps` (and the vehicle's length), for
+    /// [`SuiteTrack::Line`]; `None` for the other families.
+    fn stretch(
+        &self,
+        duration_s: f64,
+        fastest_mps: f64,
+        seed: u64,
+    ) -> Result<Option<std::sync::Arc<railfdi_track::Profile>>, EvalError> {
+        let Some(line) = &self.line else {
+            return Ok(None);
+        };
+        let length_m = fastest_mps * duration_s + 100.0;
+        let profile = line.stretch(Self::stretch_start_m(seed), length_m, seed)?;
+        Ok(Some(std::sync::Arc::new(profile)))
+    }
+
     /// The speed as a table shows it: `50 m/s` or `30-70 m/s`.
     pub fn speed_label(&self) -> String {
         match self.varying_mps {
@@ -85,6 +116,7 @@ impl Condition {
                 features: steady.profile.features,
                 ..ProfileConfig::new(self.spectrum.clone(), Generator::Spectral)
             },
+            measured: self.stretch(duration_s, hi, seed)?,
             speed: SpeedProfile::Table(points),
             ..steady
         })
@@ -116,7 +148,7 @@ impl Condition {
         Ok(Scenario {
             params: VehicleParams::default(),
             damper_law: self.damper,
-            measured: None,
+            measured: self.stretch(duration_s, self.speed_mps, seed)?,
             faults: FaultSchedule::healthy(),
             profile,
             variant: InputVariant::Consistent,
@@ -128,5 +160,47 @@ impl Condition {
             sample_rate_hz: SAMPLE_RATE_HZ,
             seed,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_recording_of_a_line_runs_on_its_own_stretch_of_it() {
+        let line = SuiteTrack::Line.line(3, 0).expect("a line");
+        let condition = Condition {
+            speed_mps: 50.0,
+            track: SuiteTrack::Line,
+            spectrum: line.profile.spectrum.clone(),
+            features: TrackFeatures::none(),
+            line: Some(line),
+            damper: DamperLaw::Linear,
+            varying_mps: None,
+        };
+        let (a, b) = (
+            condition.scenario(10.0, 7).expect("valid"),
+            condition.scenario(10.0, 8).expect("valid"),
+        );
+        let (pa, pb) = (
+            a.measured.clone().expect("a stretch"),
+            b.measured.clone().expect("a stretch"),
+        );
+        assert_eq!(pa.start_m, 7.0 * STRETCH_SPACING_M);
+        assert_eq!(pb.start_m, 8.0 * STRETCH_SPACING_M);
+        // long enough for the run and the vehicle
+        assert!(pa.end_m() - pa.start_m >= 50.0 * 10.0 + 100.0 - 0.1);
+        let [lead, _] = a.simulate().expect("simulates");
+        assert_eq!(lead.len(), 10_000);
+        // a varying speed covers its fastest
+        let varying = Condition {
+            varying_mps: Some((30.0, 70.0)),
+            ..condition
+        };
+        let v = varying.scenario(10.0, 9).expect("valid");
+        let p = v.measured.clone().expect("a stretch");
+        assert!(p.end_m() - p.start_m >= 70.0 * 10.0);
+        v.simulate().expect("simulates");
     }
 }

@@ -55,13 +55,35 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+/// Writes `charts` one above the other as one SVG file, each 900 × 420
+/// pixels.
+pub fn write_stacked_svg(charts: &[Chart], path: &std::path::Path) -> Result<(), PlotError> {
+    let err = |e: String| PlotError {
+        path: path.display().to_string(),
+        message: e,
+    };
+    if charts.is_empty() {
+        return Err(err("no chart to draw".into()));
+    }
+    let root = SVGBackend::new(path, (900, 420 * charts.len() as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    for (chart, area) in charts.iter().zip(root.split_evenly((charts.len(), 1))) {
+        chart.draw_on(&area).map_err(err)?;
+    }
+    root.present().map_err(|e| err(e.to_string()))
+}
+
 impl Chart {
     /// Writes the chart as an SVG file of 900 × 420 pixels.
     pub fn write_svg(&self, path: &std::path::Path) -> Result<(), PlotError> {
-        let err = |e: String| PlotError {
-            path: path.display().to_string(),
-            message: e,
-        };
+        write_stacked_svg(std::slice::from_ref(self), path)
+    }
+
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        let err = |e: String| e;
         let pts = self.lines.iter().flat_map(|l| l.points.iter());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for (x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
@@ -76,9 +98,7 @@ impl Chart {
         let pad = ((y1 - y0) * 0.08).max(1e-9);
         let (y0, y1) = (y0 - pad, y1 + pad);
         let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
-        let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
@@ -122,6 +142,6 @@ impl Chart {
             .border_style(BLACK)
             .draw()
             .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))
+        Ok(())
     }
 }

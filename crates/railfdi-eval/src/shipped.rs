@@ -338,7 +338,9 @@ fn conditions(config: &ShippedConfig) -> Vec<Condition> {
                 .map(|(lo, hi)| (0.5 * (lo + hi), Some((lo, hi))));
             for (speed_mps, varying_mps) in steady.chain(varying) {
                 let (spectrum, features) = track.resolve(config.seed, out.len());
+                let line = track.line(config.seed, out.len());
                 out.push(Condition {
+                    line,
                     speed_mps,
                     track: track.clone(),
                     spectrum,

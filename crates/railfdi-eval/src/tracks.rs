@@ -8,7 +8,7 @@ use std::str::FromStr;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use railfdi_track::{IsolatedDefects, RailJoints, TrackFeatures, TrackSpectrum};
+use railfdi_track::{IsolatedDefects, LineConfig, RailJoints, TrackFeatures, TrackSpectrum};
 
 /// A family of tracks the suite runs on.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +25,13 @@ pub enum SuiteTrack {
     /// A spectrum with isolated defects ([`IsolatedDefects::typical`]: two
     /// per km, 1-3 mm deep, 1-3 m long, on one rail or both).
     Defects(TrackSpectrum),
+    /// A line as a surveyed one is, drawn for each condition
+    /// ([`LineConfig::drawn`]: a cross-level of its own shape at 0.01-1.5
+    /// of the vertical's density and correlated with it, quality changing
+    /// along the line, heavy-tailed amplitudes, corrugation, joints and
+    /// defects in half the draws). Each recording is its own stretch of the
+    /// vehicle's line: calibrated on one, monitored on others.
+    Line,
 }
 
 /// Range of the drawn roughness `A`, m²·rad/m (log-uniform): from below
@@ -39,7 +46,7 @@ pub const RANDOM_LOW_CORNER_RAD_PER_M: (f64, f64) = (0.01, 0.05);
 
 /// Names of the families outside the catalogue, as [`SuiteTrack::from_str`]
 /// takes them (`+joints` and `+defects` go after any catalogue name).
-pub const OFF_CATALOGUE_EXAMPLES: [&str; 3] = ["random", "fra4+joints", "fra4+defects"];
+pub const OFF_CATALOGUE_EXAMPLES: [&str; 4] = ["random", "line", "fra4+joints", "fra4+defects"];
 
 impl SuiteTrack {
     /// The spectrum and features of this family for the condition `index`
@@ -65,6 +72,12 @@ impl SuiteTrack {
                     defects: Some(IsolatedDefects::typical()),
                 },
             ),
+            SuiteTrack::Line => (
+                self.line(seed, index)
+                    .map(|l| l.profile.spectrum)
+                    .unwrap_or_else(TrackSpectrum::thesis_default),
+                TrackFeatures::none(),
+            ),
             SuiteTrack::RandomShape => {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed ^ RANDOM_SHAPE_TAG);
                 rng.set_stream(index as u64);
@@ -87,13 +100,21 @@ impl SuiteTrack {
         }
     }
 
+    /// The line of condition `index` of a suite seeded `seed`, for
+    /// [`SuiteTrack::Line`] (its mean spectrum is what
+    /// [`SuiteTrack::resolve`] gives): drawn from its own seed.
+    pub fn line(&self, seed: u64, index: usize) -> Option<LineConfig> {
+        matches!(self, SuiteTrack::Line)
+            .then(|| LineConfig::drawn(seed.wrapping_mul(1_000_003) ^ (LINE_TAG + index as u64)))
+    }
+
     /// The spectrum the family is built on, if it has a fixed one.
     pub fn base_spectrum(&self) -> Option<TrackSpectrum> {
         match self {
             SuiteTrack::Spectrum(s) | SuiteTrack::Joints(s) | SuiteTrack::Defects(s) => {
                 Some(s.clone())
             }
-            SuiteTrack::RandomShape => None,
+            SuiteTrack::RandomShape | SuiteTrack::Line => None,
         }
     }
 
@@ -105,6 +126,8 @@ impl SuiteTrack {
 
 /// Stream tag of the drawn spectra.
 const RANDOM_SHAPE_TAG: u64 = 0x7368_6170_6573_2121;
+/// Seed tag of the drawn lines.
+const LINE_TAG: u64 = 0x6c69_6e65_0000_0000;
 
 /// The catalogue name, `random`, or `NAME+joints` / `NAME+defects`.
 impl fmt::Display for SuiteTrack {
@@ -112,6 +135,7 @@ impl fmt::Display for SuiteTrack {
         match self {
             SuiteTrack::Spectrum(s) => write!(f, "{s}"),
             SuiteTrack::RandomShape => f.write_str("random"),
+            SuiteTrack::Line => f.write_str("line"),
             SuiteTrack::Joints(s) => write!(f, "{s}+joints"),
             SuiteTrack::Defects(s) => write!(f, "{s}+defects"),
         }
@@ -120,7 +144,7 @@ impl fmt::Display for SuiteTrack {
 
 /// A track family name that is not one.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown track `{0}`: a spectrum ({names}), `random`, or a spectrum with `+joints` or `+defects` (e.g. fra4+joints)", names = railfdi_track::psd::SPECTRUM_NAMES.join(", "))]
+#[error("unknown track `{0}`: a spectrum ({names}), `random`, `line`, or a spectrum with `+joints` or `+defects` (e.g. fra4+joints)", names = railfdi_track::psd::SPECTRUM_NAMES.join(", "))]
 pub struct UnknownTrack(pub String);
 
 /// `fra4`, `random`, `erri-high+joints`, `thesis+defects`, ...
@@ -131,6 +155,9 @@ impl FromStr for SuiteTrack {
         let name = s.trim();
         if name == "random" {
             return Ok(SuiteTrack::RandomShape);
+        }
+        if name == "line" {
+            return Ok(SuiteTrack::Line);
         }
         let unknown = || UnknownTrack(s.to_string());
         let spectrum = |n: &str| TrackSpectrum::from_name(n).ok_or_else(unknown);
@@ -163,7 +190,7 @@ mod tests {
         for t in default_tracks() {
             assert_eq!(t.to_string().parse::<SuiteTrack>(), Ok(t));
         }
-        assert_eq!(default_tracks().len(), 12);
+        assert_eq!(default_tracks().len(), 13);
         assert!("fra9+joints".parse::<SuiteTrack>().is_err());
         assert!("fra4+rust".parse::<SuiteTrack>().is_err());
         let e = "fra4+rust"
@@ -171,6 +198,18 @@ mod tests {
             .expect_err("not a track")
             .to_string();
         assert!(e.contains("fra4+rust") && e.contains("+joints"), "{e}");
+    }
+
+    #[test]
+    fn line_conditions_draw_their_own_lines() {
+        let a = SuiteTrack::Line.line(1, 0).expect("a line");
+        let b = SuiteTrack::Line.line(1, 1).expect("a line");
+        assert_ne!(a, b);
+        assert_eq!(SuiteTrack::Line.line(1, 0), Some(a.clone()));
+        assert_ne!(SuiteTrack::Line.line(2, 0), Some(a.clone()));
+        assert!(SuiteTrack::RandomShape.line(1, 0).is_none());
+        assert_eq!(SuiteTrack::Line.resolve(1, 0).0, a.profile.spectrum);
+        assert_eq!("line".parse::<SuiteTrack>(), Ok(SuiteTrack::Line));
     }
 
     #[test]
