@@ -150,6 +150,41 @@ fn identified_spectra_lie_within_2_db_of_the_truth() {
 }
 
 #[test]
+fn a_fit_at_the_bound_of_its_corner_is_reported_and_used_only_if_it_fits() {
+    // the thesis track, A / Ω²: no corner in any band, the fit's at the
+    // upper bound, where the shape is that power law; FRA 4 has its corner
+    for (name, at_bound) in [("thesis", true), ("fra4", false)] {
+        let [lead, _] = Scenario {
+            profile: ProfileConfig::new(name.parse().expect("catalogue"), Generator::Spectral),
+            duration_s: 240.0,
+            ..Scenario::thesis(50.0, InputVariant::Consistent).expect("valid")
+        }
+        .simulate()
+        .expect("simulates");
+        let id = identify_excitation(
+            &lead,
+            1000.0,
+            &CheckedParams::default(),
+            Bogie::Leading,
+            &IdentifyConfig::default(),
+        )
+        .expect("identifies");
+        let summary = id.summary();
+        println!("{name}: {summary}");
+        assert_eq!(id.vertical.fit_at_bound, at_bound, "{name}");
+        assert_eq!(summary.contains("at the bound"), at_bound, "{summary}");
+        // within 1 dB rms: the fit is simulated on, bound or not
+        assert!(id.vertical.fit_rms_db <= railfdi_sim::MAX_FIT_RMS_DB);
+        assert_eq!(id.vertical.estimator, railfdi_sim::Estimator::Fit);
+        assert!(id.vertical.band_deviation_db.len() == id.bands.len());
+        // the thesis rails: right = left + 10 % of an independent track,
+        // a cross-level of the same shape at 0.01 and uncorrelated
+        assert!((id.cross_level_ratio / 0.01 - 1.0).abs() < 0.2, "{}", id.cross_level_ratio);
+        assert!(id.coherence.abs() < 0.1, "{}", id.coherence);
+    }
+}
+
+#[test]
 fn spectra_outside_the_catalogue_are_identified_within_2_db() {
     let like = Scenario {
         damper_law: DamperLaw::Linear,
