@@ -34,7 +34,8 @@ pub(crate) struct VehicleArgs {
     /// condition), `line` (a line as a surveyed one is, drawn per
     /// condition: a cross-level of its own, quality changing along it,
     /// heavy tails, corrugation, joints and defects; each recording its own
-    /// stretch) and any spectrum with `+joints` (dipped rail joints every
+    /// stretch), `line-no-corrugation` (the same lines without their
+    /// corrugation) and any spectrum with `+joints` (dipped rail joints every
     /// 25 m) or `+defects` (isolated dips).
     #[arg(
         long,

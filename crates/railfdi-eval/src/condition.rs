@@ -169,10 +169,11 @@ mod tests {
 
     #[test]
     fn each_recording_of_a_line_runs_on_its_own_stretch_of_it() {
-        let line = SuiteTrack::Line.line(3, 0).expect("a line");
+        let track = SuiteTrack::Line { corrugation: true };
+        let line = track.line(3, 0).expect("a line");
         let condition = Condition {
             speed_mps: 50.0,
-            track: SuiteTrack::Line,
+            track,
             spectrum: line.profile.spectrum.clone(),
             features: TrackFeatures::none(),
             line: Some(line),

@@ -30,8 +30,13 @@ pub enum SuiteTrack {
     /// of the vertical's density and correlated with it, quality changing
     /// along the line, heavy-tailed amplitudes, corrugation, joints and
     /// defects in half the draws). Each recording is its own stretch of the
-    /// vehicle's line: calibrated on one, monitored on others.
-    Line,
+    /// vehicle's line: calibrated on one, monitored on others. Without
+    /// `corrugation` the same lines with none (`line-no-corrugation`: what
+    /// the corrugation's response costs).
+    Line {
+        /// Whether the drawn corrugation is laid.
+        corrugation: bool,
+    },
 }
 
 /// Range of the drawn roughness `A`, m²·rad/m (log-uniform): from below
@@ -72,7 +77,7 @@ impl SuiteTrack {
                     defects: Some(IsolatedDefects::typical()),
                 },
             ),
-            SuiteTrack::Line => (
+            SuiteTrack::Line { .. } => (
                 self.line(seed, index)
                     .map(|l| l.profile.spectrum)
                     .unwrap_or_else(TrackSpectrum::thesis_default),
@@ -104,8 +109,18 @@ impl SuiteTrack {
     /// [`SuiteTrack::Line`] (its mean spectrum is what
     /// [`SuiteTrack::resolve`] gives): drawn from its own seed.
     pub fn line(&self, seed: u64, index: usize) -> Option<LineConfig> {
-        matches!(self, SuiteTrack::Line)
-            .then(|| LineConfig::drawn(seed.wrapping_mul(1_000_003) ^ (LINE_TAG + index as u64)))
+        let SuiteTrack::Line { corrugation } = *self else {
+            return None;
+        };
+        let line = LineConfig::drawn(seed.wrapping_mul(1_000_003) ^ (LINE_TAG + index as u64));
+        Some(LineConfig {
+            corrugation_rms_m: if corrugation {
+                line.corrugation_rms_m
+            } else {
+                0.0
+            },
+            ..line
+        })
     }
 
     /// The spectrum the family is built on, if it has a fixed one.
@@ -114,7 +129,7 @@ impl SuiteTrack {
             SuiteTrack::Spectrum(s) | SuiteTrack::Joints(s) | SuiteTrack::Defects(s) => {
                 Some(s.clone())
             }
-            SuiteTrack::RandomShape | SuiteTrack::Line => None,
+            SuiteTrack::RandomShape | SuiteTrack::Line { .. } => None,
         }
     }
 
@@ -135,7 +150,8 @@ impl fmt::Display for SuiteTrack {
         match self {
             SuiteTrack::Spectrum(s) => write!(f, "{s}"),
             SuiteTrack::RandomShape => f.write_str("random"),
-            SuiteTrack::Line => f.write_str("line"),
+            SuiteTrack::Line { corrugation: true } => f.write_str("line"),
+            SuiteTrack::Line { corrugation: false } => f.write_str("line-no-corrugation"),
             SuiteTrack::Joints(s) => write!(f, "{s}+joints"),
             SuiteTrack::Defects(s) => write!(f, "{s}+defects"),
         }
@@ -144,7 +160,7 @@ impl fmt::Display for SuiteTrack {
 
 /// A track family name that is not one.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown track `{0}`: a spectrum ({names}), `random`, `line`, or a spectrum with `+joints` or `+defects` (e.g. fra4+joints)", names = railfdi_track::psd::SPECTRUM_NAMES.join(", "))]
+#[error("unknown track `{0}`: a spectrum ({names}), `random`, `line`, `line-no-corrugation`, or a spectrum with `+joints` or `+defects` (e.g. fra4+joints)", names = railfdi_track::psd::SPECTRUM_NAMES.join(", "))]
 pub struct UnknownTrack(pub String);
 
 /// `fra4`, `random`, `erri-high+joints`, `thesis+defects`, ...
@@ -157,7 +173,10 @@ impl FromStr for SuiteTrack {
             return Ok(SuiteTrack::RandomShape);
         }
         if name == "line" {
-            return Ok(SuiteTrack::Line);
+            return Ok(SuiteTrack::Line { corrugation: true });
+        }
+        if name == "line-no-corrugation" {
+            return Ok(SuiteTrack::Line { corrugation: false });
         }
         let unknown = || UnknownTrack(s.to_string());
         let spectrum = |n: &str| TrackSpectrum::from_name(n).ok_or_else(unknown);
@@ -202,14 +221,28 @@ mod tests {
 
     #[test]
     fn line_conditions_draw_their_own_lines() {
-        let a = SuiteTrack::Line.line(1, 0).expect("a line");
-        let b = SuiteTrack::Line.line(1, 1).expect("a line");
+        let line = SuiteTrack::Line { corrugation: true };
+        let a = line.line(1, 0).expect("a line");
+        let b = line.line(1, 1).expect("a line");
         assert_ne!(a, b);
-        assert_eq!(SuiteTrack::Line.line(1, 0), Some(a.clone()));
-        assert_ne!(SuiteTrack::Line.line(2, 0), Some(a.clone()));
+        assert_eq!(line.line(1, 0), Some(a.clone()));
+        assert_ne!(line.line(2, 0), Some(a.clone()));
         assert!(SuiteTrack::RandomShape.line(1, 0).is_none());
-        assert_eq!(SuiteTrack::Line.resolve(1, 0).0, a.profile.spectrum);
-        assert_eq!("line".parse::<SuiteTrack>(), Ok(SuiteTrack::Line));
+        assert_eq!(line.resolve(1, 0).0, a.profile.spectrum);
+        assert_eq!("line".parse::<SuiteTrack>(), Ok(line.clone()));
+        // the same lines without their corrugation
+        let smooth: SuiteTrack = "line-no-corrugation".parse().expect("a name");
+        assert_eq!(smooth.to_string(), "line-no-corrugation");
+        let s = smooth.line(1, 0).expect("a line");
+        assert_eq!(s.corrugation_rms_m, 0.0);
+        assert!(a.corrugation_rms_m > 0.0);
+        assert_eq!(
+            LineConfig {
+                corrugation_rms_m: a.corrugation_rms_m,
+                ..s
+            },
+            a
+        );
     }
 
     #[test]

@@ -179,7 +179,11 @@ fn a_fit_at_the_bound_of_its_corner_is_reported_and_used_only_if_it_fits() {
         assert!(id.vertical.band_deviation_db.len() == id.bands.len());
         // the thesis rails: right = left + 10 % of an independent track,
         // a cross-level of the same shape at 0.01 and uncorrelated
-        assert!((id.cross_level_ratio / 0.01 - 1.0).abs() < 0.2, "{}", id.cross_level_ratio);
+        assert!(
+            (id.cross_level_ratio / 0.01 - 1.0).abs() < 0.2,
+            "{}",
+            id.cross_level_ratio
+        );
         assert!(id.coherence.abs() < 0.1, "{}", id.coherence);
     }
 }
