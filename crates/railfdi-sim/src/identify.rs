@@ -775,14 +775,6 @@ impl ExcitationEstimator {
                 .max(1e-300)
         };
         let (vb, vp) = (var(0), var(1));
-        // the recording's floor ([`FLOOR_BAND`]): white sensor noise adds it
-        // to every bin, and near a zero of a channel's response (roll's,
-        // where the wheelsets are in antiphase) it would pass for track
-        let floor = if self.floor_bins.is_empty() || !SUBTRACT_FLOOR {
-            [0.0; 3]
-        } else {
-            self.floor_sum.map(|x| x / n_seg)
-        };
         // per segment and bin: Ω, then the numerators and denominators of the
         // vertical and cross-level estimates (each numerator carries its
         // segment's V / 2π into the distance domain); a band divides the sums,
@@ -847,10 +839,8 @@ impl ExcitationEstimator {
                 per_bin.push(Bin {
                     omega: w,
                     vertical: (p[0][j] / vb + p[1][j] / vp) * to_distance,
-                    vertical_noise: (floor[0] / vb + floor[1] / vp) * to_distance,
                     vertical_gain: hb / vb + hp / vp,
                     cross: p[2][j] * to_distance,
-                    cross_noise: floor[2] * to_distance,
                     cross_gain: hr,
                     cross_gain_apart: hr_apart,
                 });
@@ -881,11 +871,11 @@ impl ExcitationEstimator {
                 .filter(|b| b.omega >= w_lo && b.omega < w_hi)
                 .collect();
             let sum = |k: fn(&Bin) -> f64| -> f64 { inside.iter().map(|b| k(b)).sum() };
-            // the noise taken off, but never more than MAX_NOISE_SHARE of a band
-            let less_noise =
-                |raw: f64, noise: f64| (raw - noise).max((1.0 - MAX_NOISE_SHARE) * raw);
-            let vn = less_noise(sum(|b| b.vertical), sum(|b| b.vertical_noise));
-            let cn = less_noise(sum(|b| b.cross), sum(|b| b.cross_noise));
+            // the floor is not taken off: white sensor noise adds to every
+            // bin, but on drawn lines with 2.5 % noise taking the recording's
+            // floor off moved the worst component's rms deviation by 0.04 dB
+            // (0.97 to 0.93), and corrugation's response fills the floor band
+            let (vn, cn) = (sum(|b| b.vertical), sum(|b| b.cross));
             let (vd, cd) = (sum(|b| b.vertical_gain), sum(|b| b.cross_gain));
             let cross_observed = cd >= ROLL_CANCELLED * sum(|b| b.cross_gain_apart);
             let (mut xn, mut xd) = (Complex64::new(0.0, 0.0), 0.0);
@@ -995,15 +985,12 @@ impl ExcitationEstimator {
 
 /// One Welch bin of one segment in the distance domain: its wavenumber,
 /// the numerator (periodogram) and denominator (squared gain) of the
-/// vertical and cross-level estimates, and the numerators' share of the
-/// floor.
+/// vertical and cross-level estimates.
 struct Bin {
     omega: f64,
     vertical: f64,
-    vertical_noise: f64,
     vertical_gain: f64,
     cross: f64,
-    cross_noise: f64,
     cross_gain: f64,
     /// The cross-level gain were the wheelsets' shares added in power, not
     /// in phase.
@@ -1032,12 +1019,6 @@ fn hann_kernel() -> Vec<(f64, f64)> {
     let sum: f64 = taps.iter().map(|t| t.1).sum();
     taps.into_iter().map(|(nu, w)| (nu, w / sum)).collect()
 }
-
-/// Whether the bands have the recording's floor taken off.
-const SUBTRACT_FLOOR: bool = false;
-
-/// Largest share of a band's power taken off as the floor.
-const MAX_NOISE_SHARE: f64 = 0.9;
 
 /// The FRA-shaped fit of a component's bands.
 struct FraFit {
