@@ -125,7 +125,7 @@ fn worst_identified_db_of(spectra: &[TrackSpectrum], like: &Scenario) -> f64 {
                 &IdentifyConfig::default(),
             )
             .expect("identifies");
-            let err = true_db_error(&id, &truth);
+            let err = true_db_error(&id, truth);
             worst = worst.max(err);
             println!(
                 "{name} at {v} m/s: fit {:?}, rms {:.2} dB, {}, cross-level ratio {:.4}, worst {err:.2} dB",

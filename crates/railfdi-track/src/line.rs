@@ -478,7 +478,7 @@ mod tests {
             assert!(coherence.abs() <= DRAWN_MAX_COHERENCE);
             let r = spectrum.density_distance(1.0).expect("valid")
                 / l.profile.spectrum.density_distance(1.0).expect("valid");
-            assert!(r >= 0.0099 && r <= 1.51, "{r}");
+            assert!((0.0099..=1.51).contains(&r), "{r}");
             ratios.push(r);
         }
         ratios.sort_by(f64::total_cmp);

@@ -125,7 +125,7 @@ impl TabulatedSpectrum {
 
     /// `S(Ω)` at `w` rad/m (> 0; 0 elsewhere).
     pub fn density(&self, w: f64) -> f64 {
-        if !(w > 0.0) {
+        if w.is_nan() || w <= 0.0 {
             return 0.0;
         }
         let p = self.piece(w);
