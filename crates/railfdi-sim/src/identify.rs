@@ -591,8 +591,8 @@ pub struct ExcitationEstimator {
     /// physical range (with its position).
     not_finite: Option<Frame>,
     out_of_range: Option<(usize, Frame)>,
-    /// Scratch of one channel of a segment.
-    scratch: Vec<f64>,
+    /// Scratch: bounce, pitch and roll of a segment.
+    scratch: [Vec<f64>; 3],
 }
 
 impl ExcitationEstimator {
@@ -633,7 +633,7 @@ impl ExcitationEstimator {
             floor_sum: [0.0; 3],
             not_finite: None,
             out_of_range: None,
-            scratch: Vec::with_capacity(segment),
+            scratch: std::array::from_fn(|_| Vec::with_capacity(segment)),
         })
     }
 
@@ -687,11 +687,13 @@ impl ExcitationEstimator {
         if !(v >= MIN_SPEED_MPS && hi - lo <= MAX_SEGMENT_SPEED_CHANGE * v) {
             return Ok(());
         }
+        for (k, x) in self.scratch.iter_mut().enumerate() {
+            x.clear();
+            x.extend(self.recent.iter().map(|f| f.bpr()[k]));
+        }
         let mut p: [Vec<f64>; 3] = Default::default();
         for (k, pk) in p.iter_mut().enumerate() {
-            self.scratch.clear();
-            self.scratch.extend(self.recent.iter().map(|f| f.bpr()[k]));
-            let psd = welch(&self.scratch, &self.welch).map_err(|e| bad(e.to_string()))?;
+            let psd = welch(&self.scratch[k], &self.welch).map_err(|e| bad(e.to_string()))?;
             if self.frequency_hz.is_empty() {
                 let band = self.config.low_hz..=self.config.high_hz;
                 self.bins = (0..psd.frequency_hz.len())
@@ -709,11 +711,10 @@ impl ExcitationEstimator {
                     / self.floor_bins.len() as f64;
             }
         }
-        let channel = |k: usize| -> Vec<f64> { self.recent.iter().map(|f| f.bpr()[k]).collect() };
-        let roll = channel(2);
         let mut c: [Vec<Complex64>; 2] = Default::default();
         for (k, ck) in c.iter_mut().enumerate() {
-            let pxy = csd(&channel(k), &roll, &self.welch).map_err(|e| bad(e.to_string()))?;
+            let pxy = csd(&self.scratch[k], &self.scratch[2], &self.welch)
+                .map_err(|e| bad(e.to_string()))?;
             *ck = self.bins.iter().map(|&i| pxy.density[i]).collect();
         }
         self.periodograms.push((v, p));

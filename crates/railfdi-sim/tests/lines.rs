@@ -34,14 +34,18 @@ fn on(profile: &Profile, duration_s: f64, noise: bool) -> Scenario {
     }
 }
 
-/// Mean density over `[w / 2^(1/12), w 2^(1/12)]` rad/m of `x` sampled at
-/// `dx` m, m²/(rad/m).
-fn band_density(x: &[f64], dx: f64, w: f64) -> f64 {
+/// Welch density of `x` sampled at `dx` m, per cycle/m.
+fn distance_psd(x: &[f64], dx: f64) -> railfdi_signal::welch::Psd {
     let cfg = WelchConfig {
         detrend: Detrend::Linear,
         ..WelchConfig::new(1.0 / dx, 1 << 15)
     };
-    let psd = welch(x, &cfg).expect("valid");
+    welch(x, &cfg).expect("valid")
+}
+
+/// Mean density of `psd` over `[w / 2^(1/12), w 2^(1/12)]` rad/m, in
+/// m²/(rad/m).
+fn band_density(psd: &railfdi_signal::welch::Psd, w: f64) -> f64 {
     let (lo, hi) = (w * 2f64.powf(-1.0 / 12.0), w * 2f64.powf(1.0 / 12.0));
     // per cycle/m to per rad/m
     psd.band_mean(lo / (2.0 * PI), hi / (2.0 * PI))
@@ -50,11 +54,25 @@ fn band_density(x: &[f64], dx: f64, w: f64) -> f64 {
         / (2.0 * PI)
 }
 
+/// The leading bogie's excitation identified from `frames` of the thesis
+/// vehicle at 1 kHz.
+fn identify(frames: &[railfdi_detect::Frame]) -> IdentifiedExcitation {
+    identify_excitation(
+        frames,
+        1000.0,
+        &CheckedParams::default(),
+        Bogie::Leading,
+        &IdentifyConfig::default(),
+    )
+    .expect("identifies")
+}
+
 /// Worst and rms deviation (dB) of the identified left rail, right rail
 /// and cross-level from `truth`'s over the identified bands.
 fn rail_errors(id: &IdentifiedExcitation, truth: &Profile) -> [(f64, f64); 3] {
     let (l, r) = (&truth.left.elevation_m, &truth.right.elevation_m);
     let c: Vec<f64> = l.iter().zip(r).map(|(a, b)| a - b).collect();
+    let truths = [l, r, &c].map(|x| distance_psd(x, truth.spacing_m));
     let rho = id.coherence;
     let mut dev = [Vec::new(), Vec::new(), Vec::new()];
     for b in &id.bands {
@@ -63,8 +81,8 @@ fn rail_errors(id: &IdentifiedExcitation, truth: &Profile) -> [(f64, f64); 3] {
         let sc = id.cross_level.spectrum.density_distance(w).expect("valid");
         let joint = rho * (sm * sc).sqrt();
         let identified = [sm + sc / 4.0 + joint, sm + sc / 4.0 - joint, sc];
-        for (k, x) in [l, r, &c].into_iter().enumerate() {
-            let t = band_density(x, truth.spacing_m, w);
+        for (k, psd) in truths.iter().enumerate() {
+            let t = band_density(psd, w);
             dev[k].push(10.0 * (identified[k] / t).log10());
         }
         println!(
@@ -89,20 +107,12 @@ fn rail_errors(id: &IdentifiedExcitation, truth: &Profile) -> [(f64, f64); 3] {
 
 #[test]
 fn each_rail_and_the_cross_level_are_identified_within_1_db_on_drawn_lines() {
-    let vehicle = CheckedParams::default();
     let mut worst_rms = 0.0f64;
     for seed in LINES {
         let line = LineConfig::drawn(seed);
         let truth = stretch(&line, 0.0, 300.0, 1);
         let [lead, _] = on(&truth, 300.0, true).simulate().expect("simulates");
-        let id = identify_excitation(
-            &lead,
-            1000.0,
-            &vehicle,
-            Bogie::Leading,
-            &IdentifyConfig::default(),
-        )
-        .expect("identifies");
+        let id = identify(&lead);
         let errors = rail_errors(&id, &truth);
         println!(
             "line {seed}: {:?}\n  {}\n  left {:.2}/{:.2} dB, right {:.2}/{:.2} dB, cross-level {:.2}/{:.2} dB (worst/rms)",
@@ -131,14 +141,7 @@ fn delta_errors(line: &LineConfig, seed: u64) -> Vec<(f64, f64)> {
     let [lead, _] = on(&calibration, 300.0, false)
         .simulate()
         .expect("simulates");
-    let id = identify_excitation(
-        &lead,
-        1000.0,
-        &vehicle,
-        Bogie::Leading,
-        &IdentifyConfig::default(),
-    )
-    .expect("identifies");
+    let id = identify(&lead);
     let runs = |start_m: f64, stretch_seed: u64| {
         SignatureRuns::simulate(
             &on(

@@ -388,7 +388,7 @@ enum Form<'a> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn all() -> Vec<TrackSpectrum> {
@@ -418,7 +418,7 @@ mod tests {
     }
 
     /// Composite Simpson on a logarithmic grid: ∫ f(Ω) dΩ = ∫ f(e^u) e^u du.
-    fn integrate(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    pub(crate) fn integrate(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
         let n = 20_000;
         let (a, b) = (lo.ln(), hi.ln());
         let h = (b - a) / n as f64;

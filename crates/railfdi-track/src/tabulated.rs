@@ -170,18 +170,7 @@ impl Piece {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn simpson(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
-        let n = 20_000;
-        let (a, b) = (lo.ln(), hi.ln());
-        let h = (b - a) / n as f64;
-        let g = |u: f64| f(u.exp()) * u.exp();
-        let mut s = g(a) + g(b);
-        for i in 1..n {
-            s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(a + i as f64 * h);
-        }
-        s * h / 3.0
-    }
+    use crate::psd::tests::integrate as simpson;
 
     fn wiggly() -> TabulatedSpectrum {
         TabulatedSpectrum::new(
