@@ -42,6 +42,37 @@ pub(crate) struct DecisionArgs {
     /// speed drawn over the calibrated range).
     #[arg(long, default_value = "in-time:1")]
     pub(crate) resampling: Resampling,
+    /// Speeds to monitor beyond those recorded, LOW:HIGH m/s, or `none`
+    /// (only the recorded speeds): healthy running is simulated there on
+    /// the identified track and the sequential baseline predicted from
+    /// it, corrected by what the recording shows at its own speeds; alarms
+    /// at predicted speeds say so.
+    #[arg(long, default_value = "none")]
+    pub(crate) monitor_speeds: SpeedRange,
+}
+
+/// A range of speeds, `LOW:HIGH` m/s (`0 < LOW <= HIGH`), or `none`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SpeedRange(pub(crate) Option<(f64, f64)>);
+
+impl std::str::FromStr for SpeedRange {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.trim() == "none" {
+            return Ok(Self(None));
+        }
+        s.split_once(':')
+            .and_then(|(lo, hi)| {
+                Some((
+                    lo.trim().parse::<f64>().ok()?,
+                    hi.trim().parse::<f64>().ok()?,
+                ))
+            })
+            .filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && *lo > 0.0 && hi >= lo)
+            .map(|r| Self(Some(r)))
+            .ok_or_else(|| format!("{s}: LOW:HIGH in m/s with 0 < LOW <= HIGH, or none"))
+    }
 }
 
 impl DecisionArgs {
@@ -68,6 +99,7 @@ impl DecisionArgs {
                 resampling: self.resampling,
                 ..SequentialConfig::default()
             },
+            monitored_speeds_mps: self.monitor_speeds.0,
             ..CalibratorConfig::default()
         }
     }

@@ -421,8 +421,13 @@ fn print_event(run: &Pipeline, e: &Event, line: u64) {
                         100.0 * remaining
                     )
                 });
+                let speed = if a.speed_predicted {
+                    "a speed not recorded in calibration, its healthy baseline predicted from the vehicle model"
+                } else {
+                    "a recorded speed"
+                };
                 println!(
-                    "alarm at {:.3} s: {} {:.1} (threshold {:.2}) at {:.1} m/s, rising since {:.1} s{fault}",
+                    "alarm at {:.3} s: {} {:.1} (threshold {:.2}) at {:.1} m/s ({speed}), rising since {:.1} s{fault}",
                     a.time_s,
                     m.calibration().statistic,
                     a.statistic,
@@ -440,11 +445,14 @@ fn print_event(run: &Pipeline, e: &Event, line: u64) {
             println!("cleared at {time_s:.3} s: {name} back to {statistic:.1}");
         }
         Event::SpeedOutOfRange { time_s, speed_mps } => {
-            let (lo, hi) = run
-                .sequential()
-                .map_or((0.0, 0.0), |m| m.calibration().schedule.range_mps());
+            let schedule = run.sequential().map(|m| &m.calibration().schedule);
+            let (lo, hi) = schedule.map_or((0.0, 0.0), |s| s.range_mps());
+            let predicted = match schedule.and_then(|s| s.predicted_mps()) {
+                Some((a, b)) => format!(", predicted {a:.1}-{b:.1} m/s"),
+                None => String::new(),
+            };
             println!(
-                "speed {speed_mps:.1} m/s at {time_s:.3} s is outside the calibrated {lo:.1}-{hi:.1} m/s: not monitored until it returns"
+                "speed {speed_mps:.1} m/s at {time_s:.3} s is outside the calibrated speeds (recorded {lo:.1}-{hi:.1} m/s{predicted}): not monitored until it returns"
             );
         }
         Event::SpeedInRange { time_s, speed_mps } => {

@@ -26,9 +26,9 @@ pub(crate) struct Args {
 pub(crate) struct VehicleArgs {
     #[command(flatten)]
     decision: DecisionArgs,
-    /// Speeds, m/s.
+    /// Steady speeds, m/s, or `none` (only the varying-speed conditions).
     #[arg(long, value_delimiter = ',', default_value = "30,50,70")]
-    speeds: Vec<f64>,
+    speeds: Vec<SteadySpeed>,
     /// Tracks: catalogue spectra (thesis, fra1-fra6, erri-low,
     /// erri-high), `random` (the FRA/ERRI shape with constants drawn per
     /// condition), `line` (a line as a surveyed one is, drawn per
@@ -51,6 +51,11 @@ pub(crate) struct VehicleArgs {
     /// wandering within LOW:HIGH m/s, or `none`.
     #[arg(long, default_value = "30:70")]
     varying_speed: String,
+    /// Calibrate each varying-speed vehicle on a steady recording at the
+    /// middle of its speeds (with `--monitor-speeds` over them, say),
+    /// rather than on a recording at its varying speeds.
+    #[arg(long)]
+    calibrate_steady: bool,
     /// Vehicles per condition.
     #[arg(long, default_value_t = ShippedConfig::default().vehicles_per_condition)]
     vehicles: usize,
@@ -118,7 +123,7 @@ impl VehicleArgs {
         Ok(ShippedConfig {
             varying_speed_mps,
             calibrator: args.decision.calibrator(true),
-            speeds_mps: args.speeds.clone(),
+            speeds_mps: args.speeds.iter().filter_map(|s| s.0).collect(),
             tracks: args.tracks.clone(),
             dampers: args.dampers.clone(),
             vehicles_per_condition: args.vehicles,
@@ -128,8 +133,29 @@ impl VehicleArgs {
             fresh_s: args.fresh_seconds,
             long_s: args.long_seconds,
             seed: args.seed,
+            calibrate_steady: args.calibrate_steady,
             ..ShippedConfig::default()
         })
+    }
+}
+
+/// A steady speed, m/s (finite, > 0), or `none`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SteadySpeed(Option<f64>);
+
+impl std::str::FromStr for SteadySpeed {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.trim() == "none" {
+            return Ok(Self(None));
+        }
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .map(|v| Self(Some(v)))
+            .ok_or_else(|| format!("{s}: a speed in m/s (> 0) or none"))
     }
 }
 

@@ -951,6 +951,67 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
 }
 
 #[test]
+fn a_calibration_at_one_speed_monitors_the_speeds_it_was_asked_to_predict() {
+    // FRA class 4, 2.5 % noise: 5 min of healthy running of the leading
+    // bogie at a steady 50 m/s, the baseline predicted over 30-70 m/s; the
+    // front-left damper at 20 % from 20 s at 30 m/s
+    let d = dir("predicted");
+    let common = "[track]\nspectrum = \"fra4\"\n[noise]\nlevel = 0.025\n";
+    let healthy = format!("duration_s = 300.0\nseed = 61\n[speed]\nconstant_mps = 50.0\n{common}");
+    let fault = format!(
+        "duration_s = 80.0\nseed = 63\n[speed]\nconstant_mps = 30.0\n{common}[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.2\nonset_s = 20.0\n"
+    );
+    let (_, run, cal) = simulate_and_calibrate(
+        &d,
+        &healthy,
+        &fault,
+        &["--bogie", "1", "--monitor-speeds", "30:70"],
+    );
+    let stored = std::fs::read_to_string(&cal).expect("read");
+    assert!(stored.contains("predicted_mps = [30.0, 70.0]"), "{stored}");
+    assert!(stored.contains("hypothesis_speeds_mps"), "{stored}");
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let alarm = out
+        .lines()
+        .find(|l| l.starts_with("alarm at "))
+        .unwrap_or_else(|| panic!("an alarm: {out}"));
+    println!("{alarm}");
+    assert!(
+        alarm.contains("predicted from the vehicle model"),
+        "{alarm}"
+    );
+    assert!(!out.contains("is outside the calibrated speeds"), "{out}");
+    assert_eq!(
+        isolated(&out).map(|(c, _)| c),
+        Some("FL".to_string()),
+        "{out}"
+    );
+    // without the prediction, 30 m/s is outside the calibration and says so
+    let plain = d.join("plain.toml");
+    let healthy_csv = d.join("healthy.csv");
+    let o = railfdi(&[
+        "calibrate",
+        "--input",
+        p(&healthy_csv),
+        "--out",
+        p(&plain),
+        "--bogie",
+        "1",
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&plain)]);
+    let (out, _) = text(&o);
+    assert!(
+        out.contains("is outside the calibrated speeds (recorded 50.0-50.0 m/s)"),
+        "{out}"
+    );
+    assert!(!out.contains("alarm at "), "{out}");
+    std::fs::remove_dir_all(&d).expect("cleaned");
+}
+
+#[test]
 fn signatures_over_the_recordings_speeds_isolate_faults_on_a_ramp() {
     // FRA class 4, 2.5 % noise: 10 min of healthy running over 30-70 m/s;
     // each leading-bogie damper at 50 % from 20 s during a 30 -> 70 m/s

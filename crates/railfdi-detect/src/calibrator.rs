@@ -51,7 +51,10 @@ use crate::decision::{Baseline, BaselineBuilder, ImmediateFit, Rule, WindowFit};
 use crate::detector::Detector;
 use crate::error::{field, DetectError};
 use crate::family::SpeedHistogram;
-use crate::sequential::{BlockCollector, SequentialCalibration, SequentialConfig, Statistic};
+use crate::sequential::{
+    BlockCollector, Blocks, OverSpeed, PredictedRunning, SequentialCalibration, SequentialConfig,
+    Statistic,
+};
 use crate::stored::{CalibratedSignatures, DetectorCalibration, VehicleCalibration};
 
 /// How indicator rows become alarms: a per-window rule on the largest
@@ -143,6 +146,12 @@ pub struct CalibratorConfig {
     /// How the sequential threshold is fitted (its statistic and rate are
     /// this configuration's `decision` and `false_alarms_per_hour`).
     pub sequential: SequentialConfig,
+    /// Speeds to monitor beyond those recorded, m/s (slowest, fastest):
+    /// the signature source simulates healthy running there, and the
+    /// sequential schedule is predicted over them
+    /// ([`crate::sequential::SpeedSchedule::predict`]). `None`: only the
+    /// recorded speeds (and the schedule's margin) are monitored.
+    pub monitored_speeds_mps: Option<(f64, f64)>,
 }
 
 impl Default for CalibratorConfig {
@@ -161,6 +170,7 @@ impl Default for CalibratorConfig {
             false_alarms_per_hour: 0.01,
             bogies: Bogie::ALL.to_vec(),
             sequential: SequentialConfig::default(),
+            monitored_speeds_mps: None,
         }
     }
 }
@@ -194,6 +204,14 @@ impl CalibratorConfig {
         }
         if self.bogies.is_empty() {
             return Err(field("bogies", "no bogie to calibrate"));
+        }
+        if let Some((lo, hi)) = self.monitored_speeds_mps {
+            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+                return Err(field(
+                    "monitored_speeds_mps",
+                    format!("{lo}..{hi} m/s is not a range of positive speeds"),
+                ));
+            }
         }
         if self.bogies.len() == 2 && self.bogies[0] == self.bogies[1] || self.bogies.len() > 2 {
             return Err(field(
@@ -241,6 +259,11 @@ pub struct Healthy<'a> {
     pub mean_speed_mps: f64,
     /// Speeds of the indicator rows.
     pub row_speeds: &'a SpeedHistogram,
+    /// Speeds to monitor beyond those recorded, m/s
+    /// ([`CalibratorConfig::monitored_speeds_mps`]): the source simulates
+    /// healthy running there ([`SignatureOutcome::simulated_healthy`]) and
+    /// signatures over them.
+    pub monitored_speeds_mps: Option<(f64, f64)>,
 }
 
 /// Signatures with how they were made.
@@ -250,6 +273,12 @@ pub struct SignatureOutcome {
     pub signatures: Option<CalibratedSignatures>,
     /// How they were made, a line each.
     pub notes: Vec<String>,
+    /// Blocks of the detector (one indicator row per window, with its
+    /// speed) on healthy running simulated over the recorded speeds and
+    /// [`Healthy::monitored_speeds_mps`], from which a sequential schedule
+    /// is predicted beyond the recorded speeds; `None` when not asked for
+    /// or not simulated.
+    pub simulated_healthy: Option<crate::sequential::SimulatedRunning>,
 }
 
 /// What the calibrator saw of one bogie's frames.
@@ -548,19 +577,44 @@ impl<'s> Calibrator<'s> {
                         baseline: &calibration.baseline,
                         mean_speed_mps: fit.speed_sum / fit.frames.max(1) as f64,
                         row_speeds: &fit.row_speeds,
+                        monitored_speeds_mps: config.monitored_speeds_mps,
                     })?;
                     notes.extend(outcome.notes);
-                    outcome.signatures
+                    (outcome.signatures, outcome.simulated_healthy)
                 }
-                None => None,
+                None => (None, None),
             };
+            let (signatures, simulated_healthy) = signatures;
             let sequential = match (config.decision, &fit.blocks) {
                 (DecisionRule::Sequential(statistic), Some(blocks)) => {
-                    let fitted = SequentialCalibration::fit_blocks(
+                    let family = signatures.as_ref().and_then(|s| s.family.as_ref());
+                    let predicted = match (config.monitored_speeds_mps, &simulated_healthy) {
+                        (Some((lowest_mps, highest_mps)), Some(simulated)) => {
+                            Some(PredictedRunning {
+                                simulated,
+                                lowest_mps,
+                                highest_mps,
+                            })
+                        }
+                        (Some(_), None) if beyond_recorded(
+                            config.monitored_speeds_mps,
+                            blocks.blocks(),
+                            config.sequential.schedule.margin_mps,
+                        ) => {
+                            return Err(DetectError::Calibration {
+                                reason: format!(
+                                    "{bogie} bogie: monitoring speeds beyond those recorded needs healthy running simulated there, which the signature source did not give"
+                                ),
+                            })
+                        }
+                        _ => None,
+                    };
+                    let fitted = SequentialCalibration::fit_over_speed(
                         &names,
                         fit.detector.timing(),
                         blocks.blocks(),
                         signatures.as_ref().map(|s| &s.signatures),
+                        OverSpeed { family, predicted },
                         &SequentialConfig {
                             statistic,
                             false_alarms_per_hour: config.false_alarms_per_hour,
@@ -599,6 +653,21 @@ impl<'s> Calibrator<'s> {
             reports,
         })
     }
+}
+
+/// Whether `monitored` reaches beyond the speeds of `blocks` by more than
+/// `margin`, m/s.
+fn beyond_recorded(monitored: Option<(f64, f64)>, blocks: &Blocks, margin: f64) -> bool {
+    let Some((lo, hi)) = monitored else {
+        return false;
+    };
+    let (slowest, fastest) = blocks
+        .speed_mps
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    lo < slowest - margin || hi > fastest + margin
 }
 
 #[cfg(test)]

@@ -56,6 +56,10 @@ pub struct Alarm {
     pub onset_s: Option<f64>,
     /// The GLR: the most likely damper and its remaining damping.
     pub fault: Option<(Corner, f64)>,
+    /// Sequential statistics: whether the healthy baseline at the alarm's
+    /// speed was predicted from the vehicle model, not recorded (per-window
+    /// rules: always `false`, they are calibrated on what was recorded).
+    pub speed_predicted: bool,
 }
 
 /// What a [`Pipeline`] reports; every event belongs to the sample just
@@ -386,6 +390,7 @@ impl Pipeline {
                         indicator: Some(a.indicator),
                         onset_s: None,
                         fault: None,
+                        speed_predicted: false,
                     }));
                 }
             }
@@ -402,6 +407,7 @@ impl Pipeline {
                         indicator: None,
                         onset_s: Some(t0 + a.onset_s),
                         fault: a.fault,
+                        speed_predicted: a.predicted,
                     }),
                     SequentialEvent::Cleared {
                         time_s, statistic, ..

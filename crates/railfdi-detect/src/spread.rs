@@ -51,6 +51,10 @@ pub struct SpreadMap {
     /// `maps[corner][level]`: `n × n` row-major, the point's offset
     /// `y_j = Σ_i x_i m[i n + j]` from the healthy offset `x`.
     maps: [Vec<Vec<f64>>; 4],
+    /// The healthy point's map, for a map across speeds
+    /// ([`SpreadMap::fit_across`]); `None`: the healthy offset is the
+    /// vehicle's own, as read.
+    healthy_map: Option<Vec<f64>>,
     vehicles: usize,
 }
 
@@ -78,6 +82,43 @@ impl SpreadMap {
         vehicles: &[Signatures],
         ridge: f64,
     ) -> Result<Self, DetectError> {
+        Self::fit_maps(nominal, vehicles, None, ridge)
+    }
+
+    /// As [`SpreadMap::fit`], from the healthy offsets of `vehicles` (of
+    /// `nominal`) to every point, the healthy one too, of the same
+    /// vehicles at another speed (`vehicles_at`, against `nominal_at`, in
+    /// the same order): a vehicle's healthy mean at the recorded speed
+    /// then says where its points lie at a speed it was not recorded at.
+    /// Offsets are in units of `nominal`'s noise scale on both sides.
+    /// Errors: as [`SpreadMap::fit`], and other vehicles, indicators or
+    /// levels at the other speed.
+    pub fn fit_across(
+        nominal: &Signatures,
+        vehicles: &[Signatures],
+        nominal_at: &Signatures,
+        vehicles_at: &[Signatures],
+        ridge: f64,
+    ) -> Result<Self, DetectError> {
+        if vehicles_at.len() != vehicles.len() {
+            return Err(field(
+                "spread vehicles",
+                format!(
+                    "{} vehicles at the recorded speed, {} at the other",
+                    vehicles.len(),
+                    vehicles_at.len()
+                ),
+            ));
+        }
+        Self::fit_maps(nominal, vehicles, Some((nominal_at, vehicles_at)), ridge)
+    }
+
+    fn fit_maps(
+        nominal: &Signatures,
+        vehicles: &[Signatures],
+        at: Option<(&Signatures, &[Signatures])>,
+        ridge: f64,
+    ) -> Result<Self, DetectError> {
         if vehicles.len() < 2 {
             return Err(field(
                 "spread vehicles",
@@ -90,7 +131,13 @@ impl SpreadMap {
                 format!("{ridge}; must be finite and >= 0"),
             ));
         }
-        for (k, v) in vehicles.iter().enumerate() {
+        let (nominal_to, vehicles_to) = at.unwrap_or((nominal, vehicles));
+        for (k, v) in vehicles
+            .iter()
+            .chain(vehicles_to)
+            .chain([nominal_to])
+            .enumerate()
+        {
             if v.names() != nominal.names() || v.levels() != nominal.levels() {
                 return Err(field(
                     format!("spread vehicles[{k}]"),
@@ -135,33 +182,38 @@ impl SpreadMap {
             });
         }
         let levels = nominal.levels().len();
+        // the ridge regression of one point's offsets (`get` of each
+        // signature) on the healthy offsets
+        let solve = |get: &dyn Fn(&Signatures) -> &[f64]| {
+            let mut m = vec![0.0; n * n];
+            let mut rhs = vec![0.0; n];
+            for j in 0..n {
+                rhs.iter_mut().for_each(|r| *r = 0.0);
+                for (xk, v) in x.iter().zip(vehicles_to) {
+                    let y = (get(v)[j] - get(nominal_to)[j]) / scale[j];
+                    for i in 0..n {
+                        rhs[i] += xk[i] * y;
+                    }
+                }
+                forward_solve(&chol, n, &mut rhs);
+                backward_solve(&chol, n, &mut rhs);
+                for i in 0..n {
+                    m[i * n + j] = rhs[i];
+                }
+            }
+            m
+        };
         let maps = std::array::from_fn(|c| {
             (0..levels)
-                .map(|l| {
-                    let mut m = vec![0.0; n * n];
-                    let mut rhs = vec![0.0; n];
-                    for j in 0..n {
-                        rhs.iter_mut().for_each(|r| *r = 0.0);
-                        for (xk, v) in x.iter().zip(vehicles) {
-                            let y = (v.points()[c][l][j] - nominal.points()[c][l][j]) / scale[j];
-                            for i in 0..n {
-                                rhs[i] += xk[i] * y;
-                            }
-                        }
-                        forward_solve(&chol, n, &mut rhs);
-                        backward_solve(&chol, n, &mut rhs);
-                        for i in 0..n {
-                            m[i * n + j] = rhs[i];
-                        }
-                    }
-                    m
-                })
+                .map(|l| solve(&|s: &Signatures| &s.points()[c][l]))
                 .collect()
         });
+        let healthy_map = at.map(|_| solve(&|s: &Signatures| s.healthy()));
         Ok(Self {
             names: nominal.names().to_vec(),
             levels: nominal.levels().to_vec(),
             maps,
+            healthy_map,
             vehicles: vehicles.len(),
         })
     }
@@ -202,22 +254,21 @@ impl SpreadMap {
             .zip(scale)
             .map(|((o, h), s)| (o - h) / s)
             .collect();
-        let points = std::array::from_fn(|c| {
-            self.maps[c]
-                .iter()
-                .map(|m| {
-                    (0..n)
-                        .map(|j| scale[j] * (0..n).map(|i| x[i] * m[i * n + j]).sum::<f64>())
-                        .collect()
-                })
+        let mapped = |m: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|j| scale[j] * (0..n).map(|i| x[i] * m[i * n + j]).sum::<f64>())
                 .collect()
-        });
+        };
+        let points = std::array::from_fn(|c| self.maps[c].iter().map(|m| mapped(m)).collect());
         Ok(SpreadShift {
-            healthy: own_healthy
-                .iter()
-                .zip(nominal.healthy())
-                .map(|(o, h)| o - h)
-                .collect(),
+            healthy: match &self.healthy_map {
+                Some(m) => mapped(m),
+                None => own_healthy
+                    .iter()
+                    .zip(nominal.healthy())
+                    .map(|(o, h)| o - h)
+                    .collect(),
+            },
             points,
         })
     }
@@ -285,6 +336,51 @@ mod tests {
     /// Vehicles whose fault point moves by a known linear map of their
     /// healthy offset: the fit recovers it, and the shift predicts a new
     /// vehicle's point.
+    /// Across speeds: the points and the healthy point at the other speed
+    /// move by known linear maps of the healthy offset at the recorded one.
+    #[test]
+    fn a_spread_across_speeds_is_recovered() {
+        let nominal = sig([0.1, -0.2], [1.0, 3.0]);
+        let nominal_at = sig([0.4, 0.3], [2.0, 1.0]);
+        // scaled units of `nominal` (0.5 and 2): healthy there y = x H,
+        // points y = x M
+        let h = [[1.5, 0.2], [-0.4, 0.8]];
+        let m = [[0.3, -1.0], [0.5, 2.0]];
+        let times = |x: [f64; 2], a: [[f64; 2]; 2]| {
+            [
+                x[0] * a[0][0] + x[1] * a[1][0],
+                x[0] * a[0][1] + x[1] * a[1][1],
+            ]
+        };
+        let at = |x: [f64; 2]| {
+            let (yh, yp) = (times(x, h), times(x, m));
+            sig(
+                [0.4 + 0.5 * yh[0], 0.3 + 2.0 * yh[1]],
+                [2.0 + 0.5 * yp[0], 1.0 + 2.0 * yp[1]],
+            )
+        };
+        let here = |x: [f64; 2]| sig([0.1 + 0.5 * x[0], -0.2 + 2.0 * x[1]], [1.0, 3.0]);
+        let xs = [[1.0, 0.0], [0.0, 1.0], [-0.7, 0.4], [0.2, -1.5]];
+        let map = SpreadMap::fit_across(&nominal, &xs.map(here), &nominal_at, &xs.map(at), 0.0)
+            .expect("fits");
+        let new = [0.6, 0.9];
+        let own = map
+            .shift(&nominal, here(new).healthy())
+            .expect("shift")
+            .apply(&nominal_at)
+            .expect("applies");
+        let want = at(new);
+        for (got, want) in own.healthy().iter().zip(want.healthy()) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        for (got, want) in own.points()[2][0].iter().zip(&want.points()[2][0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        let three: Vec<Signatures> = xs[..3].iter().map(|x| at(*x)).collect();
+        let e = SpreadMap::fit_across(&nominal, &xs.map(here), &nominal_at, &three, 0.0);
+        assert!(e.is_err());
+    }
+
     #[test]
     fn a_linear_spread_is_recovered() {
         let nominal = sig([0.1, -0.2], [1.0, 3.0]);

@@ -400,6 +400,8 @@ impl DetectorCalibration {
                     lowest_mps,
                     highest_mps,
                     margin_mps: q.schedule.margin_mps(),
+                    predicted_mps: q.schedule.predicted_mps().map(|(a, b)| [a, b]),
+                    hypothesis_speeds_mps: q.hypothesis_speeds_mps.clone(),
                     bins: q
                         .schedule
                         .bins()
@@ -409,6 +411,7 @@ impl DetectorCalibration {
                             blocks: b.blocks,
                             mean: b.mean.clone(),
                             cov: b.cov.clone(),
+                            predicted: b.predicted,
                         })
                         .collect(),
                     hypotheses: q
@@ -418,6 +421,7 @@ impl DetectorCalibration {
                             corner: h.corner.to_string(),
                             remaining: h.remaining,
                             change: h.change.clone(),
+                            over_speed: h.over_speed.clone(),
                         })
                         .collect(),
                 }
@@ -440,6 +444,7 @@ impl StoredSequential {
                 blocks: b.blocks,
                 mean: b.mean,
                 cov: b.cov,
+                predicted: b.predicted,
             })
             .collect();
         let schedule = SpeedSchedule::new(
@@ -449,6 +454,10 @@ impl StoredSequential {
             self.highest_mps,
             self.margin_mps,
         )?;
+        let schedule = match self.predicted_mps {
+            Some([lo, hi]) => schedule.with_predicted_range(lo, hi)?,
+            None => schedule,
+        };
         let hypotheses = self
             .hypotheses
             .into_iter()
@@ -460,6 +469,7 @@ impl StoredSequential {
                     })?,
                     remaining: h.remaining,
                     change: h.change,
+                    over_speed: h.over_speed,
                 })
             })
             .collect::<Result<_, DetectError>>()?;
@@ -470,6 +480,7 @@ impl StoredSequential {
                 .map_err(|e: DetectError| field("sequential.statistic", e.to_string()))?,
             schedule,
             hypotheses,
+            hypothesis_speeds_mps: self.hypothesis_speeds_mps,
             threshold: self.threshold,
             false_alarms_per_hour: self.false_alarms_per_hour,
             method: self
@@ -953,6 +964,20 @@ pub struct StoredSequential {
     pub highest_mps: f64,
     /// Margin beyond the range still calibrated, m/s.
     pub margin_mps: f64,
+    /// Slowest and fastest predicted speed, m/s, where the schedule was
+    /// extended beyond the recorded range.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub predicted_mps: Option<[f64; 2]>,
+    /// Speeds of the hypotheses' changes over speed, m/s (empty: one
+    /// change at every speed).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
+    pub hypothesis_speeds_mps: Vec<f64>,
     /// Speed bins.
     pub bins: Vec<StoredBin>,
     /// The GLR's hypotheses.
@@ -976,6 +1001,14 @@ pub struct StoredBin {
     pub mean: Vec<f64>,
     /// Covariance, row-major.
     pub cov: Vec<f64>,
+    /// Predicted from the vehicle model rather than recorded.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_false"))]
+    pub predicted: bool,
+}
+
+#[cfg(feature = "serde")]
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// A [`FaultHypothesis`] as stored.
@@ -992,4 +1025,10 @@ pub struct StoredHypothesis {
     pub remaining: f64,
     /// Change of the mean indicator vector.
     pub change: Vec<f64>,
+    /// The change at each hypothesis speed.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Vec::is_empty")
+    )]
+    pub over_speed: Vec<Vec<f64>>,
 }

@@ -5,7 +5,9 @@
 
 use proptest::prelude::*;
 use railfdi_core::Bogie;
-use railfdi_detect::sequential::{SequentialCalibration, SequentialConfig};
+use railfdi_detect::sequential::{
+    blocks_of, OverSpeed, PredictedRunning, SequentialCalibration, SequentialConfig,
+};
 use railfdi_detect::{
     CalibratedSignatures, Calibration, DetectError, DetectorCalibration, DetectorConfig,
     DetectorKind, DetectorSpec, Frame, Rule, Signatures, StoredCalibration,
@@ -74,27 +76,53 @@ fn valid() -> DetectorCalibration {
         points,
     )
     .expect("valid signatures");
-    let sequential = SequentialCalibration::fit(
-        &series,
+    let family = railfdi_detect::SignatureFamily::new(
+        vec![40.0, 60.0],
+        vec![signatures.clone(), shifted(&signatures, 0.05)],
+    )
+    .expect("a valid family");
+    // healthy running "simulated" at 40, 50 and 60 m/s: the schedule is
+    // predicted beyond the recorded 50 m/s
+    let mut simulated = railfdi_detect::sequential::Blocks::default();
+    for v in [40.0, 50.0, 60.0] {
+        let at: Vec<Frame> = frames(12_000)
+            .into_iter()
+            .map(|f| Frame { speed_mps: v, ..f })
+            .collect();
+        let b = blocks_of(&spec().build().expect("valid").run(&at));
+        simulated.speed_mps.extend(b.speed_mps);
+        simulated.values.extend(b.values);
+    }
+    let sequential = SequentialCalibration::fit_over_speed(
+        &series.names,
+        series.timing,
+        &blocks_of(&series),
         Some(&signatures),
+        OverSpeed {
+            family: Some(&family),
+            predicted: Some(PredictedRunning {
+                simulated: &railfdi_detect::sequential::SimulatedRunning {
+                    blocks: simulated.clone(),
+                    model_error: Vec::new(),
+                },
+                lowest_mps: 40.0,
+                highest_mps: 60.0,
+            }),
+        },
         &SequentialConfig {
             resampled_blocks: 20_000,
             ..SequentialConfig::default()
         },
     )
     .expect("fits");
+    assert!(sequential.schedule.predicted_mps().is_some());
+    assert_eq!(sequential.hypothesis_speeds_mps, [40.0, 60.0]);
     DetectorCalibration::new(
         spec(),
         Bogie::Trailing,
         cal,
         Some(CalibratedSignatures {
-            family: Some(
-                railfdi_detect::SignatureFamily::new(
-                    vec![40.0, 60.0],
-                    vec![signatures.clone(), shifted(&signatures, 0.05)],
-                )
-                .expect("a valid family"),
-            ),
+            family: Some(family),
             signatures,
             source: "synthetic".into(),
             excitation: Some(railfdi_detect::StoredExcitation {
@@ -245,6 +273,12 @@ fn a_valid_file_round_trips_with_its_window() {
     let text = toml::to_string(&c.to_stored()).expect("serialises");
     assert!(text.contains("window_s = 1.5"), "{text}");
     assert!(text.contains("[sequential]") && text.contains("statistic = \"glr\""));
+    assert!(text.contains("predicted_mps = [40.0, 60.0]"), "{text}");
+    assert!(
+        text.contains("hypothesis_speeds_mps = [40.0, 60.0]"),
+        "{text}"
+    );
+    assert!(text.contains("predicted = true"), "{text}");
     let back: StoredCalibration = toml::from_str(&text).expect("parses");
     assert_eq!(DetectorCalibration::try_from(back).expect("valid"), c);
     assert!(run_file(&text, &frames(2_000)));

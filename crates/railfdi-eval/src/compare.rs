@@ -661,6 +661,7 @@ mod tests {
             fresh_bogie_hours: 10.0,
             long_alarms: 0,
             long_bogie_hours: 10.0,
+            ..Default::default()
         };
         ShippedResult {
             faulty,

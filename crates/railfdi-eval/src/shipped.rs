@@ -71,6 +71,12 @@ pub struct ShippedConfig {
     /// A varying-speed condition per spectrum and damper law, the speed
     /// wandering within this range, m/s ([`Condition::scenario`]).
     pub varying_speed_mps: Option<(f64, f64)>,
+    /// Whether a varying-speed condition's vehicles are calibrated on a
+    /// steady recording at the middle of its speeds
+    /// ([`Condition::steady_scenario`]) rather than at its varying ones;
+    /// the calibrator's [`CalibratorConfig::monitored_speeds_mps`] then
+    /// says what it monitors beyond that speed.
+    pub calibrate_steady: bool,
     /// Vehicles per condition.
     pub vehicles_per_condition: usize,
     /// Each vehicle's healthy recording it is calibrated on, s.
@@ -116,6 +122,7 @@ impl Default for ShippedConfig {
                 .collect(),
             dampers: vec![DamperLaw::Linear, DamperLaw::bilinear_thesis()],
             varying_speed_mps: Some((30.0, 70.0)),
+            calibrate_steady: false,
             vehicles_per_condition: 1,
             healthy_s: 300.0,
             faulty_per_vehicle: 8,
@@ -196,6 +203,13 @@ pub struct HealthyOutcome {
     pub long_alarms: usize,
     /// Bogie-hours of the long recording.
     pub long_bogie_hours: f64,
+    /// Blocks of the healthy recordings (both bogies) a sequential
+    /// decision used: at recorded speeds, and at predicted ones.
+    pub blocks_monitored: [usize; 2],
+    /// Blocks it skipped, their speed outside the calibrated range.
+    pub blocks_unmonitored: usize,
+    /// False alarms at predicted speeds.
+    pub predicted_alarms: usize,
 }
 
 /// One vehicle of the evaluation: what it is and what its healthy
@@ -262,6 +276,10 @@ impl HealthyOutcome {
         self.fresh_bogie_hours += other.fresh_bogie_hours;
         self.long_alarms += other.long_alarms;
         self.long_bogie_hours += other.long_bogie_hours;
+        self.blocks_monitored[0] += other.blocks_monitored[0];
+        self.blocks_monitored[1] += other.blocks_monitored[1];
+        self.blocks_unmonitored += other.blocks_unmonitored;
+        self.predicted_alarms += other.predicted_alarms;
     }
 }
 
@@ -388,6 +406,16 @@ impl VehicleDraw {
             ..base
         })
     }
+
+    /// [`VehicleDraw::scenario`] at the condition's constant speed.
+    fn steady_scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
+        let base = self.condition.steady_scenario(duration_s, seed)?;
+        Ok(Scenario {
+            params: self.params.clone(),
+            noise: None,
+            ..base
+        })
+    }
 }
 
 /// A vehicle's sensor noise: the standard deviation of each channel of
@@ -431,10 +459,11 @@ impl SensorFloor {
 fn monitor(
     calibration: &railfdi_detect::VehicleCalibration,
     frames: &[Vec<railfdi_detect::Frame>; 2],
-) -> Result<(Monitor, [Vec<f64>; 2]), EvalError> {
+) -> Result<(Monitor, [Vec<f64>; 2], Coverage), EvalError> {
     let mut m = Monitor::new(calibration)?;
     let mut events = Vec::new();
     let mut alarms: [Vec<f64>; 2] = Default::default();
+    let mut coverage = Coverage::default();
     for (b, bogie) in Bogie::ALL.into_iter().enumerate() {
         if m.pipeline(bogie).is_none() {
             continue;
@@ -444,12 +473,31 @@ fn monitor(
         alarms[b] = events
             .iter()
             .filter_map(|e| match e {
-                Event::Alarm(a) => Some(a.time_s),
+                Event::Alarm(a) => {
+                    coverage.predicted_alarms += usize::from(a.speed_predicted);
+                    Some(a.time_s)
+                }
                 _ => None,
             })
             .collect();
+        if let Some(q) = m.pipeline(bogie).and_then(|p| p.sequential()) {
+            coverage.unmonitored += q.blocks_out_of_range();
+            coverage.monitored[0] += q.blocks_used() - q.blocks_predicted();
+            coverage.monitored[1] += q.blocks_predicted();
+        }
     }
-    Ok((m, alarms))
+    Ok((m, alarms, coverage))
+}
+
+/// Which blocks of a recording a sequential decision used.
+#[derive(Debug, Clone, Copy, Default)]
+struct Coverage {
+    /// Used at recorded speeds, and at predicted ones.
+    monitored: [usize; 2],
+    /// Skipped: outside the calibrated range.
+    unmonitored: usize,
+    /// Alarms at predicted speeds.
+    predicted_alarms: usize,
 }
 
 /// A detector and decision the evaluation scores: what `railfdi calibrate
@@ -607,7 +655,12 @@ fn vehicle(
     v: &VehicleDraw,
 ) -> Result<Vec<(Vec<FaultyOutcome>, VehicleOutcome)>, EvalError> {
     // calibration on the vehicle's own healthy recording, as `calibrate`
-    let mut own = v.scenario(config.healthy_s, v.seed)?.simulate()?;
+    let mut own = if config.calibrate_steady {
+        v.steady_scenario(config.healthy_s, v.seed)?
+    } else {
+        v.scenario(config.healthy_s, v.seed)?
+    }
+    .simulate()?;
     let floor = SensorFloor::from_peaks(v.noise, &own);
     floor.apply(&mut own, v.seed);
     let calibrations = variants
@@ -638,7 +691,7 @@ fn vehicle(
             .simulate()?;
         floor.apply(&mut frames, seed);
         for (calibration, out) in calibrations.iter().zip(faulty.iter_mut()) {
-            let (m, alarms) = monitor(calibration, &frames)?;
+            let (m, alarms, _) = monitor(calibration, &frames)?;
             let (own, other) = match damper.bogie {
                 Bogie::Leading => (&alarms[0], &alarms[1]),
                 Bogie::Trailing => (&alarms[1], &alarms[0]),
@@ -670,13 +723,17 @@ fn vehicle(
         let mut frames = v.scenario(duration_s, seed)?.simulate()?;
         floor.apply(&mut frames, seed);
         for (i, calibration) in calibrations.iter().enumerate() {
-            let (_, alarms) = monitor(calibration, &frames)?;
+            let (_, alarms, coverage) = monitor(calibration, &frames)?;
             for (bogie, times) in Bogie::ALL.into_iter().zip(&alarms) {
                 false_alarms[i].extend(times.iter().map(|t| (bogie, fresh, *t)));
             }
             let count = alarms[0].len() + alarms[1].len();
             let hours = calibration.bogies().len() as f64 * duration_s / 3600.0;
             let h = &mut healthy[i];
+            h.blocks_monitored[0] += coverage.monitored[0];
+            h.blocks_monitored[1] += coverage.monitored[1];
+            h.blocks_unmonitored += coverage.unmonitored;
+            h.predicted_alarms += coverage.predicted_alarms;
             if fresh {
                 h.fresh_alarms += count;
                 h.fresh_recordings_alarmed += usize::from(count > 0);
@@ -729,8 +786,21 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
     let c = &config.calibrator;
     let mut out = String::new();
     out.push_str(&format!(
-        "Detector `{}` ({} s window), decision `{}` at {} false alarms/h per bogie; each vehicle calibrated on {:.0} s of its own healthy running (both bogies), signatures simulated on the track identified from it; every test recording monitored from a cold start on both bogies.\n\n",
-        c.detector, c.window_s, c.decision, c.false_alarms_per_hour, config.healthy_s
+        "Detector `{}` ({} s window), decision `{}` at {} false alarms/h per bogie; each vehicle calibrated on {:.0} s of its own healthy running (both bogies{}), signatures simulated on the track identified from it{}; every test recording monitored from a cold start on both bogies.\n\n",
+        c.detector,
+        c.window_s,
+        c.decision,
+        c.false_alarms_per_hour,
+        config.healthy_s,
+        if config.calibrate_steady {
+            ", at a steady speed: the middle of a varying condition's"
+        } else {
+            ""
+        },
+        match c.monitored_speeds_mps {
+            Some((lo, hi)) => format!(", the healthy baseline predicted over {lo}-{hi} m/s where not recorded"),
+            None => String::new(),
+        }
     ));
     out.push_str("| figure | value |\n| --- | --- |\n");
     out.push_str(&format!(
@@ -769,6 +839,21 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
             "| of them long recordings of {:.0} s | {:.3} ({} alarms in {:.1} h) |\n",
             config.long_s, s.long_per_hour, healthy.long_alarms, healthy.long_bogie_hours
         ));
+    }
+    let [recorded, predicted] = healthy.blocks_monitored;
+    let blocks = recorded + predicted + healthy.blocks_unmonitored;
+    if blocks > 0 {
+        out.push_str(&format!(
+            "| healthy running monitored (sequential blocks at recorded or predicted speeds) | {} (predicted {}) |\n",
+            pct(recorded + predicted, blocks),
+            pct(predicted, blocks)
+        ));
+        if predicted > 0 {
+            out.push_str(&format!(
+                "| of the false alarms, at predicted speeds | {} |\n",
+                healthy.predicted_alarms
+            ));
+        }
     }
     let missed: Vec<_> = result
         .faulty

@@ -111,6 +111,16 @@ impl FleetEvent {
                 r.speed_mps = Some(a.speed_mps);
                 r.indicator = a.indicator.clone();
                 r.onset_s = a.onset_s;
+                if a.onset_s.is_some() {
+                    r.detail = Some(
+                        if a.speed_predicted {
+                            "healthy baseline at this speed predicted from the vehicle model"
+                        } else {
+                            "healthy baseline at this speed recorded"
+                        }
+                        .into(),
+                    );
+                }
                 if let Some((corner, remaining)) = a.fault {
                     r.damper = Some(corner.to_string());
                     r.remaining = Some(remaining);

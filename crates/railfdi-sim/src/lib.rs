@@ -39,8 +39,8 @@ pub use identify::{
     SIGNATURE_FAMILY_MIN_SPREAD, SIGNATURE_SEED, SIGNATURE_SPEED_STEP_MPS,
 };
 pub use scenario::{
-    calibrate_signatures, simulate_batch, MakeDetector, NoiseEstimateBase, NoiseResponse, Scenario,
-    SignatureRuns, SpreadRuns, MAX_RUN_SAMPLES, MIN_NOISE_PREFIX_ROWS, MIN_PROFILE_NYQUIST_HZ,
-    MIN_SPREAD_RUN_S, SPREAD_RUN_S, SPREAD_VEHICLES,
+    calibrate_signatures, healthy_blocks, simulate_batch, MakeDetector, NoiseEstimateBase,
+    NoiseResponse, Scenario, SignatureRuns, SpreadRuns, MAX_RUN_SAMPLES, MIN_NOISE_PREFIX_ROWS,
+    MIN_PROFILE_NYQUIST_HZ, MIN_SPREAD_RUN_S, SPREAD_RUN_S, SPREAD_VEHICLES,
 };
-pub use signatures::{SignatureTrack, SimulatedSignatures, SIGNATURE_LEVELS};
+pub use signatures::{SignatureTrack, SimulatedSignatures, PREDICTION_RUN_S, SIGNATURE_LEVELS};

@@ -1027,6 +1027,66 @@ fn combined(
     }
 }
 
+/// Blocks of healthy running (one indicator row per detector window,
+/// [`railfdi_detect::sequential::blocks_of`]) of `bogie` on each of
+/// `scenarios`, simulated together ([`simulate_batch`]), with white sensor
+/// noise `noise` (standard deviations, each run its own stream of `seed`)
+/// and a fresh detector from `make` per run; the rows of the detector's
+/// settle time are left out. What a calibration predicts its schedule at
+/// unrecorded speeds from ([`railfdi_detect::SignatureOutcome::simulated_healthy`]).
+pub fn healthy_blocks(
+    scenarios: &[Scenario],
+    bogie: Bogie,
+    noise: Option<[f64; 3]>,
+    seed: u64,
+    make: &MakeDetector<'_>,
+) -> Result<railfdi_detect::sequential::Blocks, SimError> {
+    if let Some(sigma) = noise {
+        check_sigma(sigma)?;
+    }
+    let mut out = railfdi_detect::sequential::Blocks::default();
+    let mut failed: Option<SimError> = None;
+    each_simulated(scenarios, |i, [lead, trail]| {
+        if failed.is_some() {
+            return;
+        }
+        let mut frames = match bogie {
+            Bogie::Leading => lead,
+            Bogie::Trailing => trail,
+        };
+        if let Some(sigma) = noise {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            frames
+                .iter_mut()
+                .for_each(|f| add_noise(f, sigma, &mut rng));
+        }
+        let mut detector = match make() {
+            Ok(d) => d,
+            Err(e) => {
+                failed = Some(e.into());
+                return;
+            }
+        };
+        let timing = detector.timing();
+        let first = (timing.settle_s() * timing.sample_rate_hz).ceil() as usize;
+        let series = detector.run(&frames);
+        let p = series.names.len();
+        let mut blocks = railfdi_detect::sequential::BlockCollector::new(&timing);
+        for r in (0..series.len()).filter(|&r| series.index[r] >= first) {
+            blocks.push(series.index[r], series.speed_mps[r], series.row(r));
+        }
+        let blocks = blocks.into_blocks();
+        out.speed_mps.extend_from_slice(&blocks.speed_mps);
+        out.values
+            .extend_from_slice(&blocks.values[..blocks.len(p) * p]);
+    })?;
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
 /// What builds a fresh detector for each run.
 pub type MakeDetector<'a> = dyn Fn() -> Result<Box<dyn Detector>, DetectError> + 'a;
 
@@ -1094,6 +1154,8 @@ pub struct SpreadRuns {
     pub nominal: SignatureRuns,
     /// Each spread vehicle's runs.
     pub vehicles: Vec<SignatureRuns>,
+    /// Each spread vehicle's parameters, in the order of `vehicles`.
+    pub params: Vec<railfdi_vehicle::VehicleParams>,
 }
 
 impl SpreadRuns {
@@ -1140,6 +1202,10 @@ impl SpreadRuns {
                 bogie,
             )
         }));
+        let params = requests[1..]
+            .iter()
+            .map(|(s, _)| s.params.clone())
+            .collect();
         let mut all = SignatureRuns::simulate_many(&requests, levels)?.into_iter();
         let nominal = all.next().ok_or_else(|| SimError::Spread {
             reason: "no nominal runs came back".into(),
@@ -1148,6 +1214,7 @@ impl SpreadRuns {
             tolerance,
             nominal,
             vehicles: all.collect(),
+            params,
         })
     }
 

@@ -15,7 +15,8 @@
 
 use railfdi_detect::calibrator::{Healthy, SignatureObserver, SignatureOutcome, SignatureSource};
 use railfdi_detect::{
-    Bogie, CalibratedSignatures, DetectError, Frame, SignatureFamily, DEFAULT_SPREAD_RIDGE,
+    Bogie, CalibratedSignatures, DetectError, Frame, SignatureFamily, Signatures, SpreadMap,
+    DEFAULT_SPREAD_RIDGE,
 };
 use railfdi_vehicle::excitation::InputVariant;
 use railfdi_vehicle::CheckedParams;
@@ -23,6 +24,114 @@ use railfdi_vehicle::CheckedParams;
 use crate::identify::{signature_speeds_mps, ExcitationEstimator, IdentifyConfig, SIGNATURE_SEED};
 use crate::scenario::{Scenario, SignatureRuns, SpreadRuns, SPREAD_RUN_S, SPREAD_VEHICLES};
 use crate::{IdentifiedExcitation, SimError, MIN_SPREAD_RUN_S};
+
+/// Length of each healthy run simulated to predict the healthy baseline
+/// at speeds the recording did not cover, s.
+pub const PREDICTION_RUN_S: f64 = 300.0;
+
+/// Seed of the prediction runs, after [`SIGNATURE_SEED`].
+const PREDICTION_SEED_OFFSET: u64 = 700;
+
+/// The nominal vehicle's signatures and each spread vehicle's, at one
+/// speed.
+type SpreadAtSpeed = (Signatures, Vec<Signatures>);
+
+/// The primary spring and damper factors of the vehicle whose healthy
+/// mean is `own` (offset from `own_nominal`'s healthy point): the ridge
+/// regression ([`DEFAULT_SPREAD_RIDGE`]) of the spread vehicles' factors
+/// (`params`, `vehicles` of `nominal`) on their healthy offsets, in units
+/// of `nominal`'s noise, each factor kept within twice the tolerance; the
+/// rest of `base` as it is.
+fn estimated_params(
+    nominal: &Signatures,
+    vehicles: &[Signatures],
+    params: &[railfdi_vehicle::VehicleParams],
+    own_nominal: &Signatures,
+    own: &[f64],
+    base: &railfdi_vehicle::VehicleParams,
+    tolerance: f64,
+) -> railfdi_vehicle::VehicleParams {
+    let n = nominal.names().len();
+    let scale = nominal.scale();
+    let rows = vehicles.len().min(params.len());
+    let x = nalgebra::DMatrix::from_fn(rows, n, |k, i| {
+        (vehicles[k].healthy()[i] - nominal.healthy()[i]) / scale[i]
+    });
+    let factor = |p: &railfdi_vehicle::VehicleParams, j: usize| {
+        if j < 8 {
+            p.primary_stiffness_factors[j]
+        } else {
+            p.primary_damping_factors[j - 8]
+        }
+    };
+    let theta = nalgebra::DMatrix::from_fn(rows, 16, |k, j| {
+        factor(&params[k], j) / factor(base, j) - 1.0
+    });
+    let mut gram = x.transpose() * &x;
+    let lambda = DEFAULT_SPREAD_RIDGE * gram.trace() / n as f64;
+    for i in 0..n {
+        gram[(i, i)] += lambda;
+    }
+    let own_x =
+        nalgebra::DVector::from_fn(n, |i, _| (own[i] - own_nominal.healthy()[i]) / scale[i]);
+    let mut out = base.clone();
+    let Some(chol) = gram.cholesky() else {
+        return out;
+    };
+    let b = chol.solve(&(x.transpose() * theta));
+    let estimate = b.transpose() * own_x;
+    let bound = 2.0 * tolerance;
+    for j in 0..16 {
+        let f = factor(base, j) * (1.0 + estimate[j].clamp(-bound, bound));
+        if j < 8 {
+            out.primary_stiffness_factors[j] = f;
+        } else {
+            out.primary_damping_factors[j - 8] = f;
+        }
+    }
+    out
+}
+
+/// The error of predicting a vehicle's healthy point at another speed
+/// from its healthy point where it was recorded: each of `vehicles`
+/// (against `nominal`) left out of the map ([`SpreadMap::fit_across`] to
+/// `vehicles_at` against `nominal_at`) in turn and predicted by the map of
+/// the others; the mean squared error over vehicles and indicators, in
+/// units of `scale` (the noise there), squared.
+fn left_out_error(
+    nominal: &Signatures,
+    vehicles: &[Signatures],
+    nominal_at: &Signatures,
+    vehicles_at: &[Signatures],
+    scale: &[f64],
+) -> Result<f64, DetectError> {
+    let mut sum = 0.0;
+    let mut count = 0usize;
+    for j in 0..vehicles.len() {
+        let others = |all: &[Signatures]| -> Vec<Signatures> {
+            all.iter()
+                .enumerate()
+                .filter(|(k, _)| *k != j)
+                .map(|(_, s)| s.clone())
+                .collect()
+        };
+        let map = SpreadMap::fit_across(
+            nominal,
+            &others(vehicles),
+            nominal_at,
+            &others(vehicles_at),
+            DEFAULT_SPREAD_RIDGE,
+        )?;
+        let shift = map.shift(nominal, vehicles[j].healthy())?;
+        for (i, s) in scale.iter().enumerate() {
+            let predicted = nominal_at.healthy()[i] + shift.healthy[i];
+            let e = (predicted - vehicles_at[j].healthy()[i]) / s;
+            sum += e * e;
+            count += 1;
+        }
+    }
+    Ok(sum / count.max(1) as f64)
+}
 
 /// The remaining-damping levels of the simulated fault points.
 pub const SIGNATURE_LEVELS: [f64; 4] = [0.75, 0.5, 0.25, 0.0];
@@ -228,6 +337,7 @@ impl SignatureObserver for Observer<'_> {
                     .iter()
                     .map(|id| format!("identified excitation: {}", id.summary()))
                     .collect(),
+                simulated_healthy: None,
             });
         }
         self.source.simulate(found, identified).map_err(sim_error)
@@ -250,39 +360,39 @@ impl SimulatedSignatures {
         let mut notes = Vec::new();
         let make = || found.spec.build();
         let identified = identified.filter(|_| self.track == SignatureTrack::Identified);
-        let (base, track, mut excitation, family_bases) = match (&identified, self.track) {
+        // the speeds the recording covers, and those asked for beyond them
+        let recorded = match &identified {
+            Some(id) => id.speed_range_mps,
+            None => found.row_speeds.range_mps().unwrap_or((speed, speed)),
+        };
+        let covered = match found.monitored_speeds_mps {
+            Some((lo, hi)) => (recorded.0.min(lo), recorded.1.max(hi)),
+            None => recorded,
+        };
+        let scenario_at = |v: f64| -> Result<Scenario, SimError> {
+            match (&identified, self.track) {
+                (Some(id), _) => id.signature_scenario(v, sample_rate_hz, params.clone()),
+                (None, SignatureTrack::Thesis(variant)) => Ok(Scenario {
+                    seed: SIGNATURE_SEED,
+                    sample_rate_hz,
+                    params: params.clone(),
+                    ..Scenario::thesis(v, variant)?
+                }),
+                (None, SignatureTrack::Identified) => Err(SimError::Identify {
+                    reason: "no frames to identify the excitation on".into(),
+                }),
+            }
+        };
+        let base = scenario_at(speed)?;
+        let (track, mut excitation) = match (&identified, self.track) {
             (Some(id), _) => {
                 notes.push(format!("identified excitation: {}", id.summary()));
-                // over the speeds the recording covers, if they spread
-                let (lo, hi) = id.speed_range_mps;
-                let speeds = signature_speeds_mps(lo, hi);
-                let family_bases = if speeds.len() > 1 {
-                    speeds
-                        .iter()
-                        .map(|v| {
-                            Ok((
-                                *v,
-                                id.signature_scenario(*v, sample_rate_hz, params.clone())?,
-                            ))
-                        })
-                        .collect::<Result<Vec<_>, SimError>>()?
-                } else {
-                    Vec::new()
-                };
                 (
-                    id.signature_scenario(speed, sample_rate_hz, params)?,
                     format!("the identified track ({})", id.summary()),
                     Some(id.stored()),
-                    family_bases,
                 )
             }
             (None, SignatureTrack::Thesis(variant)) => (
-                Scenario {
-                    seed: SIGNATURE_SEED,
-                    sample_rate_hz,
-                    params,
-                    ..Scenario::thesis(speed, variant)?
-                },
                 format!(
                     "the thesis track model, {} input",
                     match variant {
@@ -291,13 +401,24 @@ impl SimulatedSignatures {
                     }
                 ),
                 None,
-                Vec::new(),
             ),
             (None, SignatureTrack::Identified) => {
                 return Err(SimError::Identify {
                     reason: "no frames to identify the excitation on".into(),
                 })
             }
+        };
+        // over the speeds covered, if they spread: the identified track's
+        // recorded ones, and those asked for beyond them on either track
+        let speeds = signature_speeds_mps(covered.0, covered.1);
+        let spread = identified.is_some() || found.monitored_speeds_mps.is_some();
+        let family_bases = if spread && speeds.len() > 1 {
+            speeds
+                .iter()
+                .map(|v| Ok((*v, scenario_at(*v)?)))
+                .collect::<Result<Vec<_>, SimError>>()?
+        } else {
+            Vec::new()
         };
         let mut runs = SignatureRuns::simulate(&base, bogie, &SIGNATURE_LEVELS)?;
         // the recording's sensor noise, read off its floor against the
@@ -342,19 +463,36 @@ impl SimulatedSignatures {
         };
         // this vehicle's own signatures: its healthy offset carried into
         // every point over vehicles spread within the tolerance
-        let (signatures, family) = if self.tolerance > 0.0 {
-            let map = SpreadRuns::simulate(
+        let spread_runs = |at: &Scenario| {
+            SpreadRuns::simulate(
                 &Scenario {
                     duration_s: self.spread_seconds,
-                    ..base.clone()
+                    ..at.clone()
                 },
                 bogie,
                 &SIGNATURE_LEVELS,
                 self.tolerance,
                 SPREAD_VEHICLES,
                 SIGNATURE_SEED + 100,
-            )?
-            .map(&make, DEFAULT_SPREAD_RIDGE)?;
+            )
+        };
+        // how well a vehicle's healthy point at the recorded speeds
+        // predicts its healthy point at each member's speed: the spread
+        // of the map's prediction over vehicles, each left out of the map
+        // in turn, in units of the member's noise
+        let mut member_errors: Vec<f64> = Vec::new();
+        // this vehicle's own primary factors, estimated from its healthy
+        // offset over the spread vehicles
+        let mut estimated: Option<railfdi_vehicle::VehicleParams> = None;
+        let (signatures, family) = if self.tolerance > 0.0 {
+            let base_runs = spread_runs(&base)?;
+            let map = base_runs.map(&make, DEFAULT_SPREAD_RIDGE)?;
+            let base_nominal = base_runs.nominal.signatures(&make)?;
+            let base_vehicles = base_runs
+                .vehicles
+                .iter()
+                .map(|v| v.signatures(&make))
+                .collect::<Result<Vec<_>, _>>()?;
             let nominal = match &family {
                 Some(f) => f.weighted(&found.row_speeds.weights(f))?,
                 None => signatures.clone(),
@@ -371,14 +509,180 @@ impl SimulatedSignatures {
                 "signatures adapted to this vehicle: its healthy point lies {offset:.2} noise units from the simulated one, carried into every fault point by a map fitted on {SPREAD_VEHICLES} vehicles whose primary springs and dampers spread within ±{:.1} %",
                 100.0 * self.tolerance
             ));
-            let family = family.map(|f| f.shifted(&shift)).transpose()?;
+            let family = match family {
+                // each member through a map from the healthy offset where
+                // the vehicle was recorded (the members mixed as its rows'
+                // speeds mix them) to that member's speed: the offset a
+                // vehicle's spread makes changes with speed
+                Some(f) => {
+                    let per_member = family_bases
+                        .iter()
+                        .map(|(_, b)| {
+                            let runs = spread_runs(b)?;
+                            let vehicles = runs
+                                .vehicles
+                                .iter()
+                                .map(|v| v.signatures(&make))
+                                .collect::<Result<Vec<_>, _>>()?;
+                            Ok((runs.nominal.signatures(&make)?, vehicles))
+                        })
+                        .collect::<Result<Vec<_>, SimError>>()?;
+                    let weights = found.row_speeds.weights(&f);
+                    let mixed = |get: &dyn Fn(&SpreadAtSpeed) -> Signatures| {
+                        SignatureFamily::new(
+                            f.speeds_mps().to_vec(),
+                            per_member.iter().map(get).collect(),
+                        )?
+                        .weighted(&weights)
+                    };
+                    let nominal_from = mixed(&|m| m.0.clone())?;
+                    let vehicles_from = (0..SPREAD_VEHICLES)
+                        .map(|i| mixed(&|m| m.1[i].clone()))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    estimated = Some(estimated_params(
+                        &nominal_from,
+                        &vehicles_from,
+                        &base_runs.params,
+                        &nominal,
+                        &found.baseline.mean,
+                        &base.params,
+                        self.tolerance,
+                    ));
+                    let members = f
+                        .members()
+                        .iter()
+                        .zip(&per_member)
+                        .map(|(member, (nominal_at, vehicles_at))| {
+                            let shift = SpreadMap::fit_across(
+                                &nominal_from,
+                                &vehicles_from,
+                                nominal_at,
+                                vehicles_at,
+                                DEFAULT_SPREAD_RIDGE,
+                            )?
+                            .shift(&nominal, &found.baseline.mean)?;
+                            member_errors.push(left_out_error(
+                                &nominal_from,
+                                &vehicles_from,
+                                nominal_at,
+                                vehicles_at,
+                                member.scale(),
+                            )?);
+                            shift.apply(member)
+                        })
+                        .collect::<Result<Vec<_>, DetectError>>()?;
+                    notes.push(format!(
+                        "each speed's signatures carried from the recorded speeds by a map of its own, fitted on the same {SPREAD_VEHICLES} vehicles simulated at {} m/s",
+                        f.speeds_mps()
+                            .iter()
+                            .map(|v| format!("{v:.1}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ));
+                    Some(SignatureFamily::new(f.speeds_mps().to_vec(), members)?)
+                }
+                None => {
+                    estimated = Some(estimated_params(
+                        &base_nominal,
+                        &base_vehicles,
+                        &base_runs.params,
+                        &nominal,
+                        &found.baseline.mean,
+                        &base.params,
+                        self.tolerance,
+                    ));
+                    None
+                }
+            };
             (shift.apply(&signatures)?, family)
         } else {
             (signatures, family)
         };
+        // healthy running over the covered speeds, for the schedule's
+        // prediction beyond the recorded ones
+        let simulated_healthy = match found.monitored_speeds_mps {
+            Some(_) => {
+                let runs = speeds
+                    .iter()
+                    .map(|v| {
+                        let at = scenario_at(*v)?;
+                        Ok(Scenario {
+                            seed: SIGNATURE_SEED + PREDICTION_SEED_OFFSET,
+                            duration_s: PREDICTION_RUN_S,
+                            // this vehicle as its healthy point says it is
+                            params: estimated.clone().unwrap_or_else(|| at.params.clone()),
+                            ..at
+                        })
+                    })
+                    .collect::<Result<Vec<_>, SimError>>()?;
+                let blocks = crate::scenario::healthy_blocks(
+                    &runs,
+                    bogie,
+                    noise,
+                    SIGNATURE_SEED + PREDICTION_SEED_OFFSET,
+                    &make,
+                )?;
+                let model_error: Vec<(f64, f64)> = if member_errors.len() == speeds.len() {
+                    speeds
+                        .iter()
+                        .copied()
+                        .zip(member_errors.iter().copied())
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let range = |f: &[f64]| {
+                    let (lo, hi) = f
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                            (a.min(*x), b.max(*x))
+                        });
+                    format!("{lo:.3}-{hi:.3}")
+                };
+                notes.push(match &estimated {
+                    Some(p) => format!(
+                        "this vehicle's primary factors, estimated from its healthy point over the spread vehicles: stiffness {}, damping {}",
+                        range(&p.primary_stiffness_factors),
+                        range(&p.primary_damping_factors)
+                    ),
+                    None => "the nominal vehicle simulated for the prediction (no tolerance)".into(),
+                });
+                notes.push(format!(
+                    "healthy running of this vehicle simulated for {PREDICTION_RUN_S:.0} s at each of {} m/s ({} blocks), to predict the healthy baseline beyond the recorded {:.1}-{:.1} m/s",
+                    speeds
+                        .iter()
+                        .map(|v| format!("{v:.1}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    blocks.speed_mps.len(),
+                    recorded.0,
+                    recorded.1
+                ));
+                if !model_error.is_empty() {
+                    notes.push(format!(
+                        "the prediction's error over vehicles within the tolerance (each left out of the map in turn): {} noise variances at {} m/s",
+                        model_error
+                            .iter()
+                            .map(|(_, e)| format!("{e:.3}"))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        speeds
+                            .iter()
+                            .map(|v| format!("{v:.1}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ));
+                }
+                Some(railfdi_detect::sequential::SimulatedRunning {
+                    blocks,
+                    model_error,
+                })
+            }
+            None => None,
+        };
         let at = match &family {
             Some(f) => format!(
-                "at {} m/s (isolation interpolates at each row's speed; the GLR uses {speed:.1} m/s)",
+                "at {} m/s (isolation and the GLR interpolate at each row's and block's speed)",
                 f.speeds_mps()
                     .iter()
                     .map(|v| format!("{v:.1}"))
@@ -408,6 +712,7 @@ impl SimulatedSignatures {
                 family,
             }),
             notes,
+            simulated_healthy,
         })
     }
 }

@@ -251,6 +251,9 @@ pub struct SequentialCalibration {
     pub schedule: SpeedSchedule,
     /// The GLR's fault hypotheses (empty for the other statistics).
     pub hypotheses: Vec<FaultHypothesis>,
+    /// Speeds of each hypothesis' [`FaultHypothesis::over_speed`], m/s,
+    /// increasing; empty: the hypotheses' changes hold at every speed.
+    pub hypothesis_speeds_mps: Vec<f64>,
     /// Threshold on the statistic.
     pub threshold: f64,
     /// Target false alarms per hour.
@@ -364,6 +367,45 @@ impl BlockGrid {
     }
 }
 
+/// What a sequential fit knows beyond its healthy blocks
+/// ([`SequentialCalibration::fit_over_speed`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OverSpeed<'a> {
+    /// Fault signatures over speed: the GLR judges each block against the
+    /// changes at its own speed ([`FaultHypothesis::over_family`]).
+    pub family: Option<&'a crate::SignatureFamily>,
+    /// Healthy running simulated at speeds that include the recorded ones,
+    /// and the speeds to monitor, m/s: the schedule is extended over them
+    /// by prediction ([`SpeedSchedule::predict`]).
+    pub predicted: Option<PredictedRunning<'a>>,
+}
+
+/// Healthy running simulated at several speeds, the recorded ones among
+/// them, for a schedule predicted beyond the recorded speeds.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SimulatedRunning {
+    /// Blocks of the detector (one indicator row per window, with its
+    /// speed).
+    pub blocks: Blocks,
+    /// The model's own error of the healthy mean the blocks predict, by
+    /// speed: `(speed m/s, variance)`, the variance in units of the
+    /// indicators' block variance (e.g. the spread of the prediction over
+    /// vehicles within their tolerances). It adds to the prediction's
+    /// sampling error; empty: none is known.
+    pub model_error: Vec<(f64, f64)>,
+}
+
+/// Simulated healthy running and the speeds to predict with it.
+#[derive(Debug, Clone, Copy)]
+pub struct PredictedRunning<'a> {
+    /// The simulated running.
+    pub simulated: &'a SimulatedRunning,
+    /// Slowest speed to monitor, m/s.
+    pub lowest_mps: f64,
+    /// Fastest speed to monitor, m/s.
+    pub highest_mps: f64,
+}
+
 impl SequentialCalibration {
     /// Fits the schedule and the threshold on healthy running. The GLR
     /// needs `signatures` of the same indicators; the others ignore them.
@@ -390,6 +432,28 @@ impl SequentialCalibration {
         timing: Timing,
         blocks: &Blocks,
         signatures: Option<&Signatures>,
+        config: &SequentialConfig,
+    ) -> Result<Self, DetectError> {
+        Self::fit_over_speed(
+            names,
+            timing,
+            blocks,
+            signatures,
+            OverSpeed::default(),
+            config,
+        )
+    }
+
+    /// As [`SequentialCalibration::fit_blocks`], with the GLR's changes
+    /// following speed over a family of signatures, and the schedule
+    /// predicted at speeds the blocks do not cover ([`OverSpeed`]). The
+    /// threshold is fitted on the recorded blocks alone.
+    pub fn fit_over_speed(
+        names: &[String],
+        timing: Timing,
+        blocks: &Blocks,
+        signatures: Option<&Signatures>,
+        over: OverSpeed<'_>,
         config: &SequentialConfig,
     ) -> Result<Self, DetectError> {
         config.statistic.validate()?;
@@ -424,8 +488,17 @@ impl SequentialCalibration {
                         what: format!("signatures of {:?}, the series has {names:?}", s.names()),
                     });
                 }
-                FaultHypothesis::from_signatures(s)
+                match over.family {
+                    Some(f) if f.members().len() > 1 => FaultHypothesis::over_family(s, f)?,
+                    _ => FaultHypothesis::from_signatures(s),
+                }
             }
+            _ => Vec::new(),
+        };
+        let hypothesis_speeds_mps = match hypotheses.first() {
+            Some(h) if !h.over_speed.is_empty() => over
+                .family
+                .map_or_else(Vec::new, |f| f.speeds_mps().to_vec()),
             _ => Vec::new(),
         };
         let n = blocks.len(p);
@@ -454,6 +527,7 @@ impl SequentialCalibration {
                 if kernel.increments(
                     &fitted,
                     &hypotheses,
+                    &hypothesis_speeds_mps,
                     test.speed_mps[k],
                     test.row(k, p),
                     &mut out,
@@ -533,10 +607,26 @@ impl SequentialCalibration {
             (_, Ok(fit)) => fit,
             (_, Err(e)) => return Err(e),
         };
+        let schedule = match over.predicted {
+            Some(pr) => {
+                let simulated = SpeedSchedule::fit(names, &pr.simulated.blocks, &config.schedule)
+                    .map_err(|e| DetectError::Calibration {
+                    reason: format!("the simulated healthy running: {e}"),
+                })?;
+                schedule.predict(
+                    &simulated,
+                    pr.lowest_mps,
+                    pr.highest_mps,
+                    &pr.simulated.model_error,
+                )?
+            }
+            None => schedule,
+        };
         let calibration = Self {
             statistic: config.statistic,
             schedule,
             hypotheses,
+            hypothesis_speeds_mps,
             threshold: fit.threshold,
             false_alarms_per_hour: rate,
             method: fit.method,
@@ -603,11 +693,33 @@ impl SequentialCalibration {
         if self.statistic.needs_signatures() && self.hypotheses.is_empty() {
             return Err(field("sequential.hypotheses", "the GLR has no hypothesis"));
         }
+        let speeds = &self.hypothesis_speeds_mps;
+        if speeds.iter().any(|v| !(v.is_finite() && *v > 0.0))
+            || speeds.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(field(
+                "sequential.hypothesis_speeds_mps",
+                format!("{speeds:?}: need finite positive speeds, increasing"),
+            ));
+        }
         for (i, h) in self.hypotheses.iter().enumerate() {
             if h.change.len() != p || h.change.iter().any(|x| !x.is_finite()) {
                 return Err(field(
                     format!("sequential.hypotheses[{i}].change"),
                     format!("need {p} finite values"),
+                ));
+            }
+            if h.over_speed.len() != speeds.len()
+                || h.over_speed
+                    .iter()
+                    .any(|c| c.len() != p || c.iter().any(|x| !x.is_finite()))
+            {
+                return Err(field(
+                    format!("sequential.hypotheses[{i}].over_speed"),
+                    format!(
+                        "need {} changes of {p} finite values, one per hypothesis speed",
+                        speeds.len()
+                    ),
                 ));
             }
             if !(0.0..1.0).contains(&h.remaining) {
@@ -643,14 +755,33 @@ impl SequentialCalibration {
     /// One line: statistic, threshold, rate, method, speeds.
     pub fn summary(&self) -> String {
         let (lo, hi) = self.schedule.range_mps();
+        let predicted = match self.schedule.predicted_mps() {
+            Some((a, b)) => format!(
+                ", predicted over {a:.1}-{b:.1} m/s ({} bins)",
+                self.schedule.bins().iter().filter(|b| b.predicted).count()
+            ),
+            None => String::new(),
+        };
+        let over_speed = if self.hypothesis_speeds_mps.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ", hypotheses at {} m/s",
+                self.hypothesis_speeds_mps
+                    .iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
         format!(
-            "{} threshold {:.2} for {} false alarms/h ({}, from {} healthy blocks), speeds {lo:.1}-{hi:.1} m/s in {} bins",
+            "{} threshold {:.2} for {} false alarms/h ({}, from {} healthy blocks), speeds {lo:.1}-{hi:.1} m/s recorded in {} bins{predicted}{over_speed}",
             self.statistic,
             self.threshold,
             self.false_alarms_per_hour,
             self.method,
             self.blocks,
-            self.schedule.bins().len()
+            self.schedule.bins().iter().filter(|b| !b.predicted).count()
         )
     }
 }

@@ -23,6 +23,9 @@ pub struct SequentialAlarm {
     pub onset_s: f64,
     /// For the GLR: the most likely damper and its remaining damping.
     pub fault: Option<(Corner, f64)>,
+    /// Whether the block's speed was predicted, not recorded, in the
+    /// healthy running ([`super::SpeedSchedule::is_predicted`]).
+    pub predicted: bool,
 }
 
 /// What a [`SequentialMonitor`] reports.
@@ -40,8 +43,9 @@ pub enum SequentialEvent {
         /// The statistic.
         statistic: f64,
     },
-    /// The speed left the calibrated range: blocks are not used until it
-    /// returns.
+    /// The speed left the calibrated range (recorded, or predicted where
+    /// the schedule was extended): blocks are not used until it returns.
+    /// Reported once per excursion.
     SpeedOutOfRange {
         /// Frame index.
         frame: usize,
@@ -94,6 +98,7 @@ pub struct SequentialMonitor {
     grid: BlockGrid,
     out_of_range: bool,
     blocks_used: usize,
+    blocks_predicted: usize,
     blocks_out_of_range: usize,
     statistic: f64,
 }
@@ -114,6 +119,7 @@ impl SequentialMonitor {
             grid: BlockGrid::new(block_rows(&calibration.timing)),
             out_of_range: false,
             blocks_used: 0,
+            blocks_predicted: 0,
             blocks_out_of_range: 0,
             statistic: 0.0,
             calibration,
@@ -128,6 +134,12 @@ impl SequentialMonitor {
     /// Blocks that entered the statistic.
     pub fn blocks_used(&self) -> usize {
         self.blocks_used
+    }
+
+    /// Of the blocks used, those at a predicted speed
+    /// ([`super::SpeedSchedule::is_predicted`]).
+    pub fn blocks_predicted(&self) -> usize {
+        self.blocks_predicted
     }
 
     /// Blocks skipped because the speed was outside the calibrated range.
@@ -192,6 +204,7 @@ impl SequentialMonitor {
             || !self.kernel.increments(
                 &self.calibration.schedule,
                 &self.calibration.hypotheses,
+                &self.calibration.hypothesis_speeds_mps,
                 speed_mps,
                 values,
                 &mut self.increments,
@@ -202,6 +215,8 @@ impl SequentialMonitor {
         }
         let (s, track, since) = self.recursion.step(&self.increments, frame);
         self.blocks_used += 1;
+        let predicted = self.calibration.schedule.is_predicted(speed_mps);
+        self.blocks_predicted += usize::from(predicted);
         self.statistic = s;
         match self.excursions.step(s > self.calibration.threshold) {
             Some(Edge::Rise) => {
@@ -219,6 +234,7 @@ impl SequentialMonitor {
                         .hypotheses
                         .get(track)
                         .map(|h| (h.corner, h.remaining)),
+                    predicted,
                 }));
             }
             Some(Edge::Clear) => events.push(SequentialEvent::Cleared {

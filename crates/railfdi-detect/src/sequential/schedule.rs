@@ -67,6 +67,10 @@ pub struct SpeedBin {
     pub mean: Vec<f64>,
     /// Covariance, row-major `p × p` (after shrinkage).
     pub cov: Vec<f64>,
+    /// Whether the bin is predicted ([`SpeedSchedule::predict`]) rather
+    /// than estimated from recorded blocks; `blocks` is then the number
+    /// whose mean has the prediction's sampling error.
+    pub predicted: bool,
 }
 
 /// Healthy mean and covariance of an indicator vector over speed.
@@ -103,6 +107,7 @@ pub struct SpeedSchedule {
     lowest_mps: f64,
     highest_mps: f64,
     margin_mps: f64,
+    predicted_mps: Option<(f64, f64)>,
 }
 
 /// Blocks of healthy running: speed and indicator vector of each.
@@ -273,6 +278,7 @@ impl SpeedSchedule {
                 blocks: groups[g].len(),
                 mean,
                 cov: covs[g].clone(),
+                predicted: false,
             })
             .collect();
         Self::new(names.to_vec(), bins, lowest, highest, config.margin_mps)
@@ -350,7 +356,174 @@ impl SpeedSchedule {
             lowest_mps,
             highest_mps,
             margin_mps,
+            predicted_mps: None,
         })
+    }
+
+    /// The schedule with predicted speeds `lowest_mps..=highest_mps`
+    /// beyond its recorded range ([`SpeedSchedule::predicted_mps`]).
+    /// Errors: a range that is not finite and ordered or does not hold the
+    /// recorded one.
+    pub fn with_predicted_range(
+        mut self,
+        lowest_mps: f64,
+        highest_mps: f64,
+    ) -> Result<Self, DetectError> {
+        if !(lowest_mps.is_finite()
+            && highest_mps.is_finite()
+            && lowest_mps <= self.lowest_mps
+            && highest_mps >= self.highest_mps)
+        {
+            return Err(field(
+                "schedule.predicted_mps",
+                format!(
+                    "{lowest_mps}..{highest_mps} m/s must be finite and hold the recorded {}..{} m/s",
+                    self.lowest_mps, self.highest_mps
+                ),
+            ));
+        }
+        self.predicted_mps = Some((lowest_mps, highest_mps));
+        Ok(self)
+    }
+
+    /// The schedule extended over `lowest_mps..=highest_mps` by prediction
+    /// from `simulated`, a schedule fitted on healthy running simulated at
+    /// speeds that include the recorded ones. Each of `simulated`'s bins
+    /// whose centre lies beyond this schedule's range and margin (and
+    /// within the asked range) becomes a predicted bin, corrected by what
+    /// the recording shows at the recorded end `e` nearer to it:
+    ///
+    /// * mean `μ_sim(v) + μ(e) − μ_sim(e)` (the model's error at the
+    ///   recorded speed carried along);
+    /// * covariance `A Σ_sim(v) Aᵀ` with `A = L(e) L_sim(e)⁻¹` (Cholesky
+    ///   factors), which is this schedule's covariance at `e` where
+    ///   `v = e` and changes with speed as the simulation's does;
+    /// * blocks `1 / (1/n_sim(v) + 1/n_sim(e) + 1/n(e) + m(v))`, the
+    ///   sampling error of that mean as if the three were independent,
+    ///   and `m(v)`, the model's own error at `v` in units of the
+    ///   covariance (`model_error`: `(speed, variance)` pairs, the nearest
+    ///   speed's; none given: 0).
+    ///
+    /// The predicted range is the asked one within `simulated`'s range
+    /// and margin. Errors: other indicators, an asked range that does not
+    /// hold the recorded one, a covariance that cannot be factored.
+    pub fn predict(
+        &self,
+        simulated: &SpeedSchedule,
+        lowest_mps: f64,
+        highest_mps: f64,
+        model_error: &[(f64, f64)],
+    ) -> Result<Self, DetectError> {
+        if let Some((v, e)) = model_error
+            .iter()
+            .find(|(v, e)| !(v.is_finite() && e.is_finite() && *e >= 0.0))
+        {
+            return Err(field(
+                "model_error",
+                format!("{e} at {v} m/s: need finite speeds and variances >= 0"),
+            ));
+        }
+        if simulated.names != self.names {
+            return Err(DetectError::Indicators {
+                what: format!(
+                    "a simulated schedule of {:?}, the recorded one has {:?}",
+                    simulated.names, self.names
+                ),
+            });
+        }
+        let p = self.names.len();
+        let (sim_lo, sim_hi) = simulated.range_mps();
+        let lo = lowest_mps.max(sim_lo - simulated.margin_mps);
+        let hi = highest_mps.min(sim_hi + simulated.margin_mps);
+        let (rec_lo, rec_hi) = (
+            self.lowest_mps - self.margin_mps,
+            self.highest_mps + self.margin_mps,
+        );
+        let mut below = Vec::new();
+        let mut above = Vec::new();
+        let (mut m_rec, mut c_rec) = (vec![0.0; p], vec![0.0; p * p]);
+        let (mut m_sim, mut c_sim) = (vec![0.0; p], vec![0.0; p * p]);
+        let (mut l_rec, mut l_sim) = (vec![0.0; p * p], vec![0.0; p * p]);
+        for bin in simulated.bins() {
+            let v = bin.centre_mps;
+            let (out, end) = if v < rec_lo && v >= lo {
+                (&mut below, self.lowest_mps)
+            } else if v > rec_hi && v <= hi {
+                (&mut above, self.highest_mps)
+            } else {
+                continue;
+            };
+            self.at(end, &mut m_rec, &mut c_rec);
+            simulated.at(end, &mut m_sim, &mut c_sim);
+            if !(cholesky(&c_rec, p, &mut l_rec) && cholesky(&c_sim, p, &mut l_sim)) {
+                return Err(DetectError::Calibration {
+                    reason: format!(
+                        "the covariance at {end:.1} m/s cannot be factored to predict {v:.1} m/s"
+                    ),
+                });
+            }
+            let mean: Vec<f64> = (0..p).map(|i| bin.mean[i] + m_rec[i] - m_sim[i]).collect();
+            let cov = transfer_covariance(&bin.cov, &l_sim, &l_rec, p);
+            let inv = |n: usize| 1.0 / n.max(1) as f64;
+            let model = model_error
+                .iter()
+                .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
+                .map_or(0.0, |(_, e)| *e);
+            let effective = 1.0
+                / (inv(bin.blocks)
+                    + inv(simulated.nearest_bin(end).blocks)
+                    + inv(self.nearest_bin(end).blocks)
+                    + model);
+            out.push(SpeedBin {
+                centre_mps: v,
+                blocks: (effective.floor() as usize).max(1),
+                mean,
+                cov,
+                predicted: true,
+            });
+        }
+        let mut bins = below;
+        bins.extend(self.bins.iter().cloned());
+        bins.extend(above);
+        Self::new(
+            self.names.clone(),
+            bins,
+            self.lowest_mps,
+            self.highest_mps,
+            self.margin_mps,
+        )?
+        .with_predicted_range(lo.min(self.lowest_mps), hi.max(self.highest_mps))
+    }
+
+    /// The bin whose centre is nearest `speed_mps`.
+    fn nearest_bin(&self, speed_mps: f64) -> &SpeedBin {
+        self.bins
+            .iter()
+            .min_by(|a, b| {
+                (a.centre_mps - speed_mps)
+                    .abs()
+                    .total_cmp(&(b.centre_mps - speed_mps).abs())
+            })
+            .unwrap_or(&self.bins[0])
+    }
+
+    /// The predicted speeds, m/s, if the schedule was extended beyond its
+    /// recorded range ([`SpeedSchedule::predict`]).
+    pub fn predicted_mps(&self) -> Option<(f64, f64)> {
+        self.predicted_mps
+    }
+
+    /// Whether `speed_mps` is covered only by prediction: within
+    /// [`SpeedSchedule::predicted_mps`] but beyond the recorded range and
+    /// its margin.
+    pub fn is_predicted(&self, speed_mps: f64) -> bool {
+        self.covers(speed_mps) && !self.recorded(speed_mps)
+    }
+
+    /// Whether `speed_mps` is within the recorded range and its margin.
+    pub fn recorded(&self, speed_mps: f64) -> bool {
+        speed_mps >= self.lowest_mps - self.margin_mps
+            && speed_mps <= self.highest_mps + self.margin_mps
     }
 
     /// Indicator names.
@@ -374,10 +547,13 @@ impl SpeedSchedule {
         self.margin_mps
     }
 
-    /// Whether `speed_mps` is within the calibrated range and its margin.
+    /// Whether `speed_mps` is calibrated: within the recorded range and
+    /// its margin, or within the predicted range.
     pub fn covers(&self, speed_mps: f64) -> bool {
-        speed_mps >= self.lowest_mps - self.margin_mps
-            && speed_mps <= self.highest_mps + self.margin_mps
+        self.recorded(speed_mps)
+            || self
+                .predicted_mps
+                .is_some_and(|(lo, hi)| speed_mps >= lo && speed_mps <= hi)
     }
 
     /// Shifts every bin's mean by `offset` (e.g. a vehicle's own healthy
@@ -608,6 +784,38 @@ pub(crate) fn cholesky(a: &[f64], p: usize, l: &mut [f64]) -> bool {
     true
 }
 
+/// `A Σ Aᵀ` with `A = L_to L_from⁻¹` (`p × p`, lower triangular factors):
+/// `Σ` carried from the covariance `L_from L_fromᵀ` to `L_to L_toᵀ`.
+fn transfer_covariance(sigma: &[f64], l_from: &[f64], l_to: &[f64], p: usize) -> Vec<f64> {
+    // M = L_from⁻¹ Σ L_from⁻ᵀ: solve column by column, then the rows
+    let mut m = sigma.to_vec();
+    let mut col = vec![0.0; p];
+    for j in 0..p {
+        (0..p).for_each(|i| col[i] = m[i * p + j]);
+        forward_solve(l_from, p, &mut col);
+        (0..p).for_each(|i| m[i * p + j] = col[i]);
+    }
+    for i in 0..p {
+        forward_solve(l_from, p, &mut m[i * p..(i + 1) * p]);
+    }
+    // L_to M L_toᵀ
+    let mut lm = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..p {
+            lm[i * p + j] = (0..=i).map(|k| l_to[i * p + k] * m[k * p + j]).sum();
+        }
+    }
+    let mut out = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..=i {
+            let v: f64 = (0..=j).map(|k| lm[i * p + k] * l_to[j * p + k]).sum();
+            out[i * p + j] = v;
+            out[j * p + i] = v;
+        }
+    }
+    out
+}
+
 /// Solves `L y = b` in place (`L` lower triangular `p × p`).
 pub(crate) fn forward_solve(l: &[f64], p: usize, b: &mut [f64]) {
     for i in 0..p {
@@ -695,6 +903,101 @@ mod tests {
             .collect();
         assert!((back[0] - 1.0).abs() < 1e-14 && (back[1] + 2.0).abs() < 1e-14);
         assert!(!cholesky(&[1.0, 2.0, 2.0, 1.0], 2, &mut [0.0; 4]));
+    }
+
+    /// A schedule of one bin per speed, mean `mean(v)` and covariance
+    /// `cov(v)` (2 × 2), `n` blocks each.
+    fn of_bins(
+        speeds: &[f64],
+        mean: impl Fn(f64) -> [f64; 2],
+        cov: impl Fn(f64) -> [f64; 4],
+        n: usize,
+    ) -> SpeedSchedule {
+        let bins = speeds
+            .iter()
+            .map(|&v| SpeedBin {
+                centre_mps: v,
+                blocks: n,
+                mean: mean(v).to_vec(),
+                cov: cov(v).to_vec(),
+                predicted: false,
+            })
+            .collect();
+        SpeedSchedule::new(names(2), bins, speeds[0], speeds[speeds.len() - 1], 2.0).expect("valid")
+    }
+
+    #[test]
+    fn a_prediction_carries_the_recorded_error_and_the_simulated_change() {
+        // recorded at 50 m/s only; the simulation's mean is off by
+        // (1, −2) there and moves with speed, its covariance grows with
+        // speed and is twice the recorded one at 50 m/s
+        let recorded = of_bins(&[50.0], |_| [3.0, 4.0], |_| [1.0, 0.3, 0.3, 2.0], 120);
+        let sim_cov = |v: f64| {
+            let k = 2.0 * v / 50.0;
+            [k, 0.3 * k, 0.3 * k, 2.0 * k]
+        };
+        let simulated = of_bins(
+            &[30.0, 40.0, 50.0, 60.0, 70.0],
+            |v| [4.0 + 0.1 * (v - 50.0), 2.0 - 0.05 * (v - 50.0)],
+            sim_cov,
+            150,
+        );
+        let s = recorded
+            .predict(&simulated, 30.0, 70.0, &[])
+            .expect("predicts");
+        assert_eq!(s.predicted_mps(), Some((30.0, 70.0)));
+        assert_eq!(s.range_mps(), (50.0, 50.0));
+        let centres: Vec<f64> = s.bins().iter().map(|b| b.centre_mps).collect();
+        assert_eq!(centres, [30.0, 40.0, 50.0, 60.0, 70.0]);
+        let (mut m, mut c) = ([0.0; 2], [0.0; 4]);
+        for v in [30.0, 40.0, 60.0, 70.0] {
+            let bin = &s.bins()[centres.iter().position(|x| *x == v).expect("a bin")];
+            assert!(bin.predicted);
+            // the recorded mean plus the simulated change from 50 m/s
+            let want = [3.0 + 0.1 * (v - 50.0), 4.0 - 0.05 * (v - 50.0)];
+            assert!((bin.mean[0] - want[0]).abs() < 1e-12, "{v}: {:?}", bin.mean);
+            assert!((bin.mean[1] - want[1]).abs() < 1e-12, "{v}: {:?}", bin.mean);
+            // the covariance: the recorded one scaled as the simulation's
+            let k = v / 50.0;
+            for (got, want) in bin.cov.iter().zip([k, 0.3 * k, 0.3 * k, 2.0 * k]) {
+                assert!((got - want).abs() < 1e-12, "{v}: {:?}", bin.cov);
+            }
+            // three means of 150, 150 and 120 blocks
+            assert_eq!(bin.blocks, 46);
+            s.at(v, &mut m, &mut c);
+            assert!((m[0] - want[0]).abs() < 1e-12);
+        }
+        // recorded where it was, predicted beyond the margin, refused
+        // beyond the predicted range
+        assert!(s.recorded(51.9) && !s.is_predicted(51.9));
+        assert!(s.is_predicted(52.1) && s.is_predicted(30.0) && s.is_predicted(70.0));
+        assert!(!s.covers(29.9) && !s.covers(70.1) && !s.is_predicted(70.1));
+        // an asked range beyond what was simulated is cut to it (and its margin)
+        let s = recorded
+            .predict(&simulated, 20.0, 90.0, &[])
+            .expect("predicts");
+        assert_eq!(s.predicted_mps(), Some((28.0, 72.0)));
+        // a model error of a tenth of the covariance at 30 m/s (and only
+        // there) counts as ten blocks more of error
+        let s = recorded
+            .predict(&simulated, 30.0, 70.0, &[(30.0, 0.1), (70.0, 0.0)])
+            .expect("predicts");
+        assert_eq!(s.bins()[0].blocks, 8);
+        assert_eq!(s.bins()[4].blocks, 46);
+        assert!(recorded
+            .predict(&simulated, 30.0, 70.0, &[(30.0, -0.1)])
+            .is_err());
+        // a simulation of other indicators is refused
+        let other = SpeedSchedule::new(
+            vec!["a".into(), "b".into()],
+            simulated.bins().to_vec(),
+            30.0,
+            70.0,
+            2.0,
+        )
+        .expect("valid");
+        assert!(recorded.predict(&other, 30.0, 70.0, &[]).is_err());
+        assert!(recorded.clone().with_predicted_range(51.0, 70.0).is_err());
     }
 
     #[test]
@@ -819,6 +1122,7 @@ mod tests {
     #[test]
     fn a_bad_schedule_is_refused_naming_the_field() {
         let bin = SpeedBin {
+            predicted: false,
             centre_mps: 50.0,
             blocks: 10,
             mean: vec![0.0, 0.0],

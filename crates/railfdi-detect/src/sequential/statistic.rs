@@ -136,6 +136,10 @@ pub struct FaultHypothesis {
     pub remaining: f64,
     /// Change of the mean indicator vector against healthy.
     pub change: Vec<f64>,
+    /// The change at each of the calibration's hypothesis speeds
+    /// ([`super::SequentialCalibration::hypothesis_speeds_mps`]),
+    /// interpolated at each block's speed; empty: `change` at every speed.
+    pub over_speed: Vec<Vec<f64>>,
 }
 
 impl FaultHypothesis {
@@ -168,17 +172,71 @@ impl FaultHypothesis {
                             .zip(&change)
                             .map(|(a, b)| 0.5 * (a + b))
                             .collect(),
+                        over_speed: Vec::new(),
                     });
                 }
                 out.push(FaultHypothesis {
                     corner,
                     remaining: *level,
                     change: change.clone(),
+                    over_speed: Vec::new(),
                 });
                 previous = Some((*level, change));
             }
         }
         out
+    }
+
+    /// The hypotheses of `reference` ([`FaultHypothesis::from_signatures`]),
+    /// each with its change at every speed of `family`
+    /// ([`FaultHypothesis::over_speed`], in the family's speed order), so
+    /// a block is judged against the changes at its own speed. Errors: a
+    /// family of other indicators or levels than `reference`.
+    pub fn over_family(
+        reference: &Signatures,
+        family: &crate::SignatureFamily,
+    ) -> Result<Vec<Self>, DetectError> {
+        let first = &family.members()[0];
+        if first.names() != reference.names() || first.levels() != reference.levels() {
+            return Err(field(
+                "signature family",
+                "other indicators or levels than the signatures the GLR's hypotheses come from",
+            ));
+        }
+        let mut out = Self::from_signatures(reference);
+        for member in family.members() {
+            for (h, m) in out.iter_mut().zip(Self::from_signatures(member)) {
+                h.over_speed.push(m.change);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The change at `speed_mps` into `out`: [`FaultHypothesis::over_speed`]
+    /// interpolated linearly between the two `speeds_mps` around it (the
+    /// nearest end beyond them), or `change` when there is none.
+    pub(crate) fn change_at(&self, speeds_mps: &[f64], speed_mps: f64, out: &mut [f64]) {
+        if self.over_speed.is_empty() || speeds_mps.len() != self.over_speed.len() {
+            out.copy_from_slice(&self.change);
+            return;
+        }
+        let last = speeds_mps.len() - 1;
+        let (a, b, t) =
+            if speed_mps.partial_cmp(&speeds_mps[0]) != Some(std::cmp::Ordering::Greater) {
+                (0, 0, 0.0)
+            } else if speed_mps >= speeds_mps[last] {
+                (last, last, 0.0)
+            } else {
+                let k = speeds_mps.partition_point(|x| *x <= speed_mps) - 1;
+                (
+                    k,
+                    k + 1,
+                    (speed_mps - speeds_mps[k]) / (speeds_mps[k + 1] - speeds_mps[k]),
+                )
+            };
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (1.0 - t) * self.over_speed[a][i] + t * self.over_speed[b][i];
+        }
     }
 }
 
@@ -194,6 +252,7 @@ pub(crate) struct Kernel {
     whitener: Whitener,
     z: Vec<f64>,
     w: Vec<f64>,
+    d: Vec<f64>,
 }
 
 impl Kernel {
@@ -208,6 +267,7 @@ impl Kernel {
             whitener: Whitener::new(p),
             z: vec![0.0; p],
             w: vec![0.0; p],
+            d: vec![0.0; p],
         }
     }
 
@@ -220,12 +280,15 @@ impl Kernel {
         }
     }
 
-    /// The block's increments into `out` (`width` values); `false` if the
-    /// schedule cannot whiten at this speed.
+    /// The block's increments into `out` (`width` values), the GLR's
+    /// changes at the block's speed (`hypothesis_speeds_mps`,
+    /// [`FaultHypothesis::change_at`]); `false` if the schedule cannot
+    /// whiten at this speed.
     pub(crate) fn increments(
         &mut self,
         schedule: &SpeedSchedule,
         hypotheses: &[FaultHypothesis],
+        hypothesis_speeds_mps: &[f64],
         speed_mps: f64,
         values: &[f64],
         out: &mut [f64],
@@ -248,7 +311,8 @@ impl Kernel {
                 // persistent error within `margin` of those makes no drift
                 let error = self.margin * self.whitener.mean_error().sqrt();
                 for (o, h) in out.iter_mut().zip(hypotheses) {
-                    self.whitener.whiten_change(&h.change, &mut self.w);
+                    h.change_at(hypothesis_speeds_mps, speed_mps, &mut self.d);
+                    self.whitener.whiten_change(&self.d, &mut self.w);
                     let wz: f64 = self.w.iter().zip(&self.z).map(|(a, b)| a * b).sum();
                     let ww: f64 = self.w.iter().map(|a| a * a).sum();
                     *o = wz - 0.5 * ww - error * ww.sqrt();

@@ -495,3 +495,146 @@ fn the_baseline_margin_keeps_the_baselines_own_error_from_raising_alarms() {
     );
     assert_eq!(with, 0, "with the margin {with} of 5 hours alarmed");
 }
+
+/// [`signatures`] with the front-left and rear-left changes swapped: a
+/// vehicle at another speed, where each damper moves other indicators.
+fn swapped_signatures() -> Signatures {
+    let s = signatures();
+    let mut points = s.points().clone();
+    points.swap(0, 2);
+    Signatures::new(
+        names(),
+        s.healthy().to_vec(),
+        s.scale().to_vec(),
+        s.levels().to_vec(),
+        points,
+    )
+    .expect("valid")
+}
+
+#[test]
+fn the_glr_judges_each_block_against_the_changes_at_its_speed() {
+    // at 30 m/s the front-left damper moves `a` and the rear-left `c`; at
+    // 70 m/s the other way round. Healthy running over 30-70 m/s; a
+    // rear-left fault at 70 m/s moves `a`
+    let family =
+        crate::SignatureFamily::new(vec![30.0, 70.0], vec![signatures(), swapped_signatures()])
+            .expect("valid");
+    let healthy = series(7200, 21, [0.0; P], 0);
+    let fit = |family: Option<&crate::SignatureFamily>| {
+        SequentialCalibration::fit_over_speed(
+            &healthy.names,
+            healthy.timing,
+            &blocks_of(&healthy),
+            Some(&signatures()),
+            OverSpeed {
+                family,
+                predicted: None,
+            },
+            &SequentialConfig::default(),
+        )
+        .expect("fits")
+    };
+    let faulty = series_at(600, 22, [0.1, 0.0, 0.0], 300, |_| 70.0);
+    let named = |cal: &SequentialCalibration| {
+        let events = cal.monitor().expect("valid").scan(&faulty).expect("scans");
+        let found = alarms(&events);
+        assert_eq!(found.len(), 1, "{events:?}");
+        assert!(found[0].time_s > 301.0, "{:?}", found[0]);
+        found[0].fault.expect("a damper").0
+    };
+    let over = fit(Some(&family));
+    assert_eq!(over.hypothesis_speeds_mps, vec![30.0, 70.0]);
+    assert!(over.hypotheses.iter().all(|h| h.over_speed.len() == 2));
+    assert_eq!(named(&over), Corner::RearLeft);
+    // one set of changes at every speed names the damper that moves `a`
+    // at 30 m/s
+    let fixed = fit(None);
+    assert!(fixed.hypothesis_speeds_mps.is_empty());
+    assert_eq!(named(&fixed), Corner::FrontLeft);
+    // halfway in speed, halfway between the changes
+    let h = &over.hypotheses[0];
+    let mut d = vec![0.0; P];
+    h.change_at(&over.hypothesis_speeds_mps, 50.0, &mut d);
+    for (i, x) in d.iter().enumerate() {
+        assert!((x - 0.5 * (h.over_speed[0][i] + h.over_speed[1][i])).abs() < 1e-15);
+    }
+    h.change_at(&over.hypothesis_speeds_mps, 90.0, &mut d);
+    assert_eq!(d, h.over_speed[1]);
+}
+
+#[test]
+fn a_schedule_predicted_beyond_the_recorded_speed_monitors_there_and_says_so() {
+    // recorded at 50 m/s only; healthy running simulated at 30-70 m/s
+    // whose mean is off by a constant (a model error the recording shows)
+    let recorded = series_at(3600, 31, [0.0; P], 0, |_| 50.0);
+    let mut simulated = blocks_of(&series_at(4000, 32, [0.0; P], 0, |k| {
+        30.0 + 10.0 * (k % 5) as f64
+    }));
+    for v in simulated.values.chunks_exact_mut(P) {
+        v[0] += 0.2;
+        v[2] -= 0.1;
+    }
+    let fit = |predicted: Option<PredictedRunning<'_>>| {
+        SequentialCalibration::fit_over_speed(
+            &recorded.names,
+            recorded.timing,
+            &blocks_of(&recorded),
+            None,
+            OverSpeed {
+                family: None,
+                predicted,
+            },
+            &SequentialConfig {
+                statistic: CHI2,
+                ..SequentialConfig::default()
+            },
+        )
+        .expect("fits")
+    };
+    let cal = fit(Some(PredictedRunning {
+        simulated: &SimulatedRunning {
+            blocks: simulated.clone(),
+            model_error: Vec::new(),
+        },
+        lowest_mps: 30.0,
+        highest_mps: 70.0,
+    }));
+    assert_eq!(cal.schedule.predicted_mps(), Some((30.0, 70.0)));
+    assert!(
+        cal.summary()
+            .contains("predicted over 30.0-70.0 m/s (4 bins)"),
+        "{}",
+        cal.summary()
+    );
+    // healthy at 30 m/s: monitored, quiet
+    let mut m = cal.monitor().expect("valid");
+    let events = m
+        .scan(&series_at(1800, 33, [0.0; P], 0, |_| 30.0))
+        .expect("scans");
+    assert!(events.is_empty(), "{events:?}");
+    assert_eq!((m.blocks_used(), m.blocks_predicted()), (1800, 1800));
+    // a change at 30 m/s: an alarm that says its speed was predicted
+    let events = cal
+        .monitor()
+        .expect("valid")
+        .scan(&series_at(600, 34, [0.15, 0.0, 0.0], 300, |_| 30.0))
+        .expect("scans");
+    let found = alarms(&events);
+    assert_eq!(found.len(), 1, "{events:?}");
+    assert!(
+        found[0].predicted && found[0].time_s >= 301.0,
+        "{:?}",
+        found[0]
+    );
+    // without the prediction the same running is not monitored, and says so
+    let mut m = fit(None).monitor().expect("valid");
+    let events = m
+        .scan(&series_at(100, 33, [0.0; P], 0, |_| 30.0))
+        .expect("scans");
+    assert!(
+        matches!(events[..], [SequentialEvent::SpeedOutOfRange { .. }]),
+        "{events:?}"
+    );
+    assert_eq!(m.blocks_used(), 0);
+}
