@@ -399,22 +399,21 @@ fn draw_vehicles(config: &ShippedConfig) -> Vec<VehicleDraw> {
 impl VehicleDraw {
     /// The vehicle's clean recording on track `seed` for `duration_s`.
     fn scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
-        let base = self.condition.scenario(duration_s, seed)?;
-        Ok(Scenario {
-            params: self.params.clone(),
-            noise: None,
-            ..base
-        })
+        Ok(self.own(self.condition.scenario(duration_s, seed)?))
     }
 
     /// [`VehicleDraw::scenario`] at the condition's constant speed.
     fn steady_scenario(&self, duration_s: f64, seed: u64) -> Result<Scenario, EvalError> {
-        let base = self.condition.steady_scenario(duration_s, seed)?;
-        Ok(Scenario {
+        Ok(self.own(self.condition.steady_scenario(duration_s, seed)?))
+    }
+
+    /// `base` with this vehicle, clean.
+    fn own(&self, base: Scenario) -> Scenario {
+        Scenario {
             params: self.params.clone(),
             noise: None,
             ..base
-        })
+        }
     }
 }
 

@@ -32,6 +32,15 @@ pub const PREDICTION_RUN_S: f64 = 300.0;
 /// Seed of the prediction runs, after [`SIGNATURE_SEED`].
 const PREDICTION_SEED_OFFSET: u64 = 700;
 
+/// Speeds as a note lists them: `30.0, 40.0, 50.0`.
+fn speed_list(speeds_mps: &[f64]) -> String {
+    speeds_mps
+        .iter()
+        .map(|v| format!("{v:.1}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The nominal vehicle's signatures and each spread vehicle's, at one
 /// speed.
 type SpreadAtSpeed = (Signatures, Vec<Signatures>);
@@ -487,12 +496,6 @@ impl SimulatedSignatures {
         let (signatures, family) = if self.tolerance > 0.0 {
             let base_runs = spread_runs(&base)?;
             let map = base_runs.map(&make, DEFAULT_SPREAD_RIDGE)?;
-            let base_nominal = base_runs.nominal.signatures(&make)?;
-            let base_vehicles = base_runs
-                .vehicles
-                .iter()
-                .map(|v| v.signatures(&make))
-                .collect::<Result<Vec<_>, _>>()?;
             let nominal = match &family {
                 Some(f) => f.weighted(&found.row_speeds.weights(f))?,
                 None => signatures.clone(),
@@ -573,15 +576,17 @@ impl SimulatedSignatures {
                         .collect::<Result<Vec<_>, DetectError>>()?;
                     notes.push(format!(
                         "each speed's signatures carried from the recorded speeds by a map of its own, fitted on the same {SPREAD_VEHICLES} vehicles simulated at {} m/s",
-                        f.speeds_mps()
-                            .iter()
-                            .map(|v| format!("{v:.1}"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        speed_list(f.speeds_mps())
                     ));
                     Some(SignatureFamily::new(f.speeds_mps().to_vec(), members)?)
                 }
                 None => {
+                    let base_nominal = base_runs.nominal.signatures(&make)?;
+                    let base_vehicles = base_runs
+                        .vehicles
+                        .iter()
+                        .map(|v| v.signatures(&make))
+                        .collect::<Result<Vec<_>, _>>()?;
                     estimated = Some(estimated_params(
                         &base_nominal,
                         &base_vehicles,
@@ -649,11 +654,7 @@ impl SimulatedSignatures {
                 });
                 notes.push(format!(
                     "healthy running of this vehicle simulated for {PREDICTION_RUN_S:.0} s at each of {} m/s ({} blocks), to predict the healthy baseline beyond the recorded {:.1}-{:.1} m/s",
-                    speeds
-                        .iter()
-                        .map(|v| format!("{v:.1}"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
+                    speed_list(&speeds),
                     blocks.speed_mps.len(),
                     recorded.0,
                     recorded.1
@@ -666,11 +667,7 @@ impl SimulatedSignatures {
                             .map(|(_, e)| format!("{e:.3}"))
                             .collect::<Vec<_>>()
                             .join(", "),
-                        speeds
-                            .iter()
-                            .map(|v| format!("{v:.1}"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        speed_list(&speeds)
                     ));
                 }
                 Some(railfdi_detect::sequential::SimulatedRunning {
@@ -683,11 +680,7 @@ impl SimulatedSignatures {
         let at = match &family {
             Some(f) => format!(
                 "at {} m/s (isolation and the GLR interpolate at each row's and block's speed)",
-                f.speeds_mps()
-                    .iter()
-                    .map(|v| format!("{v:.1}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                speed_list(f.speeds_mps())
             ),
             None => format!("at {speed:.1} m/s"),
         };
