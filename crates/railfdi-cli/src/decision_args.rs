@@ -2,7 +2,9 @@
 //! share, and the [`CalibratorConfig`] they ask for.
 
 use railfdi_detect::calibrator::{CalibratorConfig, DecisionRule};
-use railfdi_detect::sequential::{Resampling, SequentialConfig, Statistic, BASELINE_MARGIN};
+use railfdi_detect::sequential::{
+    Resampling, SequentialConfig, Statistic, BASELINE_MARGIN, TRANSIENT_BLOCKS,
+};
 use railfdi_detect::{DetectorKind, Rule};
 
 /// Options of the detector and its decision.
@@ -36,6 +38,13 @@ pub(crate) struct DecisionArgs {
     /// fault hypothesis is no evidence for that fault.
     #[arg(long, default_value_t = BASELINE_MARGIN)]
     pub(crate) baseline_margin: f64,
+    /// The GLR's transients: a run of up to this many blocks that neither
+    /// healthy running nor any damper fault explains, followed by one that
+    /// is explained (an isolated rail defect), is left out of the
+    /// statistic and reported; a longer run enters it. 0 leaves nothing
+    /// out.
+    #[arg(long, default_value_t = TRANSIENT_BLOCKS)]
+    pub(crate) transient_blocks: usize,
     /// How a sequential threshold resamples the healthy blocks:
     /// `in-time:N` (runs of N consecutive blocks; 1, the default, draws
     /// them independently) or `speed-held:N` (runs of N blocks held at one
@@ -96,6 +105,7 @@ impl DecisionArgs {
             false_alarms_per_hour: self.false_alarms_per_hour,
             sequential: SequentialConfig {
                 baseline_margin: self.baseline_margin,
+                transient_blocks: self.transient_blocks,
                 resampling: self.resampling,
                 ..SequentialConfig::default()
             },

@@ -332,11 +332,12 @@ fn detect_bogie(
     if let Some(monitor) = run.sequential() {
         let q = monitor.calibration();
         println!(
-            "{} alarms; {} blocks of {} s monitored, {} outside the calibrated speeds; {}",
+            "{} alarms; {} blocks of {} s monitored, {} outside the calibrated speeds, {} left out as transients; {}",
             summary.alarms,
             monitor.blocks_used(),
             q.timing.window_s,
             monitor.blocks_out_of_range(),
+            monitor.blocks_transient(),
             q.summary()
         );
     } else if let Some(monitor) = run.window_monitor() {
@@ -457,6 +458,18 @@ fn print_event(run: &Pipeline, e: &Event, line: u64) {
         }
         Event::SpeedInRange { time_s, speed_mps } => {
             println!("speed back in range at {time_s:.3} s ({speed_mps:.1} m/s)")
+        }
+        Event::Transient {
+            time_s,
+            blocks,
+            unexplained,
+        } => {
+            let level = run
+                .sequential()
+                .map_or(f64::NAN, |m| m.calibration().transient.level);
+            println!(
+                "transient at {time_s:.3} s: {blocks} block(s) that no damper fault explains (distance {unexplained:.1}, gate {level:.1}; a rail defect, say), left out of the statistic"
+            )
         }
         Event::Estimate { time_s, isolation } => {
             let (lo, hi) = isolation.remaining_interval;

@@ -107,6 +107,13 @@ pub enum DetectorKind {
     Plugin(&'static Plugin),
 }
 
+/// Cutoff of the low-pass in the CCF detectors' default prefilter, Hz
+/// ([`DetectorKind::default_prefilter`]). Measured with `railfdi evaluate`
+/// at 30, 40, 60 and 100 Hz on the line family and at 30 and 40 Hz on the
+/// catalogue tracks: 40 Hz found the most severe faults end to end over
+/// both (BENCHMARKS.md).
+pub const CCF_LOWPASS_HZ: f64 = 40.0;
+
 impl DetectorKind {
     /// All five, in table order.
     pub const ALL: [DetectorKind; 5] = [
@@ -141,9 +148,30 @@ impl DetectorKind {
     /// The names of [`DetectorKind::ALL`], comma-separated (for messages).
     pub const NAMES: &'static str = "rms, variance, ccf_value, ccf_coefficient, relative_variance";
 
+    /// The prefilter this detector ships with (the calibrator's, `calibrate`'s
+    /// and [`build_default`](Self::build_default)'s): for the CCF
+    /// detectors the thesis notch followed by a low-pass at
+    /// [`CCF_LOWPASS_HZ`] ([`Prefilter::NotchLowPass`]), none for the
+    /// corner detectors, a plug-in's own. The low-pass keeps the
+    /// indicators to the band the vehicle model describes: on lines with
+    /// corrugation (100-500 Hz at 30-70 m/s) the notch alone let the
+    /// detector see a response the signatures, simulated on the
+    /// identified random track, do not have, and severity read towards
+    /// healthy (BENCHMARKS.md, "lines as surveyed ones are").
+    pub fn default_prefilter(self) -> Prefilter {
+        match self {
+            DetectorKind::CcfValue | DetectorKind::CcfCoefficient => Prefilter::NotchLowPass {
+                cutoff_hz: CCF_LOWPASS_HZ,
+            },
+            DetectorKind::Plugin(p) => p.default_prefilter(),
+            _ => Prefilter::None,
+        }
+    }
+
     /// The thesis's prefilter for this detector: the notch for the CCF
-    /// detectors (ch. 4), none for the corner detectors (ch. 5).
-    pub const fn default_prefilter(self) -> Prefilter {
+    /// detectors (ch. 4), none for the corner detectors (ch. 5), a
+    /// plug-in's default. The reproduction of the thesis's tables uses it.
+    pub fn thesis_prefilter(self) -> Prefilter {
         match self {
             DetectorKind::CcfValue | DetectorKind::CcfCoefficient => Prefilter::ThesisNotch,
             DetectorKind::Plugin(p) => p.default_prefilter(),
@@ -165,6 +193,15 @@ impl DetectorKind {
     pub fn build_default(self, config: DetectorConfig) -> Result<Box<dyn Detector>, DetectError> {
         self.build(DetectorConfig {
             prefilter: self.default_prefilter(),
+            ..config
+        })
+    }
+
+    /// Builds the detector with `config`, its prefilter replaced by the
+    /// thesis's ([`thesis_prefilter`](Self::thesis_prefilter)).
+    pub fn build_thesis(self, config: DetectorConfig) -> Result<Box<dyn Detector>, DetectError> {
+        self.build(DetectorConfig {
+            prefilter: self.thesis_prefilter(),
             ..config
         })
     }

@@ -11,12 +11,25 @@ use std::fmt;
 use std::str::FromStr;
 
 pub use railfdi_core::{BogieGeometry, Frame};
-use railfdi_signal::iir::{AnalogSection, Biquad, Biquad3, BiquadCoefficients};
+use railfdi_signal::iir::{AnalogSection, Biquad, BiquadCoefficients, Cascade3};
 
 use crate::error::{positive, DetectError};
 
 /// Filter applied to bounce, pitch and roll before a detector's kernel
 /// (SPEC §5).
+///
+/// ```
+/// use railfdi_detect::Prefilter;
+/// let p: Prefilter = "notch+lowpass:60".parse()?;
+/// assert_eq!(p, Prefilter::NotchLowPass { cutoff_hz: 60.0 });
+/// assert_eq!(p.to_string().parse::<Prefilter>()?, p);
+/// // the notch's depth at 10.5 Hz, the low-pass's -3 dB at its cutoff
+/// assert!(p.gain(10.5, 1000.0)? < 0.06);
+/// assert!((p.gain(60.0, 1000.0)? / Prefilter::ThesisNotch.gain(60.0, 1000.0)? - 0.5f64.sqrt()).abs() < 1e-9);
+/// assert!(p.gain(200.0, 1000.0)? < 0.01);
+/// assert!("notch+lowpass:600".parse::<Prefilter>()?.sections(1000.0).is_err());
+/// # Ok::<(), railfdi_detect::DetectError>(())
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Prefilter {
     /// No filter.
@@ -31,28 +44,63 @@ pub enum Prefilter {
         /// Upper edge, Hz.
         high_hz: f64,
     },
+    /// The thesis band-stop followed by a fourth-order Butterworth
+    /// low-pass at `cutoff_hz` (-3 dB, -24 dB per octave above): the
+    /// band the notch passes, without what lies far above the dampers'
+    /// band (rail corrugation at 100-500 Hz, wheel and rail resonances).
+    NotchLowPass {
+        /// The low-pass cutoff, Hz.
+        cutoff_hz: f64,
+    },
 }
 
 impl Prefilter {
-    /// Short name: `none`, `notch`, `bandpass` (without the edges; the
-    /// [`Display`](fmt::Display) form has them).
+    /// Short name: `none`, `notch`, `bandpass`, `notch+lowpass` (without
+    /// the edges; the [`Display`](fmt::Display) form has them).
     pub fn name(&self) -> &'static str {
         match self {
             Prefilter::None => "none",
             Prefilter::ThesisNotch => "notch",
             Prefilter::BandPass { .. } => "bandpass",
+            Prefilter::NotchLowPass { .. } => "notch+lowpass",
         }
     }
 
-    fn build(&self, sample_rate_hz: f64) -> Result<Option<Biquad>, DetectError> {
-        Ok(match *self {
-            Prefilter::None => None,
-            Prefilter::ThesisNotch => Some(Biquad::thesis_notch(sample_rate_hz)?),
-            Prefilter::BandPass { low_hz, high_hz } => Some(Biquad::from_analog(
+    /// The filter's sections at `sample_rate_hz`, in order (none for
+    /// [`Prefilter::None`]). Errors: an edge or cutoff that is not
+    /// positive or not below Nyquist.
+    pub fn sections(&self, sample_rate_hz: f64) -> Result<Vec<BiquadCoefficients>, DetectError> {
+        let designs = match *self {
+            Prefilter::None => Vec::new(),
+            Prefilter::ThesisNotch => vec![Biquad::thesis_notch(sample_rate_hz)?],
+            Prefilter::BandPass { low_hz, high_hz } => vec![Biquad::from_analog(
                 &AnalogSection::bandpass(low_hz, high_hz)?,
                 sample_rate_hz,
-            )?),
-        })
+            )?],
+            Prefilter::NotchLowPass { cutoff_hz } => {
+                let mut d = vec![Biquad::thesis_notch(sample_rate_hz)?];
+                d.extend(Biquad::lowpass_cascade(cutoff_hz, 2, sample_rate_hz)?);
+                d
+            }
+        };
+        Ok(designs.iter().map(|d| *d.coefficients()).collect())
+    }
+
+    /// The gain `|H|` at `frequency_hz` (1 for [`Prefilter::None`]).
+    pub fn gain(&self, frequency_hz: f64, sample_rate_hz: f64) -> Result<f64, DetectError> {
+        Ok(self
+            .sections(sample_rate_hz)?
+            .iter()
+            .map(|c| c.gain(frequency_hz, sample_rate_hz))
+            .product())
+    }
+
+    fn build(&self, sample_rate_hz: f64) -> Result<Option<Cascade3>, DetectError> {
+        let sections = self.sections(sample_rate_hz)?;
+        if sections.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(Cascade3::new(&sections)?))
     }
 }
 
@@ -62,6 +110,7 @@ impl fmt::Display for Prefilter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Prefilter::BandPass { low_hz, high_hz } => write!(f, "bandpass:{low_hz}:{high_hz}"),
+            Prefilter::NotchLowPass { cutoff_hz } => write!(f, "notch+lowpass:{cutoff_hz}"),
             other => f.write_str(other.name()),
         }
     }
@@ -70,18 +119,23 @@ impl fmt::Display for Prefilter {
 impl FromStr for Prefilter {
     type Err = DetectError;
 
-    /// `none`, `notch` or `bandpass:LOW:HIGH` (Hz, 0 < LOW < HIGH). Whether
-    /// the band fits below Nyquist is checked with the sample rate, when
-    /// the detector is built.
+    /// `none`, `notch`, `bandpass:LOW:HIGH` (Hz, 0 < LOW < HIGH) or
+    /// `notch+lowpass:CUTOFF` (Hz). Whether the band fits below Nyquist is
+    /// checked with the sample rate, when the detector is built.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let unknown = || DetectError::UnknownName {
             what: "prefilter",
             value: s.to_string(),
-            expected: "none, notch or bandpass:LOW:HIGH (Hz)",
+            expected: "none, notch, bandpass:LOW:HIGH or notch+lowpass:CUTOFF (Hz)",
         };
         match s.trim() {
             "none" => Ok(Prefilter::None),
             "notch" => Ok(Prefilter::ThesisNotch),
+            other if other.starts_with("notch+lowpass:") => {
+                let cutoff = other["notch+lowpass:".len()..].trim();
+                let cutoff_hz = positive("cutoff_hz", cutoff.parse().map_err(|_| unknown())?)?;
+                Ok(Prefilter::NotchLowPass { cutoff_hz })
+            }
             other => {
                 let rest = other.strip_prefix("bandpass:").ok_or_else(unknown)?;
                 let (lo, hi) = rest.split_once(':').ok_or_else(unknown)?;
@@ -264,7 +318,7 @@ impl Timing {
 #[derive(Debug, Clone)]
 pub struct InputStage {
     config: DetectorConfig,
-    filters: Option<Biquad3>,
+    filters: Option<Cascade3>,
     offered: u64,
     rejected: u64,
     /// The last frame's speed and its lag: at a constant speed the lag's
@@ -286,10 +340,7 @@ impl InputStage {
     /// Checks `config` and designs its prefilter.
     pub fn new(config: DetectorConfig) -> Result<Self, DetectError> {
         config.validate()?;
-        let filters = config
-            .prefilter
-            .build(config.sample_rate_hz)?
-            .map(|f| Biquad3::new(*f.coefficients()));
+        let filters = config.prefilter.build(config.sample_rate_hz)?;
         Ok(Self {
             config,
             filters,
@@ -409,8 +460,8 @@ impl InputStage {
     }
 
     /// [`prepare_many`](Self::prepare_many) with the prefilter's state in
-    /// vectors over the loop: the same operations, lane by lane, as
-    /// [`Biquad3::process`].
+    /// vectors over the loop: the same operations, lane by lane and
+    /// section by section, as [`Cascade3::process`].
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn prepare_many_avx2(
@@ -418,24 +469,42 @@ impl InputStage {
         frames: &[Frame],
         out: &mut [Prepared],
     ) -> (usize, Option<DetectError>) {
+        match self.filters.map(|f| f.len()) {
+            Some(1) => self.cascade_avx2::<1>(frames, out),
+            Some(2) => self.cascade_avx2::<2>(frames, out),
+            Some(3) => self.cascade_avx2::<3>(frames, out),
+            _ => self.prepare_many_body(frames, out),
+        }
+    }
+
+    /// [`prepare_many_avx2`](Self::prepare_many_avx2) for a cascade of
+    /// `N` sections (the stage's filter has `N`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn cascade_avx2<const N: usize>(
+        &mut self,
+        frames: &[Frame],
+        out: &mut [Prepared],
+    ) -> (usize, Option<DetectError>) {
         use std::arch::x86_64::{
-            _mm256_add_pd, _mm256_blend_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
-            _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
+            __m256d, _mm256_add_pd, _mm256_blend_pd, _mm256_loadu_pd, _mm256_mul_pd,
+            _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
         };
         let Some(mut filters) = self.filters else {
             return self.prepare_many_body(frames, out);
         };
-        let BiquadCoefficients { b, a } = *filters.coefficients();
-        let (b0, b1, b2) = (
-            _mm256_set1_pd(b[0]),
-            _mm256_set1_pd(b[1]),
-            _mm256_set1_pd(b[2]),
-        );
-        let (a1, a2) = (_mm256_set1_pd(a[1]), _mm256_set1_pd(a[2]));
-        let state = filters.state();
-        // SAFETY: each an array of four f64
-        let [mut x1, mut x2, mut y1, mut y2] =
-            [0, 1, 2, 3].map(|k| unsafe { _mm256_loadu_pd(state[k].as_ptr()) });
+        let sections = filters.sections();
+        // per section: b0, b1, b2, a1, a2
+        let coef: [[__m256d; 5]; N] = std::array::from_fn(|k| {
+            let BiquadCoefficients { b, a } = *sections[k].coefficients();
+            [b[0], b[1], b[2], a[1], a[2]].map(|c| _mm256_set1_pd(c))
+        });
+        // per section: x[n−1], x[n−2], y[n−1], y[n−2]
+        let mut state: [[__m256d; 4]; N] = std::array::from_fn(|k| {
+            let st = sections[k].state();
+            // SAFETY: each an array of four f64
+            [0, 1, 2, 3].map(|j| unsafe { _mm256_loadu_pd(st[j].as_ptr()) })
+        });
         let mut last_lag = self.last_lag;
         let mut passed = frames.len().min(out.len());
         for (i, (frame, p)) in frames.iter().zip(out.iter_mut()).enumerate() {
@@ -445,38 +514,45 @@ impl InputStage {
             }
             // SAFETY: a `Frame` is four f64 (`repr(C)`), readable as one
             // vector; the speed in the fourth lane is replaced by zero
-            let x = unsafe {
+            let mut x = unsafe {
                 _mm256_blend_pd::<0b1000>(
                     _mm256_loadu_pd(std::ptr::from_ref(frame).cast()),
                     _mm256_setzero_pd(),
                 )
             };
-            // `Biquad3::process`'s sum, in its order
-            let y = _mm256_sub_pd(
-                _mm256_sub_pd(
-                    _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(b0, x), _mm256_mul_pd(b1, x1)),
-                        _mm256_mul_pd(b2, x2),
+            for k in 0..N {
+                let [b0, b1, b2, a1, a2] = coef[k];
+                let [x1, x2, y1, y2] = state[k];
+                // `Biquad3::process`'s sum, in its order
+                let y = _mm256_sub_pd(
+                    _mm256_sub_pd(
+                        _mm256_add_pd(
+                            _mm256_add_pd(_mm256_mul_pd(b0, x), _mm256_mul_pd(b1, x1)),
+                            _mm256_mul_pd(b2, x2),
+                        ),
+                        _mm256_mul_pd(a2, y2),
                     ),
-                    _mm256_mul_pd(a2, y2),
-                ),
-                _mm256_mul_pd(a1, y1),
-            );
-            (x2, x1, y2, y1) = (x1, x, y1, y);
+                    _mm256_mul_pd(a1, y1),
+                );
+                state[k] = [x, x1, y, y1];
+                x = y;
+            }
             let mut bpr = [0.0; 4];
             // SAFETY: `bpr` is four writable f64
-            unsafe { _mm256_storeu_pd(bpr.as_mut_ptr(), y) };
+            unsafe { _mm256_storeu_pd(bpr.as_mut_ptr(), x) };
             *p = Prepared {
                 bpr: [bpr[0], bpr[1], bpr[2]],
                 lag_samples: lag_at(&self.config, &mut last_lag, frame.speed_mps),
             };
         }
-        let mut state = [[0.0; 4]; 4];
-        for (to, from) in state.iter_mut().zip([x1, x2, y1, y2]) {
-            // SAFETY: four writable f64
-            unsafe { _mm256_storeu_pd(to.as_mut_ptr(), from) };
+        for (section, vectors) in filters.sections_mut().iter_mut().zip(state) {
+            let mut st = [[0.0; 4]; 4];
+            for (to, from) in st.iter_mut().zip(vectors) {
+                // SAFETY: four writable f64
+                unsafe { _mm256_storeu_pd(to.as_mut_ptr(), from) };
+            }
+            section.set_state(st);
         }
-        filters.set_state(state);
         self.filters = Some(filters);
         self.last_lag = last_lag;
         self.finish_many(frames, out, passed)
@@ -553,7 +629,7 @@ impl InputStage {
 #[inline(always)]
 fn filtered(
     config: &DetectorConfig,
-    filters: &mut Option<Biquad3>,
+    filters: &mut Option<Cascade3>,
     last_lag: &mut (f64, f64),
     frame: &Frame,
 ) -> Prepared {

@@ -72,7 +72,7 @@ pub use railfdi_core::{Bogie, BogieGeometry, Corner, DamperId};
 
 pub use builtin::{
     CcfCoefficientDetector, CcfValueDetector, DetectorKind, DetectorSpec, RelativeVarianceDetector,
-    RmsDetector, VarianceDetector,
+    RmsDetector, VarianceDetector, CCF_LOWPASS_HZ,
 };
 pub use calibrator::{Calibrated, Calibrator, CalibratorConfig, DecisionRule, SignatureSource};
 pub use config::{

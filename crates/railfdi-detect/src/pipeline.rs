@@ -100,6 +100,18 @@ pub enum Event {
         /// Speed, m/s.
         speed_mps: f64,
     },
+    /// A transient the GLR left out ([`crate::sequential::TransientGate`]):
+    /// blocks from `time_s` that neither healthy running nor any fault
+    /// explains, followed by one that is explained (an isolated rail
+    /// defect, say).
+    Transient {
+        /// Time of its first block, s.
+        time_s: f64,
+        /// Blocks left out.
+        blocks: usize,
+        /// The largest squared whitened distance from what explains it best.
+        unexplained: f64,
+    },
     /// The damper and its remaining damping, estimated again from the
     /// rows after the first alarm: after one window of them, then each
     /// time they have doubled, as the estimate's standard error falls by
@@ -114,7 +126,8 @@ pub enum Event {
 
 impl Event {
     /// The event's name in tables: `dropout`, `rejected`, `alarm`,
-    /// `cleared`, `speed_out_of_range`, `speed_in_range`, `estimate`.
+    /// `cleared`, `speed_out_of_range`, `speed_in_range`, `transient`,
+    /// `estimate`.
     pub fn kind(&self) -> &'static str {
         match self {
             Event::Dropout { .. } => "dropout",
@@ -123,6 +136,7 @@ impl Event {
             Event::Cleared { .. } => "cleared",
             Event::SpeedOutOfRange { .. } => "speed_out_of_range",
             Event::SpeedInRange { .. } => "speed_in_range",
+            Event::Transient { .. } => "transient",
             Event::Estimate { .. } => "estimate",
         }
     }
@@ -426,6 +440,16 @@ impl Pipeline {
                     } => Event::SpeedInRange {
                         time_s: t0 + time_s,
                         speed_mps,
+                    },
+                    SequentialEvent::Transient {
+                        time_s,
+                        blocks,
+                        unexplained,
+                        ..
+                    } => Event::Transient {
+                        time_s: t0 + time_s,
+                        blocks,
+                        unexplained,
                     },
                 }));
             }

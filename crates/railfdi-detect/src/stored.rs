@@ -43,6 +43,7 @@ use crate::family::SignatureFamily;
 use crate::isolate::Signatures;
 use crate::sequential::{
     FaultHypothesis, SequentialCalibration, SequentialMonitor, SpeedBin, SpeedSchedule,
+    TransientGate,
 };
 
 /// A checked calibration of one built-in detector on one bogie.
@@ -397,6 +398,10 @@ impl DetectorCalibration {
                     blocks: q.blocks,
                     rearm_blocks: q.rearm_blocks,
                     baseline_margin: q.baseline_margin,
+                    transient: q.transient.is_on().then_some(StoredTransient {
+                        blocks: q.transient.blocks,
+                        level: q.transient.level,
+                    }),
                     lowest_mps,
                     highest_mps,
                     margin_mps: q.schedule.margin_mps(),
@@ -490,6 +495,12 @@ impl StoredSequential {
             blocks: self.blocks,
             rearm_blocks: self.rearm_blocks,
             baseline_margin: self.baseline_margin,
+            transient: self
+                .transient
+                .map_or(TransientGate::OFF, |t| TransientGate {
+                    blocks: t.blocks,
+                    level: t.level,
+                }),
             timing,
         };
         calibration.validate()?;
@@ -933,6 +944,20 @@ impl StoredExcitation {
     }
 }
 
+/// A [`TransientGate`] as stored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StoredTransient {
+    /// Longest run of unexplained blocks left out.
+    pub blocks: usize,
+    /// Squared whitened distance above which a block is unexplained.
+    pub level: f64,
+}
+
 /// A [`SequentialCalibration`] as stored (names and timing are the
 /// baseline's and the decision's).
 #[derive(Debug, Clone, PartialEq)]
@@ -958,6 +983,13 @@ pub struct StoredSequential {
     /// as calibrations written before it behave, when absent).
     #[cfg_attr(feature = "serde", serde(default))]
     pub baseline_margin: f64,
+    /// The GLR's transient gate; absent: none (as calibrations written
+    /// before it behave).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub transient: Option<StoredTransient>,
     /// Slowest calibration block, m/s.
     pub lowest_mps: f64,
     /// Fastest calibration block, m/s.

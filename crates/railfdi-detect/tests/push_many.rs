@@ -79,13 +79,15 @@ proptest! {
         let frames = record(seed, 1500, &bad, varying);
         let config = DetectorConfig { window_s: 0.3, ..DetectorConfig::default() };
         // every built-in with its own prefilter, and each also without one,
-        // behind a band-pass and behind the notch
+        // behind a band-pass, behind the notch and behind the notch and a
+        // low-pass (three sections)
         let bandpass = Prefilter::BandPass { low_hz: 0.5, high_hz: 60.0 };
+        let lowpass = Prefilter::NotchLowPass { cutoff_hz: 80.0 };
         let specs = DetectorKind::ALL
             .into_iter()
             .map(|kind| DetectorSpec::with_default_prefilter(kind, config))
             .chain(DetectorKind::ALL.into_iter().flat_map(|kind| {
-                [Prefilter::None, bandpass, Prefilter::ThesisNotch].map(|prefilter| DetectorSpec {
+                [Prefilter::None, bandpass, Prefilter::ThesisNotch, lowpass].map(|prefilter| DetectorSpec {
                     kind,
                     config: DetectorConfig { prefilter, ..config },
                 })

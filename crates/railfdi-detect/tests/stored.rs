@@ -279,6 +279,10 @@ fn a_valid_file_round_trips_with_its_window() {
         "{text}"
     );
     assert!(text.contains("predicted = true"), "{text}");
+    assert!(
+        text.contains("[sequential.transient]\nblocks = 2"),
+        "{text}"
+    );
     let back: StoredCalibration = toml::from_str(&text).expect("parses");
     assert_eq!(DetectorCalibration::try_from(back).expect("valid"), c);
     assert!(run_file(&text, &frames(2_000)));

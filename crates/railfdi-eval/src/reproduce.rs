@@ -149,7 +149,7 @@ pub fn window_estimates(
     config: DetectorConfig,
     frames: &[Frame],
 ) -> Result<Vec<Estimate>, EvalError> {
-    let mut det = kind.build_default(config)?;
+    let mut det = kind.build_thesis(config)?;
     let series = det.run(frames);
     let timing = det.timing();
     let window = timing.window_samples();

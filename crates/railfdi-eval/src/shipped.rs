@@ -208,6 +208,8 @@ pub struct HealthyOutcome {
     pub blocks_monitored: [usize; 2],
     /// Blocks it skipped, their speed outside the calibrated range.
     pub blocks_unmonitored: usize,
+    /// Blocks it left out as transients (no damper fault explains them).
+    pub blocks_transient: usize,
     /// False alarms at predicted speeds.
     pub predicted_alarms: usize,
 }
@@ -257,6 +259,10 @@ pub struct ShippedScores {
     pub right_damper: usize,
     /// Of those, the true remaining damping inside the 95 % interval.
     pub interval_covers: usize,
+    /// Of the detected faults with the right damper named, the mean and
+    /// standard deviation of the severity error (estimated less true
+    /// remaining damping); NaN for none.
+    pub severity_error: (f64, f64),
     /// Faulty recordings.
     pub faulty: usize,
     /// False alarms per bogie-hour, fresh recordings.
@@ -279,6 +285,7 @@ impl HealthyOutcome {
         self.blocks_monitored[0] += other.blocks_monitored[0];
         self.blocks_monitored[1] += other.blocks_monitored[1];
         self.blocks_unmonitored += other.blocks_unmonitored;
+        self.blocks_transient += other.blocks_transient;
         self.predicted_alarms += other.predicted_alarms;
     }
 }
@@ -327,6 +334,12 @@ impl ShippedResult {
                 .iter()
                 .filter(|f| f.delay_s.is_some() && f.interval_covers())
                 .count(),
+            severity_error: mean_sd(self.faulty.iter().filter_map(|f| match f.found {
+                Some((d, remaining)) if f.delay_s.is_some() && d == f.damper => {
+                    Some(remaining - f.remaining)
+                }
+                _ => None,
+            })),
             faulty: self.faulty.len(),
             fresh_per_hour: rate(h.fresh_alarms, h.fresh_bogie_hours),
             long_per_hour: rate(h.long_alarms, h.long_bogie_hours),
@@ -483,9 +496,23 @@ fn monitor(
             coverage.unmonitored += q.blocks_out_of_range();
             coverage.monitored[0] += q.blocks_used() - q.blocks_predicted();
             coverage.monitored[1] += q.blocks_predicted();
+            coverage.transient += q.blocks_transient();
         }
     }
     Ok((m, alarms, coverage))
+}
+
+/// Mean and sample standard deviation of `values` (NaN for none; the sd
+/// NaN for one).
+fn mean_sd(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = values.collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let ss: f64 = v.iter().map(|x| (x - mean).powi(2)).sum();
+    (mean, (ss / (n - 1.0)).sqrt())
 }
 
 /// Which blocks of a recording a sequential decision used.
@@ -495,6 +522,8 @@ struct Coverage {
     monitored: [usize; 2],
     /// Skipped: outside the calibrated range.
     unmonitored: usize,
+    /// Left out as transients.
+    transient: usize,
     /// Alarms at predicted speeds.
     predicted_alarms: usize,
 }
@@ -732,6 +761,7 @@ fn vehicle(
             h.blocks_monitored[0] += coverage.monitored[0];
             h.blocks_monitored[1] += coverage.monitored[1];
             h.blocks_unmonitored += coverage.unmonitored;
+            h.blocks_transient += coverage.transient;
             h.predicted_alarms += coverage.predicted_alarms;
             if fresh {
                 h.fresh_alarms += count;
@@ -819,6 +849,10 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
         pct(s.interval_covers, s.right_damper)
     ));
     out.push_str(&format!(
+        "| detected, right damper: severity error (estimated less true remaining), mean and sd | {:+.3}, {:.3} |\n",
+        s.severity_error.0, s.severity_error.1
+    ));
+    out.push_str(&format!(
         "| false alarms per bogie-hour, all healthy recordings | {:.3} ({} in {:.1} h) |\n",
         s.per_hour,
         healthy.fresh_alarms + healthy.long_alarms,
@@ -840,12 +874,16 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
         ));
     }
     let [recorded, predicted] = healthy.blocks_monitored;
-    let blocks = recorded + predicted + healthy.blocks_unmonitored;
+    let blocks = recorded + predicted + healthy.blocks_unmonitored + healthy.blocks_transient;
     if blocks > 0 {
         out.push_str(&format!(
             "| healthy running monitored (sequential blocks at recorded or predicted speeds) | {} (predicted {}) |\n",
             pct(recorded + predicted, blocks),
             pct(predicted, blocks)
+        ));
+        out.push_str(&format!(
+            "| of the healthy running, left out as transients (blocks no damper fault explains) | {} |\n",
+            pct(healthy.blocks_transient, blocks)
         ));
         if predicted > 0 {
             out.push_str(&format!(
@@ -911,6 +949,15 @@ pub fn markdown(config: &ShippedConfig, result: &ShippedResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_severity_error_is_a_mean_and_a_sample_sd() {
+        let (m, sd) = mean_sd([0.1, -0.1, 0.3].into_iter());
+        assert!((m - 0.1).abs() < 1e-15);
+        assert!((sd - 0.2).abs() < 1e-15, "{sd}");
+        assert!(mean_sd(std::iter::empty()).0.is_nan());
+        assert!(mean_sd([1.0].into_iter()).1.is_nan());
+    }
 
     fn frames(n: usize, scale: f64) -> Vec<railfdi_detect::Frame> {
         (0..n)

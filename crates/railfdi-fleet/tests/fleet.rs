@@ -126,6 +126,7 @@ fn alone(path: &Path, bogie: Bogie, cal: &DetectorCalibration) -> Vec<Key> {
                 Event::Dropout { gap } => (e.kind().to_string(), gap.to_s, None),
                 Event::SpeedOutOfRange { time_s, .. }
                 | Event::SpeedInRange { time_s, .. }
+                | Event::Transient { time_s, .. }
                 | Event::Estimate { time_s, .. } => (e.kind().to_string(), *time_s, None),
                 Event::Rejected { .. } => continue,
             };

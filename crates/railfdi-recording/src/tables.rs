@@ -135,6 +135,17 @@ impl FleetEvent {
                 r.time_s = *time_s;
                 r.speed_mps = Some(*speed_mps);
             }
+            Event::Transient {
+                time_s,
+                blocks,
+                unexplained,
+            } => {
+                r.time_s = *time_s;
+                r.statistic = Some(*unexplained);
+                r.detail = Some(format!(
+                    "{blocks} block(s) no damper hypothesis explains, left out of the statistic"
+                ));
+            }
             Event::Estimate { time_s, isolation } => {
                 r.time_s = *time_s;
                 r.damper = Some(isolation.isolation.corner.to_string());

@@ -70,6 +70,35 @@ impl AnalogSection {
         })
     }
 
+    /// Butterworth low-pass of order `2 × sections`, -3 dB at `cutoff_hz`,
+    /// as its second-order sections `ω_c² / (s² + (ω_c / Q_k) s + ω_c²)`
+    /// with `Q_k = 1 / (2 sin((2k − 1) π / (2n)))`, the least damped
+    /// first. Transformed with the prewarp at `cutoff_hz` (as
+    /// [`Biquad::lowpass_cascade`] does), the digital cascade is
+    /// `scipy.signal.butter(n, cutoff_hz, fs=…, output="sos")` (tested
+    /// against it). Errors: a cutoff not positive and finite, or zero or
+    /// more than [`Cascade3::MAX_SECTIONS`] sections.
+    pub fn butterworth_lowpass(cutoff_hz: f64, sections: usize) -> Result<Vec<Self>, SignalError> {
+        let w = 2.0 * PI * positive("cutoff_hz", cutoff_hz)?;
+        if sections == 0 || sections > Cascade3::MAX_SECTIONS {
+            return Err(SignalError::Length {
+                field: "sections",
+                value: sections,
+                reason: "a cascade has 1 to 3 sections",
+            });
+        }
+        let n = 2 * sections;
+        Ok((1..=sections)
+            .map(|k| {
+                let q = 1.0 / (2.0 * ((2 * k - 1) as f64 * PI / (2 * n) as f64).sin());
+                Self {
+                    numerator: [0.0, 0.0, w * w],
+                    denominator: [1.0, w / q, w * w],
+                }
+            })
+            .collect())
+    }
+
     /// Response at `s = jω`, as (real, imaginary).
     pub fn response(&self, omega_rad_per_s: f64) -> (f64, f64) {
         let w = omega_rad_per_s;
@@ -219,6 +248,23 @@ impl Biquad {
         Self::from_analog(&AnalogSection::THESIS_NOTCH, sample_rate_hz)
     }
 
+    /// The Butterworth low-pass of [`AnalogSection::butterworth_lowpass`]
+    /// at `sample_rate_hz`, each section prewarped at `cutoff_hz` so the
+    /// cascade is -3 dB there exactly. Errors as that and as
+    /// [`BiquadCoefficients::bilinear`] (a cutoff at or above Nyquist).
+    pub fn lowpass_cascade(
+        cutoff_hz: f64,
+        sections: usize,
+        sample_rate_hz: f64,
+    ) -> Result<Vec<Self>, SignalError> {
+        AnalogSection::butterworth_lowpass(cutoff_hz, sections)?
+            .iter()
+            .map(|s| {
+                BiquadCoefficients::bilinear(s, sample_rate_hz, Some(cutoff_hz)).map(Self::new)
+            })
+            .collect()
+    }
+
     /// The coefficients.
     pub fn coefficients(&self) -> &BiquadCoefficients {
         &self.coef
@@ -356,6 +402,98 @@ impl Biquad3 {
     }
 }
 
+/// Up to [`MAX_SECTIONS`](Self::MAX_SECTIONS) biquad designs in series on
+/// the three channels, each section a [`Biquad3`]: the output of one is
+/// the input of the next, so a cascade is the same bits as its sections
+/// one after another (tested). `Copy`, with no allocation, for a caller
+/// that keeps its state in locals over a loop.
+///
+/// ```
+/// use railfdi_signal::iir::{Biquad, Cascade3};
+/// let mut sections = vec![Biquad::thesis_notch(1000.0)?];
+/// sections.extend(Biquad::lowpass_cascade(80.0, 2, 1000.0)?);
+/// let coefficients: Vec<_> = sections.iter().map(|s| *s.coefficients()).collect();
+/// let mut cascade = Cascade3::new(&coefficients)?;
+/// assert_eq!(cascade.len(), 3);
+/// // the DC gain of a notch and a low-pass is one
+/// let mut y = [0.0; 3];
+/// for _ in 0..5000 {
+///     y = cascade.process([1.0, 2.0, -1.0]);
+/// }
+/// assert!((y[1] - 2.0).abs() < 1e-9);
+/// # Ok::<(), railfdi_signal::SignalError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cascade3 {
+    sections: [Biquad3; Cascade3::MAX_SECTIONS],
+    len: usize,
+}
+
+impl Cascade3 {
+    /// Most sections a cascade holds.
+    pub const MAX_SECTIONS: usize = 3;
+
+    /// The sections `coefficients` in order, states zero. Errors if there
+    /// are none or more than [`MAX_SECTIONS`](Self::MAX_SECTIONS).
+    pub fn new(coefficients: &[BiquadCoefficients]) -> Result<Self, SignalError> {
+        if coefficients.is_empty() || coefficients.len() > Self::MAX_SECTIONS {
+            return Err(SignalError::Length {
+                field: "sections",
+                value: coefficients.len(),
+                reason: "a cascade has 1 to 3 sections",
+            });
+        }
+        let identity = BiquadCoefficients {
+            b: [1.0, 0.0, 0.0],
+            a: [1.0, 0.0, 0.0],
+        };
+        let mut sections = [Biquad3::new(identity); Self::MAX_SECTIONS];
+        for (s, c) in sections.iter_mut().zip(coefficients) {
+            *s = Biquad3::new(*c);
+        }
+        Ok(Self {
+            sections,
+            len: coefficients.len(),
+        })
+    }
+
+    /// How many sections.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Never: a cascade has at least one section.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The sections, in order.
+    pub fn sections(&self) -> &[Biquad3] {
+        &self.sections[..self.len]
+    }
+
+    /// The sections, in order, mutable (to hand state in and out).
+    pub fn sections_mut(&mut self) -> &mut [Biquad3] {
+        &mut self.sections[..self.len]
+    }
+
+    /// One frame of the three channels through every section.
+    #[inline(always)]
+    pub fn process(&mut self, mut x: [f64; 3]) -> [f64; 3] {
+        for s in &mut self.sections[..self.len] {
+            x = s.process(x);
+        }
+        x
+    }
+
+    /// Clears every section's state.
+    pub fn reset(&mut self) {
+        for s in &mut self.sections[..self.len] {
+            s.reset();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -388,6 +526,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A cascade is its sections one after another, to the bit, across a
+    /// reset; the Butterworth cascade is -3 dB at its cutoff.
+    #[test]
+    fn a_cascade_is_its_sections_in_series() {
+        let mut designs = vec![Biquad::thesis_notch(1000.0).expect("valid")];
+        designs.extend(Biquad::lowpass_cascade(60.0, 2, 1000.0).expect("valid"));
+        let coefficients: Vec<_> = designs.iter().map(|d| *d.coefficients()).collect();
+        let gain: f64 = coefficients[1..]
+            .iter()
+            .map(|c| c.gain(60.0, 1000.0))
+            .product();
+        assert!((gain - 0.5f64.sqrt()).abs() < 1e-12, "{gain}");
+        let mut cascade = Cascade3::new(&coefficients).expect("valid");
+        let mut each: Vec<[Biquad; 3]> = designs.iter().map(|d| [*d; 3]).collect();
+        for n in 0..2000 {
+            if n == 1500 {
+                cascade.reset();
+                each.iter_mut().flatten().for_each(Biquad::reset);
+            }
+            let x = [(n as f64).sin(), (0.3 * n as f64).cos(), 0.01 * n as f64];
+            let y = cascade.process(x);
+            for c in 0..3 {
+                let want = each.iter_mut().fold(x[c], |v, s| s[c].process(v));
+                assert_eq!(y[c].to_bits(), want.to_bits());
+            }
+        }
+        assert!(Cascade3::new(&[]).is_err());
+        assert!(Cascade3::new(&[coefficients[0]; 4]).is_err());
+        assert!(AnalogSection::butterworth_lowpass(60.0, 0).is_err());
+        assert!(Biquad::lowpass_cascade(600.0, 2, 1000.0).is_err());
     }
 
     /// A state handed out and set on another filter of the same design

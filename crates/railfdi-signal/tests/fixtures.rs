@@ -1,11 +1,12 @@
 //! Against NumPy/SciPy: coefficients and outputs of the biquads
-//! (`scipy.signal.bilinear` + `lfilter`), `numpy.correlate`, a NumPy
+//! (`scipy.signal.bilinear` + `lfilter`), Butterworth cascades
+//! (`butter` + `sosfilt`), `numpy.correlate`, a NumPy
 //! running coefficient, and `scipy.signal.welch`. The fixtures and the
 //! script that made them are in `tests/fixtures/`.
 
 use railfdi_signal::ccf::SlidingCcf;
 use railfdi_signal::correlate::cross_correlation;
-use railfdi_signal::iir::{AnalogSection, Biquad, BiquadCoefficients};
+use railfdi_signal::iir::{AnalogSection, Biquad, BiquadCoefficients, Cascade3};
 use railfdi_signal::welch::{welch, Detrend, WelchConfig};
 
 fn read(name: &str) -> Vec<Vec<f64>> {
@@ -79,6 +80,33 @@ fn filtered_signal_matches_scipy_lfilter() {
         println!("column {col}: worst error {worst:.2e} of peak");
         // measured 2.9e-14 (notch) and 4.2e-15 (band-pass)
         assert!(worst < 1e-13, "column {col}: {worst}");
+    }
+}
+
+#[test]
+fn lowpass_cascade_matches_scipy_butter() {
+    let rows = read("lowpass.csv");
+    let x = column(&rows, 0);
+    for (col, cutoff_hz, sections) in [(1, 80.0, 2), (2, 30.0, 3)] {
+        let want = column(&rows, col);
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let coefficients: Vec<BiquadCoefficients> =
+            Biquad::lowpass_cascade(cutoff_hz, sections, 1000.0)
+                .expect("valid")
+                .iter()
+                .map(|b| *b.coefficients())
+                .collect();
+        let mut cascade = Cascade3::new(&coefficients).expect("valid");
+        let worst = x
+            .iter()
+            .zip(&want)
+            .map(|(v, w)| rel(cascade.process([*v, 0.0, -*v])[0], *w, scale))
+            .fold(0.0, f64::max);
+        println!(
+            "order {}, {cutoff_hz} Hz: worst error {worst:.2e} of peak",
+            2 * sections
+        );
+        assert!(worst < 1e-12, "column {col}: {worst}");
     }
 }
 

@@ -21,8 +21,10 @@ const ONSET_S: f64 = 5.0;
 const LEVELS: [f64; 4] = [0.75, 0.5, 0.25, 0.0];
 const FALSE_ALARMS_PER_HOUR: f64 = 0.01;
 
+/// The thesis's detector: its prefilter (the notch alone for the CCF
+/// coefficient), as these checks are the thesis's.
 fn make(kind: DetectorKind) -> impl Fn() -> Result<Box<dyn Detector>, railfdi_detect::DetectError> {
-    move || kind.build_default(DetectorConfig::default())
+    move || kind.build_thesis(DetectorConfig::default())
 }
 
 fn healthy_series(

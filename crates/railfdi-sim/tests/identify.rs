@@ -469,10 +469,16 @@ fn signatures_with_the_identified_sensor_noise_read_a_noisy_vehicle_s_severity()
     use railfdi_detect::{DetectorConfig, DetectorKind, DetectorSpec};
     use railfdi_sim::SignatureRuns;
     use railfdi_vehicle::Corner;
-    let spec = DetectorSpec::with_default_prefilter(
-        DetectorKind::CcfCoefficient,
-        DetectorConfig::default(),
-    );
+    // behind the notch alone (the thesis's prefilter), where the noise
+    // biases clean signatures most: behind the shipped low-pass clean
+    // signatures read 0.486 for 0.5, the noise mostly filtered out
+    let spec = DetectorSpec {
+        kind: DetectorKind::CcfCoefficient,
+        config: DetectorConfig {
+            prefilter: DetectorKind::CcfCoefficient.thesis_prefilter(),
+            ..DetectorConfig::default()
+        },
+    };
     let make = || spec.build();
     let base = Scenario {
         damper_law: DamperLaw::Linear,

@@ -335,7 +335,7 @@ fn lags_follow_the_speed() {
     let [lead, _] = s.simulate().expect("simulates");
     assert!((lead[13_000].speed_mps - 60.0).abs() < 1e-9);
     let mut d = DetectorKind::CcfCoefficient
-        .build_default(DetectorConfig::default())
+        .build_thesis(DetectorConfig::default())
         .expect("valid");
     let series = d.run(&lead);
     let bp_p = series.column("ccf_bp_lagp").expect("named");

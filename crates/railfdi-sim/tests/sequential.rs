@@ -36,9 +36,17 @@ fn fra4(duration_s: f64, seed: u64, speed: SpeedProfile) -> Scenario {
 }
 
 fn ccf_series(s: &Scenario) -> IndicatorSeries {
+    ccf_series_behind(s, DetectorKind::CcfCoefficient.default_prefilter())
+}
+
+/// The CCF coefficient of the leading bogie behind `prefilter`.
+fn ccf_series_behind(s: &Scenario, prefilter: railfdi_detect::Prefilter) -> IndicatorSeries {
     let frames = s.simulate().expect("simulates");
     DetectorKind::CcfCoefficient
-        .build_default(DetectorConfig::default())
+        .build(DetectorConfig {
+            prefilter,
+            ..DetectorConfig::default()
+        })
         .expect("valid")
         .run(&frames[Bogie::Leading.index()])
 }
@@ -110,7 +118,11 @@ fn a_fault_on_a_ramp_raises_one_alarm_within_seconds() {
         start_s: 0.0,
         duration_s: 900.0,
     };
-    let healthy = ccf_series(&fra4(900.0, 21, triangle));
+    // behind the notch alone: Hotelling's T² knows no fault direction, and
+    // behind the shipped low-pass this fault shows less (the alarm came at
+    // 80 s); the GLR, which ships, knows the direction
+    let notch = DetectorKind::CcfCoefficient.thesis_prefilter();
+    let healthy = ccf_series_behind(&fra4(900.0, 21, triangle), notch);
     let cal = SequentialCalibration::fit(
         &healthy,
         None,
@@ -129,7 +141,7 @@ fn a_fault_on_a_ramp_raises_one_alarm_within_seconds() {
     let run = fra4(100.0, 22, ramp)
         .with_fault(Bogie::Leading, Corner::RearLeft, 0.5, 40.0)
         .expect("valid");
-    let alarms = alarm_times(&cal, &ccf_series(&run));
+    let alarms = alarm_times(&cal, &ccf_series_behind(&run, notch));
     println!("alarms {alarms:?} for an onset at 40 s");
     assert_eq!(alarms.len(), 1, "{alarms:?}");
     assert!(alarms[0] > 40.0 && alarms[0] < 50.0, "{alarms:?}");

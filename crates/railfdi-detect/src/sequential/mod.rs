@@ -89,6 +89,64 @@ pub const MIN_RESAMPLED_BLOCKS: usize = 10_000;
 /// standard errors of the healthy mean.
 pub const BASELINE_MARGIN: f64 = 3.0;
 
+/// How [`SequentialMonitor`] leaves transients out of the GLR: a run of at
+/// most `blocks` consecutive blocks that neither healthy running nor any
+/// fault hypothesis explains, followed by one that is explained, is a
+/// transient (an isolated rail defect, a crossing, a joint the track model
+/// does not have) and does not enter the statistic; a longer run is a
+/// persistent change and enters it, late by `blocks` blocks. A block is
+/// unexplained when its squared whitened distance from the nearest segment
+/// between healthy running and a hypothesis' change exceeds `level` (on
+/// healthy running that distance is at most a χ² with `p` degrees of
+/// freedom). The other statistics have no hypotheses to explain a change
+/// and do not use it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransientGate {
+    /// Longest run of unexplained blocks left out (0: none is).
+    pub blocks: usize,
+    /// Squared whitened distance above which a block is unexplained.
+    pub level: f64,
+}
+
+impl TransientGate {
+    /// No block is left out (calibrations stored before the gate).
+    pub const OFF: TransientGate = TransientGate {
+        blocks: 0,
+        level: f64::INFINITY,
+    };
+
+    /// `blocks` blocks at the χ² quantile with `p` degrees of freedom of
+    /// the standard normal deviate `z` (Wilson-Hilferty:
+    /// `p (1 − 2/(9p) + z √(2/(9p)))³`: at `z` = 3.09, 1.7 % above the
+    /// exact quantile for `p` = 3, 0.7 % for `p` = 8, less beyond).
+    pub fn at_quantile(blocks: usize, p: usize, z: f64) -> Self {
+        let k = p.max(1) as f64;
+        let c = 2.0 / (9.0 * k);
+        Self {
+            blocks,
+            level: k * (1.0 - c + z * c.sqrt()).max(0.0).powi(3),
+        }
+    }
+
+    /// Whether this gate leaves any block out.
+    pub fn is_on(&self) -> bool {
+        self.blocks > 0 && self.level.is_finite()
+    }
+}
+
+/// Most blocks [`TransientGate::blocks`] may hold: a longer run is no
+/// transient.
+pub const MAX_TRANSIENT_BLOCKS: usize = 100;
+
+/// Default of [`SequentialConfig::transient_blocks`]: a rail defect's
+/// response lies in one 2 s window, or in two where it straddles their
+/// boundary.
+pub const TRANSIENT_BLOCKS: usize = 2;
+
+/// Default of [`SequentialConfig::transient_z`]: 3.09, the χ² quantile at
+/// one healthy block in a thousand.
+pub const TRANSIENT_Z: f64 = 3.09;
+
 /// How the healthy blocks are resampled into the stream a sequential
 /// threshold is fitted on. Written `in-time:N` or `speed-held:N`.
 ///
@@ -220,6 +278,14 @@ pub struct SequentialConfig {
     /// is a slower rise under a fault by the same amount per block. The
     /// other statistics ignore it.
     pub baseline_margin: f64,
+    /// The GLR's [`TransientGate::blocks`] (0: no transient is left out).
+    pub transient_blocks: usize,
+    /// The GLR's gate level as a standard normal deviate
+    /// ([`TransientGate::at_quantile`]): a healthy block is unexplained
+    /// with about the normal tail probability above it. The healthy blocks
+    /// the threshold is fitted on are gated alike, so the false-alarm rate
+    /// holds with the gate.
+    pub transient_z: f64,
 }
 
 impl Default for SequentialConfig {
@@ -238,6 +304,8 @@ impl Default for SequentialConfig {
             resampling: Resampling::default(),
             seed: 0,
             baseline_margin: BASELINE_MARGIN,
+            transient_blocks: TRANSIENT_BLOCKS,
+            transient_z: TRANSIENT_Z,
         }
     }
 }
@@ -267,6 +335,9 @@ pub struct SequentialCalibration {
     /// The GLR's baseline margin ([`SequentialConfig::baseline_margin`];
     /// 0 for calibrations stored before it).
     pub baseline_margin: f64,
+    /// How the GLR leaves transients out ([`TransientGate::OFF`] for the
+    /// other statistics and for calibrations stored before it).
+    pub transient: TransientGate,
     /// The detector's timing.
     pub timing: MonitorTiming,
 }
@@ -502,6 +573,27 @@ impl SequentialCalibration {
             _ => Vec::new(),
         };
         let n = blocks.len(p);
+        let transient = match config.statistic {
+            Statistic::Glr if config.transient_blocks > MAX_TRANSIENT_BLOCKS => {
+                return Err(field(
+                    "transient_blocks",
+                    format!(
+                        "must be at most {MAX_TRANSIENT_BLOCKS}, got {}",
+                        config.transient_blocks
+                    ),
+                ))
+            }
+            Statistic::Glr if config.transient_blocks > 0 => {
+                if !config.transient_z.is_finite() {
+                    return Err(field(
+                        "transient_z",
+                        format!("must be finite, got {}", config.transient_z),
+                    ));
+                }
+                TransientGate::at_quantile(config.transient_blocks, p, config.transient_z)
+            }
+            _ => TransientGate::OFF,
+        };
         let schedule = SpeedSchedule::fit(names, blocks, &config.schedule)?;
         // cross-fitted increments: each block against a schedule that has
         // not seen it, so the threshold carries the estimation error
@@ -531,7 +623,11 @@ impl SequentialCalibration {
                     test.speed_mps[k],
                     test.row(k, p),
                     &mut out,
-                ) {
+                ) && kernel.unexplained() <= transient.level
+                {
+                    // (an unexplained healthy block is a transient the
+                    // monitor leaves out, as resampled blocks are drawn
+                    // alone)
                     in_time[fold + k * folds] = Some((test.speed_mps[k], out.clone()));
                 }
             }
@@ -633,6 +729,7 @@ impl SequentialCalibration {
             blocks: n,
             rearm_blocks: config.rearm_blocks,
             baseline_margin: config.baseline_margin,
+            transient,
             timing,
         };
         calibration.validate()?;
@@ -744,6 +841,23 @@ impl SequentialCalibration {
             return Err(field("sequential.rearm_blocks", "must be >= 1"));
         }
         non_negative("sequential.baseline_margin", self.baseline_margin)?;
+        if self.transient.blocks > MAX_TRANSIENT_BLOCKS {
+            return Err(field(
+                "sequential.transient.blocks",
+                format!(
+                    "must be at most {MAX_TRANSIENT_BLOCKS}, got {}",
+                    self.transient.blocks
+                ),
+            ));
+        }
+        if self.transient.blocks > 0
+            && (self.transient.level.is_nan() || self.transient.level <= 0.0)
+        {
+            return Err(field(
+                "sequential.transient.level",
+                format!("must be > 0, got {}", self.transient.level),
+            ));
+        }
         self.timing.validate()
     }
 
@@ -774,8 +888,16 @@ impl SequentialCalibration {
                     .join(", ")
             )
         };
+        let transient = if self.transient.is_on() {
+            format!(
+                ", transients of up to {} blocks beyond distance {:.1} left out",
+                self.transient.blocks, self.transient.level
+            )
+        } else {
+            String::new()
+        };
         format!(
-            "{} threshold {:.2} for {} false alarms/h ({}, from {} healthy blocks), speeds {lo:.1}-{hi:.1} m/s recorded in {} bins{predicted}{over_speed}",
+            "{} threshold {:.2} for {} false alarms/h ({}, from {} healthy blocks), speeds {lo:.1}-{hi:.1} m/s recorded in {} bins{predicted}{over_speed}{transient}",
             self.statistic,
             self.threshold,
             self.false_alarms_per_hour,

@@ -63,6 +63,22 @@ pub enum SequentialEvent {
         /// The speed, m/s.
         speed_mps: f64,
     },
+    /// A transient left out of the statistic
+    /// ([`super::TransientGate`]): a short run of blocks that neither
+    /// healthy running nor any fault hypothesis explains, followed by one
+    /// that is explained (an isolated rail defect, say). Reported when the
+    /// explained block arrives.
+    Transient {
+        /// Frame index of the first block of the run.
+        frame: usize,
+        /// Its time, s.
+        time_s: f64,
+        /// Blocks in the run.
+        blocks: usize,
+        /// The largest squared whitened distance of the run from what
+        /// explains it best (against the gate's level).
+        unexplained: f64,
+    },
 }
 
 impl SequentialEvent {
@@ -80,7 +96,8 @@ impl SequentialEvent {
             SequentialEvent::Alarm(a) => a.time_s,
             SequentialEvent::Cleared { time_s, .. }
             | SequentialEvent::SpeedOutOfRange { time_s, .. }
-            | SequentialEvent::SpeedInRange { time_s, .. } => *time_s,
+            | SequentialEvent::SpeedInRange { time_s, .. }
+            | SequentialEvent::Transient { time_s, .. } => *time_s,
         }
     }
 }
@@ -100,6 +117,11 @@ pub struct SequentialMonitor {
     blocks_used: usize,
     blocks_predicted: usize,
     blocks_out_of_range: usize,
+    blocks_transient: usize,
+    /// Unexplained blocks held back: frame, speed, unexplained distance,
+    /// and their increments (`increments.len()` each) in `held_increments`.
+    held: Vec<(usize, f64, f64)>,
+    held_increments: Vec<f64>,
     statistic: f64,
 }
 
@@ -121,6 +143,9 @@ impl SequentialMonitor {
             blocks_used: 0,
             blocks_predicted: 0,
             blocks_out_of_range: 0,
+            blocks_transient: 0,
+            held: Vec::with_capacity(calibration.transient.blocks),
+            held_increments: Vec::with_capacity(calibration.transient.blocks * width),
             statistic: 0.0,
             calibration,
         })
@@ -147,6 +172,11 @@ impl SequentialMonitor {
         self.blocks_out_of_range
     }
 
+    /// Blocks left out as transients ([`SequentialEvent::Transient`]).
+    pub fn blocks_transient(&self) -> usize {
+        self.blocks_transient
+    }
+
     /// The statistic after the last block.
     pub fn statistic(&self) -> f64 {
         self.statistic
@@ -158,8 +188,9 @@ impl SequentialMonitor {
     }
 
     /// Feeds one indicator row of frame `frame` at `speed_mps`; the
-    /// events it causes are appended to `events` (at most two: a return
-    /// into the speed range and an alarm). Rows off the grid of blocks
+    /// events it causes are appended to `events` (a return into the speed
+    /// range, a transient, an alarm; blocks held as a possible transient
+    /// that turn out persistent enter together, each with its events). Rows off the grid of blocks
     /// ([`BlockGrid`]: a whole number of windows after the first) are
     /// skipped. A row of another length than the
     /// calibration's is an error.
@@ -213,11 +244,72 @@ impl SequentialMonitor {
             // a NaN indicator (a silent channel): not evidence either way
             return Ok(());
         }
-        let (s, track, since) = self.recursion.step(&self.increments, frame);
+        let unexplained = self.kernel.unexplained();
+        let gate = self.calibration.transient;
+        if gate.is_on() && unexplained > gate.level {
+            // held until the next block says transient or persistent
+            self.held.push((frame, speed_mps, unexplained));
+            self.held_increments.extend_from_slice(&self.increments);
+            if self.held.len() > gate.blocks {
+                self.release_held(frame, events);
+            }
+            return Ok(());
+        }
+        if !self.held.is_empty() {
+            let (first, _, _) = self.held[0];
+            events.push(SequentialEvent::Transient {
+                frame: first,
+                time_s: first as f64 / self.calibration.timing.sample_rate_hz,
+                blocks: self.held.len(),
+                unexplained: self.held.iter().map(|h| h.2).fold(0.0, f64::max),
+            });
+            self.blocks_transient += self.held.len();
+            self.held.clear();
+            self.held_increments.clear();
+        }
+        let increments = std::mem::take(&mut self.increments);
+        self.step(frame, frame, speed_mps, &increments, events);
+        self.increments = increments;
+        Ok(())
+    }
+
+    /// The held blocks enter the statistic in order: their run is longer
+    /// than a transient's. Their events are raised now, at `now`.
+    fn release_held(&mut self, now: usize, events: &mut Vec<SequentialEvent>) {
+        let held = std::mem::take(&mut self.held);
+        let increments = std::mem::take(&mut self.held_increments);
+        let width = self.increments.len();
+        for (k, &(frame, speed_mps, _)) in held.iter().enumerate() {
+            self.step(
+                frame,
+                now,
+                speed_mps,
+                &increments[k * width..(k + 1) * width],
+                events,
+            );
+        }
+        (self.held, self.held_increments) = (held, increments);
+        self.held.clear();
+        self.held_increments.clear();
+    }
+
+    /// One block's increments into the statistic (the block at `frame`),
+    /// and its events, raised at frame `now` (later than `frame` for a
+    /// block that was held).
+    fn step(
+        &mut self,
+        frame: usize,
+        now: usize,
+        speed_mps: f64,
+        increments: &[f64],
+        events: &mut Vec<SequentialEvent>,
+    ) {
+        let (s, track, since) = self.recursion.step(increments, frame);
         self.blocks_used += 1;
         let predicted = self.calibration.schedule.is_predicted(speed_mps);
         self.blocks_predicted += usize::from(predicted);
         self.statistic = s;
+        let (frame, time_s) = (now, now as f64 / self.calibration.timing.sample_rate_hz);
         match self.excursions.step(s > self.calibration.threshold) {
             Some(Edge::Rise) => {
                 let fs = self.calibration.timing.sample_rate_hz;
@@ -244,7 +336,6 @@ impl SequentialMonitor {
             }),
             None => {}
         }
-        Ok(())
     }
 
     /// Every event over a series, which must be of the calibrated
@@ -265,6 +356,8 @@ impl SequentialMonitor {
 
     /// Forgets the evidence (e.g. after maintenance).
     pub fn reset(&mut self) {
+        self.held.clear();
+        self.held_increments.clear();
         self.recursion.reset();
         self.excursions.reset();
         self.grid.reset();

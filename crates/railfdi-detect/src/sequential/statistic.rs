@@ -253,6 +253,9 @@ pub(crate) struct Kernel {
     z: Vec<f64>,
     w: Vec<f64>,
     d: Vec<f64>,
+    /// The last block's squared whitened distance from what explains it
+    /// best ([`Kernel::unexplained`]).
+    unexplained: f64,
 }
 
 impl Kernel {
@@ -268,7 +271,18 @@ impl Kernel {
             z: vec![0.0; p],
             w: vec![0.0; p],
             d: vec![0.0; p],
+            unexplained: 0.0,
         }
+    }
+
+    /// For the GLR, the last block's squared whitened distance from the
+    /// nearest of the segments from healthy running to each hypothesis'
+    /// change: what neither healthy running nor any fault between none and
+    /// a hypothesis explains (χ² with `p` degrees of freedom at most, on
+    /// healthy running). 0 for the other statistics, which have no
+    /// hypotheses to explain a change.
+    pub(crate) fn unexplained(&self) -> f64 {
+        self.unexplained
     }
 
     /// Tracks of the statistic.
@@ -310,15 +324,24 @@ impl Kernel {
                 // deviation of |w| √(mean_error) in whitened units: a
                 // persistent error within `margin` of those makes no drift
                 let error = self.margin * self.whitener.mean_error().sqrt();
+                let mut nearest = t2;
                 for (o, h) in out.iter_mut().zip(hypotheses) {
                     h.change_at(hypothesis_speeds_mps, speed_mps, &mut self.d);
                     self.whitener.whiten_change(&self.d, &mut self.w);
                     let wz: f64 = self.w.iter().zip(&self.z).map(|(a, b)| a * b).sum();
                     let ww: f64 = self.w.iter().map(|a| a * a).sum();
                     *o = wz - 0.5 * ww - error * ww.sqrt();
+                    // |z − s w|² at the nearest s in [0, 1]
+                    if ww > 0.0 {
+                        let s = (wz / ww).clamp(0.0, 1.0);
+                        nearest = nearest.min(t2 - 2.0 * s * wz + s * s * ww);
+                    }
                 }
+                self.unexplained = nearest.max(0.0);
+                return true;
             }
         }
+        self.unexplained = 0.0;
         true
     }
 }

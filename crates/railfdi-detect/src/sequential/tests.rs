@@ -355,6 +355,31 @@ fn bad_settings_are_refused_naming_them() {
         .expect_err("negative threshold")
         .to_string()
         .contains("sequential.threshold"));
+    let sig = signatures();
+    for (config, name) in [
+        (
+            SequentialConfig {
+                transient_blocks: MAX_TRANSIENT_BLOCKS + 1,
+                ..SequentialConfig::default()
+            },
+            "transient_blocks",
+        ),
+        (
+            SequentialConfig {
+                transient_z: f64::NAN,
+                ..SequentialConfig::default()
+            },
+            "transient_z",
+        ),
+    ] {
+        let e = SequentialCalibration::fit(&healthy, Some(&sig), &config).expect_err(name);
+        assert!(e.to_string().contains(name), "{e}");
+    }
+    let mut glr = SequentialCalibration::fit(&healthy, Some(&sig), &SequentialConfig::default())
+        .expect("fits");
+    glr.transient.level = 0.0;
+    let e = glr.monitor().expect_err("a gate at 0");
+    assert!(e.to_string().contains("sequential.transient.level"), "{e}");
 }
 
 #[test]
@@ -637,4 +662,110 @@ fn a_schedule_predicted_beyond_the_recorded_speed_monitors_there_and_says_so() {
         "{events:?}"
     );
     assert_eq!(m.blocks_used(), 0);
+}
+
+/// `series` with `add` on the rows of blocks `blocks`.
+fn with_blocks(
+    series: &IndicatorSeries,
+    blocks: std::ops::Range<usize>,
+    add: [f64; P],
+) -> IndicatorSeries {
+    let mut out = IndicatorSeries::new(names(), TIMING);
+    for r in 0..series.len() {
+        let mut x: Vec<f64> = series.row(r).to_vec();
+        if blocks.contains(&r) {
+            x.iter_mut().zip(add).for_each(|(v, a)| *v += a);
+        }
+        out.push_row(series.index[r], series.speed_mps[r], &x);
+    }
+    out.frames = series.frames;
+    out
+}
+
+#[test]
+fn the_gate_is_the_chi_square_quantile() {
+    // χ² upper 0.1 % points (scipy.stats.chi2.isf(1e-3, p)) for p = 3, 8, 20
+    for (p, exact) in [(3, 16.266), (8, 26.125), (20, 45.315)] {
+        let gate = TransientGate::at_quantile(2, p, TRANSIENT_Z);
+        let tolerance = if p == 3 { 0.02 } else { 0.008 };
+        assert!(
+            (gate.level / exact - 1.0).abs() < tolerance,
+            "{p}: {}",
+            gate.level
+        );
+        assert!(gate.is_on());
+    }
+    assert!(!TransientGate::OFF.is_on());
+    assert!(!TransientGate::at_quantile(0, 3, TRANSIENT_Z).is_on());
+}
+
+#[test]
+fn a_block_no_hypothesis_explains_is_a_transient_and_a_run_of_them_a_change() {
+    let sig = signatures();
+    let healthy = series(7200, 5, [0.0; P], 0);
+    let fit = |transient_blocks| {
+        SequentialCalibration::fit(
+            &healthy,
+            Some(&sig),
+            &SequentialConfig {
+                transient_blocks,
+                ..SequentialConfig::default()
+            },
+        )
+        .expect("fits")
+    };
+    let (gated, ungated) = (fit(TRANSIENT_BLOCKS), fit(0));
+    assert!(gated.transient.is_on() && !ungated.transient.is_on());
+    // three times the worst rear-left change on `c`, and 20 noise units
+    // on `a` that no damper moves that way with: a rail defect, say
+    let spike = [1.0, 0.0, 0.6];
+    let fresh = series(1200, 6, [0.0; P], 0);
+    let once = with_blocks(&fresh, 600..601, spike);
+    let events = ungated
+        .monitor()
+        .expect("valid")
+        .scan(&once)
+        .expect("scans");
+    assert_eq!(
+        alarms(&events).len(),
+        1,
+        "without the gate it alarms: {events:?}"
+    );
+    let mut monitor = gated.monitor().expect("valid");
+    let events = monitor.scan(&once).expect("scans");
+    assert!(alarms(&events).is_empty(), "{events:?}");
+    let transients: Vec<_> = events
+        .iter()
+        .filter(|e| matches!(e, SequentialEvent::Transient { .. }))
+        .collect();
+    assert_eq!(transients.len(), 1, "{events:?}");
+    let SequentialEvent::Transient {
+        frame,
+        blocks,
+        unexplained,
+        ..
+    } = *transients[0]
+    else {
+        unreachable!()
+    };
+    assert_eq!((frame, blocks), (once.index[600], 1));
+    assert!(unexplained > gated.transient.level);
+    assert_eq!(monitor.blocks_transient(), 1);
+    // the same for longer than a transient: a change, alarmed late by the
+    // blocks held
+    let long = with_blocks(&fresh, 600..606, spike);
+    let late = alarms(&gated.monitor().expect("valid").scan(&long).expect("scans"))
+        .first()
+        .map(|a| a.frame)
+        .expect("a persistent change alarms");
+    let early = alarms(
+        &ungated
+            .monitor()
+            .expect("valid")
+            .scan(&long)
+            .expect("scans"),
+    )[0]
+    .frame;
+    assert_eq!(late, long.index[600 + TRANSIENT_BLOCKS], "early {early}");
+    assert_eq!(early, long.index[600]);
 }

@@ -43,7 +43,11 @@ pub(crate) fn with_makes<T>(
 ) -> T {
     let makes: Vec<_> = kinds
         .iter()
-        .map(|k| move || k.build_default(DetectorConfig::default()))
+        // the thesis's prefilters: the CCF coefficient behind the notch
+        // alone, where white sensor noise moves it most, so what the
+        // noise machinery must show is clearest (behind the shipped
+        // low-pass the same noise moves it several times less)
+        .map(|k| move || k.build_thesis(DetectorConfig::default()))
         .collect();
     let makes: Vec<&MakeDetector<'_>> = makes.iter().map(|m| m as &MakeDetector<'_>).collect();
     f(&makes)
