@@ -7,6 +7,10 @@
 //! so the difference is each detector's own kernel. Each detector runs
 //! frame by frame (`push`) and through `push_many`, in the same run.
 //!
+//! Group `ccf_coefficient_prefilter`: the CCF coefficient through
+//! `push_many` behind its shipped prefilter (the notch and a 40 Hz
+//! low-pass, three sections) against the notch alone (the baseline).
+//!
 //! Group `detector_set`: the six detectors the scenario suite scores (the
 //! five with their default prefilters and the CCF coefficient behind a
 //! 20-60 Hz band-pass), one after the other through `push_many` (the
@@ -77,16 +81,10 @@ fn detectors(c: &mut Criterion) {
             &kind,
             |b, kind| {
                 b.iter(|| {
-                    let mut d = kind
+                    let d = kind
                         .build_default(DetectorConfig::default())
                         .expect("valid");
-                    let mut acc = 0.0;
-                    d.push_many(&f, &mut |_, pushed| {
-                        if let Some(v) = pushed.expect("good frame") {
-                            acc += v[0];
-                        }
-                    });
-                    black_box(acc)
+                    black_box(first_indicator_sum(d, &f))
                 })
             },
         );
@@ -107,6 +105,42 @@ fn detectors(c: &mut Criterion) {
         })
     });
     group.finish();
+    // the CCF coefficient's prefilter: the shipped notch and 40 Hz
+    // low-pass (three sections) against the thesis notch alone (the
+    // baseline), both through `push_many`
+    let mut group = c.benchmark_group("ccf_coefficient_prefilter");
+    group.throughput(Throughput::Elements(FRAMES as u64));
+    group.sample_size(20);
+    let kind = DetectorKind::CcfCoefficient;
+    for (name, prefilter) in [
+        ("baseline_notch", kind.thesis_prefilter()),
+        ("notch_lowpass", kind.default_prefilter()),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let d = kind
+                    .build(DetectorConfig {
+                        prefilter,
+                        ..DetectorConfig::default()
+                    })
+                    .expect("valid");
+                black_box(first_indicator_sum(d, &f))
+            })
+        });
+    }
+    group.finish();
+}
+
+/// The sum of a detector's first indicator over `frames` through
+/// `push_many`.
+fn first_indicator_sum(mut d: Box<dyn Detector>, frames: &[Frame]) -> f64 {
+    let mut acc = 0.0;
+    d.push_many(frames, &mut |_, pushed| {
+        if let Some(v) = pushed.expect("good frame") {
+            acc += v[0];
+        }
+    });
+    acc
 }
 
 /// The suite's six detectors, fresh.

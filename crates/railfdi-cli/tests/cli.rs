@@ -91,7 +91,10 @@ fn simulate_calibrate_detect_round_trip() {
         .and_then(|l| l.split(' ').next())
         .and_then(|t| t.parse().ok())
         .expect("an alarm");
-    assert!((5.0..7.5).contains(&alarm), "{alarm}");
+    // measured 8.25 s behind the shipped notch and 40 Hz low-pass: the
+    // low-pass takes away content above 40 Hz where this fault also shows,
+    // so the GLR needs another block or two on this track
+    assert!((5.0..9.5).contains(&alarm), "{alarm}");
     assert!(out.contains("isolated: RR damper"), "{out}");
     assert!(svg.is_file());
     // the healthy bogie 1 of the same run raises nothing with its own calibration
@@ -1415,7 +1418,11 @@ fn events(out: &str) -> Vec<(f64, String)> {
 #[test]
 fn a_dropout_and_timestamp_jitter_change_no_event_outside_the_gap() {
     let d = dir("dropout");
-    let fault = "duration_s = 120.0\nseed = 3\n[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.5\nonset_s = 60.0\n";
+    // a 25 % fault: behind the shipped low-pass a 50 % one raises no alarm
+    // in these 60 s with either decision without signatures (Hotelling's
+    // T², the per-window rule), and the test needs an alarm on both sides
+    // of the dropout
+    let fault = "duration_s = 120.0\nseed = 3\n[[faults]]\nbogie = \"leading\"\ncorner = \"FL\"\nremaining = 0.25\nonset_s = 60.0\n";
     let (healthy, run, cal) = simulate_and_calibrate(
         &d,
         "duration_s = 300.0\nseed = 42\n",
