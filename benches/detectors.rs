@@ -3,8 +3,10 @@
 //! `cargo bench --bench detectors`: 2^18 frames of the thesis vehicle at
 //! 50 m/s (simulated once), each detector with its default prefilter and a
 //! 2 s window at 1 kHz. The baseline in the same group only checks and
-//! notch-filters the three channels, the input stage every detector shares,
-//! so the difference is each detector's own kernel. Each detector runs
+//! notch-filters the three channels, the thesis's input stage (the CCF
+//! detectors' default adds a two-section low-pass, measured in
+//! `ccf_coefficient_prefilter`), so the difference is about each
+//! detector's own kernel. Each detector runs
 //! frame by frame (`push`) and through `push_many`, in the same run.
 //!
 //! Group `ccf_coefficient_prefilter`: the CCF coefficient through

@@ -161,8 +161,10 @@ pub struct DetectorConfig {
     /// Corner positions of the monitored bogie (default: thesis Table 2.1,
     /// `L_bx` = 1.25 m, `L_by` = 0.75 m).
     pub geometry: BogieGeometry,
-    /// Prefilter (default: the thesis notch; [`crate::builtin`] detectors
-    /// of corner variance and RMS use none by default, as thesis ch. 5).
+    /// Prefilter (default here: the thesis notch; the built-in detectors
+    /// built with their kind's default take
+    /// [`crate::DetectorKind::default_prefilter`]: the notch and a 40 Hz
+    /// low-pass for the CCF detectors, none for corner variance and RMS).
     pub prefilter: Prefilter,
     /// Lowest speed accepted, m/s (default 10): sets the longest wheelbase
     /// delay the kernels hold. Slower frames are gaps.
