@@ -45,27 +45,164 @@ fn speed_list(speeds_mps: &[f64]) -> String {
 /// speed.
 type SpreadAtSpeed = (Signatures, Vec<Signatures>);
 
-/// The primary spring and damper factors of the vehicle whose healthy
-/// mean is `own` (offset from `own_nominal`'s healthy point): the ridge
-/// regression ([`DEFAULT_SPREAD_RIDGE`]) of the spread vehicles' factors
-/// (`params`, `vehicles` of `nominal`) on their healthy offsets, in units
-/// of `nominal`'s noise, each factor kept within twice the tolerance; the
-/// rest of `base` as it is.
+/// Healthy offsets from `nominal`, one row per vehicle of `vehicles`, in
+/// units of `nominal`'s noise.
+fn healthy_offsets(nominal: &Signatures, vehicles: &[Signatures]) -> nalgebra::DMatrix<f64> {
+    let scale = nominal.scale();
+    nalgebra::DMatrix::from_fn(vehicles.len(), nominal.names().len(), |k, i| {
+        (vehicles[k].healthy()[i] - nominal.healthy()[i]) / scale[i]
+    })
+}
+
+/// The ridge of [`DEFAULT_SPREAD_RIDGE`] on the spread vehicles' offsets
+/// `x` (one row each): that share of their mean second moment per
+/// indicator, noise units squared.
+fn base_ridge(x: &nalgebra::DMatrix<f64>) -> f64 {
+    let rows = x.nrows().max(1) as f64;
+    DEFAULT_SPREAD_RIDGE * (x.transpose() * x).trace() / (rows * x.ncols().max(1) as f64)
+}
+
+/// Candidate variances of [`unexplained_variance`], noise units squared:
+/// 0 and 10⁻⁴..10² on a logarithmic grid.
+const UNEXPLAINED_GRID: usize = 121;
+
+/// The variance `ρ` per indicator (noise units squared) of the part of a
+/// vehicle's healthy offset `own` that its primary springs and dampers do
+/// not explain (an excitation or a model not quite the vehicle's): the
+/// `ρ` under which `own` is likeliest as a draw from `N(0, C + ρI)`, `C`
+/// the second moment of the spread vehicles' offsets `x` (one row each).
+///
+/// An offset that lies along the directions the tolerance moves the
+/// healthy point gives `ρ` near 0; one the spread vehicles rarely show
+/// gives a `ρ` of its size. Mapping such an offset through the spread as
+/// if it were the vehicle's own springs and dampers is what makes a
+/// prediction at another speed wrong, so [`estimated_params`] and
+/// [`predicted_offset_error`] take it as the map's ridge.
+fn unexplained_variance(x: &nalgebra::DMatrix<f64>, own: &nalgebra::DVector<f64>) -> f64 {
+    let rows = x.nrows().max(1) as f64;
+    let moment = (x.transpose() * x) / rows;
+    let eigen = nalgebra::SymmetricEigen::new(moment);
+    let z = eigen.eigenvectors.transpose() * own;
+    let neg_log_likelihood = |rho: f64| -> f64 {
+        eigen
+            .eigenvalues
+            .iter()
+            .zip(z.iter())
+            .map(|(l, zi)| {
+                let v = l.max(0.0) + rho;
+                if v <= 0.0 {
+                    if *zi == 0.0 {
+                        0.0
+                    } else {
+                        f64::INFINITY
+                    }
+                } else {
+                    v.ln() + zi * zi / v
+                }
+            })
+            .sum()
+    };
+    let floor = base_ridge(x);
+    (0..UNEXPLAINED_GRID)
+        .map(|k| 10f64.powf(-4.0 + 6.0 * k as f64 / (UNEXPLAINED_GRID - 1) as f64))
+        .chain([0.0])
+        .map(|rho| rho.max(floor))
+        .min_by(|a, b| neg_log_likelihood(*a).total_cmp(&neg_log_likelihood(*b)))
+        .unwrap_or(floor)
+}
+
+/// The error variance, per indicator in units of the noise at the other
+/// speed, of predicting how a vehicle's healthy offset changes from the
+/// recorded speed (`nominal_from`, `vehicles_from`) to another
+/// (`nominal_at`, `vehicles_at`) from its offset where recorded, when
+/// that offset carries an unexplained part of variance `rho`
+/// ([`unexplained_variance`]) and the part the map describes is carried
+/// along: the conditional variance `C_dd - C_dx (C_xx + ρI)⁻¹ C_xd` over the
+/// spread vehicles (`x` their offsets where recorded, `d` the change of
+/// their offsets with speed), less the same at the map's own ridge
+/// ([`base_ridge`]), which [`left_out_error`] already measures.
+fn predicted_offset_error(
+    nominal_from: &Signatures,
+    vehicles_from: &[Signatures],
+    nominal_at: &Signatures,
+    vehicles_at: &[Signatures],
+    rho: f64,
+) -> nalgebra::DMatrix<f64> {
+    let x = healthy_offsets(nominal_from, vehicles_from);
+    let scale = nominal_at.scale();
+    let scale_from = nominal_from.scale();
+    let n = x.ncols();
+    let rows = x.nrows().min(vehicles_at.len());
+    if rows == 0 || n == 0 {
+        return nalgebra::DMatrix::zeros(n, n);
+    }
+    let d = nalgebra::DMatrix::from_fn(rows, n, |k, i| {
+        (vehicles_at[k].healthy()[i] - nominal_at.healthy()[i]) / scale[i]
+            - x[(k, i)] * scale_from[i] / scale[i]
+    });
+    conditional_excess(&x.rows(0, rows).into_owned(), &d, rho)
+}
+
+/// The conditional second moment of the rows of `d` given those of `x`
+/// (both one row per vehicle, second moments over the rows) when `x` is
+/// observed with added variance `rho` per column, less the same at
+/// [`base_ridge`].
+fn conditional_excess(
+    x: &nalgebra::DMatrix<f64>,
+    d: &nalgebra::DMatrix<f64>,
+    rho: f64,
+) -> nalgebra::DMatrix<f64> {
+    let n = x.ncols();
+    let r = x.nrows().max(1) as f64;
+    if n == 0 || d.ncols() == 0 {
+        return nalgebra::DMatrix::zeros(d.ncols(), d.ncols());
+    }
+    let cxx = x.transpose() * x / r;
+    let cdx = d.transpose() * x / r;
+    let cdd = d.transpose() * d / r;
+    let conditional = |ridge: f64| -> nalgebra::DMatrix<f64> {
+        let mut a = cxx.clone();
+        for i in 0..n {
+            a[(i, i)] += ridge;
+        }
+        match a.cholesky() {
+            Some(chol) => &cdd - &cdx * chol.solve(&cdx.transpose()),
+            None => cdd.clone(),
+        }
+    };
+    conditional(rho) - conditional(base_ridge(x))
+}
+
+/// A vehicle's own healthy point as the estimate of its factors sees it.
+struct OwnOffset<'a> {
+    /// The simulated nominal vehicle it is offset from.
+    nominal: &'a Signatures,
+    /// Its healthy mean, as recorded.
+    healthy: &'a [f64],
+    /// The sampling variance of the offset per indicator, noise units
+    /// squared.
+    sampling: f64,
+}
+
+/// The primary spring and damper factors of the vehicle `own`: the ridge
+/// regression of the spread vehicles' factors (`params`, `vehicles` of
+/// `nominal`) on their healthy offsets, in units of `nominal`'s noise,
+/// with the ridge the offset's unexplained variance
+/// ([`unexplained_variance`], at least [`DEFAULT_SPREAD_RIDGE`]'s and at
+/// least the offset's sampling variance), each factor kept within twice
+/// the tolerance; the rest of `base` as it is. Also that variance.
 fn estimated_params(
     nominal: &Signatures,
     vehicles: &[Signatures],
     params: &[railfdi_vehicle::VehicleParams],
-    own_nominal: &Signatures,
-    own: &[f64],
+    own: &OwnOffset<'_>,
     base: &railfdi_vehicle::VehicleParams,
     tolerance: f64,
-) -> railfdi_vehicle::VehicleParams {
+) -> (railfdi_vehicle::VehicleParams, f64) {
     let n = nominal.names().len();
     let scale = nominal.scale();
     let rows = vehicles.len().min(params.len());
-    let x = nalgebra::DMatrix::from_fn(rows, n, |k, i| {
-        (vehicles[k].healthy()[i] - nominal.healthy()[i]) / scale[i]
-    });
+    let x = healthy_offsets(nominal, &vehicles[..rows]);
     let factor = |p: &railfdi_vehicle::VehicleParams, j: usize| {
         if j < 8 {
             p.primary_stiffness_factors[j]
@@ -76,16 +213,17 @@ fn estimated_params(
     let theta = nalgebra::DMatrix::from_fn(rows, 16, |k, j| {
         factor(&params[k], j) / factor(base, j) - 1.0
     });
+    let own_x = nalgebra::DVector::from_fn(n, |i, _| {
+        (own.healthy[i] - own.nominal.healthy()[i]) / scale[i]
+    });
+    let rho = unexplained_variance(&x, &own_x).max(own.sampling);
     let mut gram = x.transpose() * &x;
-    let lambda = DEFAULT_SPREAD_RIDGE * gram.trace() / n as f64;
     for i in 0..n {
-        gram[(i, i)] += lambda;
+        gram[(i, i)] += rows as f64 * rho;
     }
-    let own_x =
-        nalgebra::DVector::from_fn(n, |i, _| (own[i] - own_nominal.healthy()[i]) / scale[i]);
     let mut out = base.clone();
     let Some(chol) = gram.cholesky() else {
-        return out;
+        return (out, rho);
     };
     let b = chol.solve(&(x.transpose() * theta));
     let estimate = b.transpose() * own_x;
@@ -98,24 +236,24 @@ fn estimated_params(
             out.primary_damping_factors[j - 8] = f;
         }
     }
-    out
+    (out, rho)
 }
 
 /// The error of predicting a vehicle's healthy point at another speed
 /// from its healthy point where it was recorded: each of `vehicles`
 /// (against `nominal`) left out of the map ([`SpreadMap::fit_across`] to
 /// `vehicles_at` against `nominal_at`) in turn and predicted by the map of
-/// the others; the mean squared error over vehicles and indicators, in
-/// units of `scale` (the noise there), squared.
+/// the others; the second moment of the error over vehicles, per pair of
+/// indicators, in units of `scale` (the noise there), squared.
 fn left_out_error(
     nominal: &Signatures,
     vehicles: &[Signatures],
     nominal_at: &Signatures,
     vehicles_at: &[Signatures],
     scale: &[f64],
-) -> Result<f64, DetectError> {
-    let mut sum = 0.0;
-    let mut count = 0usize;
+) -> Result<nalgebra::DMatrix<f64>, DetectError> {
+    let n = scale.len();
+    let mut sum = nalgebra::DMatrix::zeros(n, n);
     for j in 0..vehicles.len() {
         let others = |all: &[Signatures]| -> Vec<Signatures> {
             all.iter()
@@ -132,14 +270,28 @@ fn left_out_error(
             DEFAULT_SPREAD_RIDGE,
         )?;
         let shift = map.shift(nominal, vehicles[j].healthy())?;
-        for (i, s) in scale.iter().enumerate() {
-            let predicted = nominal_at.healthy()[i] + shift.healthy[i];
-            let e = (predicted - vehicles_at[j].healthy()[i]) / s;
-            sum += e * e;
-            count += 1;
-        }
+        let e = nalgebra::DVector::from_fn(n, |i, _| {
+            (nominal_at.healthy()[i] + shift.healthy[i] - vehicles_at[j].healthy()[i]) / scale[i]
+        });
+        sum += &e * e.transpose();
     }
-    Ok(sum / count.max(1) as f64)
+    Ok(sum / vehicles.len().max(1) as f64)
+}
+
+/// The largest eigenvalue of a symmetric error second moment, at least 0:
+/// the variance along the direction it is largest in. A prediction's
+/// error often lies mostly along one direction (a factor the recorded
+/// speed does not show), and a fault hypothesis along it sees all of it,
+/// not its share per indicator.
+fn largest_variance(error: &nalgebra::DMatrix<f64>) -> f64 {
+    if error.nrows() == 0 {
+        return 0.0;
+    }
+    let symmetric = (error + error.transpose()) * 0.5;
+    nalgebra::SymmetricEigen::new(symmetric)
+        .eigenvalues
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(*v))
 }
 
 /// The remaining-damping levels of the simulated fault points.
@@ -493,6 +645,18 @@ impl SimulatedSignatures {
         // this vehicle's own primary factors, estimated from its healthy
         // offset over the spread vehicles
         let mut estimated: Option<railfdi_vehicle::VehicleParams> = None;
+        // the variance of its healthy offset the spread does not explain
+        let mut unexplained: Option<f64> = None;
+        // the simulated healthy point is the mean of one signature run's
+        // blocks: its sampling variance per indicator is about one
+        // block's noise over their number (the recording's, hundreds of
+        // blocks, is left out)
+        let nominal_sampling = {
+            let timing = found.spec.config.timing();
+            let blocks = (base.duration_s - timing.settle_s()) * timing.sample_rate_hz
+                / timing.window_samples().max(1) as f64;
+            1.0 / blocks.floor().max(1.0)
+        };
         let (signatures, family) = if self.tolerance > 0.0 {
             let base_runs = spread_runs(&base)?;
             let map = base_runs.map(&make, DEFAULT_SPREAD_RIDGE)?;
@@ -542,15 +706,20 @@ impl SimulatedSignatures {
                     let vehicles_from = (0..SPREAD_VEHICLES)
                         .map(|i| mixed(&|m| m.1[i].clone()))
                         .collect::<Result<Vec<_>, _>>()?;
-                    estimated = Some(estimated_params(
+                    let (params, rho) = estimated_params(
                         &nominal_from,
                         &vehicles_from,
                         &base_runs.params,
-                        &nominal,
-                        &found.baseline.mean,
+                        &OwnOffset {
+                            nominal: &nominal,
+                            healthy: &found.baseline.mean,
+                            sampling: nominal_sampling,
+                        },
                         &base.params,
                         self.tolerance,
-                    ));
+                    );
+                    estimated = Some(params);
+                    unexplained = Some(rho);
                     let members = f
                         .members()
                         .iter()
@@ -564,13 +733,21 @@ impl SimulatedSignatures {
                                 DEFAULT_SPREAD_RIDGE,
                             )?
                             .shift(&nominal, &found.baseline.mean)?;
-                            member_errors.push(left_out_error(
-                                &nominal_from,
-                                &vehicles_from,
-                                nominal_at,
-                                vehicles_at,
-                                member.scale(),
-                            )?);
+                            member_errors.push(largest_variance(
+                                &(left_out_error(
+                                    &nominal_from,
+                                    &vehicles_from,
+                                    nominal_at,
+                                    vehicles_at,
+                                    member.scale(),
+                                )? + predicted_offset_error(
+                                    &nominal_from,
+                                    &vehicles_from,
+                                    nominal_at,
+                                    vehicles_at,
+                                    rho,
+                                )),
+                            ));
                             shift.apply(member)
                         })
                         .collect::<Result<Vec<_>, DetectError>>()?;
@@ -587,15 +764,20 @@ impl SimulatedSignatures {
                         .iter()
                         .map(|v| v.signatures(&make))
                         .collect::<Result<Vec<_>, _>>()?;
-                    estimated = Some(estimated_params(
+                    let (params, rho) = estimated_params(
                         &base_nominal,
                         &base_vehicles,
                         &base_runs.params,
-                        &nominal,
-                        &found.baseline.mean,
+                        &OwnOffset {
+                            nominal: &nominal,
+                            healthy: &found.baseline.mean,
+                            sampling: nominal_sampling,
+                        },
                         &base.params,
                         self.tolerance,
-                    ));
+                    );
+                    estimated = Some(params);
+                    unexplained = Some(rho);
                     None
                 }
             };
@@ -661,13 +843,14 @@ impl SimulatedSignatures {
                 ));
                 if !model_error.is_empty() {
                     notes.push(format!(
-                        "the prediction's error over vehicles within the tolerance (each left out of the map in turn): {} noise variances at {} m/s",
+                        "the prediction's error: {} noise variances at {} m/s, along the direction it is largest in (over vehicles within the tolerance, each left out of the map in turn, and from the part of this vehicle's healthy offset they do not explain, {:.3} noise variances per indicator)",
                         model_error
                             .iter()
                             .map(|(_, e)| format!("{e:.3}"))
                             .collect::<Vec<_>>()
                             .join(", "),
-                        speed_list(&speeds)
+                        speed_list(&speeds),
+                        unexplained.unwrap_or(0.0)
                     ));
                 }
                 Some(railfdi_detect::sequential::SimulatedRunning {
@@ -707,5 +890,65 @@ impl SimulatedSignatures {
             notes,
             simulated_healthy,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// Twelve vehicles whose offsets move only the first two of four
+    /// indicators.
+    fn spread() -> DMatrix<f64> {
+        DMatrix::from_fn(12, 4, |k, i| match i {
+            0 => 2.0 * ((k as f64) * 0.7).sin(),
+            1 => 1.5 * ((k as f64) * 1.3).cos(),
+            _ => 0.0,
+        })
+    }
+
+    #[test]
+    fn an_offset_the_spread_shows_is_explained() {
+        let x = spread();
+        let own = DVector::from_vec(vec![1.5, -1.0, 0.0, 0.0]);
+        let rho = unexplained_variance(&x, &own);
+        assert!((rho - base_ridge(&x)).abs() < 1e-12, "{rho}");
+    }
+
+    #[test]
+    fn an_offset_the_spread_never_shows_is_unexplained() {
+        // 2 noise units on each indicator the spread does not move: the
+        // likeliest added variance lies between their mean square over
+        // those two (4) and over all four indicators (2)
+        let x = spread();
+        let own = DVector::from_vec(vec![0.0, 0.0, 2.0, -2.0]);
+        let rho = unexplained_variance(&x, &own);
+        assert!((2.0..=4.0).contains(&rho), "{rho}");
+    }
+
+    #[test]
+    fn the_prediction_error_grows_with_the_unexplained_variance() {
+        // the change with speed is exactly twice the first offset: known
+        // at the base ridge, less so the more the offsets are blurred
+        let x = spread();
+        let d = DMatrix::from_fn(12, 4, |k, i| if i == 0 { 2.0 * x[(k, 0)] } else { 0.0 });
+        let mean = |m: DMatrix<f64>| m.trace() / 4.0;
+        let at_base = mean(conditional_excess(&x, &d, base_ridge(&x)));
+        let small = mean(conditional_excess(&x, &d, 0.1));
+        let large = mean(conditional_excess(&x, &d, 10.0));
+        assert_eq!(at_base, 0.0);
+        assert!(0.0 < small && small < large, "{small} {large}");
+        // blurred beyond any use, the whole change is unknown: its mean
+        // square per indicator (less the little the base ridge leaves)
+        let whole = d.iter().map(|v| v * v).sum::<f64>() / (12.0 * 4.0);
+        let limit = mean(conditional_excess(&x, &d, 1e9));
+        // all of it along the first indicator, where it lies
+        let along = largest_variance(&conditional_excess(&x, &d, 1e9));
+        assert!(
+            (along - 4.0 * limit).abs() < 1e-9 * along,
+            "{along} {limit}"
+        );
+        assert!(limit <= whole && limit > 0.99 * whole, "{limit} {whole}");
     }
 }

@@ -569,13 +569,18 @@ impl SpeedSchedule {
     /// The variance of the schedule's mean at `speed_mps` from its
     /// estimation, in units of the covariance there: `Σ_k c_k² / n_k` over
     /// the bins the mean interpolates (weights `c_k`, `n_k` blocks each), as
-    /// if the blocks were independent.
+    /// if the blocks were independent. Between two predicted bins
+    /// ([`SpeedSchedule::predict`]) the errors are those of one model and
+    /// one recording, alike at both, so they add as fully correlated:
+    /// `(Σ_k |c_k| / √n_k)²`.
     pub fn mean_error_factor(&self, speed_mps: f64) -> f64 {
         let bins = &self.bins;
         let (a, b, t) = bracket(bins.len(), |k| bins[k].centre_mps, speed_mps);
         let inv = |k: usize| 1.0 / bins[k].blocks.max(1) as f64;
         if a == b {
             inv(a)
+        } else if bins[a].predicted && bins[b].predicted {
+            ((1.0 - t).abs() * inv(a).sqrt() + t.abs() * inv(b).sqrt()).powi(2)
         } else {
             (1.0 - t).powi(2) * inv(a) + t * t * inv(b)
         }

@@ -664,6 +664,37 @@ fn a_schedule_predicted_beyond_the_recorded_speed_monitors_there_and_says_so() {
     assert_eq!(m.blocks_used(), 0);
 }
 
+#[test]
+fn predicted_bins_share_their_error_and_recorded_ones_do_not() {
+    let bin = |centre_mps: f64, blocks: usize, predicted: bool| SpeedBin {
+        centre_mps,
+        blocks,
+        mean: vec![0.0; P],
+        cov: (0..P * P)
+            .map(|k| if k % (P + 1) == 0 { 1.0 } else { 0.0 })
+            .collect(),
+        predicted,
+    };
+    let schedule = SpeedSchedule::new(
+        names(),
+        vec![
+            bin(50.0, 100, false),
+            bin(60.0, 4, true),
+            bin(70.0, 16, true),
+        ],
+        50.0,
+        50.0,
+        1.0,
+    )
+    .expect("valid");
+    // halfway between two predicted bins: one model's error, (½·½ + ½·¼)²
+    assert!((schedule.mean_error_factor(65.0) - 0.375_f64.powi(2)).abs() < 1e-15);
+    // halfway between the recorded bin and a predicted one: independent,
+    // ¼·(1/100) + ¼·(1/4)
+    assert!((schedule.mean_error_factor(55.0) - (0.0025 + 0.0625)).abs() < 1e-15);
+    assert_eq!(schedule.mean_error_factor(70.0), 1.0 / 16.0);
+}
+
 /// `series` with `add` on the rows of blocks `blocks`.
 fn with_blocks(
     series: &IndicatorSeries,
