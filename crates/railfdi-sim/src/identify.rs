@@ -25,7 +25,7 @@
 //! and ERRI families, the shapes a real line's irregularity is measured
 //! in, are two-parameter curves in the band; the banded estimate is kept
 //! beside it, so a track the shape does not fit shows in
-//! [`IdentifiedExcitation::fit_rms_db`].
+//! [`ComponentEstimate::fit_rms_db`].
 //!
 //! The speed may vary: each half-overlapping Welch segment (4 s by
 //! default) is taken at its own mean speed, its bins are placed at their

@@ -1033,7 +1033,7 @@ fn combined(
 /// noise `noise` (standard deviations, each run its own stream of `seed`)
 /// and a fresh detector from `make` per run; the rows of the detector's
 /// settle time are left out. What a calibration predicts its schedule at
-/// unrecorded speeds from ([`railfdi_detect::SignatureOutcome::simulated_healthy`]).
+/// unrecorded speeds from ([`railfdi_detect::calibrator::SignatureOutcome::simulated_healthy`]).
 pub fn healthy_blocks(
     scenarios: &[Scenario],
     bogie: Bogie,

@@ -11,7 +11,7 @@
 //! * [`profile`]: three generators (thesis scheme, shaping filter,
 //!   spectral) and the left/right rail pair, in distance.
 //! * [`tabulated`]: a spectrum through banded values (a measured line's).
-//! * [`line`]: a synthetic line as a surveyed one is (quality changing
+//! * [`line`](mod@line): a synthetic line as a surveyed one is (quality changing
 //!   along it, heavy tails, a cross-level of its own, corrugation).
 //! * [`features`]: dipped rail joints and isolated defects on top.
 //! * [`speed`]: constant, ramp or tabulated speed; exact distance.
