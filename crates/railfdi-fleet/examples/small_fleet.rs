@@ -135,11 +135,20 @@ fn main() -> Result<(), Error> {
             f.detail.as_deref().unwrap_or("")
         );
     }
+    let alarmed = report.findings().filter(|f| f.onset_s.is_some()).count();
     println!(
-        "{right} of {} faulty vehicles named with the right bogie and damper; {} vehicles with alarms",
+        "{right} of {} faulty vehicles named with the right bogie and damper; {alarmed} vehicles with alarms",
         FAULTS.len(),
-        report.findings().filter(|f| f.onset_s.is_some()).count()
     );
     std::fs::remove_dir_all(&dir)?;
+    // what it shows: every faulty vehicle named with its bogie and damper,
+    // and no healthy vehicle alarmed
+    if right != FAULTS.len() || alarmed != FAULTS.len() {
+        return Err(format!(
+            "{right} of {} faults named, {alarmed} vehicles alarmed",
+            FAULTS.len()
+        )
+        .into());
+    }
     Ok(())
 }

@@ -205,7 +205,10 @@ fn check(r: &LongRun) {
         r.frames, r.checkpoints, r.worst_deviation, r.alarms, r.heap_growth_bytes
     );
     assert!(r.checkpoints >= 3);
-    assert!(r.worst_deviation < 1e-9, "{}", r.worst_deviation);
+    // measured 8.3e-16 over 3·10^6 frames; a plain add/subtract running
+    // sum drifts by about 1e-8 on the same kind of signal
+    // (railfdi-signal's properties test), so this tells the two apart
+    assert!(r.worst_deviation < 1e-13, "{}", r.worst_deviation);
     assert_eq!(r.alarms, 0);
     assert_eq!(r.heap_growth_bytes, 0, "the chain's memory grew");
 }
