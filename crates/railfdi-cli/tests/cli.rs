@@ -949,7 +949,10 @@ fn a_sequential_calibration_over_30_to_70_mps_is_quiet_on_healthy_running_and_ca
         .filter_map(|l| l.split(' ').next()?.parse().ok())
         .collect();
     assert_eq!(alarms.len(), 1, "{out}");
-    assert!(alarms[0] > 50.0 && alarms[0] < 80.0, "{out}");
+    // measured 52.25 s, 2.25 s after the onset, as README states; a
+    // statistic's first block over the threshold is at most a few blocks
+    // of 2 s late
+    assert!(alarms[0] > 50.0 && alarms[0] < 55.0, "{out}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 
