@@ -111,13 +111,13 @@ fn unexplained_variance(x: &nalgebra::DMatrix<f64>, own: &nalgebra::DVector<f64>
         .unwrap_or(floor)
 }
 
-/// The error variance, per indicator in units of the noise at the other
-/// speed, of predicting how a vehicle's healthy offset changes from the
-/// recorded speed (`nominal_from`, `vehicles_from`) to another
-/// (`nominal_at`, `vehicles_at`) from its offset where recorded, when
-/// that offset carries an unexplained part of variance `rho`
+/// The error's second moment, per pair of indicators in units of the
+/// noise at the other speed, of predicting how a vehicle's healthy offset
+/// changes from the recorded speed (`nominal_from`, `vehicles_from`) to
+/// another (`nominal_at`, `vehicles_at`) from its offset where recorded,
+/// when that offset carries an unexplained part of variance `rho`
 /// ([`unexplained_variance`]) and the part the map describes is carried
-/// along: the conditional variance `C_dd - C_dx (C_xx + ρI)⁻¹ C_xd` over the
+/// along: the conditional moment `C_dd - C_dx (C_xx + ρI)⁻¹ C_xd` over the
 /// spread vehicles (`x` their offsets where recorded, `d` the change of
 /// their offsets with speed), less the same at the map's own ridge
 /// ([`base_ridge`]), which [`left_out_error`] already measures.
@@ -643,10 +643,9 @@ impl SimulatedSignatures {
         // in turn, in units of the member's noise
         let mut member_errors: Vec<f64> = Vec::new();
         // this vehicle's own primary factors, estimated from its healthy
-        // offset over the spread vehicles
-        let mut estimated: Option<railfdi_vehicle::VehicleParams> = None;
-        // the variance of its healthy offset the spread does not explain
-        let mut unexplained: Option<f64> = None;
+        // offset over the spread vehicles, and the variance of that offset
+        // the spread does not explain
+        let mut estimated: Option<(railfdi_vehicle::VehicleParams, f64)> = None;
         // the simulated healthy point is the mean of one signature run's
         // blocks: its sampling variance per indicator is about one
         // block's noise over their number (the recording's, hundreds of
@@ -665,6 +664,11 @@ impl SimulatedSignatures {
                 None => signatures.clone(),
             };
             let shift = map.shift(&nominal, &found.baseline.mean)?;
+            let own = OwnOffset {
+                nominal: &nominal,
+                healthy: &found.baseline.mean,
+                sampling: nominal_sampling,
+            };
             let offset = shift
                 .healthy
                 .iter()
@@ -710,16 +714,11 @@ impl SimulatedSignatures {
                         &nominal_from,
                         &vehicles_from,
                         &base_runs.params,
-                        &OwnOffset {
-                            nominal: &nominal,
-                            healthy: &found.baseline.mean,
-                            sampling: nominal_sampling,
-                        },
+                        &own,
                         &base.params,
                         self.tolerance,
                     );
-                    estimated = Some(params);
-                    unexplained = Some(rho);
+                    estimated = Some((params, rho));
                     let members = f
                         .members()
                         .iter()
@@ -764,20 +763,14 @@ impl SimulatedSignatures {
                         .iter()
                         .map(|v| v.signatures(&make))
                         .collect::<Result<Vec<_>, _>>()?;
-                    let (params, rho) = estimated_params(
+                    estimated = Some(estimated_params(
                         &base_nominal,
                         &base_vehicles,
                         &base_runs.params,
-                        &OwnOffset {
-                            nominal: &nominal,
-                            healthy: &found.baseline.mean,
-                            sampling: nominal_sampling,
-                        },
+                        &own,
                         &base.params,
                         self.tolerance,
-                    );
-                    estimated = Some(params);
-                    unexplained = Some(rho);
+                    ));
                     None
                 }
             };
@@ -797,7 +790,9 @@ impl SimulatedSignatures {
                             seed: SIGNATURE_SEED + PREDICTION_SEED_OFFSET,
                             duration_s: PREDICTION_RUN_S,
                             // this vehicle as its healthy point says it is
-                            params: estimated.clone().unwrap_or_else(|| at.params.clone()),
+                            params: estimated
+                                .as_ref()
+                                .map_or_else(|| at.params.clone(), |(p, _)| p.clone()),
                             ..at
                         })
                     })
@@ -827,7 +822,7 @@ impl SimulatedSignatures {
                     format!("{lo:.3}-{hi:.3}")
                 };
                 notes.push(match &estimated {
-                    Some(p) => format!(
+                    Some((p, _)) => format!(
                         "this vehicle's primary factors, estimated from its healthy point over the spread vehicles: stiffness {}, damping {}",
                         range(&p.primary_stiffness_factors),
                         range(&p.primary_damping_factors)
@@ -850,7 +845,7 @@ impl SimulatedSignatures {
                             .collect::<Vec<_>>()
                             .join(", "),
                         speed_list(&speeds),
-                        unexplained.unwrap_or(0.0)
+                        estimated.as_ref().map_or(0.0, |(_, rho)| *rho)
                     ));
                 }
                 Some(railfdi_detect::sequential::SimulatedRunning {
