@@ -14,6 +14,10 @@
 //! running at 25 m/s, and whether the detector held up at 25 m/s (no false
 //! alarm, detected within 2.5 s, isolated correctly).
 //!
+//! It fails unless every row names the front-left damper at 50 m/s and
+//! calibrating at both speeds leaves no more false alarms at 25 m/s than
+//! calibrating at 50 m/s alone.
+//!
 //! Rows for both track inputs of SPEC §3: `consistent` (the default input
 //! of the library) and `thesis` (the dampers see the unfiltered white
 //! velocity); `--input consistent` or `--input thesis` prints one.
@@ -188,11 +192,24 @@ fn table(
         let f50 = make()?.run(&fault50);
         let f25 = make()?.run(&fault25);
         let healthy25 = make()?.run(&check25);
-        for (label, series) in [("50 m/s", &h50), ("50 + 25 m/s", &pooled)] {
+        let mut false_alarms = [0; 2];
+        for (k, (label, series)) in [("50 m/s", &h50), ("50 + 25 m/s", &pooled)]
+            .into_iter()
+            .enumerate()
+        {
             let cal = Calibration::fit(series, Rule::Immediate, RATE_PER_HOUR)?;
             let a = evaluate(kind, &cal, &sig, &f50)?;
             let b = evaluate(kind, &cal, &sig, &f25)?;
             let false25 = WindowMonitor::new(cal.clone())?.scan(&healthy25)?.len();
+            false_alarms[k] = false25;
+            if a.corner != Corner::FrontLeft {
+                return Err(format!(
+                    "{input} {} calibrated at {label} names {} at 50 m/s, not FL",
+                    kind.name(),
+                    a.corner
+                )
+                .into());
+            }
             let held = false25 == 0
                 && b.early == 0
                 && b.delay.is_some_and(|d| d <= 2.5)
@@ -208,6 +225,17 @@ fn table(
                 b.corner,
                 if held { "yes" } else { "no" }
             );
+        }
+        // what the table shows: healthy running at 25 m/s in the
+        // calibration takes away false alarms there, never adds them
+        if false_alarms[1] > false_alarms[0] {
+            return Err(format!(
+                "{input} {}: {} false alarms at 25 m/s calibrated at both speeds, {} at 50 m/s alone",
+                kind.name(),
+                false_alarms[1],
+                false_alarms[0]
+            )
+            .into());
         }
     }
     Ok(())

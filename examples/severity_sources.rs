@@ -7,7 +7,12 @@
 //! (four tracks, two damper laws, 30/50/70 m/s and a varying speed),
 //! faulty recordings only. Each row: of the faults the monitor detected
 //! and named the right damper of, the share with the remaining damping
-//! within 0.15, and the mean and standard deviation of the error.
+//! within 0.15, and the mean and standard deviation of the error. It
+//! fails unless, with neither spread nor noise, nine in ten detected
+//! faults are named right and nine in ten of those are read within 0.15.
+//! `--speeds`, `--tracks` and
+//! `--steady-only` take a part of the evaluation's vehicles:
+//! `-- --faulty 2 --speeds 50 --tracks thesis --steady-only` in seconds.
 
 use std::process::ExitCode;
 
@@ -21,6 +26,16 @@ struct Args {
     /// Faulty recordings per vehicle.
     #[arg(long, default_value_t = 8)]
     faulty: usize,
+    /// Steady speeds, m/s (comma-separated; default the evaluation's).
+    #[arg(long, value_delimiter = ',')]
+    speeds: Option<Vec<f64>>,
+    /// Track families (comma-separated catalogue names; default the
+    /// evaluation's).
+    #[arg(long, value_delimiter = ',')]
+    tracks: Option<Vec<String>>,
+    /// No varying-speed condition.
+    #[arg(long)]
+    steady_only: bool,
 }
 
 fn main() -> ExitCode {
@@ -33,13 +48,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(args: &Args) -> Result<(), EvalError> {
-    let base = ShippedConfig {
+fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let mut base = ShippedConfig {
         faulty_per_vehicle: args.faulty,
         fresh_per_vehicle: 0,
         long_s: 0.0,
         ..ShippedConfig::default()
     };
+    if let Some(speeds) = &args.speeds {
+        base.speeds_mps = speeds.clone();
+    }
+    if let Some(tracks) = &args.tracks {
+        base.tracks = tracks
+            .iter()
+            .map(|t| t.parse())
+            .collect::<Result<_, _>>()
+            .map_err(|e| EvalError::Setting {
+                field: "tracks",
+                reason: format!("{e}"),
+            })?;
+    }
+    if args.steady_only {
+        base.varying_speed_mps = None;
+    }
+    let mut first = None;
     println!(
         "| spread | noise | right damper | within {END_TO_END_TOLERANCE} | error mean | error sd |"
     );
@@ -74,6 +106,17 @@ fn run(args: &Args) -> Result<(), EvalError> {
             errors.len(),
             100.0 * within as f64 / n
         );
+        first.get_or_insert((errors.len(), detected, within));
+    }
+    // the first row is the method's own error: with the vehicle exactly
+    // nominal and no noise, nine in ten detected faults are named and read
+    // within the tolerance
+    let (named, detected, within) = first.ok_or("no row")?;
+    if 10 * named < 9 * detected || 10 * within < 9 * named {
+        return Err(format!(
+            "with neither spread nor noise {named} of {detected} detected faults named, {within} within {END_TO_END_TOLERANCE}"
+        )
+        .into());
     }
     Ok(())
 }

@@ -13,7 +13,9 @@
 //! shifted by the map fitted at that speed, and by the 50 m/s map; the
 //! count isolated to the right damper; and how far the two maps' shifts
 //! lie apart, rms in noise units. `--bilinear` for the thesis's bilinear
-//! dampers. About 10 s per speed on one core.
+//! dampers. About 10 s per speed on one core. It fails unless the map
+//! fitted at each speed names all 12 dampers there and reads the
+//! remaining damping better than the nominal signatures.
 
 use std::process::ExitCode;
 
@@ -80,7 +82,7 @@ fn spread_params(uniform: &mut impl FnMut() -> f64) -> VehicleParams {
     }
 }
 
-fn run(args: &Args) -> Result<(), SimError> {
+fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let law = if args.bilinear {
         DamperLaw::bilinear_thesis()
     } else {
@@ -178,6 +180,18 @@ fn run(args: &Args) -> Result<(), SimError> {
             right[2],
             gap / n
         );
+        // what the map is for: at its own speed it names every damper and
+        // reads the remaining damping better than the nominal vehicle's
+        // signatures do
+        if right[1] < TESTS as usize || err[1] >= err[0] {
+            return Err(format!(
+                "{v} m/s: the map at that speed names {}/{TESTS} right with rms error {:.3}, the nominal signatures {:.3}",
+                right[1],
+                (err[1] / n).sqrt(),
+                (err[0] / n).sqrt()
+            )
+            .into());
+        }
     }
     Ok(())
 }

@@ -8,7 +8,12 @@
 //!
 //! ```text
 //! cargo run --release -p railfdi-fleet --example small_fleet
+//! cargo run --release -p railfdi-fleet --example small_fleet -- --vehicles 8
 //! ```
+//!
+//! `--vehicles` (default 40, at least 8) sets the fleet's size; the four
+//! faulty vehicles are among the first eight. It fails unless every fault
+//! is named with its bogie and damper and no healthy vehicle alarms.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -30,11 +35,24 @@ const ONSET_S: f64 = 20.0;
 
 /// The faulty vehicles: index, bogie, damper, remaining damping.
 const FAULTS: [(usize, Bogie, Corner, f64); 4] = [
-    (6, Bogie::Leading, Corner::FrontLeft, 0.5),
-    (14, Bogie::Trailing, Corner::RearRight, 0.25),
-    (22, Bogie::Leading, Corner::RearLeft, 0.0),
-    (30, Bogie::Trailing, Corner::FrontRight, 0.5),
+    (1, Bogie::Leading, Corner::FrontLeft, 0.5),
+    (3, Bogie::Trailing, Corner::RearRight, 0.25),
+    (5, Bogie::Leading, Corner::RearLeft, 0.0),
+    (7, Bogie::Trailing, Corner::FrontRight, 0.5),
 ];
+
+/// The fleet's size: `--vehicles N` (at least 8, so every fault is in it).
+fn vehicles() -> Result<usize, Error> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.as_slice() {
+        [] => Ok(VEHICLES),
+        [flag, n] if flag == "--vehicles" => match n.parse::<usize>() {
+            Ok(n) if n >= 8 => Ok(n),
+            _ => Err(format!("--vehicles must be a whole number of at least 8, got `{n}`").into()),
+        },
+        _ => Err("usage: small_fleet [--vehicles N]".into()),
+    }
+}
 
 fn id(v: usize) -> String {
     format!("V{:02}", v + 1)
@@ -77,14 +95,15 @@ fn vehicle(v: usize, dir: &std::path::Path) -> Result<VehicleCalibration, Error>
 }
 
 fn main() -> Result<(), Error> {
-    let dir = std::env::temp_dir().join("railfdi-small-fleet");
+    let vehicles = vehicles()?;
+    let dir = std::env::temp_dir().join(format!("railfdi-small-fleet-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let started = Instant::now();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let work: Vec<usize> = (0..VEHICLES).collect();
+    let work: Vec<usize> = (0..vehicles).collect();
     let done = std::thread::scope(|s| {
         let handles: Vec<_> = work
-            .chunks(VEHICLES.div_ceil(threads))
+            .chunks(vehicles.div_ceil(threads))
             .map(|chunk| {
                 let dir = &dir;
                 s.spawn(move || {
@@ -102,7 +121,7 @@ fn main() -> Result<(), Error> {
     })?;
     let calibrations: Calibrations = done.into_iter().flatten().collect::<HashMap<_, _>>();
     println!(
-        "{VEHICLES} vehicles calibrated on {HEALTHY_S} s of their own healthy running and their {RUN_S} s runs written as Parquet in {:.1} s",
+        "{vehicles} vehicles calibrated on {HEALTHY_S} s of their own healthy running and their {RUN_S} s runs written as Parquet in {:.1} s",
         started.elapsed().as_secs_f64()
     );
     let started = Instant::now();

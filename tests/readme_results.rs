@@ -1,0 +1,84 @@
+//! README's results table is the committed report's: the default's row of
+//! `docs/compare/summary.csv`, written out here as README shows it. A
+//! change to the report that README does not follow fails, and prints the
+//! table README should hold.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+const DEFAULT: &str = "ccf_coefficient/glr";
+
+fn share(n: f64, of: f64) -> String {
+    format!("{:.1} % ({n} of {of})", 100.0 * n / of)
+}
+
+/// The table from the report's row, as README prints it.
+fn table(row: &HashMap<&str, f64>) -> String {
+    let f = |k: &str| row.get(k).copied().unwrap_or_else(|| panic!("column {k}"));
+    let lines = [
+        "| figure | value |".to_string(),
+        "| --- | --- |".to_string(),
+        format!(
+            "| end to end, remaining ≤ 0.5 (detected, right damper of eight, remaining within 0.15) | {} |",
+            share(f("severe_end_to_end"), f("severe"))
+        ),
+        format!(
+            "| detected within 60 s, remaining in 0.5-0.8 | {} |",
+            share(f("moderate_within_60_s"), f("moderate"))
+        ),
+        format!(
+            "| detected, all faults (median delay) | {} ({:.1} s) |",
+            share(f("detected"), f("faulty")),
+            f("median_delay_s")
+        ),
+        format!(
+            "| of those, the right damper of eight | {} |",
+            share(f("right_damper"), f("detected"))
+        ),
+        format!(
+            "| of those, the true remaining damping inside the 95 % interval (median width) | {} ({:.2}) |",
+            share(f("interval_covers"), f("right_damper")),
+            f("median_interval_width")
+        ),
+        format!(
+            "| median severity error (estimated less true remaining, absolute) | {:.3} |",
+            f("median_severity_error")
+        ),
+        format!(
+            "| faulty recordings with an alarm on the healthy bogie | {} |",
+            share(f("other_bogie_alarmed"), f("faulty"))
+        ),
+        format!(
+            "| false alarms per bogie-hour | {:.3} ({} in {:.1} h, half of it {} fresh recordings of 2 min) |",
+            f("false_alarms_per_hour"),
+            f("fresh_alarms") + f("long_alarms"),
+            f("fresh_bogie_hours") + f("long_bogie_hours"),
+            f("fresh_recordings")
+        ),
+    ];
+    lines.join("\n")
+}
+
+#[test]
+fn the_readme_results_table_is_the_committed_report() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let csv = std::fs::read_to_string(root.join("docs/compare/summary.csv")).expect("the report");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let row = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|cells| cells[0] == DEFAULT)
+        .expect("the default's row");
+    let row: HashMap<&str, f64> = header
+        .iter()
+        .zip(&row)
+        .skip(1)
+        .map(|(k, v)| (*k, v.parse().unwrap_or_else(|_| panic!("{k}: {v}"))))
+        .collect();
+    let want = table(&row);
+    let readme = std::fs::read_to_string(root.join("README.md")).expect("README");
+    assert!(
+        readme.contains(&want),
+        "README's results table is not the report's; it should read:\n\n{want}\n"
+    );
+}
