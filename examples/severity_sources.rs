@@ -10,15 +10,17 @@
 //! within 0.15, and the mean and standard deviation of the error. It
 //! fails unless, with neither spread nor noise, nine in ten detected
 //! faults are named right and nine in ten of those are read within 0.15.
-//! `--speeds`, `--tracks` and
-//! `--steady-only` take a part of the evaluation's vehicles:
-//! `-- --faulty 2 --speeds 50 --tracks thesis --steady-only` in seconds.
+//! `--speeds`, `--tracks`,
+//! `--dampers` and `--steady-only` take a part of the evaluation's
+//! vehicles: `-- --faulty 2 --speeds 50 --tracks thesis --dampers linear
+//! --steady-only` in seconds.
 
 use std::process::ExitCode;
 
 use clap::Parser;
 use railfdi::eval::shipped::{run_shipped, ShippedConfig, END_TO_END_TOLERANCE};
 use railfdi::eval::EvalError;
+use railfdi::vehicle::DamperLaw;
 
 #[derive(Debug, Parser)]
 #[command(about = "Sources of the shipped severity error")]
@@ -33,6 +35,9 @@ struct Args {
     /// evaluation's).
     #[arg(long, value_delimiter = ',')]
     tracks: Option<Vec<String>>,
+    /// Damper laws (comma-separated `linear`, `bilinear`; default both).
+    #[arg(long, value_delimiter = ',')]
+    dampers: Option<Vec<String>>,
     /// No varying-speed condition.
     #[arg(long)]
     steady_only: bool,
@@ -67,6 +72,19 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 field: "tracks",
                 reason: format!("{e}"),
             })?;
+    }
+    if let Some(dampers) = &args.dampers {
+        base.dampers = dampers
+            .iter()
+            .map(|d| match d.as_str() {
+                "linear" => Ok(DamperLaw::Linear),
+                "bilinear" => Ok(DamperLaw::bilinear_thesis()),
+                other => Err(EvalError::Setting {
+                    field: "dampers",
+                    reason: format!("`{other}`: linear or bilinear"),
+                }),
+            })
+            .collect::<Result<_, _>>()?;
     }
     if args.steady_only {
         base.varying_speed_mps = None;

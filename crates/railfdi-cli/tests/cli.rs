@@ -1272,6 +1272,34 @@ fn the_example_files_are_what_the_commands_read() {
     let csv = std::fs::read_to_string(&out).expect("written");
     // 20 s at 1000 Hz and a header
     assert_eq!(csv.lines().count(), 20_001);
+    // README's quick start: calibrate on examples/healthy.toml's run,
+    // detect on examples/scenario.toml's, whose leading FL damper is at
+    // 50 % from 5 s
+    let (healthy, run, cal) = (
+        d.join("healthy.csv"),
+        d.join("run2.csv"),
+        d.join("cal.toml"),
+    );
+    for (config, out) in [("healthy", &healthy), ("scenario", &run)] {
+        let config = format!("{root}/{config}.toml");
+        let o = railfdi(&["simulate", "--config", &config, "--out", p(out)]);
+        assert!(o.status.success(), "{:?}", text(&o));
+    }
+    let o = railfdi(&["calibrate", "--input", p(&healthy), "--out", p(&cal)]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let o = railfdi(&["detect", "--input", p(&run), "--calibration", p(&cal)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let vehicle = out
+        .lines()
+        .find(|l| l.starts_with("vehicle: "))
+        .unwrap_or_else(|| panic!("a finding: {out}"));
+    assert!(
+        vehicle.contains("the FL damper of the leading bogie"),
+        "{vehicle}"
+    );
+    let (corner, pct) = isolated(&out).unwrap_or_else(|| panic!("{out}"));
+    assert!(corner == "FL" && (pct - 50.0).abs() <= 15.0, "{out}");
     std::fs::remove_dir_all(&d).expect("cleaned");
 }
 
@@ -1343,7 +1371,8 @@ fn simulate_and_compare_are_byte_for_byte_reproducible() {
     let (a, b, c) = (file(7, "a.csv"), file(7, "b.csv"), file(8, "c.csv"));
     assert!(a == b, "the same seed gave different files");
     assert!(a != c, "another seed gave the same file");
-    // compare: every file of the report is the same with 1, 2 and 4 threads
+    // compare: every file of the report is the same with 1 and 2 threads
+    // (a thread per vehicle: more would sit idle)
     let report = |jobs: &str| {
         let out = d.join(format!("compare-{jobs}"));
         let o = railfdi(&[
@@ -1388,7 +1417,7 @@ fn simulate_and_compare_are_byte_for_byte_reproducible() {
     };
     let one = report("1");
     assert!(one.iter().any(|(n, _)| n == "compare.md"));
-    for jobs in ["2", "4"] {
+    for jobs in ["2"] {
         let other = report(jobs);
         assert_eq!(
             one.iter().map(|f| &f.0).collect::<Vec<_>>(),
@@ -1679,6 +1708,11 @@ fn calibrate_reads_standard_input_and_a_named_pipe_as_it_reads_a_file() {
             p(out).into(),
             "--rule".into(),
             "hotelling".into(),
+            // the nominal vehicle's signatures: the input path is what is
+            // tested, not the adaptation to the vehicle (a third of the
+            // time)
+            "--tolerance".into(),
+            "0".into(),
         ]
     };
     let o = railfdi(
