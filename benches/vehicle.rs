@@ -86,10 +86,10 @@ fn simulate(c: &mut Criterion) {
     for (name, law, faults) in cases() {
         let mut sim = simulator(&model, law, faults);
         // the modal form on the kernel a new simulator takes (the fastest
-        // here); as baselines of the same run, the physical form (the step
-        // before the modal one), the portable kernel (baseline x86-64:
-        // SSE2) and the widest kernel this processor runs (what a new
-        // simulator took before it timed them)
+        // here); as baselines of the same run, the physical form (the
+        // dense step in the physical coordinates), the portable kernel
+        // (baseline x86-64: SSE2) and the widest kernel this processor
+        // runs
         for (group_name, kernel, modal) in [
             ("railfdi", Kernel::fastest(), true),
             ("physical_form_baseline", Kernel::fastest(), false),

@@ -41,3 +41,8 @@ pub use railfdi_vehicle as vehicle;
 #[doc = include_str!("../README.md")]
 #[cfg(doctest)]
 pub struct ReadmeDoctests;
+
+/// The method guide's code, compiled and run as a doctest too.
+#[doc = include_str!("../docs/method.md")]
+#[cfg(doctest)]
+pub struct MethodDoctests;

@@ -44,7 +44,7 @@ fn linear_simulator_matches_scipy_lsim() {
             .zip(series.iter())
             .fold(0.0_f64, |m, (row, y)| m.max((row[ch] - y).abs()));
         worst = worst.max(err / peak);
-        // measured 1.9e-13 of peak (4.9e-13 before the modal form)
+        // measured 1.9e-13 of peak
         assert!(err / peak < 1e-12, "channel {ch}: {:e}", err / peak);
     }
     println!("worst deviation from lsim: {worst:.1e} of peak");

@@ -1,7 +1,7 @@
 //! README's results table is the committed report's: the default's row of
 //! `docs/compare/summary.csv`, written out here as README shows it. A
 //! change to the report that README does not follow fails, and prints the
-//! table README should hold.
+//! table README should hold. README's Rust code is the example CI runs.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -80,5 +80,20 @@ fn the_readme_results_table_is_the_committed_report() {
     assert!(
         readme.contains(&want),
         "README's results table is not the report's; it should read:\n\n{want}\n"
+    );
+}
+
+#[test]
+fn the_readme_code_is_the_example_ci_runs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let example = std::fs::read_to_string(root.join("examples/calibrate_and_monitor.rs"))
+        .expect("the example");
+    // the example less its first line, the doc comment naming the command
+    let code: String = example.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    let readme = std::fs::read_to_string(root.join("README.md")).expect("README");
+    let block = format!("```rust,no_run\n{code}```");
+    assert!(
+        readme.contains(&block),
+        "README's Rust block is not examples/calibrate_and_monitor.rs:\n{code}"
     );
 }

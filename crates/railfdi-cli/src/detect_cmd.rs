@@ -68,8 +68,8 @@ pub(crate) fn load_calibration(path: &Path) -> Result<VehicleCalibration, String
 }
 
 /// Checks the calibration file `path` whose contents are `text`: a
-/// vehicle's (`[[bogies]]`), or one bogie's as earlier versions wrote it
-/// (`bogie`, `[detector]`, ... at the top).
+/// vehicle's (`[[bogies]]`), or one bogie's (`bogie`, `[detector]`, ...
+/// at the top).
 pub(crate) fn parse_calibration(path: &Path, text: &str) -> Result<VehicleCalibration, String> {
     let one_bogie = text
         .parse::<toml::Table>()

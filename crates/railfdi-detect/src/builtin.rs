@@ -111,7 +111,7 @@ pub enum DetectorKind {
 /// ([`DetectorKind::default_prefilter`]). Measured with `railfdi evaluate`
 /// at 30, 40, 60 and 100 Hz on the line family and at 30 and 40 Hz on the
 /// catalogue tracks: 40 Hz found the most severe faults end to end over
-/// both (BENCHMARKS.md).
+/// both (docs/history.md, "The shipped prefilter and the transient gate").
 pub const CCF_LOWPASS_HZ: f64 = 40.0;
 
 impl DetectorKind {
@@ -157,7 +157,7 @@ impl DetectorKind {
     /// corrugation (100-500 Hz at 30-70 m/s) the notch alone let the
     /// detector see a response the signatures, simulated on the
     /// identified random track, do not have, and severity read towards
-    /// healthy (BENCHMARKS.md, "lines as surveyed ones are").
+    /// healthy (docs/history.md, "lines as surveyed ones are").
     pub fn default_prefilter(self) -> Prefilter {
         match self {
             DetectorKind::CcfValue | DetectorKind::CcfCoefficient => Prefilter::NotchLowPass {

@@ -277,7 +277,7 @@ fn signatures_of_several_detectors_at_once_are_each_detector_s_own() {
         .iter()
         .map(|m| m as &railfdi_sim::MakeDetector<'_>)
         .collect();
-    // the old way: noise added to a copy, each detector's whole series
+    // the reference: noise added to a copy, each detector's whole series
     let sigma = [0.02, 0.01, 0.03];
     let mut noisy = runs.clone();
     noisy.add_sensor_noise(sigma, 99).expect("valid");

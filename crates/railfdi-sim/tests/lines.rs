@@ -222,9 +222,10 @@ fn fault_deltas_on_the_identified_excitation_are_those_on_the_true_line() {
     // measured (line 5, rear right), where the true line's own spread from
     // one stretch to another is 0.145 at that damper and up to 0.168 at
     // others: a 300 s run cannot show 15 %, its own spread is as large.
-    // With the notch alone it was 0.151 (line 3, its 17 µm corrugation
-    // added to the signatures as white noise read off the floor). The
-    // bound sits just above what is measured
+    // Behind the notch alone (`Prefilter::Notch`) the worst is 0.151
+    // (line 3, its 17 µm corrugation added to the signatures as white
+    // noise read off the floor). The bound sits just above what is
+    // measured
     assert!(worst <= 0.18, "{worst}");
     // periodic joints are not identified: the random track simulated on
     // carries their power as broadband irregularity, and a fault moves the
