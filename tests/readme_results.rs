@@ -1,7 +1,8 @@
 //! README's results table is the committed report's: the default's row of
 //! `docs/compare/summary.csv`, written out here as README shows it. A
 //! change to the report that README does not follow fails, and prints the
-//! table README should hold. README's Rust code is the example CI runs.
+//! table README should hold. README's Rust code is the example CI runs,
+//! and every relative link of README and the docs leads to a file.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -95,5 +96,42 @@ fn the_readme_code_is_the_example_ci_runs() {
     assert!(
         readme.contains(&block),
         "README's Rust block is not examples/calibrate_and_monitor.rs:\n{code}"
+    );
+}
+
+#[test]
+fn every_relative_link_in_the_docs_resolves() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut pages = vec![
+        root.join("README.md"),
+        root.join("BENCHMARKS.md"),
+        root.join("CHANGELOG.md"),
+    ];
+    for entry in std::fs::read_dir(root.join("docs")).expect("docs/") {
+        let path = entry.expect("an entry").path();
+        if path.extension().is_some_and(|e| e == "md") {
+            pages.push(path);
+        }
+    }
+    let mut broken = Vec::new();
+    for page in &pages {
+        let text = std::fs::read_to_string(page).expect("a page");
+        let dir = page.parent().expect("a directory");
+        for (at, _) in text.match_indices("](") {
+            let rest = &text[at + 2..];
+            let Some(end) = rest.find(')') else { continue };
+            let target = rest[..end].split('#').next().unwrap_or("");
+            if target.is_empty() || target.contains("://") || target.contains(' ') {
+                continue;
+            }
+            if !dir.join(target).exists() {
+                broken.push(format!("{}: {target}", page.display()));
+            }
+        }
+    }
+    assert!(
+        broken.is_empty(),
+        "links to nothing:\n{}",
+        broken.join("\n")
     );
 }
