@@ -16,47 +16,62 @@ fn share(n: f64, of: f64) -> String {
 /// The table from the report's row, as README prints it.
 fn table(row: &HashMap<&str, f64>) -> String {
     let f = |k: &str| row.get(k).copied().unwrap_or_else(|| panic!("column {k}"));
-    let lines = [
-        "| figure | value |".to_string(),
-        "| --- | --- |".to_string(),
-        format!(
-            "| end to end, remaining ≤ 0.5 (detected, right damper of eight, remaining within 0.15) | {} |",
-            share(f("severe_end_to_end"), f("severe"))
+    let rows = [
+        (
+            "end to end, remaining ≤ 0.5 (detected, right damper of eight, remaining within 0.15)",
+            share(f("severe_end_to_end"), f("severe")),
         ),
-        format!(
-            "| detected within 60 s, remaining in 0.5-0.8 | {} |",
-            share(f("moderate_within_60_s"), f("moderate"))
+        (
+            "detected within 60 s, remaining in 0.5-0.8",
+            share(f("moderate_within_60_s"), f("moderate")),
         ),
-        format!(
-            "| detected, all faults (median delay) | {} ({:.1} s) |",
-            share(f("detected"), f("faulty")),
-            f("median_delay_s")
+        (
+            "detected, all faults (median delay)",
+            format!(
+                "{} ({:.1} s)",
+                share(f("detected"), f("faulty")),
+                f("median_delay_s")
+            ),
         ),
-        format!(
-            "| of those, the right damper of eight | {} |",
-            share(f("right_damper"), f("detected"))
+        (
+            "of those, the right damper of eight",
+            share(f("right_damper"), f("detected")),
         ),
-        format!(
-            "| of those, the true remaining damping inside the 95 % interval (median width) | {} ({:.2}) |",
-            share(f("interval_covers"), f("right_damper")),
-            f("median_interval_width")
+        (
+            "of those, the true remaining damping inside the 95 % interval (median width)",
+            format!(
+                "{} ({:.2})",
+                share(f("interval_covers"), f("right_damper")),
+                f("median_interval_width")
+            ),
         ),
-        format!(
-            "| median severity error (estimated less true remaining, absolute) | {:.3} |",
-            f("median_severity_error")
+        (
+            "median severity error (estimated less true remaining, absolute)",
+            format!("{:.3}", f("median_severity_error")),
         ),
-        format!(
-            "| faulty recordings with an alarm on the healthy bogie | {} |",
-            share(f("other_bogie_alarmed"), f("faulty"))
+        (
+            "faulty recordings with an alarm on the healthy bogie",
+            share(f("other_bogie_alarmed"), f("faulty")),
         ),
-        format!(
-            "| false alarms per bogie-hour | {:.3} ({} in {:.1} h, half of it {} fresh recordings of 2 min) |",
-            f("false_alarms_per_hour"),
-            f("fresh_alarms") + f("long_alarms"),
-            f("fresh_bogie_hours") + f("long_bogie_hours"),
-            f("fresh_recordings")
+        (
+            "false alarms per bogie-hour",
+            format!(
+                "{:.3} ({} in {:.1} h, half of it {} fresh recordings of 2 min)",
+                f("false_alarms_per_hour"),
+                f("fresh_alarms") + f("long_alarms"),
+                f("fresh_bogie_hours") + f("long_bogie_hours"),
+                f("fresh_recordings")
+            ),
         ),
     ];
+    let mut lines = vec![
+        "| figure | value |".to_string(),
+        "| --- | --- |".to_string(),
+    ];
+    lines.extend(
+        rows.iter()
+            .map(|(figure, value)| format!("| {figure} | {value} |")),
+    );
     lines.join("\n")
 }
 
